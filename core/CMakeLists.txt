@@ -1,0 +1,10 @@
+# core: the algorithms a real rig runs. Never includes Embree, tinygltf, VTK or a device API.
+panoptes_add_library(core
+  SOURCES
+    camera/brown_conrady.cc
+    geometry/pose.cc
+    calib/chessboard.cc
+    calib/intrinsics.cc
+    io/camera_yaml.cc
+  PUBLIC_LINKS Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
+  PRIVATE_LINKS TBB::tbb)

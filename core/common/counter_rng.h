@@ -1,0 +1,49 @@
+// Counter-based random numbers: a value is a pure function of (seed, stream, counters), so a
+// result never depends on thread count, chunking or evaluation order (DESIGN.md: one seeded,
+// counter-based stream per sensor keyed by seed, sensor, frame, pixel/sample).
+// The mixer is SplitMix64's finaliser (Steele, Lea, Flood 2014), applied as a sponge.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace panoptes {
+
+inline uint64_t Mix64(uint64_t z) {
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+class CounterRng {
+ public:
+  // `seed` is the user's seed, `stream` names the sensor / purpose (e.g. a hash of "cam0/shot").
+  constexpr CounterRng(uint64_t seed, uint64_t stream) : key_(seed * 0xD1B54A32D192ED03ull ^ stream) {}
+
+  uint64_t Bits(uint64_t a, uint64_t b = 0, uint64_t c = 0) const {
+    return Mix64(Mix64(Mix64(key_ ^ Mix64(a)) ^ b) ^ c);
+  }
+  // Uniform in [0, 1), 53 random bits.
+  double Uniform(uint64_t a, uint64_t b = 0, uint64_t c = 0) const {
+    return double(Bits(a, b, c) >> 11) * 0x1.0p-53;
+  }
+  // Standard normal (Box–Muller on two counter-derived uniforms).
+  double Normal(uint64_t a, uint64_t b = 0, uint64_t c = 0) const {
+    const double u1 = 1.0 - Uniform(a, b, 2 * c);  // (0, 1]
+    const double u2 = Uniform(a, b, 2 * c + 1);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  }
+
+  // FNV-1a hash of a name, for stream ids ("cam0/shot_noise").
+  static constexpr uint64_t StreamId(const char* name) {
+    uint64_t h = 0xCBF29CE484222325ull;
+    for (; *name; ++name) h = (h ^ uint64_t(static_cast<unsigned char>(*name))) * 0x100000001B3ull;
+    return h;
+  }
+
+ private:
+  uint64_t key_;
+};
+
+}  // namespace panoptes

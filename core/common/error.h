@@ -1,0 +1,52 @@
+// Error tiers (DESIGN.md):
+//  1. programmer bugs abort with PANOPTES_CHECK;
+//  2. bad external input (file, config, image, device frame) throws InputError naming the input,
+//     the element and what was expected;
+//  3. expected numerical failure is a return value (bool / Summary), never an exception.
+#pragma once
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace panoptes {
+
+// Bad external input. what() is one line: "<source>: <what was wrong>".
+class InputError : public std::runtime_error {
+ public:
+  InputError(const std::string& source, const std::string& message)
+      : std::runtime_error(source + ": " + message), source_(source) {}
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+};
+
+namespace internal {
+[[noreturn]] inline void CheckFailed(const char* expr, const char* file, int line,
+                                     const std::string& msg) {
+  std::fprintf(stderr, "panoptes: internal check failed: %s at %s:%d %s\n", expr, file, line,
+               msg.c_str());
+  std::abort();
+}
+}  // namespace internal
+
+}  // namespace panoptes
+
+// Programmer-error check: aborts with the location. Not for external input.
+#define PANOPTES_CHECK(expr)                                                   \
+  do {                                                                         \
+    if (!(expr)) ::panoptes::internal::CheckFailed(#expr, __FILE__, __LINE__, ""); \
+  } while (0)
+
+// Throws InputError(source, message) unless cond holds; message is streamed: a << b << c.
+#define PANOPTES_INPUT_CHECK(cond, source, message)                    \
+  do {                                                                 \
+    if (!(cond)) {                                                     \
+      std::ostringstream panoptes_oss_;                                \
+      panoptes_oss_ << message;                                        \
+      throw ::panoptes::InputError((source), panoptes_oss_.str());     \
+    }                                                                  \
+  } while (0)

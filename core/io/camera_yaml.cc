@@ -1,0 +1,145 @@
+#include "core/io/camera_yaml.h"
+
+#include <cmath>
+#include <set>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/error.h"
+
+namespace panoptes::io {
+namespace {
+
+// Keys of OpenCV's calibration sample output (accepted and ignored) and ours.
+const std::set<std::string>& KnownKeys() {
+  static const std::set<std::string> keys = {
+      // ours
+      "format_version", "camera_name", "band", "intrinsics_std", "views_used", "views_rejected",
+      // OpenCV calibration sample (both its 4.x snake_case and 2.x camelCase spellings)
+      "calibration_time", "calibration_Time", "nr_of_frames", "nrOfFrames", "image_width",
+      "image_Width", "image_height", "image_Height", "board_width", "board_Width", "board_height",
+      "board_Height", "square_size", "square_Size", "fix_aspect_ratio", "FixAspectRatio", "flags",
+      "flagValue", "fisheye_model", "camera_matrix", "Camera_Matrix", "distortion_coefficients",
+      "Distortion_Coefficients", "avg_reprojection_error", "Avg_Reprojection_Error",
+      "per_view_reprojection_errors", "Per_View_Reprojection_Errors", "extrinsic_parameters",
+      "Extrinsic_Parameters", "image_points", "Image_points", "grid_points"};
+  return keys;
+}
+
+cv::FileNode FirstOf(const cv::FileStorage& fs, std::initializer_list<const char*> names) {
+  for (const char* n : names) {
+    cv::FileNode node = fs[n];
+    if (!node.empty()) return node;
+  }
+  return cv::FileNode();
+}
+
+}  // namespace
+
+std::string CheckBandName(const std::string& band, const std::string& source) {
+  PANOPTES_INPUT_CHECK(band == "vis" || band == "swir" || band == "lwir", source,
+                       "band '" << band << "' is not one of vis, swir, lwir");
+  return band;
+}
+
+CameraFile ReadCameraYaml(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    PANOPTES_INPUT_CHECK(fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO), path,
+                         "cannot open camera file");
+  } catch (const cv::Exception& e) {
+    throw InputError(path, "not a valid OpenCV YAML/XML/JSON file: " + e.err);
+  }
+  PANOPTES_INPUT_CHECK(fs.root().isMap(), path, "top level must be a map of keys");
+  for (const std::string& key : fs.root().keys())
+    PANOPTES_INPUT_CHECK(KnownKeys().count(key), path, "unknown key '" << key << "'");
+
+  CameraFile out;
+  try {
+    if (!fs["format_version"].empty()) {
+      const int v = int(fs["format_version"]);
+      PANOPTES_INPUT_CHECK(v == CameraFile::kFormatVersion, path,
+                           "format_version " << v << " is not supported (expected "
+                                             << CameraFile::kFormatVersion << ")");
+    }
+    if (!fs["camera_name"].empty()) out.camera_name = std::string(fs["camera_name"]);
+    if (!fs["band"].empty()) out.band = CheckBandName(std::string(fs["band"]), path + ": band");
+    const cv::FileNode w = FirstOf(fs, {"image_width", "image_Width"});
+    const cv::FileNode h = FirstOf(fs, {"image_height", "image_Height"});
+    PANOPTES_INPUT_CHECK(!w.empty() && !h.empty(), path, "missing key image_width / image_height");
+    out.camera.width = int(w);
+    out.camera.height = int(h);
+    PANOPTES_INPUT_CHECK(out.camera.width > 0 && out.camera.height > 0 &&
+                             out.camera.width <= 65536 && out.camera.height <= 65536,
+                         path, "image size " << out.camera.width << "x" << out.camera.height
+                                             << " is not in 1..65536");
+    cv::Mat K, D;
+    FirstOf(fs, {"camera_matrix", "Camera_Matrix"}) >> K;
+    FirstOf(fs, {"distortion_coefficients", "Distortion_Coefficients"}) >> D;
+    PANOPTES_INPUT_CHECK(K.rows == 3 && K.cols == 3, path,
+                         "camera_matrix must be a 3x3 matrix, got " << K.rows << "x" << K.cols);
+    PANOPTES_INPUT_CHECK(D.total() == 4 || D.total() == 5, path,
+                         "distortion_coefficients must hold 4 or 5 values (k1 k2 p1 p2 [k3]), got "
+                             << D.total());
+    K.convertTo(K, CV_64F);
+    D.convertTo(D, CV_64F);
+    const double* k = K.ptr<double>();
+    PANOPTES_INPUT_CHECK(cv::checkRange(K) && cv::checkRange(D), path,
+                         "camera_matrix or distortion_coefficients hold non-finite values");
+    PANOPTES_INPUT_CHECK(k[0] > 0 && k[4] > 0, path,
+                         "camera_matrix focal lengths fx = " << k[0] << ", fy = " << k[4]
+                                                             << " must be positive");
+    PANOPTES_INPUT_CHECK(k[1] == 0 && k[3] == 0 && k[6] == 0 && k[7] == 0 && k[8] == 1, path,
+                         "camera_matrix must be [fx 0 cx; 0 fy cy; 0 0 1] (no skew)");
+    std::array<double, 5> dist{};
+    for (size_t i = 0; i < D.total(); ++i) dist[i] = D.ptr<double>()[i];
+    out.camera = camera::CameraModel::FromPinhole(out.camera.width, out.camera.height, k[0], k[4],
+                                                  k[2], k[5], dist);
+    if (!fs["intrinsics_std"].empty()) {
+      cv::Mat S;
+      fs["intrinsics_std"] >> S;
+      PANOPTES_INPUT_CHECK(S.total() == camera::BrownConrady::kNumParams, path,
+                           "intrinsics_std must hold 9 values (fx fy cx cy k1 k2 p1 p2 k3)");
+      S.convertTo(S, CV_64F);
+      std::array<double, camera::BrownConrady::kNumParams> s{};
+      for (size_t i = 0; i < s.size(); ++i) s[i] = S.ptr<double>()[i];
+      out.intrinsics_std = s;
+    }
+    const cv::FileNode e = FirstOf(fs, {"avg_reprojection_error", "Avg_Reprojection_Error"});
+    if (!e.empty()) out.avg_reprojection_error = double(e);
+    if (!fs["views_used"].empty()) out.views_used = int(fs["views_used"]);
+    if (!fs["views_rejected"].empty()) out.views_rejected = int(fs["views_rejected"]);
+  } catch (const cv::Exception& e) {
+    throw InputError(path, "malformed value: " + e.err);
+  }
+  return out;
+}
+
+void WriteCameraYaml(const std::string& path, const CameraFile& file) {
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::WRITE);
+  } catch (const cv::Exception& e) {
+    throw InputError(path, "cannot write: " + e.err);
+  }
+  PANOPTES_INPUT_CHECK(fs.isOpened(), path, "cannot open for writing");
+  const auto& c = file.camera;
+  fs << "format_version" << CameraFile::kFormatVersion;
+  if (!file.camera_name.empty()) fs << "camera_name" << file.camera_name;
+  if (!file.band.empty()) fs << "band" << file.band;
+  fs << "image_width" << c.width << "image_height" << c.height;
+  const cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1);
+  const auto d = c.distortion();
+  const cv::Mat D = (cv::Mat_<double>(5, 1) << d[0], d[1], d[2], d[3], d[4]);
+  fs << "camera_matrix" << K << "distortion_coefficients" << D;
+  if (file.avg_reprojection_error) fs << "avg_reprojection_error" << *file.avg_reprojection_error;
+  if (file.intrinsics_std) {
+    cv::Mat S(1, camera::BrownConrady::kNumParams, CV_64F);
+    for (int i = 0; i < S.cols; ++i) S.at<double>(i) = (*file.intrinsics_std)[i];
+    fs << "intrinsics_std" << S;
+  }
+  if (file.views_used) fs << "views_used" << *file.views_used;
+  if (file.views_rejected) fs << "views_rejected" << *file.views_rejected;
+}
+
+}  // namespace panoptes::io

@@ -1,0 +1,165 @@
+#include "sim/renderer.h"
+
+#include <atomic>
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "core/common/counter_rng.h"
+#include "core/common/error.h"
+
+namespace panoptes::sim {
+namespace {
+
+constexpr double kInvPi = 0.31830988618379067154;
+
+float Luminance(const Eigen::Vector3f& rgb) { return 0.2126f * rgb.x() + 0.7152f * rgb.y() + 0.0722f * rgb.z(); }
+
+// Band radiance leaving the surface point toward the camera.
+class Integrator {
+ public:
+  Integrator(const EmbreeScene& scene, Band band, const RenderOptions& o)
+      : scene_(scene), band_(band), options_(o), sun_(o.lighting.sun_direction_world.normalized().cast<float>()) {
+    const auto& L = o.lighting;
+    const auto& sc = scene.scene();
+    const size_t n = sc.materials.size() + 1;  // last entry: the default material
+    lwir_.resize(n);
+    const double L_amb = LwirBlackbodyRadiance(L.ambient_temperature_K);
+    for (size_t i = 0; i < n; ++i) {
+      static const scenes::Material kDefault;
+      const auto& m = i < sc.materials.size() ? sc.materials[i] : kDefault;
+      const double T = std::isnan(m.temperature_K) ? L.ambient_temperature_K : m.temperature_K;
+      // Kirchhoff: opaque grey body, reflectance 1 - emissivity of a diffuse ambient at T_amb.
+      lwir_[i] = float(m.lwir_emissivity * LwirBlackbodyRadiance(T) + (1 - m.lwir_emissivity) * L_amb);
+    }
+    switch (band) {
+      case Band::kVis: sun_E_ = L.sun_irradiance_vis; sky_E_ = L.sky_irradiance_vis; miss_ = L.sky_radiance_vis; break;
+      case Band::kSwir: sun_E_ = L.sun_irradiance_swir; sky_E_ = L.sky_irradiance_swir; miss_ = L.sky_radiance_swir; break;
+      case Band::kLwir: miss_ = float(LwirBlackbodyRadiance(L.sky_temperature_K)); break;
+    }
+  }
+
+  float Miss() const { return miss_; }
+
+  float Shade(const Eigen::Vector3f& p, const SurfaceHit& hit) const {
+    const auto& sc = scene_.scene();
+    const auto& mesh = sc.meshes[hit.mesh];
+    const size_t mi = mesh.material >= 0 ? size_t(mesh.material) : sc.materials.size();
+    if (band_ == Band::kLwir) return lwir_[mi];
+    const scenes::Material& m = sc.MaterialOf(mesh);
+    float rho;
+    if (band_ == Band::kVis) {
+      Eigen::Vector3f albedo = m.vis_albedo;
+      if (m.vis_texture >= 0 && !mesh.texcoords.empty()) {
+        const uint32_t* tri = &mesh.indices[3 * size_t(hit.triangle)];
+        const Eigen::Vector2f uv = (1 - hit.u - hit.v) * mesh.texcoords[tri[0]] + hit.u * mesh.texcoords[tri[1]] +
+                                   hit.v * mesh.texcoords[tri[2]];
+        albedo = albedo.cwiseProduct(sc.textures[m.vis_texture].SampleBilinear(uv.x(), uv.y()));
+      }
+      rho = Luminance(albedo);
+    } else {
+      rho = m.swir_reflectance;
+    }
+    float cos_sun = std::max(0.0f, hit.normal.dot(sun_));
+    if (cos_sun > 0 && options_.cast_shadows &&
+        scene_.Occluded(p + 1e-4f * hit.normal, sun_, 0.0f, std::numeric_limits<float>::infinity()))
+      cos_sun = 0;
+    return float(rho * kInvPi * (sun_E_ * cos_sun + sky_E_));
+  }
+
+ private:
+  const EmbreeScene& scene_;
+  Band band_;
+  const RenderOptions& options_;
+  Eigen::Vector3f sun_;
+  double sun_E_ = 0, sky_E_ = 0;
+  float miss_ = 0;
+  std::vector<float> lwir_;
+};
+
+}  // namespace
+
+bool RenderOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (spp < 1 || spp > 4096) os << "spp = " << spp << " must be in 1..4096";
+  else if (threads < 0) os << "threads = " << threads << " must be >= 0";
+  else if (!(lighting.ambient_temperature_K > 0 && lighting.sky_temperature_K > 0)) os << "temperatures must be > 0 K";
+  else if (!(lighting.sun_direction_world.norm() > 0)) os << "sun_direction_world must be non-zero";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& camera,
+                       const geometry::Pose& T_world_cam, Band band, const RenderOptions& options,
+                       RenderStats* stats) {
+  std::string why;
+  PANOPTES_CHECK(options.IsValid(&why));
+  PANOPTES_CHECK(camera.width > 0 && camera.height > 0);
+  const int W = camera.width, H = camera.height, spp = options.spp;
+  const int grid = int(std::lround(std::sqrt(double(spp))));
+  const bool square = grid * grid == spp;
+  const CounterRng rng(options.seed, CounterRng::StreamId("pixel_samples"));
+  const Integrator integrator(scene, band, options);
+  const Eigen::Matrix3f R = T_world_cam.linear().cast<float>();
+  const Eigen::Vector3f org = T_world_cam.translation().cast<float>();
+  cv::Mat out(H, W, CV_32F);
+  std::atomic<uint64_t> failed{0};
+
+  auto render_rows = [&](const tbb::blocked_range<int>& rows) {
+    uint64_t local_failed = 0;
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      float* row = out.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        const uint64_t pix = uint64_t(y) * W + x;
+        // Latin hypercube: a per-pixel permutation of the y strata (a hash-sorted shuffle).
+        double sum = 0;
+        for (int s = 0; s < spp; ++s) {
+          double sx, sy;
+          const double jx = rng.Uniform(options.frame, pix, 2 * uint64_t(s));
+          const double jy = rng.Uniform(options.frame, pix, 2 * uint64_t(s) + 1);
+          if (square) {
+            sx = (s % grid + jx) / grid;
+            sy = (s / grid + jy) / grid;
+          } else {
+            // Stratum of y for sample s: rank of s under a per-pixel random key.
+            const uint64_t ks = rng.Bits(options.frame, pix, 1000003u + s);
+            int rank = 0;
+            for (int t = 0; t < spp; ++t) rank += rng.Bits(options.frame, pix, 1000003u + t) < ks;
+            sx = (s + jx) / spp;
+            sy = (rank + jy) / spp;
+          }
+          // Pixel (x, y) covers [x - 0.5, x + 0.5] x [y - 0.5, y + 0.5] (pixel centres at integers).
+          const double uv[2] = {x - 0.5 + sx, y - 0.5 + sy};
+          double ray_cam[3];
+          if (!camera::BrownConrady::Unproject(camera.params.data(), uv, ray_cam)) {
+            ++local_failed;
+            continue;
+          }
+          const Eigen::Vector3f dir = (R * Eigen::Vector3f(float(ray_cam[0]), float(ray_cam[1]), float(ray_cam[2]))).normalized();
+          SurfaceHit hit;
+          if (scene.Intersect(org, dir, 0.0f, std::numeric_limits<float>::infinity(), &hit))
+            sum += integrator.Shade(org + hit.t * dir, hit);
+          else
+            sum += integrator.Miss();
+        }
+        row[x] = float(sum / spp);
+      }
+    }
+    failed += local_failed;
+  };
+  const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
+  tbb::task_arena arena(threads);
+  arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), render_rows); });
+  if (stats) {
+    stats->primary_rays += uint64_t(W) * H * spp;
+    stats->failed_unprojections += failed;
+  }
+  return out;
+}
+
+}  // namespace panoptes::sim

@@ -1,0 +1,43 @@
+// Multispectral ray-traced rendering: the camera model generates rays through the exact inverse
+// of its lens distortion, the Embree scene intersects them, the integrator returns band radiance.
+// Stratified supersampling area-averages each pixel; sample positions come from a counter-based
+// stream keyed by (seed, frame, pixel, sample), so a seed gives the same image on any thread count.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "core/camera/brown_conrady.h"
+#include "core/geometry/pose.h"
+#include "sim/embree_scene.h"
+#include "sim/radiometry.h"
+
+namespace panoptes::sim {
+
+struct RenderOptions {
+  // Samples per pixel: a perfect square gives a jittered n x n grid, other counts a Latin
+  // hypercube. 4 resolves chessboard edges to ~1 % of the contrast; raise for golden images.
+  int spp = 4;
+  uint64_t seed = 0;   // sample jitter stream
+  uint64_t frame = 0;  // frame counter (decorrelates jitter between views)
+  bool cast_shadows = false;  // sun shadow rays (off: open-field targets do not self-shadow)
+  int threads = 0;            // 0 = all cores; results are identical for any value
+  Lighting lighting;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct RenderStats {
+  uint64_t primary_rays = 0;
+  uint64_t failed_unprojections = 0;  // samples outside the lens model's domain (rendered black)
+};
+
+// Band radiance (W m^-2 sr^-1), CV_32F, camera.height x camera.width. T_world_cam places the
+// camera (x right, y down, z forward) in the scene's world frame.
+cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& camera,
+                       const geometry::Pose& T_world_cam, Band band, const RenderOptions& options,
+                       RenderStats* stats = nullptr);
+
+}  // namespace panoptes::sim

@@ -1,0 +1,120 @@
+#include "sim/target_poses.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/common/counter_rng.h"
+#include "core/common/error.h"
+
+namespace panoptes::sim {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// Outline of the plate (squares plus border) in the target frame, densely sampled so that
+// distortion cannot bend an edge out of the frame between samples.
+std::vector<Eigen::Vector3d> PlateOutline(const scenes::TargetOptions& t) {
+  const double x0 = -t.square_m - t.border_m, x1 = t.cols * t.square_m + t.border_m;
+  const double y0 = -t.square_m - t.border_m, y1 = t.rows * t.square_m + t.border_m;
+  std::vector<Eigen::Vector3d> pts;
+  constexpr int n = 16;
+  for (int i = 0; i <= n; ++i) {
+    const double a = double(i) / n;
+    for (auto [x, y] : {std::pair{x0 + a * (x1 - x0), y0}, {x0 + a * (x1 - x0), y1}, {x0, y0 + a * (y1 - y0)},
+                        {x1, y0 + a * (y1 - y0)}})
+      pts.push_back(scenes::TargetSurfacePoint(t, x, y));
+  }
+  return pts;
+}
+
+bool InsideFrame(const camera::CameraModel& cam, const geometry::Pose& T_cam_target,
+                 const std::vector<Eigen::Vector3d>& outline, double margin) {
+  for (const auto& p : outline) {
+    Eigen::Vector2d uv;
+    if (!cam.Project(T_cam_target * p, &uv)) return false;
+    if (uv.x() < margin || uv.y() < margin || uv.x() > cam.width - 1 - margin || uv.y() > cam.height - 1 - margin)
+      return false;
+    // The lens model must also be invertible there (the renderer unprojects every pixel).
+    Eigen::Vector3d ray;
+    if (!cam.Unproject(uv, &ray)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool PosePlanOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (views < 1 || views > 1000) os << "views = " << views << " must be in 1..1000";
+  else if (!(board_fraction > 0.05 && board_fraction <= 1)) os << "board_fraction = " << board_fraction << " must be in (0.05, 1]";
+  else if (!(max_tilt_deg >= 0 && max_tilt_deg < 80)) os << "max_tilt_deg = " << max_tilt_deg << " must be in [0, 80)";
+  else if (!(margin_fraction >= 0 && margin_fraction < 0.3)) os << "margin_fraction = " << margin_fraction << " must be in [0, 0.3)";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+std::vector<geometry::Pose> PlanTargetPoses(const camera::CameraModel& cam, const scenes::TargetOptions& target,
+                                            const PosePlanOptions& o) {
+  std::string why;
+  PANOPTES_INPUT_CHECK(o.IsValid(&why), "pose planner", why);
+  const double board_w = (target.cols + 1) * target.square_m;
+  const double d0 = cam.fx() * board_w / (o.board_fraction * cam.width);
+  const Eigen::Vector3d centre_target(0.5 * (target.cols - 1) * target.square_m,
+                                      0.5 * (target.rows - 1) * target.square_m, 0.0);
+  const auto outline = PlateOutline(target);
+  const double margin = o.margin_fraction * cam.width;
+  const CounterRng rng(o.seed, CounterRng::StreamId("pose_plan"));
+
+  // Normalised image positions (0..1) of the board centre.
+  std::vector<Eigen::Vector2d> anchors;
+  if (o.plan == PosePlan::kCoverFrame) {
+    const double e = 0.0;  // pushed outward as far as the frame allows by the fitting loop
+    const std::vector<Eigen::Vector2d> ring = {{0.5, 0.5}, {e, e},     {1 - e, e},   {1 - e, 1 - e}, {e, 1 - e},
+                                               {0.5, e},   {1 - e, 0.5}, {0.5, 1 - e}, {e, 0.5}};
+    for (int k = 0; k < o.views; ++k) anchors.push_back(ring[k % ring.size()]);
+  } else {
+    const std::vector<Eigen::Vector2d> side = {{0.0, 0.5}, {0.0, 0.0}, {0.0, 1.0}, {0.15, 0.3}, {0.15, 0.7}};
+    for (int k = 0; k < o.views; ++k) anchors.push_back(side[k % side.size()]);
+  }
+
+  std::vector<geometry::Pose> poses;
+  for (int k = 0; k < o.views; ++k) {
+    // Tilt about the image axis that makes the board recede away from the frame centre, so the
+    // foreshortening constrains the focal length; alternate the sign and add a small roll.
+    const double sign = (k / int(anchors.size() > 9 ? 9 : anchors.size())) % 2 ? -1.0 : 1.0;
+    const double tilt = o.max_tilt_deg * kDeg * (0.6 + 0.4 * rng.Uniform(k, 0)) * sign;
+    const double roll = (rng.Uniform(k, 1) - 0.5) * 20.0 * kDeg;
+    Eigen::Vector2d a = anchors[k];
+    Eigen::Vector2d dir = a - Eigen::Vector2d(0.5, 0.5);
+    Eigen::Vector3d axis = dir.norm() > 1e-6 ? Eigen::Vector3d(-dir.y(), dir.x(), 0).normalized()
+                                             : (k % 2 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY());
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(tilt, axis) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ())).toRotationMatrix();
+    double d = d0 * (0.9 + 0.3 * rng.Uniform(k, 2));
+    bool placed = false;
+    for (int iter = 0; iter < 200 && !placed; ++iter) {
+      const Eigen::Vector2d uv(a.x() * (cam.width - 1), a.y() * (cam.height - 1));
+      Eigen::Vector3d ray;
+      if (cam.Unproject(uv, &ray)) {
+        geometry::Pose T = geometry::Pose::Identity();
+        T.linear() = R;
+        T.translation() = d * ray / ray.z() - R * centre_target;
+        if (InsideFrame(cam, T, outline, margin)) {
+          poses.push_back(T);
+          placed = true;
+          break;
+        }
+      }
+      // Step the anchor toward the centre; after a while back off in distance as well.
+      a = Eigen::Vector2d(0.5, 0.5) + 0.97 * (a - Eigen::Vector2d(0.5, 0.5));
+      if (iter > 40) d *= 1.02;
+    }
+    PANOPTES_INPUT_CHECK(placed, "pose planner",
+                         "view " << k << ": the " << target.cols << "x" << target.rows << " board of "
+                                 << target.square_m << " m squares cannot be fitted into the " << cam.width
+                                 << "x" << cam.height << " frame");
+  }
+  return poses;
+}
+
+}  // namespace panoptes::sim

@@ -1,0 +1,59 @@
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "validation/cli/commands.h"
+#include "validation/cli/progress.h"
+#include "validation/intrinsics_stage.h"
+#include "validation/plots.h"
+
+namespace panoptes::cli {
+namespace fs = std::filesystem;
+
+void RegisterDemo(CLI::App& app) {
+  struct Opts {
+    std::string out = "demo-out";
+    bool quick = false, no_plots = false, no_images = false;
+    uint64_t seed = 2019;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("demo", "Run the main job on the built-in default scenario: every stage of the "
+                                         "testbed, scored against ground truth. Writes DIR/metrics.json, "
+                                         "DIR/report.md, DIR/plots/*.png, DIR/calib/*.yaml and DIR/images/.");
+  cmd->add_option("--out", o->out, "output directory (created)")->capture_default_str();
+  cmd->add_flag("--quick", o->quick, "fewer views per camera (9 instead of 15), same physics: for smoke tests");
+  cmd->add_flag("--no-plots", o->no_plots, "skip the VTK plots (they need an X display; use xvfb-run -a)");
+  cmd->add_flag("--no-images", o->no_images, "do not keep the rendered PNG views");
+  cmd->add_option("--seed", o->seed, "master seed of renders and sensor noise")->capture_default_str();
+  cmd->callback([o] {
+    if (!o->no_plots) validation::plots::RequireDisplay();  // fail before minutes of rendering
+    fs::create_directories(o->out);
+    auto scenario = validation::DefaultScenario(validation::DefaultScenesDir(), o->quick);
+    scenario.seed = o->seed;
+    const auto t0 = std::chrono::steady_clock::now();
+    ProgressBar bar("demo: intrinsics");
+    validation::IntrinsicsStageOptions so;
+    so.out_dir = o->out;
+    so.plots = !o->no_plots;
+    so.write_images = !o->no_images;
+    so.progress = [&bar](int d, int t, const std::string& w) { bar.Update(d, t, w); };
+    const auto intr = validation::RunIntrinsicsStage(scenario, so);
+    bar.Finish();
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    nlohmann::json metrics = {{"scenario", scenario.name}, {"seed", scenario.seed}, {"quick", o->quick},
+                              {"intrinsics", intr.metrics}, {"timing_s", {{"intrinsics", secs}}}};
+    std::ofstream(fs::path(o->out) / "metrics.json") << metrics.dump(2) << "\n";
+    std::ofstream rep(fs::path(o->out) / "report.md");
+    rep << "# panoptes demo report\n\nScenario `" << scenario.name << "`, seed " << scenario.seed
+        << (o->quick ? " (quick mode)" : "") << ". Every figure is measured against the simulator's ground truth.\n\n";
+    for (const auto& l : intr.report_lines) rep << l << "\n";
+    rep << "\nPlots:\n";
+    for (const auto& f : intr.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
+    rep << "\nStage time: intrinsics " << secs << " s.\n";
+    std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs, o->out.c_str(), o->out.c_str());
+  });
+}
+
+}  // namespace panoptes::cli

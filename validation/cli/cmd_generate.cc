@@ -1,0 +1,34 @@
+#include <memory>
+
+#include "core/common/error.h"
+#include "scenes/gltf_writer.h"
+#include "scenes/target_generator.h"
+#include "validation/cli/commands.h"
+
+namespace panoptes::cli {
+
+void RegisterGenerate(CLI::App& app) {
+  auto* gen = app.add_subcommand("generate", "Procedural scene generators (write glTF 2.0).");
+  gen->require_subcommand(1);
+  auto t = std::make_shared<scenes::TargetOptions>();
+  auto out = std::make_shared<std::string>();
+  auto* cmd = gen->add_subcommand("target", "Heated chessboard calibration target: a black high-emissivity plate "
+                                            "with polished low-emissivity squares (docs/formats.md).");
+  cmd->add_option("--out", *out, "output .gltf (buffer embedded) or .glb")->required();
+  cmd->add_option("--cols", t->cols, "inner corners along x")->capture_default_str();
+  cmd->add_option("--rows", t->rows, "inner corners along y")->capture_default_str();
+  cmd->add_option("--square", t->square_m, "square side, metres")->capture_default_str();
+  cmd->add_option("--border", t->border_m, "plate margin around the squares, metres")->capture_default_str();
+  cmd->add_option("--plate-temp", t->plate_temperature_K, "plate temperature, kelvin")->capture_default_str();
+  cmd->add_option("--plate-emissivity", t->plate_emissivity, "plate LWIR emissivity, 0..1")->capture_default_str();
+  cmd->add_option("--square-emissivity", t->square_emissivity, "square LWIR emissivity, 0..1")->capture_default_str();
+  cmd->add_option("--warp", t->warp_m, "plate bulge at the centre toward the viewer, metres")->capture_default_str();
+  cmd->add_option("--subdivisions", t->subdivisions, "mesh cells per square side (raise with --warp)")->capture_default_str();
+  cmd->callback([t, out] {
+    std::string why;
+    PANOPTES_INPUT_CHECK(t->IsValid(&why), "generate target", why);
+    scenes::WriteGltf(scenes::MakeChessboardTarget(*t), *out);
+  });
+}
+
+}  // namespace panoptes::cli

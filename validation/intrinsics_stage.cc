@@ -1,0 +1,230 @@
+#include "validation/intrinsics_stage.h"
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/calib/chessboard.h"
+#include "core/common/error.h"
+#include "core/io/camera_yaml.h"
+#include "scenes/gltf_loader.h"
+#include "sim/embree_scene.h"
+#include "validation/plots.h"
+
+namespace panoptes::validation {
+namespace fs = std::filesystem;
+
+std::vector<FieldSample> ModelErrorField(const camera::CameraModel& truth, const camera::CameraModel& est,
+                                         int cols, int rows) {
+  std::vector<FieldSample> out;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const Eigen::Vector2d u(c * (truth.width - 1.0) / (cols - 1), r * (truth.height - 1.0) / (rows - 1));
+      Eigen::Vector3d ray;
+      Eigen::Vector2d v;
+      if (!truth.Unproject(u, &ray) || !est.Project(ray, &v)) continue;
+      out.push_back({u, v - u});
+    }
+  return out;
+}
+
+std::vector<FieldSample> DistortionField(const camera::CameraModel& model, int cols, int rows) {
+  std::vector<FieldSample> out;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const Eigen::Vector2d u(c * (model.width - 1.0) / (cols - 1), r * (model.height - 1.0) / (rows - 1));
+      Eigen::Vector2d d;
+      if (model.DistortionAt(u, &d)) out.push_back({u, d});
+    }
+  return out;
+}
+
+void CompareCorners(const std::vector<Eigen::Vector2d>& detected, const std::vector<Eigen::Vector2d>& truth,
+                    std::vector<double>* err_px, Eigen::Vector2d* sum) {
+  PANOPTES_CHECK(detected.size() == truth.size());
+  const size_t n = truth.size();
+  double fwd = 0, rev = 0;
+  for (size_t i = 0; i < n; ++i) {
+    fwd += (detected[i] - truth[i]).squaredNorm();
+    rev += (detected[n - 1 - i] - truth[i]).squaredNorm();
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d e = (fwd <= rev ? detected[i] : detected[n - 1 - i]) - truth[i];
+    err_px->push_back(e.norm());
+    *sum += e;
+  }
+}
+
+namespace {
+
+std::string Fmt(double v, int prec = 4) {
+  std::ostringstream os;
+  os << std::setprecision(prec) << v;
+  return os.str();
+}
+
+nlohmann::json ArrayOf(const std::array<double, 5>& a) { return nlohmann::json(std::vector<double>(a.begin(), a.end())); }
+
+CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_index, const sim::EmbreeScene& scene,
+                             sim::PosePlan plan, const IntrinsicsStageOptions& o, int* done, int total) {
+  CameraRun run;
+  run.name = cam.name;
+  run.band = sim::BandName(cam.sensor.band);
+  run.truth = cam.truth;
+  sim::PosePlanOptions po = s.poses;
+  po.plan = plan;
+  po.seed = s.seed + uint64_t(cam_index);
+  const auto poses = sim::PlanTargetPoses(cam.truth, s.target, po);
+  const auto object = calib::ChessboardObjectPoints(s.target.cols, s.target.rows, s.target.square_m);
+  const std::string plan_name = plan == sim::PosePlan::kCoverFrame ? "cover" : "one_sided";
+  const fs::path image_dir = fs::path(o.out_dir) / "images" / (cam.name + "_" + plan_name);
+  if (o.write_images) fs::create_directories(image_dir);
+
+  std::vector<calib::NamedImage> images;
+  std::vector<std::vector<Eigen::Vector2d>> truth_corners;
+  for (size_t k = 0; k < poses.size(); ++k) {
+    sim::RenderOptions ro = s.render;
+    ro.seed = s.seed;
+    ro.frame = uint64_t(cam_index) * 100000 + (plan == sim::PosePlan::kOneSided ? 50000 : 0) + k;
+    const cv::Mat radiance = sim::RenderRadiance(scene, cam.truth, poses[k].inverse(), cam.sensor.band, ro);
+    const sim::NoiseKey key{s.seed, ro.frame, cam.name, true};
+    std::ostringstream name;
+    name << "view_" << std::setw(2) << std::setfill('0') << k << ".png";
+    images.push_back({(image_dir / name.str()).string(), sim::ApplySensor(radiance, cam.sensor, key)});
+    if (o.write_images) cv::imwrite(images.back().name, images.back().image);
+    auto& tc = truth_corners.emplace_back();
+    for (const auto& p : object) {
+      Eigen::Vector2d uv;
+      PANOPTES_CHECK(cam.truth.Project(poses[k] * p, &uv));
+      tc.push_back(uv);
+    }
+    if (o.progress) o.progress(++*done, total, cam.name + " " + plan_name + " " + name.str());
+  }
+
+  calib::ChessboardOptions co;
+  co.cols = s.target.cols;
+  co.rows = s.target.rows;
+  co.invert = cam.sensor.band == sim::Band::kLwir;  // METHOD.md 1: the LWIR pattern is negative
+  const auto det = calib::DetectBoardViews(images, co, s.target.square_m);
+  run.detection_failures = det.failures;
+  run.summary = calib::CalibrateIntrinsics(det.views, cam.truth.width, cam.truth.height, calib::IntrinsicsOptions{});
+
+  auto& e = run.errors;
+  const auto& est = run.summary.camera;
+  e.fx_rel_err = (est.fx() - cam.truth.fx()) / cam.truth.fx();
+  e.fy_rel_err = (est.fy() - cam.truth.fy()) / cam.truth.fy();
+  e.cx_err_px = est.cx() - cam.truth.cx();
+  e.cy_err_px = est.cy() - cam.truth.cy();
+  double sq = 0;
+  const auto field = ModelErrorField(cam.truth, est, 65, 53);
+  for (const auto& f : field) {
+    e.dist_field_err_max_px = std::max(e.dist_field_err_max_px, f.vec.norm());
+    sq += f.vec.squaredNorm();
+  }
+  e.dist_field_err_rms_px = std::sqrt(sq / std::max<size_t>(1, field.size()));
+  Eigen::Vector2d sum(0, 0);
+  for (size_t v = 0; v < det.views.size(); ++v) {
+    CompareCorners(det.views[v].image_points, truth_corners[det.source_index[v]], &e.corner_err_px, &sum);
+    if (!run.summary.view_rejected[v]) run.corners.push_back(det.views[v].image_points);
+  }
+  double sq_c = 0;
+  for (double x : e.corner_err_px) sq_c += x * x;
+  e.corner_err_rms_px = std::sqrt(sq_c / std::max<size_t>(1, e.corner_err_px.size()));
+  e.corner_bias_px = sum / double(std::max<size_t>(1, e.corner_err_px.size()));
+  return run;
+}
+
+nlohmann::json CameraMetrics(const CameraRun& r) {
+  const auto& s = r.summary;
+  const auto& e = r.errors;
+  nlohmann::json std_obj = {{"fx", s.stddev[0]}, {"fy", s.stddev[1]}, {"cx", s.stddev[2]}, {"cy", s.stddev[3]},
+                            {"dist", {s.stddev[4], s.stddev[5], s.stddev[6], s.stddev[7], s.stddev[8]}}};
+  return {{"band", r.band},
+          {"rms_px", s.rms_px},
+          {"fx_rel_err", e.fx_rel_err},
+          {"fy_rel_err", e.fy_rel_err},
+          {"cx_err_px", e.cx_err_px},
+          {"cy_err_px", e.cy_err_px},
+          {"dist_field_err_max_px", e.dist_field_err_max_px},
+          {"dist_field_err_rms_px", e.dist_field_err_rms_px},
+          {"corner_err_rms_px", e.corner_err_rms_px},
+          {"corner_bias_px", {e.corner_bias_px.x(), e.corner_bias_px.y()}},
+          {"fx", s.camera.fx()},
+          {"fy", s.camera.fy()},
+          {"cx", s.camera.cx()},
+          {"cy", s.camera.cy()},
+          {"dist", ArrayOf(s.camera.distortion())},
+          {"std", std_obj},
+          {"truth", {{"fx", r.truth.fx()}, {"fy", r.truth.fy()}, {"cx", r.truth.cx()}, {"cy", r.truth.cy()},
+                     {"dist", ArrayOf(r.truth.distortion())}}},
+          {"views_used", s.views_used},
+          {"views_rejected", s.views_rejected},
+          {"detection_failures", r.detection_failures},
+          {"coverage", s.coverage}};
+}
+
+}  // namespace
+
+IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStageOptions& o) {
+  IntrinsicsStageResult result;
+  const auto loaded = scenes::LoadGltf(s.target_gltf);
+  const sim::EmbreeScene scene(loaded.scene);
+  const int total = int(s.cameras.size()) * s.poses.views + (o.coverage_study ? s.poses.views : 0);
+  int done = 0;
+  for (size_t i = 0; i < s.cameras.size(); ++i)
+    result.cameras.push_back(CalibrateSimCamera(s, s.cameras[i], int(i), scene, sim::PosePlan::kCoverFrame, o, &done, total));
+  if (o.coverage_study)
+    result.one_sided.push_back(CalibrateSimCamera(s, s.cameras[0], 0, scene, sim::PosePlan::kOneSided, o, &done, total));
+
+  const fs::path calib_dir = fs::path(o.out_dir) / "calib";
+  fs::create_directories(calib_dir);
+  auto& m = result.metrics;
+  auto& rep = result.report_lines;
+  rep.push_back("## Intrinsic calibration from rendered views (METHOD.md 1)");
+  rep.push_back("");
+  rep.push_back("| camera | band | views used/rejected | RMS px | fx rel err | fy rel err | cx err px | cy err px | "
+                "model field err max px | corner err RMS px |");
+  rep.push_back("|---|---|---|---|---|---|---|---|---|---|");
+  for (const auto& r : result.cameras) {
+    m[r.name] = CameraMetrics(r);
+    io::CameraFile f{r.name, r.band, r.summary.camera, r.summary.stddev, r.summary.rms_px, r.summary.views_used,
+                     r.summary.views_rejected};
+    io::WriteCameraYaml((calib_dir / (r.name + ".yaml")).string(), f);
+    const auto& e = r.errors;
+    rep.push_back("| " + r.name + " | " + r.band + " | " + std::to_string(r.summary.views_used) + "/" +
+                  std::to_string(r.summary.views_rejected) + " | " + Fmt(r.summary.rms_px) + " | " +
+                  Fmt(e.fx_rel_err, 3) + " | " + Fmt(e.fy_rel_err, 3) + " | " + Fmt(e.cx_err_px, 3) + " | " +
+                  Fmt(e.cy_err_px, 3) + " | " + Fmt(e.dist_field_err_max_px, 3) + " | " + Fmt(e.corner_err_rms_px, 3) +
+                  " |");
+    for (const auto& f : r.detection_failures) rep.push_back("- detection failed: " + f);
+  }
+  if (!result.one_sided.empty()) {
+    const auto& a = result.cameras[0];
+    const auto& b = result.one_sided[0];
+    m["coverage_study"] = {{"camera", a.name},
+                           {"cover_frame", {{"coverage", a.summary.coverage},
+                                            {"dist_field_err_max_px", a.errors.dist_field_err_max_px},
+                                            {"fx_rel_err", a.errors.fx_rel_err},
+                                            {"std_fx", a.summary.stddev[0]},
+                                            {"std_k1", a.summary.stddev[4]}}},
+                           {"one_sided", {{"coverage", b.summary.coverage},
+                                          {"dist_field_err_max_px", b.errors.dist_field_err_max_px},
+                                          {"fx_rel_err", b.errors.fx_rel_err},
+                                          {"std_fx", b.summary.stddev[0]},
+                                          {"std_k1", b.summary.stddev[4]}}}};
+    rep.push_back("");
+    rep.push_back("Coverage study (" + a.name + ", Fig. 2 vs Fig. 3 plans): corners cover " +
+                  Fmt(100 * a.summary.coverage, 3) + " % vs " + Fmt(100 * b.summary.coverage, 3) +
+                  " % of the frame; model error max " + Fmt(a.errors.dist_field_err_max_px, 3) + " px vs " +
+                  Fmt(b.errors.dist_field_err_max_px, 3) + " px; std(fx) " + Fmt(a.summary.stddev[0], 3) +
+                  " px vs " + Fmt(b.summary.stddev[0], 3) + " px; std(k1) " + Fmt(a.summary.stddev[4], 3) +
+                  " vs " + Fmt(b.summary.stddev[4], 3) + ".");
+  }
+  if (o.plots) result.plot_files = PlotIntrinsicsStage(result, (fs::path(o.out_dir) / "plots").string());
+  return result;
+}
+
+}  // namespace panoptes::validation

@@ -1,0 +1,80 @@
+// Demo / validation stage "intrinsics" (issue: camera path end to end): for every camera of a
+// scenario, render the heated target in the camera's band at planned poses, detect the board,
+// calibrate, and compare the estimate with the truth the renderer used.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "core/calib/intrinsics.h"
+#include "validation/scenario.h"
+
+namespace panoptes::validation {
+
+// Truth comparison of one calibrated camera.
+struct IntrinsicsErrors {
+  double fx_rel_err = 0, fy_rel_err = 0;  // (estimate - truth) / truth
+  double cx_err_px = 0, cy_err_px = 0;    // estimate - truth
+  // Max over the frame of |pi_est(pi_true^-1(u)) - u|: where the estimated model sends the true
+  // ray of each pixel (distortion, focal and principal point together), pixels.
+  double dist_field_err_max_px = 0;
+  double dist_field_err_rms_px = 0;
+  double corner_err_rms_px = 0;       // detected vs projected true corners
+  Eigen::Vector2d corner_bias_px{0, 0};
+  std::vector<double> corner_err_px;  // every corner's error magnitude (for histograms)
+};
+
+// Grid samples of the model error field over the frame: at pixel `at`, the vector
+// pi_est(pi_true^-1(at)) - at.
+struct FieldSample {
+  Eigen::Vector2d at, vec;
+};
+std::vector<FieldSample> ModelErrorField(const camera::CameraModel& truth, const camera::CameraModel& est,
+                                         int cols, int rows);
+// The lens distortion displacement of a model at a grid of ideal pixels.
+std::vector<FieldSample> DistortionField(const camera::CameraModel& model, int cols, int rows);
+
+// Detected corners vs truth; the detector may number the corners from the opposite end of a
+// symmetric board, so the closer of the two orderings is used.
+void CompareCorners(const std::vector<Eigen::Vector2d>& detected, const std::vector<Eigen::Vector2d>& truth,
+                    std::vector<double>* err_px, Eigen::Vector2d* sum);
+
+struct CameraRun {
+  std::string name, band;
+  camera::CameraModel truth;
+  calib::IntrinsicsSummary summary;
+  IntrinsicsErrors errors;
+  std::vector<std::vector<Eigen::Vector2d>> corners;  // used views' detections
+  std::vector<std::string> detection_failures;
+};
+
+struct IntrinsicsStageOptions {
+  std::string out_dir;        // images/, calib/ and plots/ are written below it
+  bool write_images = true;   // keep the rendered PNGs (the dataset the calibration used)
+  bool plots = true;          // VTK plots (need a display: xvfb-run)
+  bool coverage_study = true; // also calibrate the VIS camera from the one-sided plan (Fig. 3)
+  // Progress: (done, total, what).
+  std::function<void(int, int, const std::string&)> progress;
+};
+
+struct IntrinsicsStageResult {
+  std::vector<CameraRun> cameras;
+  std::vector<CameraRun> one_sided;  // the Fig. 3 plan, VIS camera only
+  nlohmann::json metrics;            // metrics.json "intrinsics" object
+  std::vector<std::string> report_lines;
+  std::vector<std::string> plot_files;
+};
+
+IntrinsicsStageResult RunIntrinsicsStage(const Scenario& scenario, const IntrinsicsStageOptions& options);
+
+}  // namespace panoptes::validation
+
+namespace panoptes::validation {
+// Writes the stage's PNG plots into `dir`; returns their paths. Throws InputError("plots") without
+// a display.
+std::vector<std::string> PlotIntrinsicsStage(const IntrinsicsStageResult& result, const std::string& dir);
+}  // namespace panoptes::validation
