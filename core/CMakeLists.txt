@@ -4,6 +4,7 @@ panoptes_add_library(core
     camera/brown_conrady.cc
     geometry/pose.cc
     calib/chessboard.cc
+    calib/corner_refine.cc
     calib/intrinsics.cc
     io/camera_yaml.cc
   PUBLIC_LINKS Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs

@@ -26,7 +26,7 @@ Eigen::Vector3d TargetSurfacePoint(const TargetOptions& o, double x, double y) {
   const double x0 = -o.square_m - o.border_m, x1 = o.cols * o.square_m + o.border_m;
   const double y0 = -o.square_m - o.border_m, y1 = o.rows * o.square_m + o.border_m;
   const double u = (2 * x - x0 - x1) / (x1 - x0), v = (2 * y - y0 - y1) / (y1 - y0);
-  const double z = -o.warp_m * (1.0 - 0.5 * (u * u + v * v));
+  const double z = -o.warp_m * (1.0 - 0.5 * (u * u + v * v)) + 0.0;  // + 0.0: no -0 in files
   return {x, y, z};
 }
 

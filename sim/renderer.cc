@@ -86,6 +86,8 @@ class Integrator {
 bool RenderOptions::IsValid(std::string* why) const {
   std::ostringstream os;
   if (spp < 1 || spp > 4096) os << "spp = " << spp << " must be in 1..4096";
+  else if (adaptive_spp < 0 || adaptive_spp > 4096) os << "adaptive_spp = " << adaptive_spp << " must be in 0..4096";
+  else if (!(adaptive_threshold >= 0)) os << "adaptive_threshold = " << adaptive_threshold << " must be >= 0";
   else if (threads < 0) os << "threads = " << threads << " must be >= 0";
   else if (!(lighting.ambient_temperature_K > 0 && lighting.sky_temperature_K > 0)) os << "temperatures must be > 0 K";
   else if (!(lighting.sun_direction_world.norm() > 0)) os << "sun_direction_world must be non-zero";
@@ -101,8 +103,6 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
   PANOPTES_CHECK(options.IsValid(&why));
   PANOPTES_CHECK(camera.width > 0 && camera.height > 0);
   const int W = camera.width, H = camera.height, spp = options.spp;
-  const int grid = int(std::lround(std::sqrt(double(spp))));
-  const bool square = grid * grid == spp;
   const CounterRng rng(options.seed, CounterRng::StreamId("pixel_samples"));
   const Integrator integrator(scene, band, options);
   const Eigen::Matrix3f R = T_world_cam.linear().cast<float>();
@@ -110,53 +110,70 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
   cv::Mat out(H, W, CV_32F);
   std::atomic<uint64_t> failed{0};
 
+  // Mean band radiance of `n` stratified samples over pixel (x, y); `salt` separates the sample
+  // streams of the base and the adaptive pass. Fills lo/hi with the sample extremes.
+  auto sample_pixel = [&](int x, int y, int n, uint64_t salt, float* lo, float* hi, uint64_t* failed_count) {
+    const uint64_t pix = uint64_t(y) * W + x;
+    const int g = int(std::lround(std::sqrt(double(n))));
+    const bool grid_ok = g * g == n;
+    double sum = 0;
+    for (int s = 0; s < n; ++s) {
+      const uint64_t c = salt + 2 * uint64_t(s);
+      const double jx = rng.Uniform(options.frame, pix, c), jy = rng.Uniform(options.frame, pix, c + 1);
+      double sx, sy;
+      if (grid_ok) {  // jittered n = g x g grid
+        sx = (s % g + jx) / g;
+        sy = (s / g + jy) / g;
+      } else {  // Latin hypercube: y stratum of sample s is its rank under a per-pixel key
+        const uint64_t ks = rng.Bits(options.frame, pix, salt + 1000003u + s);
+        int rank = 0;
+        for (int t = 0; t < n; ++t) rank += rng.Bits(options.frame, pix, salt + 1000003u + t) < ks;
+        sx = (s + jx) / n;
+        sy = (rank + jy) / n;
+      }
+      // Pixel (x, y) covers [x - 0.5, x + 0.5] x [y - 0.5, y + 0.5] (pixel centres at integers).
+      const double uv[2] = {x - 0.5 + sx, y - 0.5 + sy};
+      double ray_cam[3];
+      float value = 0;
+      if (camera::BrownConrady::Unproject(camera.params.data(), uv, ray_cam)) {
+        const Eigen::Vector3f dir = (R * Eigen::Vector3f(float(ray_cam[0]), float(ray_cam[1]), float(ray_cam[2]))).normalized();
+        SurfaceHit hit;
+        value = scene.Intersect(org, dir, 0.0f, std::numeric_limits<float>::infinity(), &hit)
+                    ? integrator.Shade(org + hit.t * dir, hit)
+                    : integrator.Miss();
+      } else {
+        ++*failed_count;
+      }
+      sum += value;
+      *lo = std::min(*lo, value);
+      *hi = std::max(*hi, value);
+    }
+    return float(sum / n);
+  };
+
+  std::atomic<uint64_t> refined{0};
   auto render_rows = [&](const tbb::blocked_range<int>& rows) {
-    uint64_t local_failed = 0;
+    uint64_t local_failed = 0, local_refined = 0;
     for (int y = rows.begin(); y < rows.end(); ++y) {
       float* row = out.ptr<float>(y);
       for (int x = 0; x < W; ++x) {
-        const uint64_t pix = uint64_t(y) * W + x;
-        // Latin hypercube: a per-pixel permutation of the y strata (a hash-sorted shuffle).
-        double sum = 0;
-        for (int s = 0; s < spp; ++s) {
-          double sx, sy;
-          const double jx = rng.Uniform(options.frame, pix, 2 * uint64_t(s));
-          const double jy = rng.Uniform(options.frame, pix, 2 * uint64_t(s) + 1);
-          if (square) {
-            sx = (s % grid + jx) / grid;
-            sy = (s / grid + jy) / grid;
-          } else {
-            // Stratum of y for sample s: rank of s under a per-pixel random key.
-            const uint64_t ks = rng.Bits(options.frame, pix, 1000003u + s);
-            int rank = 0;
-            for (int t = 0; t < spp; ++t) rank += rng.Bits(options.frame, pix, 1000003u + t) < ks;
-            sx = (s + jx) / spp;
-            sy = (rank + jy) / spp;
-          }
-          // Pixel (x, y) covers [x - 0.5, x + 0.5] x [y - 0.5, y + 0.5] (pixel centres at integers).
-          const double uv[2] = {x - 0.5 + sx, y - 0.5 + sy};
-          double ray_cam[3];
-          if (!camera::BrownConrady::Unproject(camera.params.data(), uv, ray_cam)) {
-            ++local_failed;
-            continue;
-          }
-          const Eigen::Vector3f dir = (R * Eigen::Vector3f(float(ray_cam[0]), float(ray_cam[1]), float(ray_cam[2]))).normalized();
-          SurfaceHit hit;
-          if (scene.Intersect(org, dir, 0.0f, std::numeric_limits<float>::infinity(), &hit))
-            sum += integrator.Shade(org + hit.t * dir, hit);
-          else
-            sum += integrator.Miss();
+        float lo = INFINITY, hi = -INFINITY;
+        row[x] = sample_pixel(x, y, spp, 0, &lo, &hi, &local_failed);
+        if (options.adaptive_spp > spp && hi - lo > options.adaptive_threshold * std::max(std::abs(hi), 1e-30f)) {
+          row[x] = sample_pixel(x, y, options.adaptive_spp, uint64_t(1) << 32, &lo, &hi, &local_failed);
+          ++local_refined;
         }
-        row[x] = float(sum / spp);
       }
     }
     failed += local_failed;
+    refined += local_refined;
   };
   const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
   tbb::task_arena arena(threads);
   arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), render_rows); });
   if (stats) {
-    stats->primary_rays += uint64_t(W) * H * spp;
+    stats->primary_rays += uint64_t(W) * H * spp + refined * uint64_t(options.adaptive_spp);
+    stats->refined_pixels += refined;
     stats->failed_unprojections += failed;
   }
   return out;

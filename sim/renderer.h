@@ -20,6 +20,12 @@ struct RenderOptions {
   // Samples per pixel: a perfect square gives a jittered n x n grid, other counts a Latin
   // hypercube. 4 resolves chessboard edges to ~1 % of the contrast; raise for golden images.
   int spp = 4;
+  // Adaptive refinement: a pixel whose base samples disagree by more than adaptive_threshold
+  // (relative to their largest value) is re-sampled with adaptive_spp stratified samples. Edges
+  // are then area-averaged to ~1/adaptive_spp at little cost (they are a small share of pixels).
+  // 0 disables it.
+  int adaptive_spp = 64;
+  double adaptive_threshold = 0.02;
   uint64_t seed = 0;   // sample jitter stream
   uint64_t frame = 0;  // frame counter (decorrelates jitter between views)
   bool cast_shadows = false;  // sun shadow rays (off: open-field targets do not self-shadow)
@@ -31,6 +37,7 @@ struct RenderOptions {
 
 struct RenderStats {
   uint64_t primary_rays = 0;
+  uint64_t refined_pixels = 0;        // pixels re-sampled by the adaptive pass
   uint64_t failed_unprojections = 0;  // samples outside the lens model's domain (rendered black)
 };
 

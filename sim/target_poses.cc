@@ -11,11 +11,12 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-// Outline of the plate (squares plus border) in the target frame, densely sampled so that
-// distortion cannot bend an edge out of the frame between samples.
-std::vector<Eigen::Vector3d> PlateOutline(const scenes::TargetOptions& t) {
-  const double x0 = -t.square_m - t.border_m, x1 = t.cols * t.square_m + t.border_m;
-  const double y0 = -t.square_m - t.border_m, y1 = t.rows * t.square_m + t.border_m;
+// Outline of the squares plus a quiet zone of `quiet` squares in the target frame, densely
+// sampled so that distortion cannot bend an edge out of the frame between samples.
+std::vector<Eigen::Vector3d> BoardOutline(const scenes::TargetOptions& t, double quiet) {
+  const double q = std::min(quiet * t.square_m, t.border_m);
+  const double x0 = -t.square_m - q, x1 = t.cols * t.square_m + q;
+  const double y0 = -t.square_m - q, y1 = t.rows * t.square_m + q;
   std::vector<Eigen::Vector3d> pts;
   constexpr int n = 16;
   for (int i = 0; i <= n; ++i) {
@@ -62,7 +63,7 @@ std::vector<geometry::Pose> PlanTargetPoses(const camera::CameraModel& cam, cons
   const double d0 = cam.fx() * board_w / (o.board_fraction * cam.width);
   const Eigen::Vector3d centre_target(0.5 * (target.cols - 1) * target.square_m,
                                       0.5 * (target.rows - 1) * target.square_m, 0.0);
-  const auto outline = PlateOutline(target);
+  const auto outline = BoardOutline(target, o.quiet_zone_squares);
   const double margin = o.margin_fraction * cam.width;
   const CounterRng rng(o.seed, CounterRng::StreamId("pose_plan"));
 

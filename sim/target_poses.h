@@ -25,13 +25,14 @@ struct PosePlanOptions {
   // The paper: at least half the frame at the near limit of sharp imaging.
   double board_fraction = 0.5;
   double max_tilt_deg = 30;      // largest tilt of the board away from fronto-parallel
-  double margin_fraction = 0.04; // keep the plate outline this far (of the width) inside the frame
+  double margin_fraction = 0.01; // keep the board outline this far (of the width) inside the frame
+  double quiet_zone_squares = 0.3;  // plate margin beyond the squares that must stay in view
   uint64_t seed = 1;             // small deterministic variations of tilt and roll
 
   bool IsValid(std::string* why) const;
 };
 
-// T_cam_target of each view. Every plate corner projects inside the frame with the margin.
+// T_cam_target of each view. The squares and their quiet zone project inside the frame.
 // Throws InputError("pose planner") when the board cannot be fitted into the frame.
 std::vector<geometry::Pose> PlanTargetPoses(const camera::CameraModel& camera,
                                             const scenes::TargetOptions& target,

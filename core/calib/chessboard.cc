@@ -12,7 +12,7 @@ bool ChessboardOptions::IsValid(std::string* why) const {
   std::ostringstream os;
   if (cols < 2) os << "cols = " << cols << " must be >= 2 inner corners";
   else if (rows < 2) os << "rows = " << rows << " must be >= 2 inner corners";
-  else if (subpixel_half_window < 1) os << "subpixel_half_window = " << subpixel_half_window << " must be >= 1";
+  else if (refine.profile_half_width_px < 2) os << "refine.profile_half_width_px = " << refine.profile_half_width_px << " must be >= 2";
   else return true;
   if (why) *why = os.str();
   return false;
@@ -47,17 +47,19 @@ ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptio
     det.message = "empty image";
     return det;
   }
+  // The sector-based detector (Duda & Frese 2018) copes with blur, noise and strong distortion
+  // and is fast; the classic quad detector can take a minute on a board of the wrong polarity.
+  // The requested polarity is tried first, then the opposite (boards with a dark quiet zone).
   const cv::Mat gray = ToGray8(image, options.invert);
+  cv::Mat flipped;
+  cv::bitwise_not(gray, flipped);
   const cv::Size pattern(options.cols, options.rows);
   std::vector<cv::Point2f> corners;
-  bool found = cv::findChessboardCorners(
-      gray, pattern, corners,
-      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
-  if (!found) {
-    // The sector-based detector copes better with blur, noise and strong distortion.
-    found = cv::findChessboardCornersSB(gray, pattern, corners,
-                                        cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE);
-  }
+  bool found = false;
+  for (int flags : {cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY,
+                    cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY | cv::CALIB_CB_EXHAUSTIVE})
+    for (const cv::Mat* g : std::initializer_list<const cv::Mat*>{&gray, &flipped})
+      if (!found) found = cv::findChessboardCornersSB(*g, pattern, corners, flags);
   if (!found) {
     std::ostringstream os;
     os << "no " << options.cols << "x" << options.rows << " chessboard found"
@@ -65,20 +67,13 @@ ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptio
     det.message = os.str();
     return det;
   }
-  // The sub-pixel window must not reach the neighbouring corners.
-  double min_spacing = 1e9;
-  for (int r = 0; r < options.rows; ++r)
-    for (int c = 0; c + 1 < options.cols; ++c) {
-      const auto& a = corners[r * options.cols + c];
-      const auto& b = corners[r * options.cols + c + 1];
-      min_spacing = std::min(min_spacing, double(cv::norm(a - b)));
-    }
-  const int half = std::max(1, std::min(options.subpixel_half_window, int(min_spacing * 0.4)));
-  cv::cornerSubPix(gray, corners, cv::Size(half, half), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
-  det.found = true;
   det.corners.reserve(corners.size());
   for (const auto& p : corners) det.corners.emplace_back(p.x, p.y);
+  // Raw intensities (not the stretched 8-bit view) keep the full precision of 16-bit data.
+  cv::Mat raw = image;
+  if (raw.channels() != 1) raw = ToGray8(image, false);
+  RefineCornersByEdgeLines(raw, options.cols, options.rows, &det.corners, options.refine);
+  det.found = true;
   return det;
 }
 

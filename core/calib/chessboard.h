@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "core/calib/corner_refine.h"
+
 namespace panoptes::calib {
 
 struct ChessboardOptions {
@@ -16,9 +18,8 @@ struct ChessboardOptions {
   // Invert the image before detection: set for LWIR views of a heated plate with
   // low-emissivity squares (the pattern is negative there).
   bool invert = false;
-  // Sub-pixel refinement window half-size, pixels (cv::cornerSubPix). Larger is more robust to
-  // noise and blur; it must stay below about half a square's size in the image.
-  int subpixel_half_window = 5;
+  // Sub-pixel refinement by edge-line intersection (core/calib/corner_refine.h).
+  CornerRefineOptions refine;
 
   bool IsValid(std::string* why) const;
 };
