@@ -24,7 +24,7 @@ struct PosePlanOptions {
   // Board width (outer squares) as a fraction of the frame width at the nominal distance.
   // The paper: at least half the frame at the near limit of sharp imaging.
   double board_fraction = 0.5;
-  double max_tilt_deg = 30;      // largest tilt of the board away from fronto-parallel
+  double max_tilt_deg = 35;      // largest tilt of the board away from fronto-parallel
   double margin_fraction = 0.01; // keep the board outline this far (of the width) inside the frame
   double quiet_zone_squares = 0.3;  // plate margin beyond the squares that must stay in view
   uint64_t seed = 1;             // small deterministic variations of tilt and roll

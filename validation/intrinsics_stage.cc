@@ -42,6 +42,16 @@ std::vector<FieldSample> DistortionField(const camera::CameraModel& model, int c
   return out;
 }
 
+std::vector<FieldSample> DistortionFieldError(const camera::CameraModel& truth, const camera::CameraModel& est,
+                                              int cols, int rows) {
+  std::vector<FieldSample> out;
+  const auto t = DistortionField(truth, cols, rows), e = DistortionField(est, cols, rows);
+  for (const auto& a : t)
+    for (const auto& b : e)
+      if (a.at == b.at) out.push_back({a.at, b.vec - a.vec});
+  return out;
+}
+
 void CompareCorners(const std::vector<Eigen::Vector2d>& detected, const std::vector<Eigen::Vector2d>& truth,
                     std::vector<double>* err_px, Eigen::Vector2d* sum) {
   PANOPTES_CHECK(detected.size() == truth.size());
@@ -110,6 +120,7 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   co.invert = cam.sensor.band == sim::Band::kLwir;  // METHOD.md 1: the LWIR pattern is negative
   const auto det = calib::DetectBoardViews(images, co, s.target.square_m);
   run.detection_failures = det.failures;
+  for (const auto& v : det.views) run.view_names.push_back(fs::relative(v.name, o.out_dir).string());
   run.summary = calib::CalibrateIntrinsics(det.views, cam.truth.width, cam.truth.height, calib::IntrinsicsOptions{});
 
   auto& e = run.errors;
@@ -118,16 +129,23 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   e.fy_rel_err = (est.fy() - cam.truth.fy()) / cam.truth.fy();
   e.cx_err_px = est.cx() - cam.truth.cx();
   e.cy_err_px = est.cy() - cam.truth.cy();
-  double sq = 0;
-  const auto field = ModelErrorField(cam.truth, est, 65, 53);
-  for (const auto& f : field) {
-    e.dist_field_err_max_px = std::max(e.dist_field_err_max_px, f.vec.norm());
-    sq += f.vec.squaredNorm();
-  }
-  e.dist_field_err_rms_px = std::sqrt(sq / std::max<size_t>(1, field.size()));
+  auto max_rms = [](const std::vector<FieldSample>& field, double* max, double* rms) {
+    double sq = 0;
+    for (const auto& f : field) {
+      *max = std::max(*max, f.vec.norm());
+      sq += f.vec.squaredNorm();
+    }
+    *rms = std::sqrt(sq / double(std::max<size_t>(1, field.size())));
+  };
+  max_rms(DistortionFieldError(cam.truth, est, 33, 27), &e.dist_field_err_max_px, &e.dist_field_err_rms_px);
+  max_rms(ModelErrorField(cam.truth, est, 33, 27), &e.model_err_max_px, &e.model_err_rms_px);
   Eigen::Vector2d sum(0, 0);
   for (size_t v = 0; v < det.views.size(); ++v) {
+    const size_t first = e.corner_err_px.size();
     CompareCorners(det.views[v].image_points, truth_corners[det.source_index[v]], &e.corner_err_px, &sum);
+    double view_sq = 0;
+    for (size_t i = first; i < e.corner_err_px.size(); ++i) view_sq += e.corner_err_px[i] * e.corner_err_px[i];
+    e.view_corner_err_rms_px.push_back(std::sqrt(view_sq / double(e.corner_err_px.size() - first)));
     if (!run.summary.view_rejected[v]) run.corners.push_back(det.views[v].image_points);
   }
   double sq_c = 0;
@@ -135,6 +153,16 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   e.corner_err_rms_px = std::sqrt(sq_c / std::max<size_t>(1, e.corner_err_px.size()));
   e.corner_bias_px = sum / double(std::max<size_t>(1, e.corner_err_px.size()));
   return run;
+}
+
+nlohmann::json ViewMetrics(const CameraRun& r) {
+  nlohmann::json views = nlohmann::json::array();
+  for (size_t v = 0; v < r.view_names.size(); ++v)
+    views.push_back({{"image", r.view_names[v]},
+                     {"rms_px", r.summary.view_rms_px[v]},
+                     {"rejected", bool(r.summary.view_rejected[v])},
+                     {"corner_err_rms_px", r.errors.view_corner_err_rms_px[v]}});
+  return views;
 }
 
 nlohmann::json CameraMetrics(const CameraRun& r) {
@@ -150,6 +178,8 @@ nlohmann::json CameraMetrics(const CameraRun& r) {
           {"cy_err_px", e.cy_err_px},
           {"dist_field_err_max_px", e.dist_field_err_max_px},
           {"dist_field_err_rms_px", e.dist_field_err_rms_px},
+          {"model_err_max_px", e.model_err_max_px},
+          {"model_err_rms_px", e.model_err_rms_px},
           {"corner_err_rms_px", e.corner_err_rms_px},
           {"corner_bias_px", {e.corner_bias_px.x(), e.corner_bias_px.y()}},
           {"fx", s.camera.fx()},
@@ -163,7 +193,8 @@ nlohmann::json CameraMetrics(const CameraRun& r) {
           {"views_used", s.views_used},
           {"views_rejected", s.views_rejected},
           {"detection_failures", r.detection_failures},
-          {"coverage", s.coverage}};
+          {"coverage", s.coverage},
+          {"views", ViewMetrics(r)}};
 }
 
 }  // namespace
@@ -186,8 +217,8 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
   rep.push_back("## Intrinsic calibration from rendered views (METHOD.md 1)");
   rep.push_back("");
   rep.push_back("| camera | band | views used/rejected | RMS px | fx rel err | fy rel err | cx err px | cy err px | "
-                "model field err max px | corner err RMS px |");
-  rep.push_back("|---|---|---|---|---|---|---|---|---|---|");
+                "distortion field err max px | model err max px | corner err RMS px |");
+  rep.push_back("|---|---|---|---|---|---|---|---|---|---|---|");
   for (const auto& r : result.cameras) {
     m[r.name] = CameraMetrics(r);
     io::CameraFile f{r.name, r.band, r.summary.camera, r.summary.stddev, r.summary.rms_px, r.summary.views_used,
@@ -197,7 +228,8 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
     rep.push_back("| " + r.name + " | " + r.band + " | " + std::to_string(r.summary.views_used) + "/" +
                   std::to_string(r.summary.views_rejected) + " | " + Fmt(r.summary.rms_px) + " | " +
                   Fmt(e.fx_rel_err, 3) + " | " + Fmt(e.fy_rel_err, 3) + " | " + Fmt(e.cx_err_px, 3) + " | " +
-                  Fmt(e.cy_err_px, 3) + " | " + Fmt(e.dist_field_err_max_px, 3) + " | " + Fmt(e.corner_err_rms_px, 3) +
+                  Fmt(e.cy_err_px, 3) + " | " + Fmt(e.dist_field_err_max_px, 3) + " | " + Fmt(e.model_err_max_px, 3) + " | " +
+                  Fmt(e.corner_err_rms_px, 3) +
                   " |");
     for (const auto& f : r.detection_failures) rep.push_back("- detection failed: " + f);
   }
@@ -207,19 +239,22 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
     m["coverage_study"] = {{"camera", a.name},
                            {"cover_frame", {{"coverage", a.summary.coverage},
                                             {"dist_field_err_max_px", a.errors.dist_field_err_max_px},
+                                            {"model_err_max_px", a.errors.model_err_max_px},
                                             {"fx_rel_err", a.errors.fx_rel_err},
                                             {"std_fx", a.summary.stddev[0]},
                                             {"std_k1", a.summary.stddev[4]}}},
                            {"one_sided", {{"coverage", b.summary.coverage},
                                           {"dist_field_err_max_px", b.errors.dist_field_err_max_px},
+                                          {"model_err_max_px", b.errors.model_err_max_px},
                                           {"fx_rel_err", b.errors.fx_rel_err},
                                           {"std_fx", b.summary.stddev[0]},
                                           {"std_k1", b.summary.stddev[4]}}}};
     rep.push_back("");
     rep.push_back("Coverage study (" + a.name + ", Fig. 2 vs Fig. 3 plans): corners cover " +
                   Fmt(100 * a.summary.coverage, 3) + " % vs " + Fmt(100 * b.summary.coverage, 3) +
-                  " % of the frame; model error max " + Fmt(a.errors.dist_field_err_max_px, 3) + " px vs " +
-                  Fmt(b.errors.dist_field_err_max_px, 3) + " px; std(fx) " + Fmt(a.summary.stddev[0], 3) +
+                  " % of the frame; distortion field error max " + Fmt(a.errors.dist_field_err_max_px, 3) + " px vs " +
+                  Fmt(b.errors.dist_field_err_max_px, 3) + " px; model error max " + Fmt(a.errors.model_err_max_px, 3) +
+                  " px vs " + Fmt(b.errors.model_err_max_px, 3) + " px; std(fx) " + Fmt(a.summary.stddev[0], 3) +
                   " px vs " + Fmt(b.summary.stddev[0], 3) + " px; std(k1) " + Fmt(a.summary.stddev[4], 3) +
                   " vs " + Fmt(b.summary.stddev[4], 3) + ".");
   }

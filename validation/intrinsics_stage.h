@@ -19,13 +19,18 @@ namespace panoptes::validation {
 struct IntrinsicsErrors {
   double fx_rel_err = 0, fy_rel_err = 0;  // (estimate - truth) / truth
   double cx_err_px = 0, cy_err_px = 0;    // estimate - truth
-  // Max over the frame of |pi_est(pi_true^-1(u)) - u|: where the estimated model sends the true
-  // ray of each pixel (distortion, focal and principal point together), pixels.
+  // Distortion vector field error (the paper's Fig. 3 / 4 fields): max and RMS over a grid
+  // covering the frame of |D_est(u) - D_true(u)|, D(u) = distorted minus ideal pixel, pixels.
   double dist_field_err_max_px = 0;
   double dist_field_err_rms_px = 0;
+  // Whole-model error: max / RMS over the frame of |pi_est(pi_true^-1(u)) - u|, where the
+  // estimated model sends the true ray of each pixel (distortion, focal, principal point), px.
+  double model_err_max_px = 0;
+  double model_err_rms_px = 0;
   double corner_err_rms_px = 0;       // detected vs projected true corners
   Eigen::Vector2d corner_bias_px{0, 0};
   std::vector<double> corner_err_px;  // every corner's error magnitude (for histograms)
+  std::vector<double> view_corner_err_rms_px;  // per detected view
 };
 
 // Grid samples of the model error field over the frame: at pixel `at`, the vector
@@ -37,6 +42,9 @@ std::vector<FieldSample> ModelErrorField(const camera::CameraModel& truth, const
                                          int cols, int rows);
 // The lens distortion displacement of a model at a grid of ideal pixels.
 std::vector<FieldSample> DistortionField(const camera::CameraModel& model, int cols, int rows);
+// D_est - D_true on the same grid.
+std::vector<FieldSample> DistortionFieldError(const camera::CameraModel& truth, const camera::CameraModel& est,
+                                              int cols, int rows);
 
 // Detected corners vs truth; the detector may number the corners from the opposite end of a
 // symmetric board, so the closer of the two orderings is used.
@@ -50,6 +58,7 @@ struct CameraRun {
   IntrinsicsErrors errors;
   std::vector<std::vector<Eigen::Vector2d>> corners;  // used views' detections
   std::vector<std::string> detection_failures;
+  std::vector<std::string> view_names;  // detected views, relative to the output directory
 };
 
 struct IntrinsicsStageOptions {

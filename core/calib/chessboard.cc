@@ -41,6 +41,25 @@ cv::Mat ToGray8(const cv::Mat& image, bool invert) {
   return out;
 }
 
+GridKink MeasureGridKink(const std::vector<Eigen::Vector2d>& p, int cols, int rows) {
+  // Fourth differences along rows and columns: ~0 on any smooth (projective + distorted) grid,
+  // 6 d at a corner displaced by d.
+  std::vector<double> k;
+  auto at = [&](int c, int r) { return p[size_t(r) * cols + c]; };
+  for (int r = 0; r < rows; ++r)
+    for (int c = 2; c + 2 < cols; ++c)
+      k.push_back((at(c - 2, r) - 4 * at(c - 1, r) + 6 * at(c, r) - 4 * at(c + 1, r) + at(c + 2, r)).norm());
+  for (int c = 0; c < cols; ++c)
+    for (int r = 2; r + 2 < rows; ++r)
+      k.push_back((at(c, r - 2) - 4 * at(c, r - 1) + 6 * at(c, r) - 4 * at(c, r + 1) + at(c, r + 2)).norm());
+  GridKink g;
+  if (k.empty()) return g;
+  g.worst_px = *std::max_element(k.begin(), k.end());
+  std::nth_element(k.begin(), k.begin() + k.size() / 2, k.end());
+  g.median_px = k[k.size() / 2];
+  return g;
+}
+
 ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptions& options) {
   ChessboardDetection det;
   if (image.empty()) {
@@ -54,26 +73,34 @@ ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptio
   cv::Mat flipped;
   cv::bitwise_not(gray, flipped);
   const cv::Size pattern(options.cols, options.rows);
-  std::vector<cv::Point2f> corners;
-  bool found = false;
-  for (int flags : {cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY,
-                    cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY | cv::CALIB_CB_EXHAUSTIVE})
-    for (const cv::Mat* g : std::initializer_list<const cv::Mat*>{&gray, &flipped})
-      if (!found) found = cv::findChessboardCornersSB(*g, pattern, corners, flags);
-  if (!found) {
-    std::ostringstream os;
-    os << "no " << options.cols << "x" << options.rows << " chessboard found"
-       << (options.invert ? " (image inverted)" : "");
-    det.message = os.str();
-    return det;
-  }
-  det.corners.reserve(corners.size());
-  for (const auto& p : corners) det.corners.emplace_back(p.x, p.y);
   // Raw intensities (not the stretched 8-bit view) keep the full precision of 16-bit data.
-  cv::Mat raw = image;
-  if (raw.channels() != 1) raw = ToGray8(image, false);
-  RefineCornersByEdgeLines(raw, options.cols, options.rows, &det.corners, options.refine);
-  det.found = true;
+  const cv::Mat raw = image.channels() == 1 ? image : ToGray8(image, false);
+  std::string last_problem;
+  for (int flags : {cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY,
+                    cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY | cv::CALIB_CB_EXHAUSTIVE}) {
+    for (const cv::Mat* g : std::initializer_list<const cv::Mat*>{&gray, &flipped}) {
+      std::vector<cv::Point2f> corners;
+      if (!cv::findChessboardCornersSB(*g, pattern, corners, flags)) continue;
+      std::vector<Eigen::Vector2d> pts;
+      for (const auto& p : corners) pts.emplace_back(p.x, p.y);
+      RefineCornersByEdgeLines(raw, options.cols, options.rows, &pts, options.refine);
+      const GridKink kink = MeasureGridKink(pts, options.cols, options.rows);
+      if (kink.worst_px > std::max(options.max_grid_kink_px, 6.0 * kink.median_px)) {
+        std::ostringstream os;
+        os << "corner grid is inconsistent (fourth difference " << kink.worst_px << " px, median "
+           << kink.median_px << " px)";
+        last_problem = os.str();
+        continue;
+      }
+      det.corners = std::move(pts);
+      det.found = true;
+      return det;
+    }
+  }
+  std::ostringstream os;
+  os << "no " << options.cols << "x" << options.rows << " chessboard found" << (options.invert ? " (image inverted)" : "");
+  if (!last_problem.empty()) os << "; " << last_problem;
+  det.message = os.str();
   return det;
 }
 

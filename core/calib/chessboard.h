@@ -20,6 +20,10 @@ struct ChessboardOptions {
   bool invert = false;
   // Sub-pixel refinement by edge-line intersection (core/calib/corner_refine.h).
   CornerRefineOptions refine;
+  // Reject a detection whose grid has a kink: a fourth difference of corner positions along a
+  // row or column above max(this, 6 x their median), pixels. Perspective and lens distortion
+  // bend a grid smoothly (fourth differences ~0); a corner displaced by d adds 6 d.
+  double max_grid_kink_px = 1.5;
 
   bool IsValid(std::string* why) const;
 };
@@ -36,6 +40,13 @@ struct ChessboardDetection {
 cv::Mat ToGray8(const cv::Mat& image, bool invert);
 
 ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptions& options);
+
+// Fourth differences of a row-major cols x rows corner grid along its rows and columns (needs
+// >= 5 corners on a line), pixels: the largest and the median.
+struct GridKink {
+  double worst_px = 0, median_px = 0;
+};
+GridKink MeasureGridKink(const std::vector<Eigen::Vector2d>& corners, int cols, int rows);
 
 // Planar object points of the inner corners in the target frame (x along columns, y along rows,
 // z = 0), metres, row-major like the detections.

@@ -67,6 +67,21 @@ Solution Solve(const std::vector<const CalibrationView*>& views, int width, int 
   }
   PANOPTES_INPUT_CHECK(std::isfinite(s.rms) && cv::checkRange(s.K) && cv::checkRange(s.dist),
                        kSource, "solver diverged (non-finite estimate)");
+  // OpenCV <= 4.6 divides the squared residuals by (points - parameters) instead of
+  // (residuals - parameters), residuals = 2 x points, which inflates every standard deviation
+  // (opencv/opencv#19803, fixed in 4.7 by #22992). Rescale to the unbiased estimate
+  // sigma^2 = |r|^2 / (2N - k) (Hartley & Zisserman, 2nd ed., 5.1.3).
+  if (CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR < 7) {
+    double n_points = 0;
+    for (const auto& o : obj) n_points += double(o.size());
+    int k_intr = 9;
+    if (flags & cv::CALIB_FIX_ASPECT_RATIO) k_intr -= 1;
+    if (flags & cv::CALIB_FIX_PRINCIPAL_POINT) k_intr -= 2;
+    if (flags & cv::CALIB_ZERO_TANGENT_DIST) k_intr -= 2;
+    if (flags & cv::CALIB_FIX_K3) k_intr -= 1;
+    const double k = k_intr + 6.0 * double(views.size());
+    if (n_points > k) s.std_intr *= std::sqrt((n_points - k) / (2 * n_points - k));
+  }
   return s;
 }
 

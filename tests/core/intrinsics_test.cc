@@ -1,0 +1,177 @@
+#include "core/calib/intrinsics.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "core/calib/chessboard.h"
+#include "core/common/error.h"
+#include "core/io/camera_yaml.h"
+
+namespace panoptes::calib {
+namespace {
+
+const std::string kVid5 = std::string(PANOPTES_TEST_DATA_DIR) + "/opencv-vid5-points/out_camera_data.yml";
+
+// OpenCV's tutorial calibration from points (EXPECTED.md): 8 views of a 9x6 board, square 50,
+// flags FIX_ASPECT_RATIO | FIX_PRINCIPAL_POINT | ZERO_TANGENT_DIST.
+TEST(Intrinsics, ReproducesOpenCvTutorialResult) {
+  cv::FileStorage fs(kVid5, cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat pts;
+  fs["Image_points"] >> pts;
+  ASSERT_EQ(pts.rows, 8);
+  ASSERT_EQ(pts.cols, 54);
+  std::vector<CalibrationView> views;
+  const auto object = ChessboardObjectPoints(9, 6, 50.0);
+  for (int v = 0; v < pts.rows; ++v) {
+    CalibrationView view{"view" + std::to_string(v), object, {}};
+    for (int i = 0; i < pts.cols; ++i) {
+      const auto p = pts.at<cv::Vec2f>(v, i);
+      view.image_points.emplace_back(p[0], p[1]);
+    }
+    views.push_back(view);
+  }
+  IntrinsicsOptions o;
+  o.fix_aspect_ratio = true;
+  o.fix_principal_point = true;
+  o.zero_tangential = true;
+  o.outlier_view_factor = 0;  // the published run kept every view
+  const auto s = CalibrateIntrinsics(views, 640, 480, o);
+  const double rel = 1e-3;
+  EXPECT_NEAR(s.camera.fx(), 657.46697810243404, rel * 657.467);
+  EXPECT_NEAR(s.camera.fy(), 657.46697810243404, rel * 657.467);
+  EXPECT_DOUBLE_EQ(s.camera.cx(), 319.5);
+  EXPECT_DOUBLE_EQ(s.camera.cy(), 239.5);
+  const double k1 = -0.41802327018241026, k2 = 0.50715243805833121, k3 = -0.57843596847939704;
+  EXPECT_NEAR(s.camera.params[4], k1, rel * std::abs(k1));
+  EXPECT_NEAR(s.camera.params[5], k2, rel * std::abs(k2));
+  EXPECT_EQ(s.camera.params[6], 0.0);
+  EXPECT_EQ(s.camera.params[7], 0.0);
+  EXPECT_NEAR(s.camera.params[8], k3, rel * std::abs(k3));
+  EXPECT_NEAR(s.rms_px, 0.38441346462381665, rel * 0.3844);
+  const double per_view[] = {0.504357755, 0.485754758, 0.399563968, 0.413829178,
+                             0.353570908, 0.321116358, 0.274473161, 0.239761785};
+  for (int v = 0; v < 8; ++v) EXPECT_NEAR(s.view_rms_px[v], per_view[v], 2e-3 * per_view[v]) << "view " << v;
+}
+
+TEST(Intrinsics, ReadsOpenCvSampleOutputAsCameraFile) {
+  const auto f = io::ReadCameraYaml(kVid5);
+  EXPECT_EQ(f.camera.width, 640);
+  EXPECT_EQ(f.camera.height, 480);
+  EXPECT_DOUBLE_EQ(f.camera.fx(), 6.5746697810243404e+002);
+  EXPECT_DOUBLE_EQ(f.camera.params[8], -5.7843596847939704e-001);
+  ASSERT_TRUE(f.avg_reprojection_error.has_value());
+  EXPECT_DOUBLE_EQ(*f.avg_reprojection_error, 3.8441346462381665e-001);
+}
+
+// Synthetic views of a board seen by a known camera.
+struct Synth {
+  camera::CameraModel truth = camera::CameraModel::FromPinhole(1280, 1024, 1400.0, 1399.2, 641.3, 509.8,
+                                                               {-0.28, 0.11, 4e-4, -3e-4, -0.02});
+  std::vector<geometry::Pose> poses;
+  std::vector<CalibrationView> views;
+  explicit Synth(double noise_px, uint32_t seed, int n_views = 15) {
+    std::mt19937 g(seed);
+    std::normal_distribution<double> N(0, noise_px);
+    std::uniform_real_distribution<double> U(-1, 1);
+    const auto object = ChessboardObjectPoints(9, 6, 0.15);
+    const Eigen::Vector3d centre(0.6, 0.375, 0);
+    for (int k = 0; k < n_views; ++k) {
+      geometry::Pose T = geometry::Pose::Identity();
+      T.linear() = (Eigen::AngleAxisd(0.6 * U(g), Eigen::Vector3d::UnitX()) *
+                    Eigen::AngleAxisd(0.6 * U(g), Eigen::Vector3d::UnitY()) *
+                    Eigen::AngleAxisd(0.3 * U(g), Eigen::Vector3d::UnitZ())).toRotationMatrix();
+      const Eigen::Vector3d at(0.9 * U(g), 0.7 * U(g), 3.3 + 0.5 * U(g));
+      T.translation() = at - T.linear() * centre;
+      CalibrationView v{"synthetic" + std::to_string(k), object, {}};
+      bool inside = true;
+      for (const auto& p : object) {
+        Eigen::Vector2d uv;
+        inside &= truth.Project(T * p, &uv) && uv.x() > 0 && uv.y() > 0 && uv.x() < 1279 && uv.y() < 1023;
+        v.image_points.push_back(uv + Eigen::Vector2d(N(g), N(g)));
+      }
+      if (!inside) { --k; continue; }
+      poses.push_back(T);
+      views.push_back(v);
+    }
+  }
+};
+
+// cv::calibrateCamera takes single-precision points: exact corners are rounded to ~3e-5 px
+// (float spacing at 1000 px is 6e-5), which bounds what "exact" recovery can reach.
+TEST(Intrinsics, RecoversTruthFromExactCorners) {
+  const Synth s(0.0, 3);
+  const auto r = CalibrateIntrinsics(s.views, 1280, 1024, IntrinsicsOptions{});
+  EXPECT_LT(r.rms_px, 6e-5);
+  // Tolerances: 30x the estimator's own standard deviation at this rounding noise.
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(r.camera.params[i], s.truth.params[i], std::max(30 * r.stddev[i], 1e-12)) << "param " << i;
+  for (size_t k = 0; k < s.poses.size(); ++k)
+    EXPECT_LT((r.T_cam_target[k].matrix() - s.poses[k].matrix()).norm(), 1e-5);
+}
+
+// The reported standard deviations are the estimator's own uncertainty: over many noisy
+// trials the spread of the error must match them (ratio 1 within sampling error of 40 trials,
+// about +-11 % at 1 sigma), and the mean error must be small against them (no bias).
+TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
+  constexpr int kTrials = 40;
+  const double noise = 0.1;
+  std::array<double, 9> sum_sq{}, sum_err{}, sum_std{};
+  for (int t = 0; t < kTrials; ++t) {
+    const Synth s(noise, 100 + t);
+    IntrinsicsOptions o;
+    o.outlier_view_factor = 0;
+    const auto r = CalibrateIntrinsics(s.views, 1280, 1024, o);
+    for (int i = 0; i < 9; ++i) {
+      const double e = r.camera.params[i] - s.truth.params[i];
+      sum_sq[i] += e * e;
+      sum_err[i] += e;
+      sum_std[i] += r.stddev[i];
+    }
+  }
+  for (int i = 0; i < 9; ++i) {
+    const double spread = std::sqrt(sum_sq[i] / kTrials), reported = sum_std[i] / kTrials;
+    EXPECT_GT(spread / reported, 0.7) << "param " << i;
+    EXPECT_LT(spread / reported, 1.3) << "param " << i;
+    EXPECT_LT(std::abs(sum_err[i] / kTrials), 3.0 * reported / std::sqrt(double(kTrials))) << "bias of param " << i;
+  }
+}
+
+TEST(Intrinsics, FlagsAndRejectsAnOutlierView) {
+  Synth s(0.05, 5);
+  for (auto& p : s.views[4].image_points) p += Eigen::Vector2d(std::sin(p.y()), std::cos(p.x()));  // 1 px garbage
+  const auto r = CalibrateIntrinsics(s.views, 1280, 1024, IntrinsicsOptions{});
+  EXPECT_TRUE(r.view_rejected[4]);
+  EXPECT_EQ(r.views_rejected, 1);
+  EXPECT_EQ(r.views_used, int(s.views.size()) - 1);
+  EXPECT_GT(r.view_rms_px[4], 0.5);
+  EXPECT_NEAR(r.camera.fx(), s.truth.fx(), 1.0);
+}
+
+TEST(Intrinsics, DegenerateInputIsAnErrorNotAnAnswer) {
+  const Synth s(0.05, 9);
+  std::vector<CalibrationView> two(s.views.begin(), s.views.begin() + 2);
+  EXPECT_THROW(CalibrateIntrinsics(two, 1280, 1024, IntrinsicsOptions{}), InputError);
+  std::vector<CalibrationView> same(6, s.views[0]);
+  try {
+    CalibrateIntrinsics(same, 1280, 1024, IntrinsicsOptions{});
+    FAIL() << "identical views accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("one pose"), std::string::npos) << e.what();
+  }
+  auto bad = s.views;
+  bad[0].image_points.pop_back();
+  EXPECT_THROW(CalibrateIntrinsics(bad, 1280, 1024, IntrinsicsOptions{}), InputError);
+  EXPECT_THROW(CalibrateIntrinsics({}, 1280, 1024, IntrinsicsOptions{}), InputError);
+}
+
+TEST(Intrinsics, CoverageCountsOccupiedCells) {
+  EXPECT_DOUBLE_EQ(CornerCoverage({{{10, 10}, {11, 12}}}, 800, 600, 8, 6), 1.0 / 48);
+  EXPECT_DOUBLE_EQ(CornerCoverage({{{10, 10}}, {{790, 590}}}, 800, 600, 8, 6), 2.0 / 48);
+  EXPECT_DOUBLE_EQ(CornerCoverage({{{-5, 10}}}, 800, 600, 8, 6), 0.0);
+}
+
+}  // namespace
+}  // namespace panoptes::calib

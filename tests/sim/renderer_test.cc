@@ -1,0 +1,233 @@
+#include "sim/renderer.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/calib/chessboard.h"
+#include "core/calib/intrinsics.h"
+#include "scenes/target_generator.h"
+#include "sim/sensor_model.h"
+#include "sim/target_poses.h"
+
+namespace panoptes::sim {
+namespace {
+
+// Planck band radiance against the independent series form of the blackbody integral:
+// integral_x^inf t^3/(e^t - 1) dt = sum_n e^{-n x} (x^3/n + 3x^2/n^2 + 6x/n^3 + 6/n^4).
+double SeriesBandRadiance(double T, double lo, double hi) {
+  constexpr double h = 6.62607015e-34, c = 299792458.0, k = 1.380649e-23, pi = 3.14159265358979323846;
+  auto tail = [&](double lambda) {
+    const double x = h * c / (lambda * k * T);
+    double s = 0;
+    for (int n = 1; n < 200; ++n)
+      s += std::exp(-n * x) * (x * x * x / n + 3 * x * x / (n * n) + 6 * x / (n * n * n) + 6.0 / (n * n * n * n));
+    return s;
+  };
+  const double scale = 2 * std::pow(k * T, 4) / (std::pow(h, 3) * c * c);
+  return scale * (tail(hi) - tail(lo));  // long wavelength = small x = larger tail
+}
+
+TEST(Radiometry, PlanckBandIntegralMatchesSeries) {
+  for (double T : {200.0, 253.15, 300.0, 318.15, 400.0, 1000.0})
+    EXPECT_NEAR(LwirBlackbodyRadiance(T), SeriesBandRadiance(T, kLwirLoM, kLwirHiM), 1e-8 * LwirBlackbodyRadiance(T)) << T;
+  // Whole spectrum: sigma T^4 / pi.
+  const double T = 300;
+  const double total = 5.670374419e-8 * std::pow(T, 4) / 3.14159265358979323846;
+  EXPECT_NEAR(SeriesBandRadiance(T, 1e-9, 1e9), total, 1e-7 * total);  // series truncation at n = 200
+}
+
+// A half-plane emitter at a known sub-pixel position: each pixel must hold the area-weighted
+// mix of the two radiances (box pixel), to the sampling accuracy of the adaptive pass.
+TEST(Renderer, EdgePixelsAreAreaAveraged) {
+  scenes::Scene s;
+  scenes::Material hot;
+  hot.lwir_emissivity = 1.0f;
+  hot.temperature_K = 330.0f;
+  s.materials = {hot};
+  scenes::Mesh m;
+  // Plane z = 1 m covering x >= 0.0123 m (camera at the origin looking down +z).
+  m.positions = {{0.0123f, -10, 1}, {10, -10, 1}, {10, 10, 1}, {0.0123f, 10, 1}};
+  m.indices = {0, 1, 2, 0, 2, 3};
+  m.material = 0;
+  s.meshes = {m};
+  const EmbreeScene scene(s);
+  const auto cam = camera::CameraModel::FromPinhole(64, 48, 100.0, 100.0, 31.5, 23.5);
+  RenderOptions ro;
+  ro.spp = 16;
+  ro.adaptive_spp = 1024;
+  ro.lighting.sky_temperature_K = 250.0;
+  const cv::Mat img = RenderRadiance(scene, cam, geometry::Pose::Identity(), Band::kLwir, ro);
+  const double L_hot = LwirBlackbodyRadiance(330.0), L_sky = LwirBlackbodyRadiance(250.0);
+  const double edge_u = 31.5 + 100.0 * 0.0123;  // = 32.73: pixel 33 covers [32.5, 33.5]
+  for (int x = 28; x < 38; ++x) {
+    const double covered = std::clamp(x + 0.5 - edge_u, 0.0, 1.0);
+    const double expected = covered * L_hot + (1 - covered) * L_sky;
+    EXPECT_NEAR(img.at<float>(20, x), expected, 0.01 * (L_hot - L_sky)) << "pixel " << x;
+  }
+}
+
+class DefaultTarget : public ::testing::Test {
+ protected:
+  scenes::TargetOptions target;
+  EmbreeScene scene{scenes::MakeChessboardTarget(target)};
+  camera::CameraModel cam = camera::CameraModel::FromPinhole(320, 256, 350.0, 350.2, 160.3, 127.4,
+                                                             {-0.2, 0.05, 1e-4, -2e-4, 0.0});
+};
+
+TEST_F(DefaultTarget, SameSeedGivesBitIdenticalImagesOnOneAndTwoThreads) {
+  PosePlanOptions po;
+  po.views = 2;
+  const auto poses = PlanTargetPoses(cam, target, po);
+  for (Band band : {Band::kVis, Band::kLwir}) {
+    RenderOptions ro;
+    ro.seed = 42;
+    ro.threads = 1;
+    const cv::Mat a = RenderRadiance(scene, cam, poses[1].inverse(), band, ro);
+    ro.threads = 2;
+    const cv::Mat b = RenderRadiance(scene, cam, poses[1].inverse(), band, ro);
+    ASSERT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << BandName(band);
+    SensorModel sensor = DefaultSensorFor(band);
+    sensor.width = cam.width;
+    sensor.height = cam.height;
+    const cv::Mat ia = ApplySensor(a, sensor, {42, 3, "cam0", true});
+    cv::setNumThreads(1);
+    const cv::Mat ib = ApplySensor(b, sensor, {42, 3, "cam0", true});
+    cv::setNumThreads(-1);
+    EXPECT_EQ(cv::norm(ia, ib, cv::NORM_INF), 0.0);
+    ro.seed = 43;
+    const cv::Mat c = RenderRadiance(scene, cam, poses[1].inverse(), band, ro);
+    EXPECT_GT(cv::norm(a, c, cv::NORM_INF), 0.0) << "seed must change the sample jitter";
+  }
+}
+
+// LWIR: the heated plate is bright and the low-emissivity squares dark, the reverse of VIS.
+TEST_F(DefaultTarget, LwirPatternIsInvertedRelativeToVisible) {
+  geometry::Pose T_cam_target = geometry::Pose::Identity();
+  T_cam_target.translation() = Eigen::Vector3d(-0.6, -0.375, 3.0);  // board centre on the axis
+  const auto T_world_cam = T_cam_target.inverse();
+  RenderOptions ro;
+  const cv::Mat vis = RenderRadiance(scene, cam, T_world_cam, Band::kVis, ro);
+  const cv::Mat lwir = RenderRadiance(scene, cam, T_world_cam, Band::kLwir, ro);
+  // Centre of square (a, b) = (5, 4) (metal, a + b odd? no: 9 is odd -> plate) and (4, 4) (metal).
+  auto pixel_of = [&](double x, double y) {
+    Eigen::Vector2d uv;
+    EXPECT_TRUE(cam.Project(T_cam_target * Eigen::Vector3d(x, y, 0), &uv));
+    return cv::Point(int(std::lround(uv.x())), int(std::lround(uv.y())));
+  };
+  const cv::Point metal = pixel_of(3.5 * 0.15, 3.5 * 0.15), plate = pixel_of(4.5 * 0.15, 3.5 * 0.15);
+  EXPECT_GT(vis.at<float>(metal), 5 * vis.at<float>(plate));
+  EXPECT_LT(lwir.at<float>(metal), lwir.at<float>(plate));
+  // Exact radiances: grey bodies at 318.15 K reflecting a 293.15 K ambient.
+  const double Lp = LwirBlackbodyRadiance(318.15), La = LwirBlackbodyRadiance(293.15);
+  EXPECT_NEAR(lwir.at<float>(plate), 0.95 * Lp + 0.05 * La, 1e-4 * Lp);
+  EXPECT_NEAR(lwir.at<float>(metal), 0.08 * Lp + 0.92 * La, 1e-4 * Lp);
+}
+
+// Detected corners on a noise-free render agree with the projected truth (edge-line refiner),
+// at the SWIR/LWIR resolution of the default rig.
+TEST_F(DefaultTarget, DetectedCornersMatchProjectedTruth) {
+  cam = camera::CameraModel::FromPinhole(640, 512, 780.0, 779.5, 318.2, 258.7, {-0.22, 0.09, 3e-4, 1e-4, -0.01});
+  PosePlanOptions po;
+  po.views = 4;
+  const auto poses = PlanTargetPoses(cam, target, po);
+  const auto object = calib::ChessboardObjectPoints(target.cols, target.rows, target.square_m);
+  SensorModel sensor = DefaultSensorFor(Band::kVis);
+  sensor.width = cam.width;
+  sensor.height = cam.height;
+  double sq = 0;
+  int n = 0;
+  for (size_t k = 0; k < poses.size(); ++k) {
+    RenderOptions ro;
+    ro.frame = k;
+    const cv::Mat img = ApplySensor(RenderRadiance(scene, cam, poses[k].inverse(), Band::kVis, ro), sensor, {1, k, "cam0", false});
+    calib::ChessboardOptions co;
+    const auto det = calib::DetectChessboard(img, co);
+    ASSERT_TRUE(det.found) << det.message;
+    std::vector<Eigen::Vector2d> truth;
+    for (const auto& p : object) {
+      Eigen::Vector2d uv;
+      ASSERT_TRUE(cam.Project(poses[k] * p, &uv));
+      truth.push_back(uv);
+    }
+    double fwd = 0, rev = 0;
+    const size_t N = truth.size();
+    for (size_t i = 0; i < N; ++i) {
+      fwd += (det.corners[i] - truth[i]).squaredNorm();
+      rev += (det.corners[N - 1 - i] - truth[i]).squaredNorm();
+    }
+    sq += std::min(fwd, rev);
+    n += int(N);
+  }
+  EXPECT_LT(std::sqrt(sq / n), 0.05);
+}
+
+TEST(SensorModel, LwirTemporalAndFixedPatternNoiseMatchNetd) {
+  const SensorModel s = SensorPreset("lwir_640");
+  cv::Mat radiance(256, 256, CV_32F, cv::Scalar(LwirBlackbodyRadiance(300.0)));
+  const cv::Mat a = ApplySensor(radiance, s, {7, 0, "cam2", true});
+  const cv::Mat b = ApplySensor(radiance, s, {7, 1, "cam2", true});
+  cv::Mat fa, fb, diff;
+  a.convertTo(fa, CV_64F);
+  b.convertTo(fb, CV_64F);
+  // Frame difference: the fixed pattern cancels, temporal noise adds twice.
+  diff = fa - fb;
+  cv::Scalar mean, sd;
+  cv::meanStdDev(diff, mean, sd);
+  const double temporal_K = sd[0] / std::sqrt(2.0) / s.counts_per_K;
+  EXPECT_NEAR(temporal_K, s.netd_K, 0.05 * s.netd_K);  // 65k samples: ~0.3 % sampling error
+  cv::meanStdDev(fa, mean, sd);
+  EXPECT_NEAR(mean[0], s.offset_counts, 0.5);
+  const double total_K = sd[0] / s.counts_per_K;
+  EXPECT_NEAR(total_K, std::hypot(s.netd_K, s.fpn_residual_K), 0.05 * s.netd_K);
+}
+
+TEST(SensorModel, PhotonTransferShotNoiseVarianceEqualsSignal) {
+  SensorModel s = SensorPreset("vis_1280");
+  s.prnu = 0;
+  s.dsnu_e = 0;
+  s.read_noise_e = 0;
+  s.psf_sigma_px = 0;
+  s.bits = 16;  // keep quantisation below the noise
+  s.gain_dn_per_e = 1.0;
+  const double electrons = 4000;
+  cv::Mat radiance(256, 256, CV_32F, cv::Scalar(electrons / (s.ElectronsPerRadianceSecond() * s.exposure_s)));
+  cv::Mat img;
+  ApplySensor(radiance, s, {3, 0, "cam0", true}).convertTo(img, CV_64F);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(img, mean, sd);
+  EXPECT_NEAR(mean[0], electrons, 1.0);
+  EXPECT_NEAR(sd[0] * sd[0], electrons, 0.03 * electrons);
+}
+
+TEST(PosePlanner, EveryViewShowsTheWholeBoardAndPlansDifferInCoverage) {
+  const auto cam = camera::CameraModel::FromPinhole(640, 512, 780.0, 779.5, 318.2, 258.7, {-0.22, 0.09, 3e-4, 1e-4, -0.01});
+  scenes::TargetOptions t;
+  PosePlanOptions po;
+  const auto object = calib::ChessboardObjectPoints(t.cols, t.rows, t.square_m);
+  std::vector<std::vector<Eigen::Vector2d>> cover, side;
+  for (auto plan : {PosePlan::kCoverFrame, PosePlan::kOneSided}) {
+    po.plan = plan;
+    const auto poses = PlanTargetPoses(cam, t, po);
+    ASSERT_EQ(poses.size(), 15u);
+    for (const auto& T : poses) {
+      auto& pts = (plan == PosePlan::kCoverFrame ? cover : side).emplace_back();
+      for (const auto& p : object) {
+        Eigen::Vector2d uv;
+        ASSERT_TRUE(cam.Project(T * p, &uv));
+        EXPECT_GE(uv.x(), 0);
+        EXPECT_LT(uv.x(), cam.width);
+        EXPECT_GE(uv.y(), 0);
+        EXPECT_LT(uv.y(), cam.height);
+        pts.push_back(uv);
+      }
+      // Board at least ~half the frame width (METHOD.md 1, step 1) at the nominal distance.
+    }
+  }
+  const double c_cover = calib::CornerCoverage(cover, 640, 512, 8, 6), c_side = calib::CornerCoverage(side, 640, 512, 8, 6);
+  EXPECT_GT(c_cover, 0.85);
+  EXPECT_LT(c_side, 0.7);
+}
+
+}  // namespace
+}  // namespace panoptes::sim
