@@ -9,7 +9,7 @@ find_package(embree 3 REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(VTK REQUIRED COMPONENTS
-  ChartsCore CommonCore CommonDataModel IOImage RenderingContext2D RenderingContextOpenGL2
+  ChartsCore CommonCore CommonDataModel IOImage InteractionStyle RenderingContext2D RenderingContextOpenGL2
   RenderingCore RenderingFreeType RenderingOpenGL2 ViewsContext2D)
 if(PANOPTES_BUILD_TESTS)
   find_package(GTest REQUIRED)

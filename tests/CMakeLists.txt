@@ -8,3 +8,15 @@ panoptes_add_test(scenes_tests
 panoptes_add_test(sim_tests
   SOURCES sim/renderer_test.cc
   LINKS panoptes::sim)
+
+panoptes_add_test(e2e_intrinsics_acceptance
+  SOURCES e2e/intrinsics_acceptance_test.cc
+  LINKS panoptes::validation
+  LABELS e2e TIMEOUT 1200)
+add_test(NAME e2e_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
+set_tests_properties(e2e_cli PROPERTIES LABELS e2e TIMEOUT 600)
+find_program(XVFB_RUN xvfb-run)
+if(XVFB_RUN)
+  add_test(NAME e2e_demo_quick COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/demo_test.sh $<TARGET_FILE:panoptes>)
+  set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e TIMEOUT 900)
+endif()

@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# CLI contracts and bad-input behaviour of `panoptes` (issue: camera path end to end).
+# Usage: cli_test.sh <panoptes binary> <source dir>
+set -u
+bin=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+check() {  # check <description> <condition command...>
+  local what=$1; shift
+  if "$@"; then echo "ok   $what"; else echo "FAIL $what"; fail=1; fi
+}
+# expect_error <needle> <command...>: exit code 2 (bad input) and exactly one error line, naming
+# the input (per-image warnings may precede it).
+expect_error() {
+  local needle=$1; shift
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  local lines
+  lines=$(grep -c '^panoptes: error: ' "$tmp/err")
+  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep '^panoptes: error: ' "$tmp/err" | grep -q -- "$needle"; then
+    echo "ok   error '$needle'"
+  else
+    echo "FAIL error '$needle': rc=$rc, stderr: $(cat "$tmp/err")"; fail=1
+  fi
+}
+
+target=$src/scenes/targets/heated_chessboard_9x6.gltf
+cat >"$tmp/cam.yaml" <<'YAML'
+%YAML:1.0
+---
+format_version: 1
+camera_name: cam0
+band: vis
+image_width: 640
+image_height: 512
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 700., 0., 319.5, 0., 700., 255.5, 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 5
+   cols: 1
+   dt: d
+   data: [ -0.15, 0.03, 0., 0., 0. ]
+YAML
+
+# Render six views of the target (poses: board centre 3 m ahead, tilted), then calibrate them.
+i=0
+for pose in "1 0 0 0.6  0 1 0 0.375  0 0 1 -3.0  0 0 0 1" \
+            "0.9397 0 0.3420 -0.45  0 1 0 0.375  -0.3420 0 0.9397 -2.8  0 0 0 1" \
+            "0.9397 0 -0.3420 1.55  0 1 0 0.375  0.3420 0 0.9397 -2.6  0 0 0 1" \
+            "1 0 0 0.6  0 0.9397 -0.3420 1.30  0 0.3420 0.9397 -2.7  0 0 0 1" \
+            "1 0 0 0.6  0 0.9397 0.3420 -0.60  0 -0.3420 0.9397 -2.7  0 0 0 1" \
+            "0.98480775 -0.17364818 0 0.75  0.17364818 0.98480775 0 0.2  0 0 1 -3.4  0 0 0 1"; do
+  # shellcheck disable=SC2086
+  "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam $pose \
+      --out "$tmp/view_$i.png" --spp 4 --seed $i --frame $i >"$tmp/render.log" 2>&1
+  check "render view $i" test -s "$tmp/view_$i.png"
+  i=$((i + 1))
+done
+echo "1 0 0 0.6 0 1 0 0.375 0 0 1 -3.0 0 0 0 1" >"$tmp/pose.txt"
+"$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band lwir --T_world_cam "$tmp/pose.txt" \
+    --out "$tmp/lwir.png" --spp 1 >/dev/null 2>&1
+check "render lwir from a pose file (16-bit PNG)" test "$(head -c 26 "$tmp/lwir.png" | tail -c 2 | od -An -tu1 | tr -d ' ')" = "160"
+
+"$bin" calibrate intrinsics --images "$tmp/view_*.png" --board 9x6 --square 0.15 --band vis \
+    --out "$tmp/est.yaml" --json "$tmp/est.json" --fix-k3 >"$tmp/cal.log" 2>&1
+check "calibrate intrinsics exits 0" test $? -eq 0
+check "calibration JSON keys" python3 - "$tmp/est.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+for k in ["rms_px", "fx", "fy", "cx", "cy", "dist", "std", "views_used", "views_rejected"]:
+    assert k in j, k
+for k in ["fx", "fy", "cx", "cy", "dist"]:
+    assert k in j["std"], k
+assert len(j["dist"]) == 5
+# Truth: fx = fy = 700, cx = 319.5, cy = 255.5, k1 = -0.15. Six views: within 4 sigma.
+for key, truth in [("fx", 700.0), ("fy", 700.0), ("cx", 319.5), ("cy", 255.5)]:
+    assert abs(j[key] - truth) < 4 * j["std"][key] + 1e-9, (key, j[key], j["std"][key])
+assert abs(j["dist"][0] + 0.15) < 4 * j["std"]["dist"][0], j["dist"]
+assert j["views_used"] + j["views_rejected"] == 6
+assert j["rms_px"] < 0.1
+PY
+check "calibration YAML readable by render" "$bin" render --scene "$target" --camera "$tmp/est.yaml" --band swir \
+    --T_world_cam "$tmp/pose.txt" --out "$tmp/swir.png" --spp 1
+
+# Bad input: one line, exit code 2, naming the input.
+expect_error "does_not_exist.png" "$bin" calibrate intrinsics --images "$tmp/does_not_exist.png" --board 9x6 --square 0.15
+printf 'not a png' >"$tmp/corrupt.png"
+expect_error "corrupt.png" "$bin" calibrate intrinsics --images "$tmp/corrupt.png" --board 9x6 --square 0.15
+expect_error "--board" "$bin" calibrate intrinsics --images "$tmp/view_0.png" --board 9by6 --square 0.15
+expect_error "at least 3" "$bin" calibrate intrinsics --images "$tmp/view_0.png" "$tmp/view_1.png" --board 9x6 --square 0.15
+expect_error "matches no file" "$bin" calibrate intrinsics --images "$tmp/nothing_*.png" --board 9x6 --square 0.15
+"$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam -1 0 0 0.6 0 1 0 0.375 0 0 -1 -3 0 0 0 1 \
+    --out "$tmp/sky.png" --spp 1 >/dev/null 2>&1  # looking away from the target
+expect_error "not found in any" "$bin" calibrate intrinsics --images "$tmp/sky.png" --board 9x6 --square 0.15
+printf '%%YAML:1.0\n---\nimage_width: 640\nbogus: 1\n' >"$tmp/bad.yaml"
+expect_error "unknown key 'bogus'" "$bin" render --scene "$target" --camera "$tmp/bad.yaml" --band vis --T_world_cam "$tmp/pose.txt" --out "$tmp/x.png"
+expect_error "proper rotation" "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam 2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1 --out "$tmp/x.png"
+expect_error "16 numbers" "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam 1 0 0 --out "$tmp/x.png"
+printf '{"asset":{"version":"2.0"},"buffers":[{"byteLength":10,"uri":"gone.bin"}]}' >"$tmp/bad.gltf"
+expect_error "bad.gltf" "$bin" render --scene "$tmp/bad.gltf" --camera "$tmp/cam.yaml" --band vis --T_world_cam "$tmp/pose.txt" --out "$tmp/x.png"
+"$bin" render --help >"$tmp/help" 2>&1
+check "render --help names units" grep -q "metres" "$tmp/help"
+exit $fail

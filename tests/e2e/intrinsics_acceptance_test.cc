@@ -1,0 +1,80 @@
+// Acceptance of the camera path on the default scenario (issue: camera path end to end): render
+// 15 views per camera, detect, calibrate, compare with the renderer's truth.
+#include <cmath>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "validation/intrinsics_stage.h"
+
+namespace panoptes::validation {
+namespace {
+
+class DefaultScenarioIntrinsics : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    IntrinsicsStageOptions o;
+    o.out_dir = (std::filesystem::temp_directory_path() / "panoptes_e2e_intrinsics").string();
+    o.write_images = false;
+    o.plots = false;
+    result_ = new IntrinsicsStageResult(RunIntrinsicsStage(DefaultScenario(PANOPTES_SCENES_DIR), o));
+  }
+  static void TearDownTestSuite() { delete result_; }
+  static const CameraRun& Camera(const std::string& band) {
+    for (const auto& c : result_->cameras)
+      if (c.band == band) return c;
+    throw std::runtime_error("no " + band + " camera");
+  }
+  static IntrinsicsStageResult* result_;
+};
+IntrinsicsStageResult* DefaultScenarioIntrinsics::result_ = nullptr;
+
+TEST_F(DefaultScenarioIntrinsics, EveryCameraUsesMostViews) {
+  for (const auto& c : result_->cameras) EXPECT_GE(c.summary.views_used, 13) << c.name;
+}
+
+// Issue bounds: corners within 0.05 px RMS of the truth in VIS and 0.15 px in LWIR.
+TEST_F(DefaultScenarioIntrinsics, DetectedCornersMatchTruth) {
+  EXPECT_LT(Camera("vis").errors.corner_err_rms_px, 0.05);
+  EXPECT_LT(Camera("lwir").errors.corner_err_rms_px, 0.15);
+  EXPECT_LT(Camera("swir").errors.corner_err_rms_px, 0.15);
+  for (const auto& c : result_->cameras) {
+    EXPECT_LT(c.errors.corner_bias_px.norm(), 0.01) << c.name;  // no systematic shift
+    // The calibration residual is the corner noise: RMS reprojection error ~ corner error.
+    EXPECT_NEAR(c.summary.rms_px, c.errors.corner_err_rms_px, 0.3 * c.errors.corner_err_rms_px) << c.name;
+  }
+}
+
+// Issue bounds: |fx|, |fy| relative error <= 0.1 %; distortion field <= 0.2 px (VIS), 0.5 px (LWIR).
+TEST_F(DefaultScenarioIntrinsics, FocalLengthAndDistortionRecoverTruth) {
+  for (const auto& c : result_->cameras) {
+    EXPECT_LT(std::abs(c.errors.fx_rel_err), 1e-3) << c.name;
+    EXPECT_LT(std::abs(c.errors.fy_rel_err), 1e-3) << c.name;
+  }
+  EXPECT_LT(Camera("vis").errors.dist_field_err_max_px, 0.2);
+  EXPECT_LT(Camera("lwir").errors.dist_field_err_max_px, 0.5);
+}
+
+// Every estimate lies within 4 of its own reported standard deviations of the truth (the
+// covariance is honest), and the principal point within the issue's 0.5 px in VIS.
+TEST_F(DefaultScenarioIntrinsics, ErrorsAreWithinReportedUncertainty) {
+  for (const auto& c : result_->cameras)
+    for (int i = 0; i < camera::BrownConrady::kNumParams; ++i)
+      EXPECT_LT(std::abs(c.summary.camera.params[i] - c.truth.params[i]), 4 * c.summary.stddev[i])
+          << c.name << " parameter " << i;
+  EXPECT_LT(std::abs(Camera("vis").errors.cx_err_px), 0.5);
+  EXPECT_LT(std::abs(Camera("vis").errors.cy_err_px), 0.5);
+}
+
+// The paper's Fig. 2 vs Fig. 3: corners over the whole frame constrain the model better than
+// corners on one side.
+TEST_F(DefaultScenarioIntrinsics, WholeFramePlanBeatsOneSidedPlan) {
+  ASSERT_EQ(result_->one_sided.size(), 1u);
+  const auto& a = result_->cameras[0];
+  const auto& b = result_->one_sided[0];
+  EXPECT_GT(a.summary.coverage, b.summary.coverage + 0.25);
+  EXPECT_LT(a.errors.model_err_max_px, b.errors.model_err_max_px);
+}
+
+}  // namespace
+}  // namespace panoptes::validation
