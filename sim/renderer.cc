@@ -112,7 +112,10 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
 
   // Mean band radiance of `n` stratified samples over pixel (x, y); `salt` separates the sample
   // streams of the base and the adaptive pass. Fills lo/hi with the sample extremes.
-  auto sample_pixel = [&](int x, int y, int n, uint64_t salt, float* lo, float* hi, uint64_t* failed_count) {
+  // `guess`: the undistorted normalised point of the pixel centre, a Newton start that converges
+  // in one or two steps for every sample of the pixel.
+  auto sample_pixel = [&](int x, int y, int n, uint64_t salt, const double guess[2], float* lo, float* hi,
+                          uint64_t* failed_count) {
     const uint64_t pix = uint64_t(y) * W + x;
     const int g = int(std::lround(std::sqrt(double(n))));
     const bool grid_ok = g * g == n;
@@ -135,8 +138,8 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
       const double uv[2] = {x - 0.5 + sx, y - 0.5 + sy};
       double ray_cam[3];
       float value = 0;
-      if (camera::BrownConrady::Unproject(camera.params.data(), uv, ray_cam)) {
-        const Eigen::Vector3f dir = (R * Eigen::Vector3f(float(ray_cam[0]), float(ray_cam[1]), float(ray_cam[2]))).normalized();
+      if (camera::BrownConrady::UnprojectNear(camera.params.data(), uv, guess, ray_cam)) {
+        const Eigen::Vector3f dir = R * Eigen::Vector3f(float(ray_cam[0]), float(ray_cam[1]), float(ray_cam[2]));
         SurfaceHit hit;
         value = scene.Intersect(org, dir, 0.0f, std::numeric_limits<float>::infinity(), &hit)
                     ? integrator.Shade(org + hit.t * dir, hit)
@@ -156,11 +159,26 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     uint64_t local_failed = 0, local_refined = 0;
     for (int y = rows.begin(); y < rows.end(); ++y) {
       float* row = out.ptr<float>(y);
+      const double* P = camera.params.data();
+      double centre[2] = {(0 - P[camera::BrownConrady::kCx]) / P[camera::BrownConrady::kFx],
+                          (y - P[camera::BrownConrady::kCy]) / P[camera::BrownConrady::kFy]};
       for (int x = 0; x < W; ++x) {
+        // Pixel-centre solution, warm-started from the previous pixel of the row.
+        const double xd[2] = {(x - P[camera::BrownConrady::kCx]) / P[camera::BrownConrady::kFx],
+                              (y - P[camera::BrownConrady::kCy]) / P[camera::BrownConrady::kFy]};
+        double solved[2];
+        if (camera::BrownConrady::Undistort(P, xd, centre, solved) ||
+            camera::BrownConrady::Undistort(P, xd, solved)) {
+          centre[0] = solved[0];
+          centre[1] = solved[1];
+        } else {
+          centre[0] = xd[0];
+          centre[1] = xd[1];
+        }
         float lo = INFINITY, hi = -INFINITY;
-        row[x] = sample_pixel(x, y, spp, 0, &lo, &hi, &local_failed);
+        row[x] = sample_pixel(x, y, spp, 0, centre, &lo, &hi, &local_failed);
         if (options.adaptive_spp > spp && hi - lo > options.adaptive_threshold * std::max(std::abs(hi), 1e-30f)) {
-          row[x] = sample_pixel(x, y, options.adaptive_spp, uint64_t(1) << 32, &lo, &hi, &local_failed);
+          row[x] = sample_pixel(x, y, options.adaptive_spp, uint64_t(1) << 32, centre, &lo, &hi, &local_failed);
           ++local_refined;
         }
       }

@@ -18,7 +18,11 @@ void BrownConrady::DistortJacobian(const double* params, const double xn[2], dou
 }
 
 bool BrownConrady::Undistort(const double* params, const double xd[2], double xn[2]) {
-  double x[2] = {xd[0], xd[1]};
+  return Undistort(params, xd, xd, xn);
+}
+
+bool BrownConrady::Undistort(const double* params, const double xd[2], const double guess[2], double xn[2]) {
+  double x[2] = {guess[0], guess[1]};
   for (int iter = 0; iter < 50; ++iter) {
     double f[2];
     Distort(params, x, f);
@@ -32,7 +36,8 @@ bool BrownConrady::Undistort(const double* params, const double xd[2], double xn
     x[0] -= dx;
     x[1] -= dy;
     if (!std::isfinite(x[0]) || !std::isfinite(x[1])) return false;
-    if (dx * dx + dy * dy < 1e-32) break;
+    // Quadratic convergence: a step below 1e-13 leaves an error near the rounding floor.
+    if (dx * dx + dy * dy < 1e-26) break;
   }
   double f[2];
   Distort(params, x, f);
@@ -49,8 +54,13 @@ bool BrownConrady::Undistort(const double* params, const double xd[2], double xn
 
 bool BrownConrady::Unproject(const double* params, const double uv[2], double ray[3]) {
   const double xd[2] = {(uv[0] - params[kCx]) / params[kFx], (uv[1] - params[kCy]) / params[kFy]};
+  return UnprojectNear(params, uv, xd, ray);
+}
+
+bool BrownConrady::UnprojectNear(const double* params, const double uv[2], const double guess[2], double ray[3]) {
+  const double xd[2] = {(uv[0] - params[kCx]) / params[kFx], (uv[1] - params[kCy]) / params[kFy]};
   double xn[2];
-  if (!Undistort(params, xd, xn)) return false;
+  if (!Undistort(params, xd, guess, xn)) return false;
   const double norm = std::sqrt(xn[0] * xn[0] + xn[1] * xn[1] + 1.0);
   ray[0] = xn[0] / norm;
   ray[1] = xn[1] / norm;

@@ -51,9 +51,13 @@ struct BrownConrady {
   // Exact inverse of Distort by Newton's method (converges to ~1e-15 in normalised units).
   // False where the distortion is not invertible (Jacobian singular) or Newton fails.
   static bool Undistort(const double* params, const double xd[2], double xn[2]);
+  // The same, starting Newton from `guess` (e.g. the solution at a nearby pixel).
+  static bool Undistort(const double* params, const double xd[2], const double guess[2], double xn[2]);
 
   // Pixel -> unit ray in the camera frame (z > 0). False where Undistort fails.
   static bool Unproject(const double* params, const double uv[2], double ray[3]);
+  // The same, starting from the undistorted normalised point `guess` of a nearby pixel.
+  static bool UnprojectNear(const double* params, const double uv[2], const double guess[2], double ray[3]);
 
   static constexpr double kMinDepth = 1e-12;
 };

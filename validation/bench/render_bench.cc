@@ -1,0 +1,125 @@
+// Render throughput of a 1280x1024 VIS view of the heated target at 4 samples per pixel, beside
+// a bare Embree primary-ray loop (rtcIntersect1 and rtcIntersect16, pinhole rays, no shading)
+// on the same scene and resolution. Compare items_per_second (rays/s) within one run:
+//   ratio = BM_FullRenderer / BM_BareEmbreeIntersect1.
+#include <benchmark/benchmark.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "scenes/target_generator.h"
+#include "sim/embree_scene.h"
+#include "sim/renderer.h"
+#include "sim/sensor_model.h"
+#include "sim/target_poses.h"
+#include "validation/scenario.h"
+
+namespace {
+using namespace panoptes;
+
+struct Fixture {
+  validation::Scenario scenario = validation::DefaultScenario(validation::DefaultScenesDir());
+  sim::EmbreeScene scene{scenes::MakeChessboardTarget(scenario.target)};
+  const validation::SimCamera& cam = scenario.cameras[0];
+  geometry::Pose T_world_cam = sim::PlanTargetPoses(cam.truth, scenario.target, scenario.poses)[0].inverse();
+};
+
+Fixture& Get() {
+  static Fixture f;
+  return f;
+}
+
+constexpr int kSpp = 4;
+
+// Full renderer: distortion inverse per sample, stratified supersampling (adaptive pass off so
+// the ray count is fixed), shading, then the sensor model (blur, noise, quantisation).
+void BM_FullRenderer(benchmark::State& state) {
+  auto& f = Get();
+  sim::RenderOptions ro;
+  ro.spp = kSpp;
+  ro.adaptive_spp = int(state.range(0));
+  uint64_t rays = 0;
+  for (auto _ : state) {
+    sim::RenderStats stats;
+    const cv::Mat rad = sim::RenderRadiance(f.scene, f.cam.truth, f.T_world_cam, sim::Band::kVis, ro, &stats);
+    benchmark::DoNotOptimize(sim::ApplySensor(rad, f.cam.sensor, {1, 0, "cam0", true}).data);
+    rays += stats.primary_rays;
+  }
+  state.counters["items_per_second"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FullRenderer)->Arg(0)->Arg(64)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Bare loop: the same number of pinhole primary rays (no distortion, no shading), one rtcIntersect1 each.
+void BM_BareEmbreeIntersect1(benchmark::State& state) {
+  auto& f = Get();
+  const int W = f.cam.truth.width, H = f.cam.truth.height;
+  const Eigen::Matrix3f R = f.T_world_cam.linear().cast<float>();
+  const Eigen::Vector3f o = f.T_world_cam.translation().cast<float>();
+  const float fx = float(f.cam.truth.fx()), cx = float(f.cam.truth.cx()), cy = float(f.cam.truth.cy());
+  RTCScene scene = f.scene.handle();
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rows) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < W; ++x)
+          for (int s = 0; s < kSpp; ++s) {
+            const Eigen::Vector3f d = (R * Eigen::Vector3f((x + 0.25f + 0.5f * (s & 1) - 0.5f - cx) / fx,
+                                                           (y + 0.25f + 0.5f * (s >> 1) - 0.5f - cy) / fx, 1.0f))
+                                          .normalized();
+            RTCRayHit rh;
+            rh.ray.org_x = o.x(); rh.ray.org_y = o.y(); rh.ray.org_z = o.z();
+            rh.ray.dir_x = d.x(); rh.ray.dir_y = d.y(); rh.ray.dir_z = d.z();
+            rh.ray.tnear = 0; rh.ray.tfar = INFINITY; rh.ray.time = 0; rh.ray.mask = ~0u; rh.ray.id = 0; rh.ray.flags = 0;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(scene, &ctx, &rh);
+            benchmark::DoNotOptimize(rh.hit.geomID);
+          }
+    });
+  }
+  state.counters["items_per_second"] =
+      benchmark::Counter(double(state.iterations()) * W * H * kSpp, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BareEmbreeIntersect1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Bare loop with 16-wide packets (4 pixels x 4 samples per packet).
+void BM_BareEmbreeIntersect16(benchmark::State& state) {
+  auto& f = Get();
+  const int W = f.cam.truth.width, H = f.cam.truth.height;
+  const Eigen::Matrix3f R = f.T_world_cam.linear().cast<float>();
+  const Eigen::Vector3f o = f.T_world_cam.translation().cast<float>();
+  const float fx = float(f.cam.truth.fx()), cx = float(f.cam.truth.cx()), cy = float(f.cam.truth.cy());
+  RTCScene scene = f.scene.handle();
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rows) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      alignas(64) RTCRayHit16 rh;
+      alignas(64) int valid[16];
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x0 = 0; x0 < W; x0 += 4) {
+          for (int k = 0; k < 16; ++k) {
+            const int x = x0 + k / 4, s = k % 4;
+            valid[k] = x < W ? -1 : 0;
+            const Eigen::Vector3f d = (R * Eigen::Vector3f((x + 0.25f + 0.5f * (s & 1) - 0.5f - cx) / fx,
+                                                           (y + 0.25f + 0.5f * (s >> 1) - 0.5f - cy) / fx, 1.0f))
+                                          .normalized();
+            rh.ray.org_x[k] = o.x(); rh.ray.org_y[k] = o.y(); rh.ray.org_z[k] = o.z();
+            rh.ray.dir_x[k] = d.x(); rh.ray.dir_y[k] = d.y(); rh.ray.dir_z[k] = d.z();
+            rh.ray.tnear[k] = 0; rh.ray.tfar[k] = INFINITY; rh.ray.time[k] = 0; rh.ray.mask[k] = ~0u;
+            rh.ray.id[k] = 0; rh.ray.flags[k] = 0;
+            rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+          }
+          rtcIntersect16(valid, scene, &ctx, &rh);
+          benchmark::DoNotOptimize(rh.hit.geomID[0]);
+        }
+    });
+  }
+  state.counters["items_per_second"] =
+      benchmark::Counter(double(state.iterations()) * W * H * kSpp, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BareEmbreeIntersect16)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
