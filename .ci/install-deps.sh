@@ -6,7 +6,7 @@ PKGS=(
   libeigen3-dev libceres-dev libopencv-dev libembree-dev
   libvtk9-dev libtinygltf-dev libstb-dev libtbb-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
-  libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+  libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth python3
 )
 missing=()
 for p in "${PKGS[@]}"; do
