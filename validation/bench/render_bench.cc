@@ -31,6 +31,24 @@ Fixture& Get() {
 
 constexpr int kSpp = 4;
 
+// World-frame unit direction of sample s (2 x 2 grid) of pixel (x, y) through a pinhole with the
+// camera's focal length and principal point: the bare loops' ray generator.
+struct PinholeRays {
+  Eigen::Matrix3f R;
+  Eigen::Vector3f origin;
+  float f, cx, cy;
+  explicit PinholeRays(const Fixture& fx)
+      : R(fx.T_world_cam.linear().cast<float>()),
+        origin(fx.T_world_cam.translation().cast<float>()),
+        f(float(fx.cam.truth.fx())),
+        cx(float(fx.cam.truth.cx())),
+        cy(float(fx.cam.truth.cy())) {}
+  Eigen::Vector3f Dir(int x, int y, int s) const {
+    return (R * Eigen::Vector3f((x + 0.25f + 0.5f * (s & 1) - 0.5f - cx) / f, (y + 0.25f + 0.5f * (s >> 1) - 0.5f - cy) / f, 1.0f))
+        .normalized();
+  }
+};
+
 // Full renderer: distortion inverse per sample, stratified supersampling (adaptive pass off so
 // the ray count is fixed), shading, then the sensor model (blur, noise, quantisation).
 void BM_FullRenderer(benchmark::State& state) {
@@ -53,9 +71,8 @@ BENCHMARK(BM_FullRenderer)->Arg(0)->Arg(64)->Unit(benchmark::kMillisecond)->UseR
 void BM_BareEmbreeIntersect1(benchmark::State& state) {
   auto& f = Get();
   const int W = f.cam.truth.width, H = f.cam.truth.height;
-  const Eigen::Matrix3f R = f.T_world_cam.linear().cast<float>();
-  const Eigen::Vector3f o = f.T_world_cam.translation().cast<float>();
-  const float fx = float(f.cam.truth.fx()), cx = float(f.cam.truth.cx()), cy = float(f.cam.truth.cy());
+  const PinholeRays rays(f);
+  const Eigen::Vector3f& o = rays.origin;
   RTCScene scene = f.scene.handle();
   for (auto _ : state) {
     tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rows) {
@@ -64,9 +81,7 @@ void BM_BareEmbreeIntersect1(benchmark::State& state) {
       for (int y = rows.begin(); y < rows.end(); ++y)
         for (int x = 0; x < W; ++x)
           for (int s = 0; s < kSpp; ++s) {
-            const Eigen::Vector3f d = (R * Eigen::Vector3f((x + 0.25f + 0.5f * (s & 1) - 0.5f - cx) / fx,
-                                                           (y + 0.25f + 0.5f * (s >> 1) - 0.5f - cy) / fx, 1.0f))
-                                          .normalized();
+            const Eigen::Vector3f d = rays.Dir(x, y, s);
             RTCRayHit rh;
             rh.ray.org_x = o.x(); rh.ray.org_y = o.y(); rh.ray.org_z = o.z();
             rh.ray.dir_x = d.x(); rh.ray.dir_y = d.y(); rh.ray.dir_z = d.z();
@@ -86,9 +101,8 @@ BENCHMARK(BM_BareEmbreeIntersect1)->Unit(benchmark::kMillisecond)->UseRealTime()
 void BM_BareEmbreeIntersect16(benchmark::State& state) {
   auto& f = Get();
   const int W = f.cam.truth.width, H = f.cam.truth.height;
-  const Eigen::Matrix3f R = f.T_world_cam.linear().cast<float>();
-  const Eigen::Vector3f o = f.T_world_cam.translation().cast<float>();
-  const float fx = float(f.cam.truth.fx()), cx = float(f.cam.truth.cx()), cy = float(f.cam.truth.cy());
+  const PinholeRays rays(f);
+  const Eigen::Vector3f& o = rays.origin;
   RTCScene scene = f.scene.handle();
   for (auto _ : state) {
     tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rows) {
@@ -101,9 +115,7 @@ void BM_BareEmbreeIntersect16(benchmark::State& state) {
           for (int k = 0; k < 16; ++k) {
             const int x = x0 + k / 4, s = k % 4;
             valid[k] = x < W ? -1 : 0;
-            const Eigen::Vector3f d = (R * Eigen::Vector3f((x + 0.25f + 0.5f * (s & 1) - 0.5f - cx) / fx,
-                                                           (y + 0.25f + 0.5f * (s >> 1) - 0.5f - cy) / fx, 1.0f))
-                                          .normalized();
+            const Eigen::Vector3f d = rays.Dir(x, y, s);
             rh.ray.org_x[k] = o.x(); rh.ray.org_y[k] = o.y(); rh.ray.org_z[k] = o.z();
             rh.ray.dir_x[k] = d.x(); rh.ray.dir_y[k] = d.y(); rh.ray.dir_z[k] = d.z();
             rh.ray.tnear[k] = 0; rh.ray.tfar[k] = INFINITY; rh.ray.time[k] = 0; rh.ray.mask[k] = ~0u;
