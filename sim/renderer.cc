@@ -112,17 +112,20 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
 
   // Mean band radiance of `n` stratified samples over pixel (x, y); `salt` separates the sample
   // streams of the base and the adaptive pass. Fills lo/hi with the sample extremes.
-  // `guess`: the undistorted normalised point of the pixel centre, a Newton start that converges
-  // in one or two steps for every sample of the pixel.
-  auto sample_pixel = [&](int x, int y, int n, uint64_t salt, const double guess[2], float* lo, float* hi,
-                          uint64_t* failed_count) {
+  const double* P = camera.params.data();
+  const double fx = P[camera::BrownConrady::kFx], fy = P[camera::BrownConrady::kFy];
+  const double cx = P[camera::BrownConrady::kCx], cy = P[camera::BrownConrady::kCy];
+  // `seed`: the exact inverse at the pixel centre; every sample of the pixel starts from it.
+  auto sample_pixel = [&](int x, int y, int n, uint64_t salt, const camera::BrownConrady::UndistortSeed* seed,
+                          float* lo, float* hi, uint64_t* failed_count) {
     const uint64_t pix = uint64_t(y) * W + x;
     const int g = int(std::lround(std::sqrt(double(n))));
     const bool grid_ok = g * g == n;
     double sum = 0;
     for (int s = 0; s < n; ++s) {
-      const uint64_t c = salt + 2 * uint64_t(s);
-      const double jx = rng.Uniform(options.frame, pix, c), jy = rng.Uniform(options.frame, pix, c + 1);
+      // Both jitters from one 64-bit draw (32 bits each are ample for a sub-pixel offset).
+      const uint64_t bits = rng.Bits(options.frame, pix, salt + uint64_t(s));
+      const double jx = double(bits >> 32) * 0x1.0p-32, jy = double(bits & 0xFFFFFFFFu) * 0x1.0p-32;
       double sx, sy;
       if (grid_ok) {  // jittered n = g x g grid
         sx = (s % g + jx) / g;
@@ -135,11 +138,12 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
         sy = (rank + jy) / n;
       }
       // Pixel (x, y) covers [x - 0.5, x + 0.5] x [y - 0.5, y + 0.5] (pixel centres at integers).
-      const double uv[2] = {x - 0.5 + sx, y - 0.5 + sy};
-      double ray_cam[3];
+      const double xd[2] = {(x - 0.5 + sx - cx) / fx, (y - 0.5 + sy - cy) / fy};
+      double xn[2];
       float value = 0;
-      if (camera::BrownConrady::UnprojectNear(camera.params.data(), uv, guess, ray_cam)) {
-        const Eigen::Vector3f dir = R * Eigen::Vector3f(float(ray_cam[0]), float(ray_cam[1]), float(ray_cam[2]));
+      if ((seed && camera::BrownConrady::UndistortFromSeed(P, *seed, xd, xn)) ||
+          camera::BrownConrady::Undistort(P, xd, xn)) {
+        const Eigen::Vector3f dir = R * Eigen::Vector3f(float(xn[0]), float(xn[1]), 1.0f).normalized();
         SurfaceHit hit;
         value = scene.Intersect(org, dir, 0.0f, std::numeric_limits<float>::infinity(), &hit)
                     ? integrator.Shade(org + hit.t * dir, hit)
@@ -159,26 +163,21 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     uint64_t local_failed = 0, local_refined = 0;
     for (int y = rows.begin(); y < rows.end(); ++y) {
       float* row = out.ptr<float>(y);
-      const double* P = camera.params.data();
-      double centre[2] = {(0 - P[camera::BrownConrady::kCx]) / P[camera::BrownConrady::kFx],
-                          (y - P[camera::BrownConrady::kCy]) / P[camera::BrownConrady::kFy]};
+      double guess[2] = {-cx / fx, (y - cy) / fy};
       for (int x = 0; x < W; ++x) {
         // Pixel-centre solution, warm-started from the previous pixel of the row.
-        const double xd[2] = {(x - P[camera::BrownConrady::kCx]) / P[camera::BrownConrady::kFx],
-                              (y - P[camera::BrownConrady::kCy]) / P[camera::BrownConrady::kFy]};
-        double solved[2];
-        if (camera::BrownConrady::Undistort(P, xd, centre, solved) ||
-            camera::BrownConrady::Undistort(P, xd, solved)) {
-          centre[0] = solved[0];
-          centre[1] = solved[1];
-        } else {
-          centre[0] = xd[0];
-          centre[1] = xd[1];
+        const double xd[2] = {(x - cx) / fx, (y - cy) / fy};
+        camera::BrownConrady::UndistortSeed seed;
+        const bool seeded = camera::BrownConrady::MakeSeed(P, xd, guess, &seed);
+        if (seeded) {
+          guess[0] = seed.xn[0];
+          guess[1] = seed.xn[1];
         }
         float lo = INFINITY, hi = -INFINITY;
-        row[x] = sample_pixel(x, y, spp, 0, centre, &lo, &hi, &local_failed);
+        row[x] = sample_pixel(x, y, spp, 0, seeded ? &seed : nullptr, &lo, &hi, &local_failed);
         if (options.adaptive_spp > spp && hi - lo > options.adaptive_threshold * std::max(std::abs(hi), 1e-30f)) {
-          row[x] = sample_pixel(x, y, options.adaptive_spp, uint64_t(1) << 32, centre, &lo, &hi, &local_failed);
+          row[x] = sample_pixel(x, y, options.adaptive_spp, uint64_t(1) << 32, seeded ? &seed : nullptr, &lo, &hi,
+                                &local_failed);
           ++local_refined;
         }
       }

@@ -52,6 +52,42 @@ bool BrownConrady::Undistort(const double* params, const double xd[2], const dou
   return true;
 }
 
+bool BrownConrady::MakeSeed(const double* params, const double xd[2], const double guess[2], UndistortSeed* seed) {
+  if (!Undistort(params, xd, guess, seed->xn) && !Undistort(params, xd, seed->xn)) return false;
+  Distort(params, seed->xn, seed->xd);
+  double J[4];
+  DistortJacobian(params, seed->xn, J);
+  const double det = J[0] * J[3] - J[1] * J[2];
+  if (!(det > 1e-12)) return false;
+  seed->Jinv[0] = J[3] / det;
+  seed->Jinv[1] = -J[1] / det;
+  seed->Jinv[2] = -J[2] / det;
+  seed->Jinv[3] = J[0] / det;
+  return true;
+}
+
+bool BrownConrady::UndistortFromSeed(const double* params, const UndistortSeed& seed, const double xd[2],
+                                     double xn[2]) {
+  const double* Ji = seed.Jinv;
+  double r[2] = {xd[0] - seed.xd[0], xd[1] - seed.xd[1]};
+  double x[2] = {seed.xn[0] + Ji[0] * r[0] + Ji[1] * r[1], seed.xn[1] + Ji[2] * r[0] + Ji[3] * r[1]};
+  for (int iter = 0; iter < 8; ++iter) {
+    double f[2];
+    Distort(params, x, f);
+    r[0] = f[0] - xd[0];
+    r[1] = f[1] - xd[1];
+    const double dx = Ji[0] * r[0] + Ji[1] * r[1], dy = Ji[2] * r[0] + Ji[3] * r[1];
+    x[0] -= dx;
+    x[1] -= dy;
+    if (dx * dx + dy * dy < 1e-28) {
+      xn[0] = x[0];
+      xn[1] = x[1];
+      return std::isfinite(x[0]) && std::isfinite(x[1]);
+    }
+  }
+  return false;
+}
+
 bool BrownConrady::Unproject(const double* params, const double uv[2], double ray[3]) {
   const double xd[2] = {(uv[0] - params[kCx]) / params[kFx], (uv[1] - params[kCy]) / params[kFy]};
   return UnprojectNear(params, uv, xd, ray);

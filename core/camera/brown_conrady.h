@@ -59,6 +59,16 @@ struct BrownConrady {
   // The same, starting from the undistorted normalised point `guess` of a nearby pixel.
   static bool UnprojectNear(const double* params, const double uv[2], const double guess[2], double ray[3]);
 
+  // Fast exact inverse for many points near one solved point (the samples of one pixel): a
+  // seed holds the solved point and the inverse Jacobian there; UndistortFromSeed predicts
+  // linearly and corrects with chord-Newton steps to the same rounding floor as Undistort.
+  struct UndistortSeed {
+    double xn[2], xd[2], Jinv[4];
+  };
+  static bool MakeSeed(const double* params, const double xd[2], const double guess[2], UndistortSeed* seed);
+  // False (call Undistort) when the chord iteration does not converge to 1e-14 in 8 steps.
+  static bool UndistortFromSeed(const double* params, const UndistortSeed& seed, const double xd[2], double xn[2]);
+
   static constexpr double kMinDepth = 1e-12;
 };
 
