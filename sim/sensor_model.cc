@@ -41,7 +41,8 @@ SensorModel SensorPreset(const std::string& name) {
   }
   if (name == "swir_640") {
     // 640x512 InGaAs, 15 µm pixels, 0.9–1.7 µm, high-gain mode ~40 ke- well, ~35 e- read noise
-    // (Sensors Unlimited SU640 / Xenics class), f/2, 14-bit.
+    // (Sensors Unlimited SU640 / Xenics class), f/2, 14-bit. Fixed patterns are the residuals
+    // after the camera's two-point non-uniformity correction (raw InGaAs PRNU is 2-5 %).
     s.band = Band::kSwir;
     s.width = 640;
     s.height = 512;
@@ -53,8 +54,8 @@ SensorModel SensorPreset(const std::string& name) {
     s.centre_wavelength_m = 1.3e-6;
     s.full_well_e = 40000;
     s.read_noise_e = 35;
-    s.prnu = 0.02;
-    s.dsnu_e = 20;
+    s.prnu = 0.005;
+    s.dsnu_e = 10;
     s.exposure_s = 2.2e-6;
     s.gain_dn_per_e = 16383.0 / 40000.0;
     return s;

@@ -48,6 +48,8 @@ bool PosePlanOptions::IsValid(std::string* why) const {
   std::ostringstream os;
   if (views < 1 || views > 1000) os << "views = " << views << " must be in 1..1000";
   else if (!(board_fraction > 0.05 && board_fraction <= 1)) os << "board_fraction = " << board_fraction << " must be in (0.05, 1]";
+  else if (!(close_board_fraction >= board_fraction && close_board_fraction <= 1))
+    os << "close_board_fraction = " << close_board_fraction << " must be in [board_fraction, 1]";
   else if (!(max_tilt_deg >= 0 && max_tilt_deg < 80)) os << "max_tilt_deg = " << max_tilt_deg << " must be in [0, 80)";
   else if (!(margin_fraction >= 0 && margin_fraction < 0.3)) os << "margin_fraction = " << margin_fraction << " must be in [0, 0.3)";
   else return true;
@@ -83,15 +85,21 @@ std::vector<geometry::Pose> PlanTargetPoses(const camera::CameraModel& cam, cons
   for (int k = 0; k < o.views; ++k) {
     // Tilt about the image axis that makes the board recede away from the frame centre, so the
     // foreshortening constrains the focal length; alternate the sign and add a small roll.
-    const double sign = (k / int(anchors.size() > 9 ? 9 : anchors.size())) % 2 ? -1.0 : 1.0;
+    const double sign = k % 2 ? -1.0 : 1.0;
     const double tilt = o.max_tilt_deg * kDeg * (0.6 + 0.4 * rng.Uniform(k, 0)) * sign;
     const double roll = (rng.Uniform(k, 1) - 0.5) * 20.0 * kDeg;
     Eigen::Vector2d a = anchors[k];
     Eigen::Vector2d dir = a - Eigen::Vector2d(0.5, 0.5);
-    Eigen::Vector3d axis = dir.norm() > 1e-6 ? Eigen::Vector3d(-dir.y(), dir.x(), 0).normalized()
-                                             : (k % 2 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY());
+    // Tilt axis: perpendicular to the radial direction, turned by up to +-30 degrees so the
+    // views do not share one axis (varied vanishing points fix the principal point).
+    const double turn = (rng.Uniform(k, 3) - 0.5) * 60.0 * kDeg;
+    const Eigen::Vector2d radial = dir.norm() > 1e-6 ? dir.normalized() : Eigen::Vector2d(std::cos(k * 1.1), std::sin(k * 1.1));
+    const Eigen::Vector3d axis =
+        Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()) * Eigen::Vector3d(-radial.y(), radial.x(), 0).normalized();
     const Eigen::Matrix3d R = (Eigen::AngleAxisd(tilt, axis) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ())).toRotationMatrix();
-    double d = d0 * (0.9 + 0.3 * rng.Uniform(k, 2));
+    // The one-sided plan keeps every board small enough to stay on its side of the frame.
+    const bool close = k % 2 && o.plan == PosePlan::kCoverFrame;
+    double d = d0 * (close ? o.board_fraction / o.close_board_fraction : 1.0) * (0.9 + 0.2 * rng.Uniform(k, 2));
     bool placed = false;
     for (int iter = 0; iter < 200 && !placed; ++iter) {
       const Eigen::Vector2d uv(a.x() * (cam.width - 1), a.y() * (cam.height - 1));

@@ -24,7 +24,11 @@ struct PosePlanOptions {
   // Board width (outer squares) as a fraction of the frame width at the nominal distance.
   // The paper: at least half the frame at the near limit of sharp imaging.
   double board_fraction = 0.5;
-  double max_tilt_deg = 35;      // largest tilt of the board away from fronto-parallel
+  // In the whole-frame plan every other view brings the board closer, to this fraction: large,
+  // steeply tilted views fix focal length and principal point, the far views reach the frame
+  // corners for distortion.
+  double close_board_fraction = 0.75;
+  double max_tilt_deg = 45;      // largest tilt of the board away from fronto-parallel
   double margin_fraction = 0.01; // keep the board outline this far (of the width) inside the frame
   double quiet_zone_squares = 0.3;  // plate margin beyond the squares that must stay in view
   uint64_t seed = 1;             // small deterministic variations of tilt and roll

@@ -30,7 +30,7 @@ class DefaultScenarioIntrinsics : public ::testing::Test {
 IntrinsicsStageResult* DefaultScenarioIntrinsics::result_ = nullptr;
 
 TEST_F(DefaultScenarioIntrinsics, EveryCameraUsesMostViews) {
-  for (const auto& c : result_->cameras) EXPECT_GE(c.summary.views_used, 13) << c.name;
+  for (const auto& c : result_->cameras) EXPECT_GE(c.summary.views_used, 14) << c.name;
 }
 
 // Issue bounds: corners within 0.05 px RMS of the truth in VIS and 0.15 px in LWIR.
@@ -56,14 +56,15 @@ TEST_F(DefaultScenarioIntrinsics, FocalLengthAndDistortionRecoverTruth) {
 }
 
 // Every estimate lies within 4 of its own reported standard deviations of the truth (the
-// covariance is honest), and the principal point within the issue's 0.5 px in VIS.
+// covariance is honest), and the principal point within the issue's 0.5 px in every band.
 TEST_F(DefaultScenarioIntrinsics, ErrorsAreWithinReportedUncertainty) {
-  for (const auto& c : result_->cameras)
+  for (const auto& c : result_->cameras) {
     for (int i = 0; i < camera::BrownConrady::kNumParams; ++i)
       EXPECT_LT(std::abs(c.summary.camera.params[i] - c.truth.params[i]), 4 * c.summary.stddev[i])
           << c.name << " parameter " << i;
-  EXPECT_LT(std::abs(Camera("vis").errors.cx_err_px), 0.5);
-  EXPECT_LT(std::abs(Camera("vis").errors.cy_err_px), 0.5);
+    EXPECT_LT(std::abs(c.errors.cx_err_px), 0.5) << c.name;
+    EXPECT_LT(std::abs(c.errors.cy_err_px), 0.5) << c.name;
+  }
 }
 
 // The paper's Fig. 2 vs Fig. 3: corners over the whole frame constrain the model better than
@@ -74,6 +75,7 @@ TEST_F(DefaultScenarioIntrinsics, WholeFramePlanBeatsOneSidedPlan) {
   const auto& b = result_->one_sided[0];
   EXPECT_GT(a.summary.coverage, b.summary.coverage + 0.25);
   EXPECT_LT(a.errors.model_err_max_px, b.errors.model_err_max_px);
+  EXPECT_LT(a.summary.stddev[0], b.summary.stddev[0]);  // std(fx)
 }
 
 }  // namespace
