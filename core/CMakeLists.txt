@@ -6,6 +6,7 @@ panoptes_add_library(core
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc
+    imu/allan.cc
     io/camera_yaml.cc
   PUBLIC_LINKS Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
   PRIVATE_LINKS TBB::tbb)

@@ -1,0 +1,54 @@
+// Allan-family frequency-stability statistics (IEEE Std 1139, NIST SP 1065 "Handbook of
+// Frequency Stability Analysis", W. Riley 2008) and the IMU noise terms read off them
+// (IEEE Std 952 / 1554: quantisation, angle random walk, bias instability, rate random walk).
+// Every statistic is O(N) per tau: phase differences and cumulative sums, no nested loops.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace panoptes::imu {
+
+enum class AllanStatistic { kAdev, kOadev, kMdev, kTdev, kHdev, kOhdev };
+enum class AllanData { kFrequency, kPhase };  // rate samples (e.g. deg/s) or their integral (deg)
+enum class TauSet { kOctave, kDecade, kAll };
+
+const char* AllanStatisticName(AllanStatistic s);             // "adev", ...
+AllanStatistic AllanStatisticFromName(const std::string& s);  // throws InputError("--stat")
+
+struct AllanOptions {
+  AllanStatistic statistic = AllanStatistic::kOadev;
+  AllanData data = AllanData::kFrequency;
+  TauSet taus = TauSet::kOctave;
+  double tau0_s = 1.0;         // sample interval, seconds
+  double confidence = 0.683;   // two-sided confidence of the intervals (1 sigma)
+};
+
+struct AllanResult {
+  std::vector<double> tau_s;       // averaging times
+  std::vector<double> dev;         // deviation at each tau (units of the input rate)
+  std::vector<long> n;             // number of terms averaged at each tau
+  std::vector<double> edf;         // equivalent degrees of freedom (white-noise model)
+  std::vector<double> dev_lo, dev_hi;  // confidence interval of dev
+  std::vector<std::string> warnings;
+};
+
+// x: phase (integral) or y: frequency (rate) samples at tau0. Throws InputError("allan") for
+// fewer than 3 phase points or non-finite samples.
+AllanResult ComputeAllan(const std::vector<double>& samples, const AllanOptions& options);
+
+// Noise terms from an overlapping ADEV of rate data (units: rate unit u, e.g. deg/s, and s):
+// quantisation Q (u s, slope -1, sigma(sqrt 3) = Q), ARW N (u/sqrt(Hz) = u sqrt(s), slope -1/2,
+// read at tau = 1 s), bias instability B (u, flat floor: min sigma / 0.664), RRW K (u/sqrt(s),
+// slope +1/2, read at tau = 3 s). A term whose slope does not appear is NaN with a warning.
+struct NoiseTerms {
+  double quantization = 0, arw = 0, bias_instability = 0, rrw = 0;
+  double bias_instability_tau_s = 0;  // where the floor is
+  // The fitted lines: sigma(tau) = coefficient * tau^slope (for plots).
+  struct Line { double slope, coefficient, tau_lo, tau_hi; };
+  std::vector<Line> lines;
+  std::vector<std::string> warnings;
+};
+NoiseTerms ExtractNoiseTerms(const AllanResult& oadev);
+
+}  // namespace panoptes::imu
