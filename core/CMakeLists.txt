@@ -8,5 +8,8 @@ panoptes_add_library(core
     calib/intrinsics.cc
     imu/allan.cc
     io/camera_yaml.cc
+    io/columns.cc
   PUBLIC_LINKS Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
   PRIVATE_LINKS TBB::tbb)
+# `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
+set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

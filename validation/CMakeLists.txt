@@ -7,7 +7,7 @@ target_compile_definitions(panoptes_validation PRIVATE PANOPTES_SOURCE_SCENES_DI
 vtk_module_autoinit(TARGETS panoptes_validation MODULES ${VTK_LIBRARIES})
 
 add_executable(panoptes
-  cli/main.cc cli/progress.cc cli/cmd_demo.cc cli/cmd_render.cc cli/cmd_calibrate.cc cli/cmd_generate.cc)
+  cli/main.cc cli/progress.cc cli/cmd_demo.cc cli/cmd_render.cc cli/cmd_calibrate.cc cli/cmd_generate.cc cli/cmd_allan.cc)
 target_link_libraries(panoptes PRIVATE panoptes::validation CLI11::CLI11)
 
 if(PANOPTES_BUILD_BENCHMARKS)

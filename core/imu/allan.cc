@@ -111,9 +111,24 @@ AllanResult ComputeAllan(const std::vector<double>& samples, const AllanOptions&
       case AllanStatistic::kAdev:
       case AllanStatistic::kOadev: {
         const long step = o.statistic == AllanStatistic::kAdev ? m : 1;
-        for (long i = 0; i + 2 * m < N; i += step, ++n) {
-          const double v = x[i + 2 * m] - 2 * x[i + m] + x[i];
-          sum += v * v;
+        if (step == 1) {
+          // One streaming pass; the reduction is vectorised (positive terms: double is exact to
+          // ~N eps, no extended precision needed).
+          n = N - 2 * m;
+          const double* a = x.data();
+          const double *b = a + m, *c = a + 2 * m;
+          double acc = 0;
+#pragma omp simd reduction(+ : acc)
+          for (long i = 0; i < n; ++i) {
+            const double v = c[i] - 2 * b[i] + a[i];
+            acc += v * v;
+          }
+          sum = acc;
+        } else {
+          for (long i = 0; i + 2 * m < N; i += step, ++n) {
+            const double v = x[i + 2 * m] - 2 * x[i + m] + x[i];
+            sum += v * v;
+          }
         }
         var = double(sum) / (2.0 * tau * tau * n);
         break;

@@ -103,6 +103,24 @@ expect_error "proper rotation" "$bin" render --scene "$target" --camera "$tmp/ca
 expect_error "16 numbers" "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam 1 0 0 --out "$tmp/x.png"
 printf '{"asset":{"version":"2.0"},"buffers":[{"byteLength":10,"uri":"gone.bin"}]}' >"$tmp/bad.gltf"
 expect_error "bad.gltf" "$bin" render --scene "$tmp/bad.gltf" --camera "$tmp/cam.yaml" --band vis --T_world_cam "$tmp/pose.txt" --out "$tmp/x.png"
+# Allan deviation through the CLI: NBS14 published ADEV (NIST SP 1065), 1e-4 relative.
+"$bin" allan --input "$src/tests/data/allan-nbs14/nbs14_1000point_freq.txt" --rate 1 --stat adev --taus decade \
+    --json "$tmp/allan.json" >/dev/null 2>&1
+check "allan NBS14 ADEV via CLI" python3 - "$tmp/allan.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+for k in ["tau", "dev", "n", "arw_u_per_sqrt_hz", "bias_instability_u", "rrw_u_per_sqrt_s"]:
+    assert k in j, k
+for tau, want in [(1, 2.922319e-01), (10, 9.965736e-02), (100, 3.897804e-02)]:
+    got = j["dev"][j["tau"].index(tau)]
+    assert abs(got - want) < 1e-4 * want, (tau, got, want)
+PY
+printf '0 1.0\n0.01 2.0\n0.01 3.0\n0.03 4.0\n' >"$tmp/dup.txt"
+expect_error "not strictly increasing" "$bin" allan --input "$tmp/dup.txt" --json "$tmp/x.json"
+printf '0 1.0\n0.01 nan\n0.02 3.0\n' >"$tmp/nan.txt"
+expect_error "not a finite number" "$bin" allan --input "$tmp/nan.txt" --json "$tmp/x.json"
+printf '0 1.0\n0.01 x2\n' >"$tmp/word.txt"
+expect_error "word.txt:2" "$bin" allan --input "$tmp/word.txt" --json "$tmp/x.json"
 "$bin" render --help >"$tmp/help" 2>&1
 check "render --help names units" grep -q "metres" "$tmp/help"
 exit $fail

@@ -11,5 +11,6 @@ void RegisterDemo(CLI::App& app);
 void RegisterRender(CLI::App& app);
 void RegisterCalibrate(CLI::App& app);
 void RegisterGenerate(CLI::App& app);
+void RegisterAllan(CLI::App& app);
 
 }  // namespace panoptes::cli

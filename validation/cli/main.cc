@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterRender(app);
   panoptes::cli::RegisterCalibrate(app);
   panoptes::cli::RegisterGenerate(app);
+  panoptes::cli::RegisterAllan(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

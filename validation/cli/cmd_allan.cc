@@ -1,0 +1,94 @@
+#include <cmath>
+#include <fstream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "core/common/error.h"
+#include "core/imu/allan.h"
+#include "core/io/columns.h"
+#include "validation/cli/commands.h"
+
+namespace panoptes::cli {
+
+void RegisterAllan(CLI::App& app) {
+  struct Opts {
+    std::string input, json, data = "freq", stat = "oadev", taus = "octave";
+    int column = -1;
+    double rate_hz = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("allan", "Allan-family deviation of a rate (frequency) or angle (phase) record, "
+                                          "with EDF confidence intervals and, for rate data, the IMU noise terms.");
+  cmd->add_option("--input", o->input, "whitespace or CSV file; '#' lines skipped")->required();
+  cmd->add_option("--column", o->column, "0-based column holding the data (default: the last)");
+  cmd->add_option("--rate", o->rate_hz, "sample rate, Hz; without it column 0 holds timestamps in seconds")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--data", o->data, "freq (rate, e.g. deg/s) | phase (angle, e.g. deg)")->capture_default_str()
+      ->check(CLI::IsMember({"freq", "phase"}));
+  cmd->add_option("--stat", o->stat, "adev | oadev | mdev | tdev | hdev | ohdev")->capture_default_str();
+  cmd->add_option("--taus", o->taus, "octave | decade | all")->capture_default_str()
+      ->check(CLI::IsMember({"octave", "decade", "all"}));
+  cmd->add_option("--json", o->json, "output JSON: tau, dev, n, edf, dev_lo, dev_hi; for rate data arw_u_per_sqrt_hz, "
+                                     "bias_instability_u, rrw_u_per_sqrt_s, quantization_u_s (u = the input's unit)")
+      ->required();
+  cmd->callback([o] {
+    imu::AllanOptions ao;
+    ao.statistic = imu::AllanStatisticFromName(o->stat);
+    ao.data = o->data == "phase" ? imu::AllanData::kPhase : imu::AllanData::kFrequency;
+    ao.taus = o->taus == "all" ? imu::TauSet::kAll : o->taus == "decade" ? imu::TauSet::kDecade : imu::TauSet::kOctave;
+    const auto rows = io::ReadNumericColumns(o->input);
+    const int ncol = int(rows[0].size());
+    const int col = o->column < 0 ? ncol - 1 : o->column;
+    PANOPTES_INPUT_CHECK(col < ncol, o->input, "column " << col << " does not exist (" << ncol << " columns)");
+    std::vector<double> y;
+    y.reserve(rows.size());
+    for (size_t i = 0; i < rows.size(); ++i) {
+      PANOPTES_INPUT_CHECK(std::isfinite(rows[i][size_t(col)]), o->input,
+                           "row " << i << ", column " << col << " is not a finite number");
+      y.push_back(rows[i][size_t(col)]);
+    }
+    if (o->rate_hz > 0) {
+      ao.tau0_s = 1.0 / o->rate_hz;
+    } else {
+      PANOPTES_INPUT_CHECK(ncol >= 2 && col != 0, o->input, "without --rate, column 0 must hold timestamps (s) and the data another column");
+      PANOPTES_INPUT_CHECK(rows.size() >= 3, o->input, "needs at least 3 rows");
+      for (size_t i = 1; i < rows.size(); ++i)
+        PANOPTES_INPUT_CHECK(rows[i][0] > rows[i - 1][0], o->input,
+                             "timestamps not strictly increasing at row " << i << " (" << rows[i - 1][0] << " then "
+                                                                          << rows[i][0] << ")");
+      ao.tau0_s = (rows.back()[0] - rows.front()[0]) / double(rows.size() - 1);
+      for (size_t i = 1; i < rows.size(); ++i) {
+        const double dt = rows[i][0] - rows[i - 1][0];
+        PANOPTES_INPUT_CHECK(std::abs(dt - ao.tau0_s) < 0.1 * ao.tau0_s, o->input,
+                             "sample interval " << dt << " s at row " << i << " deviates > 10 % from the mean "
+                                                << ao.tau0_s << " s (gaps are not supported; resample or pass --rate)");
+      }
+    }
+    const auto r = imu::ComputeAllan(y, ao);
+    nlohmann::json j = {{"statistic", o->stat}, {"data", o->data}, {"tau0_s", ao.tau0_s}, {"tau", r.tau_s},
+                        {"dev", r.dev}, {"n", r.n}, {"edf", r.edf}, {"dev_lo", r.dev_lo}, {"dev_hi", r.dev_hi},
+                        {"warnings", r.warnings}};
+    if (ao.data == imu::AllanData::kFrequency) {
+      imu::AllanResult oadev = r;
+      if (ao.statistic != imu::AllanStatistic::kOadev) {
+        imu::AllanOptions oo = ao;
+        oo.statistic = imu::AllanStatistic::kOadev;
+        oadev = imu::ComputeAllan(y, oo);
+      }
+      const auto t = imu::ExtractNoiseTerms(oadev);
+      auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+      j["arw_u_per_sqrt_hz"] = num(t.arw);
+      j["bias_instability_u"] = num(t.bias_instability);
+      j["bias_instability_tau_s"] = t.bias_instability_tau_s;
+      j["rrw_u_per_sqrt_s"] = num(t.rrw);
+      j["quantization_u_s"] = num(t.quantization);
+      for (const auto& w : t.warnings) j["warnings"].push_back(w);
+    }
+    std::ofstream f(o->json);
+    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
+    f << j.dump(2) << "\n";
+  });
+}
+
+}  // namespace panoptes::cli
