@@ -7,9 +7,10 @@ panoptes_add_library(core
     calib/corner_refine.cc
     calib/intrinsics.cc
     imu/allan.cc
+    imu/accel_calibration.cc
     io/camera_yaml.cc
     io/columns.cc
-  PUBLIC_LINKS Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
+  PUBLIC_LINKS Eigen3::Eigen Ceres::ceres opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
   PRIVATE_LINKS TBB::tbb)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

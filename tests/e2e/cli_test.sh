@@ -121,6 +121,43 @@ printf '0 1.0\n0.01 nan\n0.02 3.0\n' >"$tmp/nan.txt"
 expect_error "not a finite number" "$bin" allan --input "$tmp/nan.txt" --json "$tmp/x.json"
 printf '0 1.0\n0.01 x2\n' >"$tmp/word.txt"
 expect_error "word.txt:2" "$bin" allan --input "$tmp/word.txt" --json "$tmp/x.json"
+# Accelerometer from one recording: 2 s still, then 14 random static positions, 200 Hz, raw counts.
+python3 - "$tmp/accel.txt" <<'PY'
+import math, random, sys
+random.seed(4)
+scale, bias = (16711.7, 16138.2, 16547.8), (-310.0, 205.0, 540.0)
+t, rows = 0.0, []
+def emit(g):
+    global t
+    rows.append("%.3f %.2f %.2f %.2f" % (t, *[scale[i] * g[i] + bias[i] + random.gauss(0, 30) for i in range(3)]))
+    t += 0.005
+def rnd():
+    v = [random.gauss(0, 1) for _ in range(3)]; n = math.sqrt(sum(x * x for x in v)); return [x / n for x in v]
+g = rnd()
+for _ in range(400): emit(g)
+for _ in range(14):
+    h = rnd()
+    for i in range(200):
+        u = i / 200.0; w = [(1 - u) * g[k] + u * h[k] + 0.7 * math.sin(math.pi * u) * (0.5, -0.4, 0.6)[k] for k in range(3)]
+        n = math.sqrt(sum(x * x for x in w)); emit([x / n for x in w])
+    g = h
+    for _ in range(500): emit(g)
+open(sys.argv[1], "w").write("# t ax ay az (counts)\n" + "\n".join(rows) + "\n")
+PY
+"$bin" calibrate accel --input "$tmp/accel.txt" --mode arbitrary --json "$tmp/accel.json" >/dev/null 2>&1
+check "calibrate accel (arbitrary positions)" python3 - "$tmp/accel.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert len(j["static_intervals"]) == 15, len(j["static_intervals"])
+for i, (s, b) in enumerate(zip((16711.7, 16138.2, 16547.8), (-310.0, 205.0, 540.0))):
+    assert abs(j["scale"][i] - s) < 5 * j["scale_std"][i], (i, j["scale"][i], j["scale_std"][i])
+    assert abs(j["bias"][i] - b) < 5 * j["bias_std"][i], (i, j["bias"][i], j["bias_std"][i])
+assert len(j["misalignment"]) == 3 and j["misalignment"][0][0] == 1.0
+PY
+printf '0 0 0 1\n0.01 0 0 1\n0.005 0 0 1\n' >"$tmp/back.txt"
+expect_error "not strictly increasing" "$bin" calibrate accel --input "$tmp/back.txt" --json "$tmp/x.json"
+head -600 "$tmp/accel.txt" >"$tmp/short.txt"
+expect_error "static positions" "$bin" calibrate accel --input "$tmp/short.txt" --json "$tmp/x.json"
 "$bin" render --help >"$tmp/help" 2>&1
 check "render --help names units" grep -q "metres" "$tmp/help"
 exit $fail

@@ -10,7 +10,9 @@
 #include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
 #include "core/common/error.h"
+#include "core/imu/accel_calibration.h"
 #include "core/io/camera_yaml.h"
+#include "core/io/columns.h"
 #include "validation/cli/commands.h"
 
 namespace panoptes::cli {
@@ -49,9 +51,78 @@ void ParseBoard(const std::string& s, int* cols, int* rows) {
 
 }  // namespace
 
+void RegisterCalibrateAccel(CLI::App* cal) {
+  struct Opts {
+    std::string input, json, mode = "arbitrary", model = "diag";
+    double gravity = 1.0;
+    imu::StaticDetectorOptions detector;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = cal->add_subcommand("accel", "Accelerometer scale factors and biases at rest (paper section 3.1) from one "
+                                           "recording with several static positions, detected automatically.");
+  cmd->add_option("--input", o->input, "rows 't ax ay az': time in seconds, readings in any sensor unit (e.g. raw counts)")
+      ->required();
+  cmd->add_option("--mode", o->mode, "positions: axis-aligned jig faces, eq. (1)-(2) | arbitrary: |g| = g0 least squares")
+      ->capture_default_str()->check(CLI::IsMember({"positions", "arbitrary"}));
+  cmd->add_option("--model", o->model, "diag (the paper's K, b) | full (adds upper-triangular misalignment; arbitrary mode)")
+      ->capture_default_str()->check(CLI::IsMember({"diag", "full"}));
+  cmd->add_option("--gravity", o->gravity, "local gravity in the unit the scale is expressed per (1 = g; 9.80665 = m/s^2)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--static-init", o->detector.init_s, "seconds at the start that are static (they set the noise "
+                                                       "threshold of the static detector)")->capture_default_str();
+  cmd->add_option("--static-factor", o->detector.threshold_factor, "a window is static when its variance is below "
+                                                                   "factor^2 x the initial variance")->capture_default_str();
+  cmd->add_option("--min-static", o->detector.min_interval_s, "shortest static interval kept, seconds")->capture_default_str();
+  cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3], misalignment [3x3], residual, static_intervals")
+      ->required();
+  cmd->callback([o] {
+    const auto rows = io::ReadNumericColumns(o->input);
+    PANOPTES_INPUT_CHECK(rows[0].size() == 4, o->input, "expected 4 columns 't ax ay az', got " << rows[0].size());
+    std::vector<double> t;
+    std::vector<Eigen::Vector3d> a;
+    for (const auto& r : rows) {
+      t.push_back(r[0]);
+      a.emplace_back(r[1], r[2], r[3]);
+    }
+    std::vector<imu::StaticPosition> pos;
+    try {
+      pos = imu::DetectStaticIntervals(t, a, o->detector);
+    } catch (const InputError& e) {
+      throw InputError(o->input, e.what());
+    }
+    imu::AccelCalibration c;
+    if (o->mode == "positions") {
+      PANOPTES_INPUT_CHECK(o->model == "diag", "--model", "the known-positions method (eq. 1-2) has the diagonal model only");
+      imu::AssignAxisAlignedGravity(&pos, o->gravity);
+      c = imu::CalibrateAccelKnownPositions(pos);
+    } else {
+      c = imu::CalibrateAccelArbitrary(pos, o->gravity, o->model == "full" ? imu::AccelModel::kFull : imu::AccelModel::kDiagonal);
+    }
+    auto vec = [](const Eigen::Vector3d& v) { return std::vector<double>{v.x(), v.y(), v.z()}; };
+    nlohmann::json intervals = nlohmann::json::array();
+    for (const auto& p : pos) intervals.push_back({{"t0_s", p.t0_s}, {"t1_s", p.t1_s}, {"samples", p.samples}});
+    nlohmann::json j = {{"bias", vec(c.bias)},
+                        {"scale", vec(c.scale)},
+                        {"bias_std", vec(c.bias_std)},
+                        {"scale_std", vec(c.scale_std)},
+                        {"misalignment", {vec(c.misalignment.row(0)), vec(c.misalignment.row(1)), vec(c.misalignment.row(2))}},
+                        {"residual", c.residual_rms},
+                        {"static_intervals", intervals},
+                        {"mode", o->mode},
+                        {"model", o->model},
+                        {"gravity", o->gravity}};
+    std::ofstream f(o->json);
+    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
+    f << j.dump(2) << "\n";
+    std::printf("%zu static intervals; scale %.6g %.6g %.6g, bias %.6g %.6g %.6g\n", pos.size(), c.scale.x(), c.scale.y(),
+                c.scale.z(), c.bias.x(), c.bias.y(), c.bias.z());
+  });
+}
+
 void RegisterCalibrate(CLI::App& app) {
   auto* cal = app.add_subcommand("calibrate", "Calibrations of the paper (METHOD.md).");
   cal->require_subcommand(1);
+  RegisterCalibrateAccel(cal);
   struct Opts {
     std::vector<std::string> images;
     std::string board, band, out, json;

@@ -1,0 +1,68 @@
+// Accelerometer calibration at rest (METHOD.md 2).
+//  - Known positions, eq. (1)-(2): a_t = K_a g_t + b_a + n per axis; stacked G p_a = a solved by
+//    the Moore–Penrose pseudo-inverse p_a = (G^T G)^-1 G^T a, p_a = [k_x b_x k_y b_y k_z b_z].
+//  - Arbitrary static positions: least squares of |K^-1 (a_t - b)| = g0 over the positions
+//    (Ceres), in the paper's diagonal model or, as an option, the full model with misalignment
+//    a_t = T K g_t + b with T upper-triangular unit-diagonal (imu_tk's convention).
+// Readings may be in any sensor unit (e.g. raw counts); scale is sensor units per unit of g0.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace panoptes::imu {
+
+enum class AccelModel { kDiagonal, kFull };
+
+// One static position: the mean reading and, for the known-positions method, the gravity vector
+// in the sensor frame (units of g0).
+struct StaticPosition {
+  double t0_s = 0, t1_s = 0;  // interval in the recording
+  Eigen::Vector3d mean_reading;
+  int samples = 0;
+  Eigen::Vector3d gravity;  // known-positions method only
+};
+
+struct AccelCalibration {
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();   // sensor units
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();  // sensor units per unit of g0
+  Eigen::Matrix3d misalignment = Eigen::Matrix3d::Identity();  // T (identity in the diagonal model)
+  Eigen::Vector3d bias_std = Eigen::Vector3d::Zero(), scale_std = Eigen::Vector3d::Zero();
+  double residual_rms = 0;  // RMS of the fit residuals (sensor units, or units of g0 for |g| fits)
+  int positions = 0;
+
+  // Calibrated specific force in units of g0 from a reading.
+  Eigen::Vector3d Apply(const Eigen::Vector3d& reading) const;
+};
+
+// Eq. (1)-(2). Throws InputError("calibration") with fewer than 2 distinct values of g per axis.
+AccelCalibration CalibrateAccelKnownPositions(const std::vector<StaticPosition>& positions);
+
+// |g| = g0 least squares. Throws InputError("calibration") with fewer positions than parameters
+// + 3 (6 -> 9 diagonal, 9 -> 12 full) or positions that do not span the sphere.
+AccelCalibration CalibrateAccelArbitrary(const std::vector<StaticPosition>& positions, double g0, AccelModel model);
+
+struct StaticDetectorOptions {
+  // The first `init_s` seconds are static: their per-axis variance sets the noise level.
+  double init_s = 2.0;
+  // A window is static when every axis's variance is below threshold_factor^2 x the initial
+  // variance (imu_tk uses a multiple of the initial-window variance the same way).
+  double threshold_factor = 3.0;
+  double window_s = 0.5;        // sliding variance window
+  double min_interval_s = 1.0;  // shorter static stretches are dropped
+};
+
+// Static intervals of a recording (t_s strictly increasing, readings in sensor units).
+// Throws InputError("recording") on non-monotonic timestamps, NaN or a record shorter than init_s.
+std::vector<StaticPosition> DetectStaticIntervals(const std::vector<double>& t_s,
+                                                  const std::vector<Eigen::Vector3d>& readings,
+                                                  const StaticDetectorOptions& options);
+
+// For a 6-position jig with axis-aligned faces: each interval's gravity is the signed axis of its
+// largest bias-free reading component, times g0. Throws InputError when two axes tie.
+void AssignAxisAlignedGravity(std::vector<StaticPosition>* positions, double g0);
+
+}  // namespace panoptes::imu
