@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Dense>
+
 #include "core/common/error.h"
 
 namespace panoptes::imu {
@@ -100,6 +102,7 @@ AllanResult ComputeAllan(const std::vector<double>& samples, const AllanOptions&
   }
 
   AllanResult r;
+  r.frequency_points = N - 1;
   const long max_m = MaxFactor(o.statistic, N);
   const double p_lo = 0.5 * (1 - o.confidence), p_hi = 0.5 * (1 + o.confidence);
   for (long m : Factors(o.taus, max_m)) {
@@ -180,55 +183,93 @@ AllanResult ComputeAllan(const std::vector<double>& samples, const AllanOptions&
   return r;
 }
 
+// EDF of an overlapping ADEV estimate at averaging factor m of N frequency points for the noise
+// type of term j (Howe, Allan & Barnes 1981, as in NIST SP 1065 table 12): white FM for ARW and
+// quantisation, flicker FM for the bias-instability floor, random-walk FM for RRW.
+double NoiseTypeEdf(int j, double N, double m) {
+  double edf;
+  if (j == 2) {
+    edf = m <= 1 ? 2 * (N - 2) * (N - 2) / (2.3 * N - 4.9) : 5 * N * N / (4 * m * (N + 3 * m));
+  } else if (j == 3) {
+    edf = (N - 2) / m * ((N - 1) * (N - 1) - 3 * m * (N - 1) + 4 * m * m) / ((N - 3) * (N - 3));
+  } else {
+    edf = (3 * (N - 1) / (2 * m) - 2 * (N - 2) / N) * 4 * m * m / (4 * m * m + 5);
+  }
+  return std::max(edf, 1.0);
+}
+
 NoiseTerms ExtractNoiseTerms(const AllanResult& a) {
   NoiseTerms t;
   const size_t n = a.tau_s.size();
-  if (n < 3) {
-    t.warnings.push_back("fewer than 3 averaging times: no noise terms");
-    t.quantization = t.arw = t.bias_instability = t.rrw = std::numeric_limits<double>::quiet_NaN();
+  if (n < 4) {
+    t.warnings.push_back("fewer than 4 averaging times: no noise terms");
     return t;
   }
-  // Local log-log slopes between neighbouring taus.
-  std::vector<double> slope(n - 1);
-  for (size_t i = 0; i + 1 < n; ++i)
-    slope[i] = std::log(a.dev[i + 1] / a.dev[i]) / std::log(a.tau_s[i + 1] / a.tau_s[i]);
-  // Fit sigma = C tau^s through the points whose local slope is within 0.25 of s (least squares
-  // in log space with the slope fixed, each point weighted by its EDF: var(ln sigma) ~ 1/(2 edf)),
-  // evaluate at tau_eval.
-  auto fit = [&](double s, double tau_eval, const char* name, double* out) {
-    double sum = 0, weight = 0;
-    int count = 0;
-    double lo = INFINITY, hi = 0;
-    for (size_t i = 0; i + 1 < n; ++i) {
-      if (std::abs(slope[i] - s) > 0.25) continue;
-      for (size_t j : {i, i + 1}) {
-        const double w = a.edf.empty() ? 1.0 : a.edf[j];
-        sum += w * (std::log(a.dev[j]) - s * std::log(a.tau_s[j]));
-        weight += w;
-        ++count;
-        lo = std::min(lo, a.tau_s[j]);
-        hi = std::max(hi, a.tau_s[j]);
-      }
+  // Weighted linear least squares in the AVAR coefficients c = [3Q^2, N^2, (0.664 B)^2, K^2/3]
+  // for the powers tau^-2, tau^-1, tau^0, tau^1; rows scaled by sqrt(edf / 2) / AVAR_i.
+  const int powers[4] = {-2, -1, 0, 1};
+  Eigen::MatrixXd A(n, 4);
+  Eigen::VectorXd b(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double avar = a.dev[i] * a.dev[i];
+    const double w = std::sqrt((a.edf.empty() ? 1.0 : a.edf[i]) / 2.0) / avar;
+    for (int j = 0; j < 4; ++j) A(i, j) = w * std::pow(a.tau_s[i], powers[j]);
+    b[i] = w * avar;
+  }
+  // Non-negative least squares by enumeration of the active sets (16 of them).
+  Eigen::Vector4d best = Eigen::Vector4d::Zero();
+  double best_cost = (b).squaredNorm();
+  for (int mask = 1; mask < 16; ++mask) {
+    std::vector<int> cols;
+    for (int j = 0; j < 4; ++j) if (mask & (1 << j)) cols.push_back(j);
+    Eigen::MatrixXd As(n, cols.size());
+    for (size_t k = 0; k < cols.size(); ++k) As.col(k) = A.col(cols[k]);
+    const Eigen::MatrixXd AtA = As.transpose() * As;
+    Eigen::LDLT<Eigen::MatrixXd> ldlt(AtA);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-14 * ldlt.vectorD().maxCoeff())) continue;
+    const Eigen::VectorXd c = ldlt.solve(As.transpose() * b);
+    if ((c.array() < 0).any()) continue;
+    const double cost = (As * c - b).squaredNorm();
+    if (cost < best_cost) {
+      best_cost = cost;
+      best.setZero();
+      for (size_t k = 0; k < cols.size(); ++k) best[cols[k]] = c[k];
     }
-    if (count == 0) {
-      *out = std::numeric_limits<double>::quiet_NaN();
-      t.warnings.push_back(std::string("no slope ") + (s > 0 ? "+" : "") + std::to_string(s).substr(0, 5) +
-                           " region: " + name + " not identifiable from this record");
+  }
+  // Uncertainty of each term: the overlapping taus are strongly correlated, so the fit's own
+  // covariance overstates the information. Use instead the best single tau for the term: where
+  // its share f of the model AVAR is high and the EDF large, rel. sd(term) = sqrt(2/edf) / (2 f).
+  auto model = [&](size_t i) {
+    double v = 0;
+    for (int j = 0; j < 4; ++j) v += best[j] * std::pow(a.tau_s[i], powers[j]);
+    return v;
+  };
+  auto term = [&](int j, double factor, double* value, double* sd, const char* name) {
+    if (best[j] <= 0) {
+      *value = 0;
+      *sd = 0;
+      t.warnings.push_back(std::string(name) + " not identifiable from this record (its slope does not appear)");
       return;
     }
-    const double C = std::exp(sum / weight);
-    t.lines.push_back({s, C, lo, hi});
-    *out = C * std::pow(tau_eval, s);
+    *value = std::sqrt(best[j] / factor);
+    double rel = INFINITY;
+    for (size_t i = 0; i < n; ++i) {
+      const double share = best[j] * std::pow(a.tau_s[i], powers[j]) / model(i);
+      const double edf = NoiseTypeEdf(j, double(a.frequency_points), a.tau_s[i] / a.tau_s[0]);
+      rel = std::min(rel, std::sqrt(2.0 / edf) / (2.0 * share));
+    }
+    *sd = rel * *value;
   };
-  fit(-1.0, std::sqrt(3.0), "quantisation", &t.quantization);
-  fit(-0.5, 1.0, "angle random walk", &t.arw);
-  fit(+0.5, 3.0, "rate random walk", &t.rrw);
-  // Bias instability: the floor. Only trusted where the curve actually turns (slopes either side).
-  const size_t i_min = size_t(std::min_element(a.dev.begin(), a.dev.end()) - a.dev.begin());
-  t.bias_instability = a.dev[i_min] / 0.664;  // sqrt(2 ln 2 / pi) for flicker noise
-  t.bias_instability_tau_s = a.tau_s[i_min];
-  if (i_min == 0 || i_min == n - 1)
-    t.warnings.push_back("the deviation has no minimum inside the tau range: bias instability is only a bound");
+  term(0, 3.0, &t.quantization, &t.quantization_std, "quantisation");
+  term(1, 1.0, &t.arw, &t.arw_std, "angle random walk");
+  term(2, 0.664 * 0.664, &t.bias_instability, &t.bias_instability_std, "bias instability");
+  term(3, 1.0 / 3.0, &t.rrw, &t.rrw_std, "rate random walk");
+  const double lo = a.tau_s.front(), hi = a.tau_s.back();
+  if (t.quantization > 0) t.lines.push_back({-1.0, std::sqrt(3.0) * t.quantization, lo, hi});
+  if (t.arw > 0) t.lines.push_back({-0.5, t.arw, lo, hi});
+  if (t.bias_instability > 0) t.lines.push_back({0.0, 0.664 * t.bias_instability, lo, hi});
+  if (t.rrw > 0) t.lines.push_back({0.5, t.rrw / std::sqrt(3.0), lo, hi});
+  t.bias_instability_tau_s = a.tau_s[size_t(std::min_element(a.dev.begin(), a.dev.end()) - a.dev.begin())];
   return t;
 }
 

@@ -31,19 +31,24 @@ struct AllanResult {
   std::vector<double> edf;         // equivalent degrees of freedom (white-noise model)
   std::vector<double> dev_lo, dev_hi;  // confidence interval of dev
   std::vector<std::string> warnings;
+  long frequency_points = 0;       // N: rate samples (phase points - 1)
 };
 
 // x: phase (integral) or y: frequency (rate) samples at tau0. Throws InputError("allan") for
 // fewer than 3 phase points or non-finite samples.
 AllanResult ComputeAllan(const std::vector<double>& samples, const AllanOptions& options);
 
-// Noise terms from an overlapping ADEV of rate data (units: rate unit u, e.g. deg/s, and s):
-// quantisation Q (u s, slope -1, sigma(sqrt 3) = Q), ARW N (u/sqrt(Hz) = u sqrt(s), slope -1/2,
-// read at tau = 1 s), bias instability B (u, flat floor: min sigma / 0.664), RRW K (u/sqrt(s),
-// slope +1/2, read at tau = 3 s). A term whose slope does not appear is NaN with a warning.
+// Noise terms from an overlapping ADEV of rate data (units: rate unit u, e.g. deg/s, and s),
+// fitted jointly (IEEE Std 952 Annex C): AVAR(tau) = 3 Q^2 / tau^2 + N^2 / tau + (0.664 B)^2
+// + K^2 tau / 3, non-negative coefficients, each tau weighted by its EDF (var AVAR = 2 AVAR^2 /
+// edf). Q: quantisation (u s; sigma(sqrt 3) = Q), N: angle random walk (u / sqrt(Hz), read at
+// tau = 1 s), B: bias instability (u, floor / 0.664), K: rate random walk (u / sqrt(s), read at
+// tau = 3 s). Each term comes with its standard deviation from the fit; a term the data do not
+// support is 0 with a warning.
 struct NoiseTerms {
   double quantization = 0, arw = 0, bias_instability = 0, rrw = 0;
-  double bias_instability_tau_s = 0;  // where the floor is
+  double quantization_std = 0, arw_std = 0, bias_instability_std = 0, rrw_std = 0;
+  double bias_instability_tau_s = 0;  // where the measured curve has its minimum
   // The fitted lines: sigma(tau) = coefficient * tau^slope (for plots).
   struct Line { double slope, coefficient, tau_lo, tau_hi; };
   std::vector<Line> lines;

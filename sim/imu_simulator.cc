@@ -1,0 +1,172 @@
+#include "sim/imu_simulator.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/common/counter_rng.h"
+#include "core/common/error.h"
+
+namespace panoptes::sim {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kG = 9.80665;
+constexpr int kFlickerTerms = 7;
+
+// Correlation times and common sigma of the Gauss–Markov sum whose Allan variance, averaged
+// over the middle 60 % (in log tau) of [lo, hi], is (0.664 B)^2; the sum is flat there to ~3 %.
+void FlickerTerms(const TriadErrors& e, std::vector<double>* T, double* sigma) {
+  T->clear();
+  const double lo = e.flicker_tau_lo_s, hi = e.flicker_tau_hi_s;
+  for (int j = 0; j < kFlickerTerms; ++j)
+    T->push_back(lo * std::pow(hi / lo, double(j) / (kFlickerTerms - 1)) / 1.89);  // ADEV peak at ~1.89 T
+  double unit = 0;
+  constexpr int kProbe = 21;
+  for (int k = 0; k < kProbe; ++k) {
+    const double tau = lo * std::pow(hi / lo, 0.2 + 0.6 * k / (kProbe - 1));
+    for (double Tj : *T) unit += GaussMarkovAvar(1.0, Tj, tau) / kProbe;
+  }
+  *sigma = e.bias_instability > 0 ? 0.664 * e.bias_instability / std::sqrt(unit) : 0.0;
+}
+
+}  // namespace
+
+double DensityToSampleSigma(double density, double rate_hz) { return density * std::sqrt(rate_hz); }
+
+double GaussMarkovAvar(double s2, double T, double tau) {
+  const double x = tau / T;
+  if (x < 1e-4) return 2 * s2 * tau / (3 * T);  // series: avoids cancellation
+  return 2 * s2 * T / tau * (1 - (3 - 4 * std::exp(-x) + std::exp(-2 * x)) / (2 * x));
+}
+
+ImuModel ImuPreset(const std::string& name, uint64_t seed) {
+  ImuModel m;
+  m.preset = name;
+  if (name == "ideal") return m;
+  const CounterRng rng(seed, CounterRng::StreamId(("imu_preset/" + name).c_str()));
+  auto uniform = [&](int k, double half) { return (2 * rng.Uniform(k) - 1) * half; };
+  auto draw = [&](TriadErrors* e, int base, double scale_tol, double cross_tol, Eigen::Vector3d bias_tol) {
+    for (int i = 0; i < 3; ++i) {
+      e->scale_error[i] = uniform(base + i, scale_tol);
+      e->turn_on_bias[i] = uniform(base + 3 + i, bias_tol[i]);
+      for (int j = 0; j < 3; ++j)
+        if (i != j) e->misalignment(i, j) = uniform(base + 10 + 3 * i + j, cross_tol);
+    }
+  };
+  if (name == "mpu9150") {
+    // InvenSense MPU-9150 / MPU-6050 die (PS-MPU-9150A, rev. 4.3): gyro +-250 deg/s, noise
+    // 0.005 deg/s/sqrt(Hz), ZRO +-20 deg/s, sensitivity tolerance +-3 %, cross-axis +-2 %;
+    // accel +-2 g, 400 ug/sqrt(Hz), zero-g offset +-80 mg, +-3 %, +-2 %.
+    // Not in the datasheet (assumed from published Allan analyses of MPU-6050 boards): gyro bias
+    // instability 20 deg/h, RRW 0.0002 deg/s/sqrt(s); accel bias instability 0.1 mg, RRW 20 ug/sqrt(s).
+    draw(&m.gyro, 0, 0.03, 0.02, Eigen::Vector3d::Constant(20 * kDeg));
+    draw(&m.accel, 100, 0.03, 0.02, Eigen::Vector3d::Constant(0.08 * kG));
+    m.gyro.white_density = 0.005 * kDeg;
+    m.gyro.bias_instability = 20.0 / 3600 * kDeg;
+    m.gyro.rrw = 0.0002 * kDeg;
+    m.gyro.lsb = 250.0 / 32768 * kDeg;
+    m.gyro.full_scale = 250 * kDeg;
+    m.accel.white_density = 400e-6 * kG;
+    m.accel.bias_instability = 0.1e-3 * kG;
+    m.accel.rrw = 20e-6 * kG;
+    m.accel.lsb = kG / 16384;
+    m.accel.full_scale = 2 * kG;
+    m.rate_hz = 200;
+    return m;
+  }
+  if (name == "tactical") {
+    // Tactical-grade MEMS / FOG class: ARW 0.1 deg/sqrt(h), bias instability 1 deg/h, scale
+    // 300 ppm, misalignment 0.1 mrad; accel 50 ug/sqrt(Hz), 50 ug, 300 ppm.
+    draw(&m.gyro, 0, 300e-6, 1e-4, Eigen::Vector3d::Constant(10.0 / 3600 * kDeg));
+    draw(&m.accel, 100, 300e-6, 1e-4, Eigen::Vector3d::Constant(1e-3 * kG));
+    m.gyro.white_density = 0.1 / 60 * kDeg;
+    m.gyro.bias_instability = 1.0 / 3600 * kDeg;
+    m.gyro.rrw = 1e-6 * kDeg;
+    m.gyro.full_scale = 490 * kDeg;
+    m.accel.white_density = 50e-6 * kG;
+    m.accel.bias_instability = 50e-6 * kG;
+    m.accel.rrw = 2e-6 * kG;
+    m.accel.full_scale = 10 * kG;
+    m.rate_hz = 400;
+    return m;
+  }
+  throw InputError("imu preset", "unknown preset '" + name + "' (mpu9150, tactical, ideal)");
+}
+
+ImuRecord SimulateImu(const ImuTrajectory& traj, const ImuModel& m, uint64_t seed) {
+  PANOPTES_INPUT_CHECK(m.rate_hz > 0, "imu model", "rate " << m.rate_hz << " Hz must be > 0");
+  const double dt = 1.0 / m.rate_hz;
+  const size_t n = size_t(std::floor(traj.Duration() * m.rate_hz)) + 1;
+  ImuRecord rec;
+  rec.samples.resize(n);
+  rec.truth.resize(n);
+  rec.gyro_bias.resize(n);
+  rec.accel_bias.resize(n);
+  for (size_t k = 0; k < n; ++k) rec.truth[k] = traj.At(double(k) * dt);
+
+  for (int triad = 0; triad < 2; ++triad) {
+    const TriadErrors& e = triad == 0 ? m.gyro : m.accel;
+    const CounterRng rng(seed, CounterRng::StreamId(triad == 0 ? "imu/gyro" : "imu/accel"));
+    std::vector<double> T;
+    double s_gm;
+    FlickerTerms(e, &T, &s_gm);
+    const double s_white = DensityToSampleSigma(e.white_density, m.rate_hz);
+    const double s_rw = e.rrw * std::sqrt(dt);
+    const Eigen::Matrix3d A = (Eigen::Vector3d::Ones() + e.scale_error).asDiagonal() * e.misalignment;
+    for (int axis = 0; axis < 3; ++axis) {
+      // Sequential state: Gauss–Markov terms (stationary start) and the random walk.
+      std::vector<double> gm(T.size()), phi(T.size()), drive(T.size());
+      for (size_t j = 0; j < T.size(); ++j) {
+        phi[j] = std::exp(-dt / T[j]);
+        drive[j] = s_gm * std::sqrt(1 - phi[j] * phi[j]);
+        gm[j] = s_gm * rng.Normal(1000 + j, axis, 0);
+      }
+      double rw = 0;
+      for (size_t k = 0; k < n; ++k) {
+        double b = e.turn_on_bias[axis] + rw;
+        for (size_t j = 0; j < T.size(); ++j) {
+          b += gm[j];
+          gm[j] = phi[j] * gm[j] + drive[j] * rng.Normal(1000 + j, axis, k + 1);
+        }
+        rw += s_rw * rng.Normal(1, axis, k);
+        const Eigen::Vector3d& truth = triad == 0 ? rec.truth[k].omega_imu : rec.truth[k].f_imu;
+        double v = A.row(axis).dot(truth) + b + s_white * rng.Normal(0, axis, k);
+        if (e.full_scale > 0 && std::abs(v) > e.full_scale) {
+          v = std::copysign(e.full_scale, v);
+          rec.samples[k].saturated = true;
+        }
+        if (e.lsb > 0) v = std::round(v / e.lsb) * e.lsb;
+        (triad == 0 ? rec.samples[k].gyro : rec.samples[k].accel)[axis] = v;
+        (triad == 0 ? rec.gyro_bias[k] : rec.accel_bias[k])[axis] = b;
+      }
+    }
+  }
+  for (size_t k = 0; k < n; ++k) rec.samples[k].t_ns = int64_t(std::llround(double(k) * 1e9 / m.rate_hz));
+  return rec;
+}
+
+void WriteEurocImu(const std::string& dir, const ImuRecord& r) {
+  std::filesystem::create_directories(dir);
+  const std::string data = dir + "/data.csv", truth = dir + "/truth.csv";
+  std::ofstream f(data), g(truth);
+  PANOPTES_INPUT_CHECK(f.good() && g.good(), dir, "cannot write IMU files");
+  f << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+       "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  g << "#timestamp [ns],w_true_x [rad s^-1],w_true_y [rad s^-1],w_true_z [rad s^-1],"
+       "f_true_x [m s^-2],f_true_y [m s^-2],f_true_z [m s^-2],roll_true [rad],pitch_true [rad]\n";
+  f.precision(17);
+  g.precision(17);
+  for (size_t k = 0; k < r.samples.size(); ++k) {
+    const auto& s = r.samples[k];
+    f << s.t_ns << "," << s.gyro.x() << "," << s.gyro.y() << "," << s.gyro.z() << "," << s.accel.x() << ","
+      << s.accel.y() << "," << s.accel.z() << "\n";
+    const auto& t = r.truth[k];
+    const Eigen::Vector3d up = t.R_world_imu.transpose().col(2);  // world z in the IMU frame
+    const double roll = std::atan2(up.y(), up.z()), pitch = -std::atan2(up.x(), std::hypot(up.y(), up.z()));
+    g << s.t_ns << "," << t.omega_imu.x() << "," << t.omega_imu.y() << "," << t.omega_imu.z() << "," << t.f_imu.x()
+      << "," << t.f_imu.y() << "," << t.f_imu.z() << "," << roll << "," << pitch << "\n";
+  }
+}
+
+}  // namespace panoptes::sim

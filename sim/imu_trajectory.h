@@ -1,0 +1,72 @@
+// Analytic IMU trajectories (no finite differences): attitude, body angular rate and specific
+// force are closed-form functions of time. World frame: z up, gravity (0, 0, -g).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace panoptes::sim {
+
+struct ImuTruth {
+  double t_s = 0;
+  Eigen::Matrix3d R_world_imu = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d omega_imu = Eigen::Vector3d::Zero();  // rad/s, IMU frame
+  Eigen::Vector3d f_imu = Eigen::Vector3d::Zero();      // specific force, m/s^2, IMU frame
+};
+
+class ImuTrajectory {
+ public:
+  virtual ~ImuTrajectory() = default;
+  virtual ImuTruth At(double t_s) const = 0;
+  virtual double Duration() const = 0;
+};
+
+// Piecewise rotations about body axes with a raised-cosine rate profile (zero rate at both ends,
+// mean rate = angle / duration), holding still in between. The IMU does not translate.
+class SegmentTrajectory : public ImuTrajectory {
+ public:
+  struct Segment {
+    double duration_s;
+    Eigen::Vector3d axis_imu;  // unit rotation axis in the IMU frame (ignored when angle = 0)
+    double angle_rad;          // 0 = hold still
+  };
+  SegmentTrajectory(const Eigen::Matrix3d& R_world_imu_start, std::vector<Segment> segments, double gravity);
+  ImuTruth At(double t_s) const override;
+  double Duration() const override { return t_end_.empty() ? 0 : t_end_.back(); }
+  // [t0, t1] of segment i.
+  std::pair<double, double> SegmentTime(size_t i) const { return {i ? t_end_[i - 1] : 0.0, t_end_[i]}; }
+  const std::vector<Segment>& segments() const { return segments_; }
+
+ private:
+  std::vector<Segment> segments_;
+  std::vector<double> t_end_;
+  std::vector<Eigen::Matrix3d> R_start_;
+  double g_;
+};
+
+// Still at one attitude.
+std::unique_ptr<SegmentTrajectory> MakeStatic(const Eigen::Matrix3d& R_world_imu, double duration_s, double gravity);
+// 6-position jig: each IMU axis up and down in turn, hold_s each, move_s between; the faces are
+// off by `jig_error_rad` (a fixed, seeded small rotation per face).
+std::unique_ptr<SegmentTrajectory> MakeJig6(double hold_s, double move_s, double jig_error_rad, uint64_t seed,
+                                            double gravity);
+// 3-axis turntable on a level surface (METHOD.md 3): for each axis, turn `turn_rad` at mean rate
+// rate_rad_s clockwise, hold, turn back, hold.
+std::unique_ptr<SegmentTrajectory> MakeTurntable(double rate_rad_s, double turn_rad, double hold_s, double gravity);
+
+// Low flight: forward at speed, weaving laterally, with roll and pitch oscillations (ZYX Euler
+// yaw/pitch/roll; analytic rates), specific force including the lateral acceleration.
+class FlightTrajectory : public ImuTrajectory {
+ public:
+  FlightTrajectory(double duration_s, double gravity) : duration_(duration_s), g_(gravity) {}
+  ImuTruth At(double t_s) const override;
+  double Duration() const override { return duration_; }
+
+ private:
+  double duration_, g_;
+};
+
+}  // namespace panoptes::sim

@@ -1,0 +1,88 @@
+#include "sim/imu_simulator.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/imu/allan.h"
+
+namespace panoptes::sim {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// The analytic body rates agree with the attitude's derivative (central differences of R).
+TEST(ImuTrajectory, AnalyticRatesMatchAttitudeDerivative) {
+  const auto jig = MakeJig6(2.0, 3.0, 0.01, 1, 9.81);
+  const auto table = MakeTurntable(30 * kDeg, 3.14159265358979323846, 1.0, 9.81);
+  const FlightTrajectory flight(60, 9.81);
+  for (const ImuTrajectory* tr : {static_cast<const ImuTrajectory*>(jig.get()), static_cast<const ImuTrajectory*>(table.get()),
+                                  static_cast<const ImuTrajectory*>(&flight)}) {
+    for (double t = 0.3; t < tr->Duration() - 0.3; t += 0.37) {
+      const double h = 1e-5;
+      const Eigen::Matrix3d dR = tr->At(t - h).R_world_imu.transpose() * tr->At(t + h).R_world_imu;
+      const Eigen::AngleAxisd aa(dR);
+      const Eigen::Vector3d numeric = aa.axis() * aa.angle() / (2 * h);
+      EXPECT_LT((numeric - tr->At(t).omega_imu).norm(), 1e-6) << "t = " << t;
+    }
+  }
+  // Static: specific force is gravity up, |f| = g.
+  EXPECT_NEAR(jig->At(1.0).f_imu.z(), 9.81, 1e-12);
+}
+
+TEST(ImuSimulator, SameSeedSameStreamAndLongerRecordsExtendShorterOnes) {
+  const ImuModel m = ImuPreset("mpu9150", 3);
+  const auto shorter = SimulateImu(*MakeStatic(Eigen::Matrix3d::Identity(), 5.0, m.gravity), m, 11);
+  const auto longer = SimulateImu(*MakeStatic(Eigen::Matrix3d::Identity(), 9.0, m.gravity), m, 11);
+  ASSERT_EQ(shorter.samples.size(), 1001u);
+  for (size_t k = 0; k < shorter.samples.size(); ++k) {
+    ASSERT_EQ(shorter.samples[k].gyro, longer.samples[k].gyro) << k;
+    ASSERT_EQ(shorter.samples[k].accel, longer.samples[k].accel) << k;
+  }
+  const auto other = SimulateImu(*MakeStatic(Eigen::Matrix3d::Identity(), 5.0, m.gravity), m, 12);
+  EXPECT_NE(shorter.samples[10].gyro, other.samples[10].gyro);
+}
+
+// The simulator proves itself: the Allan deviation of a 3 h static record recovers the
+// configured ARW within 5 %, and B and K within their fitted uncertainty (3 sigma) and 25 %.
+// K is set where a 3 h record can resolve it (the +1/2 slope takes over from the floor near
+// 40 s); at the mpu9150 figure (crossover ~1000 s) one record holds only a few independent
+// samples of it.
+TEST(ImuSimulator, AllanAnalysisRecoversConfiguredNoise) {
+  ImuModel m = ImuPreset("ideal", 0);
+  m.rate_hz = 100;
+  m.gyro.white_density = 0.005 * kDeg;
+  m.gyro.bias_instability = 20.0 / 3600 * kDeg;
+  m.gyro.flicker_tau_lo_s = 0.5;
+  m.gyro.flicker_tau_hi_s = 20000;
+  m.gyro.rrw = 0.001 * kDeg;
+  const auto rec = SimulateImu(*MakeStatic(Eigen::Matrix3d::Identity(), 3 * 3600.0, m.gravity), m, 7);
+  std::vector<double> y;
+  y.reserve(rec.samples.size());
+  for (const auto& s : rec.samples) y.push_back(s.gyro.x());
+  imu::AllanOptions o;
+  o.tau0_s = 1.0 / m.rate_hz;
+  const auto terms = imu::ExtractNoiseTerms(imu::ComputeAllan(y, o));
+  EXPECT_NEAR(terms.arw, m.gyro.white_density, 0.05 * m.gyro.white_density);
+  EXPECT_NEAR(terms.bias_instability, m.gyro.bias_instability, std::max(3 * terms.bias_instability_std, 1e-12));
+  EXPECT_NEAR(terms.bias_instability, m.gyro.bias_instability, 0.25 * m.gyro.bias_instability);
+  EXPECT_NEAR(terms.rrw, m.gyro.rrw, std::max(3 * terms.rrw_std, 1e-12));
+  EXPECT_NEAR(terms.rrw, m.gyro.rrw, 0.25 * m.gyro.rrw);
+}
+
+TEST(ImuSimulator, QuantisationAndSaturation) {
+  ImuModel m = ImuPreset("mpu9150", 1);
+  const auto rec = SimulateImu(*MakeTurntable(400 * kDeg, 3.14159265358979323846, 0.5, m.gravity), m, 2);
+  bool saturated = false;
+  for (const auto& s : rec.samples) {
+    saturated |= s.saturated;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LE(std::abs(s.gyro[i]), m.gyro.full_scale + 1e-12);
+      EXPECT_NEAR(std::remainder(s.gyro[i], m.gyro.lsb), 0.0, 1e-9 * m.gyro.lsb);
+    }
+  }
+  EXPECT_TRUE(saturated);  // 400 deg/s mean (800 peak) exceeds the 250 deg/s range
+}
+
+}  // namespace
+}  // namespace panoptes::sim
