@@ -8,6 +8,7 @@ panoptes_add_library(core
     calib/intrinsics.cc
     imu/allan.cc
     imu/accel_calibration.cc
+    imu/gyro_attitude.cc
     io/camera_yaml.cc
     io/columns.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs

@@ -46,12 +46,15 @@ ImuModel ImuPreset(const std::string& name, uint64_t seed) {
   if (name == "ideal") return m;
   const CounterRng rng(seed, CounterRng::StreamId(("imu_preset/" + name).c_str()));
   auto uniform = [&](int k, double half) { return (2 * rng.Uniform(k) - 1) * half; };
-  auto draw = [&](TriadErrors* e, int base, double scale_tol, double cross_tol, Eigen::Vector3d bias_tol) {
+  // The IMU frame is the accelerometer frame made orthogonal (x along the accel x axis, y in
+  // its x-y plane: imu_tk's convention), so the accel misalignment is upper-triangular and the
+  // gyro's is a full matrix relative to it.
+  auto draw = [&](TriadErrors* e, int base, double scale_tol, double cross_tol, Eigen::Vector3d bias_tol, bool upper) {
     for (int i = 0; i < 3; ++i) {
       e->scale_error[i] = uniform(base + i, scale_tol);
       e->turn_on_bias[i] = uniform(base + 3 + i, bias_tol[i]);
       for (int j = 0; j < 3; ++j)
-        if (i != j) e->misalignment(i, j) = uniform(base + 10 + 3 * i + j, cross_tol);
+        if (i != j && (!upper || j > i)) e->misalignment(i, j) = uniform(base + 10 + 3 * i + j, cross_tol);
     }
   };
   if (name == "mpu9150") {
@@ -60,8 +63,8 @@ ImuModel ImuPreset(const std::string& name, uint64_t seed) {
     // accel +-2 g, 400 ug/sqrt(Hz), zero-g offset +-80 mg, +-3 %, +-2 %.
     // Not in the datasheet (assumed from published Allan analyses of MPU-6050 boards): gyro bias
     // instability 20 deg/h, RRW 0.0002 deg/s/sqrt(s); accel bias instability 0.1 mg, RRW 20 ug/sqrt(s).
-    draw(&m.gyro, 0, 0.03, 0.02, Eigen::Vector3d::Constant(20 * kDeg));
-    draw(&m.accel, 100, 0.03, 0.02, Eigen::Vector3d::Constant(0.08 * kG));
+    draw(&m.gyro, 0, 0.03, 0.02, Eigen::Vector3d::Constant(20 * kDeg), false);
+    draw(&m.accel, 100, 0.03, 0.02, Eigen::Vector3d::Constant(0.08 * kG), true);
     m.gyro.white_density = 0.005 * kDeg;
     m.gyro.bias_instability = 20.0 / 3600 * kDeg;
     m.gyro.rrw = 0.0002 * kDeg;
@@ -78,8 +81,8 @@ ImuModel ImuPreset(const std::string& name, uint64_t seed) {
   if (name == "tactical") {
     // Tactical-grade MEMS / FOG class: ARW 0.1 deg/sqrt(h), bias instability 1 deg/h, scale
     // 300 ppm, misalignment 0.1 mrad; accel 50 ug/sqrt(Hz), 50 ug, 300 ppm.
-    draw(&m.gyro, 0, 300e-6, 1e-4, Eigen::Vector3d::Constant(10.0 / 3600 * kDeg));
-    draw(&m.accel, 100, 300e-6, 1e-4, Eigen::Vector3d::Constant(1e-3 * kG));
+    draw(&m.gyro, 0, 300e-6, 1e-4, Eigen::Vector3d::Constant(10.0 / 3600 * kDeg), false);
+    draw(&m.accel, 100, 300e-6, 1e-4, Eigen::Vector3d::Constant(1e-3 * kG), true);
     m.gyro.white_density = 0.1 / 60 * kDeg;
     m.gyro.bias_instability = 1.0 / 3600 * kDeg;
     m.gyro.rrw = 1e-6 * kDeg;

@@ -20,3 +20,7 @@ if(XVFB_RUN)
   add_test(NAME e2e_demo_quick COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/demo_test.sh $<TARGET_FILE:panoptes>)
   set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e TIMEOUT 900)
 endif()
+panoptes_add_test(e2e_imu_stage
+  SOURCES e2e/imu_stage_test.cc
+  LINKS panoptes::validation
+  LABELS e2e TIMEOUT 600)

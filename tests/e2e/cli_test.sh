@@ -158,6 +158,22 @@ printf '0 0 0 1\n0.01 0 0 1\n0.005 0 0 1\n' >"$tmp/back.txt"
 expect_error "not strictly increasing" "$bin" calibrate accel --input "$tmp/back.txt" --json "$tmp/x.json"
 head -600 "$tmp/accel.txt" >"$tmp/short.txt"
 expect_error "static positions" "$bin" calibrate accel --input "$tmp/short.txt" --json "$tmp/x.json"
+# Gyro turntable: simulate (mpu9150, +-3 % scale errors), convert to deg/s, calibrate, compare.
+"$bin" simulate imu --preset mpu9150 --profile turntable --seed 5 --out "$tmp/table" >/dev/null 2>&1
+check "simulate imu writes the EuRoC header" grep -q '^#timestamp \[ns\],w_RS_S_x \[rad s^-1\]' "$tmp/table/mav0/imu0/data.csv"
+python3 - "$tmp/table/mav0/imu0/data.csv" "$tmp/gyro.txt" <<'PY'
+import math, sys
+rows = [l.split(",") for l in open(sys.argv[1]) if not l.startswith("#")]
+open(sys.argv[2], "w").write("\n".join("%.6f %.9f %.9f %.9f" % (int(r[0]) * 1e-9, *(float(x) * 180 / math.pi for x in r[1:4])) for r in rows))
+PY
+"$bin" calibrate gyro --input "$tmp/gyro.txt" --turn 90 --json "$tmp/gyro.json" >/dev/null 2>&1
+check "calibrate gyro: six turns, scale within 0.1 % of 1 +- 3 %" python3 - "$tmp/gyro.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert len(j["segments"]) == 6, j["segments"]
+for k in j["scale"]:
+    assert 0.965 < k < 1.035, j["scale"]
+PY
 "$bin" render --help >"$tmp/help" 2>&1
 check "render --help names units" grep -q "metres" "$tmp/help"
 exit $fail

@@ -11,6 +11,7 @@
 #include "core/calib/intrinsics.h"
 #include "core/common/error.h"
 #include "core/imu/accel_calibration.h"
+#include "core/imu/gyro_attitude.h"
 #include "core/io/camera_yaml.h"
 #include "core/io/columns.h"
 #include "validation/cli/commands.h"
@@ -119,10 +120,63 @@ void RegisterCalibrateAccel(CLI::App* cal) {
   });
 }
 
+void RegisterCalibrateGyro(CLI::App* cal) {
+  struct Opts {
+    std::string input, json;
+    double turn_deg = 90, init_s = 2.0, threshold_dps = 0, margin_s = 0.5;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = cal->add_subcommand("gyro", "Gyro bias (mean at rest) and scale factors from a turntable recording: about "
+                                          "each axis a turn of --turn degrees one way and back (paper section 3.2, eq. 3).");
+  cmd->add_option("--input", o->input, "rows 't wx wy wz': time in seconds, rates in any unit (e.g. deg/s or counts)")
+      ->required();
+  cmd->add_option("--turn", o->turn_deg, "turn angle of each rotation, degrees")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--static-init", o->init_s, "seconds at the start at rest (the bias)")->capture_default_str();
+  cmd->add_option("--threshold", o->threshold_dps, "rotation detection threshold in the input's unit (default: 10 x the "
+                                                   "rest noise)");
+  cmd->add_option("--margin", o->margin_s, "seconds added at both ends of each detected turn (includes the ramps)")
+      ->capture_default_str();
+  cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3] (input unit per deg/s), segments")->required();
+  cmd->callback([o] {
+    const auto rows = io::ReadNumericColumns(o->input);
+    PANOPTES_INPUT_CHECK(rows[0].size() == 4, o->input, "expected 4 columns 't wx wy wz', got " << rows[0].size());
+    std::vector<double> t;
+    std::vector<Eigen::Vector3d> w;
+    for (const auto& r : rows) {
+      t.push_back(r[0]);
+      w.emplace_back(r[1], r[2], r[3]);
+    }
+    Eigen::Vector3d bias = Eigen::Vector3d::Zero(), var = Eigen::Vector3d::Zero();
+    size_t n = 0;
+    for (; n < t.size() && t[n] - t[0] <= o->init_s; ++n) bias += w[n];
+    PANOPTES_INPUT_CHECK(n >= 10, o->input, "fewer than 10 samples in the first " << o->init_s << " s at rest");
+    bias /= double(n);
+    for (size_t i = 0; i < n; ++i) var += (w[i] - bias).cwiseAbs2();
+    const double noise = std::sqrt(var.maxCoeff() / double(n - 1));
+    const double threshold = o->threshold_dps > 0 ? o->threshold_dps : 10 * noise;
+    std::vector<imu::RotationSegment> segs;
+    try {
+      segs = imu::DetectRotationSegments(t, w, bias, threshold, o->margin_s);
+    } catch (const InputError& e) {
+      throw InputError(o->input, e.what());
+    }
+    const double kDeg = 3.14159265358979323846 / 180.0;
+    const Eigen::Vector3d k = imu::GyroScaleFromTurntable(t, w, segs, bias, o->turn_deg * kDeg) * kDeg;
+    nlohmann::json js = nlohmann::json::array();
+    for (const auto& s : segs) js.push_back({{"t0_s", s.t0_s}, {"t1_s", s.t1_s}, {"axis", s.axis}, {"sign", s.sign}});
+    nlohmann::json j = {{"bias", {bias.x(), bias.y(), bias.z()}}, {"scale", {k.x(), k.y(), k.z()}}, {"segments", js},
+                        {"threshold", threshold}};
+    std::ofstream f(o->json);
+    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
+    f << j.dump(2) << "\n";
+  });
+}
+
 void RegisterCalibrate(CLI::App& app) {
   auto* cal = app.add_subcommand("calibrate", "Calibrations of the paper (METHOD.md).");
   cal->require_subcommand(1);
   RegisterCalibrateAccel(cal);
+  RegisterCalibrateGyro(cal);
   struct Opts {
     std::vector<std::string> images;
     std::string board, band, out, json;

@@ -5,6 +5,7 @@
 
 #include "validation/cli/commands.h"
 #include "validation/cli/progress.h"
+#include "validation/imu_stage.h"
 #include "validation/intrinsics_stage.h"
 #include "validation/plots.h"
 
@@ -41,17 +42,30 @@ void RegisterDemo(CLI::App& app) {
     const auto intr = validation::RunIntrinsicsStage(scenario, so);
     bar.Finish();
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "demo: imu (simulate, calibrate, Allan, attitude)\n");
+    validation::ImuStageOptions io;
+    io.seed = o->seed;
+    io.out_dir = o->out;
+    io.plots = !o->no_plots;
+    io.write_data = !o->no_images;
+    if (o->quick) io.allan_hours = 1.0;
+    const auto imu = validation::RunImuStage(io);
+    const double secs_imu = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - secs;
 
     nlohmann::json metrics = {{"scenario", scenario.name}, {"seed", scenario.seed}, {"quick", o->quick},
-                              {"intrinsics", intr.metrics}, {"timing_s", {{"intrinsics", secs}}}};
+                              {"intrinsics", intr.metrics}, {"imu", imu.metrics},
+                              {"timing_s", {{"intrinsics", secs}, {"imu", secs_imu}}}};
     std::ofstream(fs::path(o->out) / "metrics.json") << metrics.dump(2) << "\n";
     std::ofstream rep(fs::path(o->out) / "report.md");
     rep << "# panoptes demo report\n\nScenario `" << scenario.name << "`, seed " << scenario.seed
         << (o->quick ? " (quick mode)" : "") << ". Every figure is measured against the simulator's ground truth.\n\n";
     for (const auto& l : intr.report_lines) rep << l << "\n";
+    rep << "\n";
+    for (const auto& l : imu.report_lines) rep << l << "\n";
     rep << "\nPlots:\n";
     for (const auto& f : intr.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
-    rep << "\nStage time: intrinsics " << secs << " s.\n";
+    for (const auto& f : imu.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
+    rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s.\n";
     std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs, o->out.c_str(), o->out.c_str());
   });
 }

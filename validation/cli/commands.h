@@ -12,5 +12,6 @@ void RegisterRender(CLI::App& app);
 void RegisterCalibrate(CLI::App& app);
 void RegisterGenerate(CLI::App& app);
 void RegisterAllan(CLI::App& app);
+void RegisterSimulate(CLI::App& app);
 
 }  // namespace panoptes::cli

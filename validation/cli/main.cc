@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterCalibrate(app);
   panoptes::cli::RegisterGenerate(app);
   panoptes::cli::RegisterAllan(app);
+  panoptes::cli::RegisterSimulate(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,87 @@
+#include "core/imu/gyro_attitude.h"
+
+#include <cmath>
+
+#include "core/common/error.h"
+
+namespace panoptes::imu {
+
+std::vector<RotationSegment> DetectRotationSegments(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& w,
+                                                    const Eigen::Vector3d& bias, double threshold, double margin_s) {
+  PANOPTES_INPUT_CHECK(t.size() == w.size() && t.size() >= 3, "recording", "needs >= 3 samples");
+  for (size_t i = 1; i < t.size(); ++i)
+    PANOPTES_INPUT_CHECK(t[i] > t[i - 1], "recording", "timestamps not strictly increasing at sample " << i);
+  std::vector<RotationSegment> out;
+  size_t i = 0;
+  while (i < t.size()) {
+    const Eigen::Vector3d d = w[i] - bias;
+    int axis;
+    if (d.cwiseAbs().maxCoeff(&axis) <= threshold) { ++i; continue; }
+    const int sign = d[axis] > 0 ? 1 : -1;
+    size_t j = i;
+    while (j < t.size() && sign * (w[j][axis] - bias[axis]) > threshold) ++j;
+    const RotationSegment seg{std::max(t.front(), t[i] - margin_s), std::min(t.back(), t[j - 1] + margin_s), axis, sign};
+    // Noise can cross the threshold briefly at the start of a ramp: segments of one turn that
+    // overlap once widened are merged.
+    if (!out.empty() && out.back().axis == axis && out.back().sign == sign && out.back().t1_s >= seg.t0_s)
+      out.back().t1_s = std::max(out.back().t1_s, seg.t1_s);
+    else
+      out.push_back(seg);
+    i = j;
+  }
+  return out;
+}
+
+Eigen::Vector3d GyroScaleFromTurntable(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& w,
+                                       const std::vector<RotationSegment>& segments, const Eigen::Vector3d& bias,
+                                       double angle) {
+  PANOPTES_INPUT_CHECK(angle > 0, "calibration", "turn angle " << angle << " must be > 0");
+  Eigen::Vector3d plus = Eigen::Vector3d::Zero(), minus = Eigen::Vector3d::Zero();
+  Eigen::Vector3i n_plus = Eigen::Vector3i::Zero(), n_minus = Eigen::Vector3i::Zero();
+  for (const auto& s : segments) {
+    double integral = 0;  // trapezoid of the bias-free rate over the segment
+    for (size_t k = 1; k < t.size(); ++k) {
+      if (t[k - 1] < s.t0_s || t[k] > s.t1_s) continue;
+      integral += 0.5 * (w[k][s.axis] + w[k - 1][s.axis] - 2 * bias[s.axis]) * (t[k] - t[k - 1]);
+    }
+    (s.sign > 0 ? plus : minus)[s.axis] += std::abs(integral);
+    (s.sign > 0 ? n_plus : n_minus)[s.axis] += 1;
+  }
+  Eigen::Vector3d k;
+  for (int a = 0; a < 3; ++a) {
+    PANOPTES_INPUT_CHECK(n_plus[a] > 0 && n_minus[a] > 0, "calibration",
+                         "axis " << "xyz"[a] << " needs a + and a - rotation (found " << n_plus[a] << " + and "
+                                 << n_minus[a] << " -)");
+    k[a] = 0.5 * (plus[a] / n_plus[a] + minus[a] / n_minus[a]) / angle;  // eq. (3)
+  }
+  return k;
+}
+
+Eigen::Vector2d LevelFromGravity(const Eigen::Vector3d& g) {
+  return {std::atan2(g.y(), g.z()), -std::atan2(g.x(), std::hypot(g.y(), g.z()))};  // eq. (4)
+}
+
+void MahonyFilter::Initialise(const Eigen::Vector3d& f) {
+  const Eigen::Vector2d rp = LevelFromGravity(f);
+  q_ = Eigen::AngleAxisd(rp.y(), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(rp.x(), Eigen::Vector3d::UnitX());
+  bias_.setZero();
+}
+
+void MahonyFilter::Update(const Eigen::Vector3d& gyro, const Eigen::Vector3d& f, double g0, double dt) {
+  Eigen::Vector3d omega = gyro - bias_;
+  const double fn = f.norm();
+  if (fn > 0 && std::abs(fn / g0 - 1) < o_.accel_gate) {
+    const Eigen::Vector3d up_est = q_.conjugate() * Eigen::Vector3d::UnitZ();  // world up in the IMU frame
+    const Eigen::Vector3d e = (f / fn).cross(up_est);  // rotates the estimate toward the measurement
+    omega += o_.kp * e;
+    bias_ -= o_.ki * e * dt;
+  }
+  const double angle = omega.norm() * dt;
+  if (angle > 0) q_ = (q_ * Eigen::Quaterniond(Eigen::AngleAxisd(angle, omega.normalized()))).normalized();
+}
+
+Eigen::Vector2d MahonyFilter::RollPitch() const {
+  return LevelFromGravity(q_.conjugate() * Eigen::Vector3d::UnitZ());
+}
+
+}  // namespace panoptes::imu

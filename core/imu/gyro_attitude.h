@@ -1,0 +1,66 @@
+// Gyroscope calibration and attitude from the IMU (METHOD.md 3-4).
+//  - Bias: the mean of the gyro at rest.
+//  - Scale (eq. 3): k_i = 0.5 (|M{w_i+}| + |M{w_i-}|) / w0 over rotations at +w0 and -w0 about
+//    axis i; written in integral form, k_i = 0.5 (|int w_i+| + |int w_i-|) / angle, which is the
+//    same for a constant rate and holds for any rate profile once the whole rotation is included.
+//  - Levelling (eq. 4): phi = atan2(g_y, g_z), theta = -atan2(g_x, sqrt(g_y^2 + g_z^2)).
+//  - Mahony complementary filter on SO(3) for roll and pitch over time.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace panoptes::imu {
+
+struct RotationSegment {
+  double t0_s = 0, t1_s = 0;
+  int axis = 0;  // 0 x, 1 y, 2 z
+  int sign = 1;  // direction of rotation about the axis
+};
+
+// Runs where one bias-free axis rate exceeds `threshold` (rad/s), widened by `margin_s` at both
+// ends so the ramps are included; runs of one axis and direction that then overlap are merged. Throws InputError("recording") on bad timestamps.
+std::vector<RotationSegment> DetectRotationSegments(const std::vector<double>& t_s,
+                                                    const std::vector<Eigen::Vector3d>& gyro,
+                                                    const Eigen::Vector3d& bias, double threshold, double margin_s);
+
+struct GyroCalibration {
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();   // rad/s (or the input's unit)
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();  // measured per true
+  Eigen::Vector3d bias_std = Eigen::Vector3d::Zero();
+};
+
+// Eq. (3) in integral form: needs, for every axis, one + and one - segment. Throws InputError.
+Eigen::Vector3d GyroScaleFromTurntable(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& gyro,
+                                       const std::vector<RotationSegment>& segments, const Eigen::Vector3d& bias,
+                                       double turn_angle_rad);
+
+// Roll and pitch (rad) of eq. (4) from a calibrated specific force (any unit).
+Eigen::Vector2d LevelFromGravity(const Eigen::Vector3d& g);
+
+struct MahonyOptions {
+  double kp = 0.5;   // proportional gain, rad/s per unit of attitude error: time constant ~1/kp s
+  double ki = 0.01;  // integral gain (gyro-bias tracking), rad/s^2
+  // Accelerometer corrections are skipped when | |f| / g0 - 1 | exceeds this (manoeuvres).
+  double accel_gate = 0.1;
+};
+
+// Mahony, Hamel & Pflimlin (2008) explicit complementary filter. Frame: IMU z up when level.
+class MahonyFilter {
+ public:
+  explicit MahonyFilter(const MahonyOptions& o = {}) : o_(o) {}
+  void Initialise(const Eigen::Vector3d& f);  // level from eq. (4), yaw 0
+  void Update(const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& f, double g0, double dt_s);
+  Eigen::Vector2d RollPitch() const;  // rad
+  const Eigen::Quaterniond& q_world_imu() const { return q_; }
+
+ private:
+  MahonyOptions o_;
+  Eigen::Quaterniond q_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace panoptes::imu

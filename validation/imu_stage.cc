@@ -1,0 +1,230 @@
+#include "validation/imu_stage.h"
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+#include "core/common/counter_rng.h"
+#include "core/imu/accel_calibration.h"
+#include "core/imu/allan.h"
+#include "core/imu/gyro_attitude.h"
+#include "sim/imu_simulator.h"
+#include "validation/plots.h"
+
+namespace panoptes::validation {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+std::string Fmt(double v, int prec = 3) {
+  std::ostringstream os;
+  os << std::setprecision(prec) << v;
+  return os.str();
+}
+
+// Mean reading of each hold segment of a segment trajectory (the truth knows where they are).
+std::vector<imu::StaticPosition> HoldMeans(const sim::SegmentTrajectory& traj, const sim::ImuRecord& rec,
+                                           double settle_s) {
+  std::vector<imu::StaticPosition> out;
+  for (size_t i = 0; i < traj.segments().size(); ++i) {
+    if (traj.segments()[i].angle_rad != 0 || traj.segments()[i].duration_s < 2 * settle_s) continue;
+    const auto [t0, t1] = traj.SegmentTime(i);
+    imu::StaticPosition p;
+    p.t0_s = t0 + settle_s;
+    p.t1_s = t1 - settle_s;
+    p.mean_reading.setZero();
+    for (const auto& s : rec.samples) {
+      const double t = s.t_ns * 1e-9;
+      if (t < p.t0_s || t > p.t1_s) continue;
+      p.mean_reading += s.accel;
+      ++p.samples;
+    }
+    p.mean_reading /= double(p.samples);
+    p.gravity = traj.At(0.5 * (t0 + t1)).f_imu / 9.80665;  // truth, for scoring
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+ImuStageResult RunImuStage(const ImuStageOptions& o) {
+  namespace fs = std::filesystem;
+  ImuStageResult result;
+  const sim::ImuModel model = sim::ImuPreset(o.preset, o.seed);
+  const double g0 = model.gravity;
+  auto& m = result.metrics;
+  auto& rep = result.report_lines;
+  rep.push_back("## IMU (METHOD.md 2-4), preset `" + o.preset + "`");
+  rep.push_back("");
+
+  // 1. Accelerometer: 20 random static positions joined by rotations (arbitrary-positions fit,
+  //    full model), and a 6-position jig with 0.2 deg face errors (eq. 1-2).
+  const CounterRng rng(o.seed, CounterRng::StreamId("imu_stage/tumble"));
+  std::vector<sim::SegmentTrajectory::Segment> tumble{{8.0, Eigen::Vector3d::UnitZ(), 0}};
+  for (int k = 0; k < 30; ++k) {
+    const Eigen::Vector3d axis(rng.Normal(k, 0), rng.Normal(k, 1), rng.Normal(k, 2));
+    tumble.push_back({2.0, axis.normalized(), (60 + 90 * rng.Uniform(k, 3)) * kDeg});
+    tumble.push_back({8.0, Eigen::Vector3d::UnitZ(), 0});
+  }
+  const sim::SegmentTrajectory tumble_traj(Eigen::Matrix3d::Identity(), tumble, g0);
+  const auto tumble_rec = sim::SimulateImu(tumble_traj, model, o.seed + 1);
+  const auto positions = HoldMeans(tumble_traj, tumble_rec, 0.5);
+  const auto accel = imu::CalibrateAccelArbitrary(positions, g0, imu::AccelModel::kFull);
+  const Eigen::Vector3d true_scale = Eigen::Vector3d::Ones() + model.accel.scale_error;
+  const Eigen::Vector3d scale_rel = (accel.scale.array() / true_scale.array() - 1).matrix();
+  // Truth: the mean bias the sensor carried over the recording (turn-on + instability + walk).
+  Eigen::Vector3d mean_bias = Eigen::Vector3d::Zero();
+  for (const auto& b : tumble_rec.accel_bias) mean_bias += b;
+  mean_bias /= double(tumble_rec.accel_bias.size());
+  const Eigen::Vector3d bias_err = accel.bias - mean_bias;
+
+  const auto jig = sim::MakeJig6(10.0, 3.0, 0.2 * kDeg, o.seed, g0);
+  const auto jig_rec = sim::SimulateImu(*jig, model, o.seed + 2);
+  auto jig_pos = HoldMeans(*jig, jig_rec, 0.5);
+  for (auto& p : jig_pos) {  // the operator knows only which face is up
+    int k;
+    p.gravity.cwiseAbs().maxCoeff(&k);
+    const double s = p.gravity[k] > 0 ? g0 : -g0;
+    p.gravity.setZero();
+    p.gravity[k] = s;
+  }
+  const auto accel6 = imu::CalibrateAccelKnownPositions(jig_pos);
+  const Eigen::Vector3d scale6_rel = (accel6.scale.array() / true_scale.array() - 1).matrix();
+
+  // Levelling (eq. 4) at the tumble positions with the calibrated accelerometer; roll is
+  // undefined near pitch +-90 deg, so positions steeper than 60 deg are left out.
+  double level_err = 0;
+  int level_n = 0;
+  for (const auto& p : positions) {
+    const Eigen::Vector2d tru = imu::LevelFromGravity(p.gravity);
+    if (std::abs(tru.y()) > 60 * kDeg) continue;
+    const Eigen::Vector2d est = imu::LevelFromGravity(accel.Apply(p.mean_reading));
+    level_err = std::max(level_err, (est - tru).cwiseAbs().maxCoeff() / kDeg);
+    ++level_n;
+  }
+
+  // 2. Gyro: bias from the first hold, scale from a turntable (+-90 deg at 30 deg/s per axis).
+  const auto table = sim::MakeTurntable(30 * kDeg, 90 * kDeg, 5.0, g0);
+  const auto table_rec = sim::SimulateImu(*table, model, o.seed + 3);
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> w;
+  for (const auto& s : table_rec.samples) {
+    t.push_back(s.t_ns * 1e-9);
+    w.push_back(s.gyro);
+  }
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  int nb = 0;
+  for (size_t k = 0; k < t.size() && t[k] < 5.0; ++k, ++nb) gyro_bias += w[k];
+  gyro_bias /= nb;
+  std::vector<imu::RotationSegment> segs;
+  for (size_t i = 0; i < table->segments().size(); ++i) {
+    const auto& s = table->segments()[i];
+    if (s.angle_rad == 0) continue;
+    const auto [t0, t1] = table->SegmentTime(i);
+    int axis;
+    s.axis_imu.cwiseAbs().maxCoeff(&axis);
+    segs.push_back({t0, t1, axis, s.angle_rad > 0 ? 1 : -1});
+  }
+  const Eigen::Vector3d gyro_scale = imu::GyroScaleFromTurntable(t, w, segs, gyro_bias, 90 * kDeg);
+  // The diagonal of the true gyro matrix diag(1+s) M (M has a unit diagonal).
+  const Eigen::Vector3d gyro_true_scale = Eigen::Vector3d::Ones() + model.gyro.scale_error;
+  const Eigen::Vector3d gyro_scale_rel = (gyro_scale.array() / gyro_true_scale.array() - 1).matrix();
+
+  // 3. Allan analysis of a long static gyro record (x axis).
+  sim::ImuModel allan_model = model;
+  allan_model.rate_hz = o.allan_rate_hz;
+  allan_model.gyro.lsb = 0;  // quantisation at this LSB would dominate the shortest taus
+  const auto stat = sim::SimulateImu(*sim::MakeStatic(Eigen::Matrix3d::Identity(), o.allan_hours * 3600, g0),
+                                     allan_model, o.seed + 4);
+  std::vector<double> y;
+  y.reserve(stat.samples.size());
+  for (const auto& s : stat.samples) y.push_back(s.gyro.x() / kDeg);  // deg/s
+  imu::AllanOptions ao;
+  ao.tau0_s = 1.0 / o.allan_rate_hz;
+  const auto adev = imu::ComputeAllan(y, ao);
+  const auto terms = imu::ExtractNoiseTerms(adev);
+  const double N_true = model.gyro.white_density / kDeg, B_true = model.gyro.bias_instability / kDeg,
+               K_true = model.gyro.rrw / kDeg;
+
+  // 4. Mahony filter on the flight profile with the calibrated sensors.
+  const sim::FlightTrajectory flight(180.0, g0);
+  const auto fl = sim::SimulateImu(flight, model, o.seed + 5);
+  imu::MahonyFilter filter;
+  double sq_roll = 0, sq_pitch = 0;
+  int nf = 0;
+  for (size_t k = 0; k < fl.samples.size(); ++k) {
+    const Eigen::Vector3d f = accel.Apply(fl.samples[k].accel) * g0;
+    const Eigen::Vector3d wc = (fl.samples[k].gyro - gyro_bias).cwiseQuotient(gyro_scale);
+    if (k == 0) filter.Initialise(f);
+    else filter.Update(wc, f, g0, 1.0 / model.rate_hz);
+    if (fl.truth[k].t_s < 10.0) continue;  // converge first
+    const Eigen::Vector3d up = fl.truth[k].R_world_imu.transpose().col(2);
+    const Eigen::Vector2d truth = imu::LevelFromGravity(up), est = filter.RollPitch();
+    sq_roll += std::pow((est.x() - truth.x()) / kDeg, 2);
+    sq_pitch += std::pow((est.y() - truth.y()) / kDeg, 2);
+    ++nf;
+  }
+
+  m = {{"preset", o.preset},
+       {"accel_scale_rel_err", scale_rel.cwiseAbs().maxCoeff()},
+       {"accel_bias_err", bias_err.cwiseAbs().maxCoeff()},
+       {"accel_scale_rel_err_6pos", scale6_rel.cwiseAbs().maxCoeff()},
+       {"accel_bias_err_6pos", (accel6.bias - model.accel.turn_on_bias).cwiseAbs().maxCoeff()},
+       {"accel_bias_err_sigma", (bias_err.cwiseAbs().array() / accel.bias_std.array()).maxCoeff()},
+       {"accel_scale_err_sigma",
+        ((accel.scale - true_scale).cwiseAbs().array() / accel.scale_std.array()).maxCoeff()},
+       {"accel_scale_std_rel", (accel.scale_std.array() / accel.scale.array()).maxCoeff()},
+       {"accel_bias_std", accel.bias_std.maxCoeff()},
+       {"accel_misalignment_err", (accel.misalignment - model.accel.misalignment).cwiseAbs().maxCoeff()},
+       {"gyro_scale_rel_err", gyro_scale_rel.cwiseAbs().maxCoeff()},
+       {"gyro_bias_err_dps", (gyro_bias - model.gyro.turn_on_bias).cwiseAbs().maxCoeff() / kDeg},
+       {"arw_rel_err", terms.arw / N_true - 1},
+       {"bias_instability_rel_err", terms.bias_instability / B_true - 1},
+       {"rrw_rel_err", K_true > 0 ? terms.rrw / K_true - 1 : 0.0},
+       {"arw_dps_per_sqrt_hz", terms.arw},
+       {"bias_instability_dps", terms.bias_instability},
+       {"rrw_dps_per_sqrt_s", terms.rrw},
+       {"level_err_max_deg", level_err},
+       {"roll_rms_err_deg", std::sqrt(sq_roll / nf)},
+       {"pitch_rms_err_deg", std::sqrt(sq_pitch / nf)},
+       {"allan_warnings", terms.warnings}};
+  rep.push_back("| quantity | estimate error |");
+  rep.push_back("|---|---|");
+  rep.push_back("| accel scale (|g| fit, full model) | " + Fmt(100 * scale_rel.cwiseAbs().maxCoeff()) + " % |");
+  rep.push_back("| accel bias (|g| fit) | " + Fmt(bias_err.cwiseAbs().maxCoeff() * 1e3 / g0) + " mg |");
+  rep.push_back("| accel scale (6-position jig, eq. 1-2, 0.2 deg face errors) | " +
+                Fmt(100 * scale6_rel.cwiseAbs().maxCoeff()) + " % |");
+  rep.push_back("| gyro scale (turntable, eq. 3) | " + Fmt(100 * gyro_scale_rel.cwiseAbs().maxCoeff()) + " % |");
+  rep.push_back("| ARW / bias instability / RRW (Allan, " + Fmt(o.allan_hours) + " h) | " +
+                Fmt(100 * (terms.arw / N_true - 1)) + " % / " + Fmt(100 * (terms.bias_instability / B_true - 1)) +
+                " % / " + Fmt(100 * (terms.rrw / K_true - 1)) + " % |");
+  rep.push_back("| levelling, eq. (4), max over " + std::to_string(level_n) + " positions (|pitch| <= 60 deg) | " + Fmt(level_err) + " deg |");
+  rep.push_back("| Mahony roll / pitch RMS on the flight profile | " + Fmt(std::sqrt(sq_roll / nf)) + " / " +
+                Fmt(std::sqrt(sq_pitch / nf)) + " deg |");
+
+  if (o.write_data && !o.out_dir.empty()) {
+    sim::WriteEurocImu((fs::path(o.out_dir) / "imu" / "tumble" / "mav0" / "imu0").string(), tumble_rec);
+    sim::WriteEurocImu((fs::path(o.out_dir) / "imu" / "flight" / "mav0" / "imu0").string(), fl);
+  }
+  if (o.plots && !o.out_dir.empty()) {
+    const std::string png = (fs::path(o.out_dir) / "plots" / "imu_allan_deviation.png").string();
+    plots::Series meas{"measured OADEV (gyro x)", adev.tau_s, adev.dev, {31, 119, 180}};
+    plots::Series lo{"68 % interval", adev.tau_s, adev.dev_lo, {174, 199, 232}};
+    plots::Series hi{"", adev.tau_s, adev.dev_hi, {174, 199, 232}};
+    plots::Series fit{"fitted model", adev.tau_s, {}, {214, 39, 40}}, truth{"configured truth", adev.tau_s, {}, {44, 160, 44}};
+    for (double tau : adev.tau_s) {
+      double v = 0;
+      for (const auto& l : terms.lines) v += std::pow(l.coefficient * std::pow(tau, l.slope), 2);
+      fit.y.push_back(std::sqrt(v));
+      truth.y.push_back(std::sqrt(N_true * N_true / tau + std::pow(0.664 * B_true, 2) + K_true * K_true * tau / 3));
+    }
+    plots::LogLog(png, "Gyro Allan deviation, " + o.preset + " (" + Fmt(o.allan_hours) + " h static)", "tau (s)",
+                  "Allan deviation (deg/s)", {meas, lo, hi, fit, truth});
+    result.plot_files.push_back(png);
+  }
+  return result;
+}
+
+}  // namespace panoptes::validation
