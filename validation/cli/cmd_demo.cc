@@ -66,7 +66,8 @@ void RegisterDemo(CLI::App& app) {
     for (const auto& f : intr.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : imu.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s.\n";
-    std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs, o->out.c_str(), o->out.c_str());
+    std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs + secs_imu, o->out.c_str(),
+                o->out.c_str());
   });
 }
 
