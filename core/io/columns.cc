@@ -42,4 +42,16 @@ std::vector<std::vector<double>> ReadNumericColumns(const std::string& path) {
   return rows;
 }
 
+void ReadTriadRecord(const std::string& path, const std::string& layout, std::vector<double>* t_s,
+                     std::vector<Eigen::Vector3d>* xyz) {
+  const auto rows = ReadNumericColumns(path);
+  PANOPTES_INPUT_CHECK(rows[0].size() == 4, path, "expected 4 columns '" << layout << "', got " << rows[0].size());
+  t_s->clear();
+  xyz->clear();
+  for (const auto& r : rows) {
+    t_s->push_back(r[0]);
+    xyz->emplace_back(r[1], r[2], r[3]);
+  }
+}
+
 }  // namespace panoptes::io

@@ -77,14 +77,9 @@ void RegisterCalibrateAccel(CLI::App* cal) {
   cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3], misalignment [3x3], residual, static_intervals")
       ->required();
   cmd->callback([o] {
-    const auto rows = io::ReadNumericColumns(o->input);
-    PANOPTES_INPUT_CHECK(rows[0].size() == 4, o->input, "expected 4 columns 't ax ay az', got " << rows[0].size());
     std::vector<double> t;
     std::vector<Eigen::Vector3d> a;
-    for (const auto& r : rows) {
-      t.push_back(r[0]);
-      a.emplace_back(r[1], r[2], r[3]);
-    }
+    io::ReadTriadRecord(o->input, "t ax ay az", &t, &a);
     std::vector<imu::StaticPosition> pos;
     try {
       pos = imu::DetectStaticIntervals(t, a, o->detector);
@@ -138,14 +133,9 @@ void RegisterCalibrateGyro(CLI::App* cal) {
       ->capture_default_str();
   cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3] (input unit per deg/s), segments")->required();
   cmd->callback([o] {
-    const auto rows = io::ReadNumericColumns(o->input);
-    PANOPTES_INPUT_CHECK(rows[0].size() == 4, o->input, "expected 4 columns 't wx wy wz', got " << rows[0].size());
     std::vector<double> t;
     std::vector<Eigen::Vector3d> w;
-    for (const auto& r : rows) {
-      t.push_back(r[0]);
-      w.emplace_back(r[1], r[2], r[3]);
-    }
+    io::ReadTriadRecord(o->input, "t wx wy wz", &t, &w);
     Eigen::Vector3d bias = Eigen::Vector3d::Zero(), var = Eigen::Vector3d::Zero();
     size_t n = 0;
     for (; n < t.size() && t[n] - t[0] <= o->init_s; ++n) bias += w[n];
