@@ -163,16 +163,14 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     uint64_t local_failed = 0, local_refined = 0;
     for (int y = rows.begin(); y < rows.end(); ++y) {
       float* row = out.ptr<float>(y);
-      double guess[2] = {-cx / fx, (y - cy) / fy};
+      camera::BrownConrady::UndistortSeed seed, prev;
+      bool have_prev = false;
       for (int x = 0; x < W; ++x) {
-        // Pixel-centre solution, warm-started from the previous pixel of the row.
+        // Pixel-centre solution, started from the previous pixel of the row.
         const double xd[2] = {(x - cx) / fx, (y - cy) / fy};
-        camera::BrownConrady::UndistortSeed seed;
-        const bool seeded = camera::BrownConrady::MakeSeed(P, xd, guess, &seed);
-        if (seeded) {
-          guess[0] = seed.xn[0];
-          guess[1] = seed.xn[1];
-        }
+        const bool seeded = camera::BrownConrady::MakeSeed(P, xd, have_prev ? &prev : nullptr, &seed);
+        have_prev = seeded;
+        if (seeded) prev = seed;
         float lo = INFINITY, hi = -INFINITY;
         row[x] = sample_pixel(x, y, spp, 0, seeded ? &seed : nullptr, &lo, &hi, &local_failed);
         if (options.adaptive_spp > spp && hi - lo > options.adaptive_threshold * std::max(std::abs(hi), 1e-30f)) {

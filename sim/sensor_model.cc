@@ -114,16 +114,19 @@ cv::Mat ApplySensor(const cv::Mat& radiance, const SensorModel& s, const NoiseKe
           double dT = (in[x] - L_ref) / dLdT;
           if (key.noise) {
             dT += s.netd_K * temporal.Normal(key.frame, pix);
-            dT += s.fpn_residual_K * fixed.Normal(0, pix);
+            dT += s.fpn_residual_K * fixed.Normal(0, pix);  // fixed: the same on every frame
           }
           dn = s.offset_counts + s.counts_per_K * dT;
         } else {
           double e = std::max(0.0, double(in[x])) * e_per_L;
           if (key.noise) {
-            e *= 1.0 + s.prnu * fixed.Normal(0, pix);
-            e += s.dsnu_e * fixed.Normal(1, pix);
-            e += std::sqrt(std::max(e, 0.0)) * temporal.Normal(key.frame, pix, 0);  // shot
-            e += s.read_noise_e * temporal.Normal(key.frame, pix, 1);
+            double prnu, dsnu, shot, read;
+            fixed.NormalPair(0, pix, 0, &prnu, &dsnu);
+            temporal.NormalPair(key.frame, pix, 0, &shot, &read);
+            e *= 1.0 + s.prnu * prnu;
+            e += s.dsnu_e * dsnu;
+            e += std::sqrt(std::max(e, 0.0)) * shot;
+            e += s.read_noise_e * read;
           }
           e = std::min(e, s.full_well_e);
           dn = e * s.gain_dn_per_e;

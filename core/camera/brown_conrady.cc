@@ -52,9 +52,10 @@ bool BrownConrady::Undistort(const double* params, const double xd[2], const dou
   return true;
 }
 
-bool BrownConrady::MakeSeed(const double* params, const double xd[2], const double guess[2], UndistortSeed* seed) {
-  if (!Undistort(params, xd, guess, seed->xn) && !Undistort(params, xd, seed->xn)) return false;
-  Distort(params, seed->xn, seed->xd);
+bool BrownConrady::MakeSeed(const double* params, const double xd[2], const UndistortSeed* near, UndistortSeed* seed) {
+  if (!(near && UndistortFromSeed(params, *near, xd, seed->xn)) && !Undistort(params, xd, seed->xn)) return false;
+  seed->xd[0] = xd[0];  // D(xn) = xd to rounding
+  seed->xd[1] = xd[1];
   double J[4];
   DistortJacobian(params, seed->xn, J);
   const double det = J[0] * J[3] - J[1] * J[2];

@@ -65,7 +65,8 @@ struct BrownConrady {
   struct UndistortSeed {
     double xn[2], xd[2], Jinv[4];
   };
-  static bool MakeSeed(const double* params, const double xd[2], const double guess[2], UndistortSeed* seed);
+  // `near`: the seed of a neighbouring point (e.g. the previous pixel), or null.
+  static bool MakeSeed(const double* params, const double xd[2], const UndistortSeed* near, UndistortSeed* seed);
   // False (call Undistort) when the chord iteration does not converge to 1e-14 in 8 steps.
   static bool UndistortFromSeed(const double* params, const UndistortSeed& seed, const double xd[2], double xn[2]);
 

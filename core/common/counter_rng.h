@@ -35,6 +35,14 @@ class CounterRng {
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
 
+  // Two independent standard normals from one Box–Muller draw (both of its outputs).
+  void NormalPair(uint64_t a, uint64_t b, uint64_t c, double* n0, double* n1) const {
+    const double u1 = 1.0 - Uniform(a, b, 2 * c), u2 = Uniform(a, b, 2 * c + 1);
+    const double r = std::sqrt(-2.0 * std::log(u1)), phi = 6.283185307179586 * u2;
+    *n0 = r * std::cos(phi);
+    *n1 = r * std::sin(phi);
+  }
+
   // FNV-1a hash of a name, for stream ids ("cam0/shot_noise").
   static constexpr uint64_t StreamId(const char* name) {
     uint64_t h = 0xCBF29CE484222325ull;
