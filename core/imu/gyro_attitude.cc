@@ -34,17 +34,21 @@ std::vector<RotationSegment> DetectRotationSegments(const std::vector<double>& t
 
 Eigen::Vector3d GyroScaleFromTurntable(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& w,
                                        const std::vector<RotationSegment>& segments, const Eigen::Vector3d& bias,
-                                       double angle) {
+                                       double angle, const Eigen::Vector3d& noise_sigma, Eigen::Vector3d* scale_std) {
   PANOPTES_INPUT_CHECK(angle > 0, "calibration", "turn angle " << angle << " must be > 0");
   Eigen::Vector3d plus = Eigen::Vector3d::Zero(), minus = Eigen::Vector3d::Zero();
+  Eigen::Vector3d var_plus = Eigen::Vector3d::Zero(), var_minus = Eigen::Vector3d::Zero();
   Eigen::Vector3i n_plus = Eigen::Vector3i::Zero(), n_minus = Eigen::Vector3i::Zero();
   for (const auto& s : segments) {
-    double integral = 0;  // trapezoid of the bias-free rate over the segment
+    double integral = 0, var = 0;  // trapezoid of the bias-free rate over the segment
     for (size_t k = 1; k < t.size(); ++k) {
       if (t[k - 1] < s.t0_s || t[k] > s.t1_s) continue;
-      integral += 0.5 * (w[k][s.axis] + w[k - 1][s.axis] - 2 * bias[s.axis]) * (t[k] - t[k - 1]);
+      const double dt = t[k] - t[k - 1];
+      integral += 0.5 * (w[k][s.axis] + w[k - 1][s.axis] - 2 * bias[s.axis]) * dt;
+      var += dt * dt;  // white samples: var(sum of w_k dt) = sigma^2 sum dt^2
     }
     (s.sign > 0 ? plus : minus)[s.axis] += std::abs(integral);
+    (s.sign > 0 ? var_plus : var_minus)[s.axis] += var * noise_sigma[s.axis] * noise_sigma[s.axis];
     (s.sign > 0 ? n_plus : n_minus)[s.axis] += 1;
   }
   Eigen::Vector3d k;
@@ -53,6 +57,8 @@ Eigen::Vector3d GyroScaleFromTurntable(const std::vector<double>& t, const std::
                          "axis " << "xyz"[a] << " needs a + and a - rotation (found " << n_plus[a] << " + and "
                                  << n_minus[a] << " -)");
     k[a] = 0.5 * (plus[a] / n_plus[a] + minus[a] / n_minus[a]) / angle;  // eq. (3)
+    if (scale_std)
+      (*scale_std)[a] = 0.5 * std::sqrt(var_plus[a] / (n_plus[a] * n_plus[a]) + var_minus[a] / (n_minus[a] * n_minus[a])) / angle;
   }
   return k;
 }

@@ -34,9 +34,13 @@ struct GyroCalibration {
 };
 
 // Eq. (3) in integral form: needs, for every axis, one + and one - segment. Throws InputError.
+// With the per-sample white-noise sigma of each axis (e.g. the spread at rest), `scale_std`
+// receives the standard deviation this noise gives the estimate (the bias cancels between the
+// + and - turns, so its error does not enter).
 Eigen::Vector3d GyroScaleFromTurntable(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& gyro,
                                        const std::vector<RotationSegment>& segments, const Eigen::Vector3d& bias,
-                                       double turn_angle_rad);
+                                       double turn_angle_rad, const Eigen::Vector3d& noise_sigma = Eigen::Vector3d::Zero(),
+                                       Eigen::Vector3d* scale_std = nullptr);
 
 // Roll and pitch (rad) of eq. (4) from a calibrated specific force (any unit).
 Eigen::Vector2d LevelFromGravity(const Eigen::Vector3d& g);

@@ -131,7 +131,8 @@ void RegisterCalibrateGyro(CLI::App* cal) {
                                                    "rest noise)");
   cmd->add_option("--margin", o->margin_s, "seconds added at both ends of each detected turn (includes the ramps)")
       ->capture_default_str();
-  cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3] (input unit per deg/s), segments")->required();
+  cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3] (input unit per deg/s), scale_std [3] (white "
+                                     "noise at rest), segments")->required();
   cmd->callback([o] {
     std::vector<double> t;
     std::vector<Eigen::Vector3d> w;
@@ -151,10 +152,14 @@ void RegisterCalibrateGyro(CLI::App* cal) {
       throw InputError(o->input, e.what());
     }
     const double kDeg = 3.14159265358979323846 / 180.0;
-    const Eigen::Vector3d k = imu::GyroScaleFromTurntable(t, w, segs, bias, o->turn_deg * kDeg) * kDeg;
+    const Eigen::Vector3d sigma = (var / double(n - 1)).cwiseSqrt();
+    Eigen::Vector3d k_std;
+    const Eigen::Vector3d k = imu::GyroScaleFromTurntable(t, w, segs, bias, o->turn_deg * kDeg, sigma, &k_std) * kDeg;
+    k_std *= kDeg;
     nlohmann::json js = nlohmann::json::array();
     for (const auto& s : segs) js.push_back({{"t0_s", s.t0_s}, {"t1_s", s.t1_s}, {"axis", s.axis}, {"sign", s.sign}});
-    nlohmann::json j = {{"bias", {bias.x(), bias.y(), bias.z()}}, {"scale", {k.x(), k.y(), k.z()}}, {"segments", js},
+    nlohmann::json j = {{"bias", {bias.x(), bias.y(), bias.z()}}, {"scale", {k.x(), k.y(), k.z()}},
+                        {"scale_std", {k_std.x(), k_std.y(), k_std.z()}}, {"segments", js},
                         {"threshold", threshold}};
     std::ofstream f(o->json);
     PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");

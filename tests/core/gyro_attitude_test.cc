@@ -1,0 +1,106 @@
+#include "core/imu/gyro_attitude.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/common/error.h"
+
+namespace panoptes::imu {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A turntable record built directly: rest, then about each axis a raised-cosine turn of 90 deg
+// one way and back, measured as (1 + s) w + b + white noise.
+struct Table {
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> w;
+  std::vector<RotationSegment> segments;
+  Table(const Eigen::Vector3d& scale, const Eigen::Vector3d& bias, double sigma, uint64_t seed) {
+    std::mt19937_64 g(seed);
+    std::normal_distribution<double> n(0, sigma);
+    const double dt = 0.005, turn = kPi / 2, dur = 3.0;
+    double time = 0;
+    auto emit = [&](const Eigen::Vector3d& rate) {
+      t.push_back(time);
+      w.push_back(scale.cwiseProduct(rate) + bias + Eigen::Vector3d(n(g), n(g), n(g)));
+      time += dt;
+    };
+    for (int i = 0; i < 400; ++i) emit(Eigen::Vector3d::Zero());
+    for (int a = 0; a < 3; ++a)
+      for (int sign : {-1, 1}) {
+        const double t0 = time;
+        for (int i = 0; i < int(dur / dt); ++i) {
+          const double u = (time - t0) / dur;
+          emit(Eigen::Vector3d::Unit(a) * sign * turn / dur * (1 - std::cos(2 * kPi * u)));
+        }
+        segments.push_back({t0 - 0.5 * dt, time, a, sign});
+        for (int i = 0; i < 200; ++i) emit(Eigen::Vector3d::Zero());
+      }
+  }
+};
+
+// Eq. (3): over many seeds the scale error spread matches the reported standard deviation
+// within +-20 % and the mean error is within 3 standard errors of zero; the bias cancels.
+TEST(GyroCalibration, TurntableScaleMatchesItsReportedUncertainty) {
+  const Eigen::Vector3d scale(1.021, 0.985, 1.007), bias(0.3, -0.2, 0.1);  // rad/s bias: large on purpose
+  const double sigma = 0.02;
+  constexpr int kTrials = 300;
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero(), sum = Eigen::Vector3d::Zero(), sd_sum = Eigen::Vector3d::Zero();
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const Table tab(scale, bias, sigma, trial);
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 400; ++i) b += tab.w[i];
+    b /= 400;
+    Eigen::Vector3d sd;
+    const Eigen::Vector3d k = GyroScaleFromTurntable(tab.t, tab.w, tab.segments, b, kPi / 2, Eigen::Vector3d::Constant(sigma), &sd);
+    const Eigen::Vector3d e = k - scale;
+    sq += e.cwiseAbs2();
+    sum += e;
+    sd_sum += sd;
+  }
+  for (int a = 0; a < 3; ++a) {
+    const double spread = std::sqrt(sq[a] / kTrials), reported = sd_sum[a] / kTrials;
+    EXPECT_GT(spread / reported, 0.8) << a;
+    EXPECT_LT(spread / reported, 1.2) << a;
+    EXPECT_LT(std::abs(sum[a] / kTrials), 3 * reported / std::sqrt(double(kTrials))) << a;
+  }
+}
+
+TEST(GyroCalibration, DetectedSegmentsGiveTheSameScale) {
+  const Eigen::Vector3d scale(1.021, 0.985, 1.007), bias(0.3, -0.2, 0.1);
+  const Table tab(scale, bias, 0.002, 1);
+  const auto segs = DetectRotationSegments(tab.t, tab.w, bias, 0.05, 0.5);
+  ASSERT_EQ(segs.size(), 6u);
+  const Eigen::Vector3d k = GyroScaleFromTurntable(tab.t, tab.w, segs, bias, kPi / 2);
+  EXPECT_LT((k - scale).cwiseAbs().maxCoeff(), 1e-3);
+  auto missing = segs;
+  missing.pop_back();
+  EXPECT_THROW(GyroScaleFromTurntable(tab.t, tab.w, missing, bias, kPi / 2), InputError);
+}
+
+// Eq. (4) against known attitudes, and the Mahony filter holding a static attitude.
+TEST(Attitude, LevellingAndMahonyRecoverRollAndPitch) {
+  for (double roll : {-0.7, -0.1, 0.0, 0.4}) {
+    for (double pitch : {-0.9, -0.2, 0.3, 1.0}) {
+      const Eigen::Matrix3d R = (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX())).toRotationMatrix();
+      const Eigen::Vector3d f = R.transpose() * Eigen::Vector3d(0, 0, 9.81);  // specific force at rest
+      const Eigen::Vector2d rp = LevelFromGravity(f);
+      EXPECT_NEAR(rp.x(), roll, 1e-12);
+      EXPECT_NEAR(rp.y(), pitch, 1e-12);
+      // Start level: the filter must converge. Its slow mode is ki / kp = 0.02 /s (the
+      // integrator first learns a spurious bias from the transient), so run 1000 s.
+      MahonyFilter m;
+      m.Initialise(Eigen::Vector3d(0, 0, 9.81));
+      for (int k = 0; k < 200000; ++k) m.Update(Eigen::Vector3d::Zero(), f, 9.81, 0.005);
+      EXPECT_NEAR(m.RollPitch().x(), roll, 1e-6);
+      EXPECT_NEAR(m.RollPitch().y(), pitch, 1e-6);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace panoptes::imu
