@@ -9,6 +9,7 @@ panoptes_add_library(core
     imu/allan.cc
     imu/accel_calibration.cc
     imu/gyro_attitude.cc
+    imu/record_checks.cc
     io/camera_yaml.cc
     io/columns.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "core/common/error.h"
+#include "core/imu/record_checks.h"
 
 namespace panoptes::imu {
 namespace {
@@ -79,6 +80,17 @@ TEST(GyroCalibration, DetectedSegmentsGiveTheSameScale) {
   auto missing = segs;
   missing.pop_back();
   EXPECT_THROW(GyroScaleFromTurntable(tab.t, tab.w, missing, bias, kPi / 2), InputError);
+}
+
+TEST(RecordChecks, ClippedRunsAreCountedAndNoiseIsNot) {
+  const Eigen::Vector3d scale(1, 1, 1), bias(0, 0, 0);
+  Table tab(scale, bias, 0.002, 2);
+  std::string msg;
+  EXPECT_EQ(CountSaturatedSamples(tab.w, &msg), 0u);
+  EXPECT_TRUE(msg.empty());
+  for (auto& v : tab.w) v.y() = std::min(v.y(), 0.8);  // clip the y turns at 0.8 rad/s
+  EXPECT_GT(CountSaturatedSamples(tab.w, &msg), 100u);
+  EXPECT_NE(msg.find("axis y"), std::string::npos) << msg;
 }
 
 // Eq. (4) against known attitudes, and the Mahony filter holding a static attitude.

@@ -12,6 +12,7 @@
 #include "core/common/error.h"
 #include "core/imu/accel_calibration.h"
 #include "core/imu/gyro_attitude.h"
+#include "core/imu/record_checks.h"
 #include "core/io/camera_yaml.h"
 #include "core/io/columns.h"
 #include "validation/cli/commands.h"
@@ -80,6 +81,8 @@ void RegisterCalibrateAccel(CLI::App* cal) {
     std::vector<double> t;
     std::vector<Eigen::Vector3d> a;
     io::ReadTriadRecord(o->input, "t ax ay az", &t, &a);
+    std::string saturation;
+    if (imu::CountSaturatedSamples(a, &saturation)) std::fprintf(stderr, "panoptes: warning: %s: %s\n", o->input.c_str(), saturation.c_str());
     std::vector<imu::StaticPosition> pos;
     try {
       pos = imu::DetectStaticIntervals(t, a, o->detector);
@@ -105,6 +108,7 @@ void RegisterCalibrateAccel(CLI::App* cal) {
                         {"residual", c.residual_rms},
                         {"static_intervals", intervals},
                         {"mode", o->mode},
+                        {"warnings", saturation.empty() ? nlohmann::json::array() : nlohmann::json::array({saturation})},
                         {"model", o->model},
                         {"gravity", o->gravity}};
     std::ofstream f(o->json);
@@ -137,6 +141,8 @@ void RegisterCalibrateGyro(CLI::App* cal) {
     std::vector<double> t;
     std::vector<Eigen::Vector3d> w;
     io::ReadTriadRecord(o->input, "t wx wy wz", &t, &w);
+    std::string saturation;
+    if (imu::CountSaturatedSamples(w, &saturation)) std::fprintf(stderr, "panoptes: warning: %s: %s\n", o->input.c_str(), saturation.c_str());
     Eigen::Vector3d bias = Eigen::Vector3d::Zero(), var = Eigen::Vector3d::Zero();
     size_t n = 0;
     for (; n < t.size() && t[n] - t[0] <= o->init_s; ++n) bias += w[n];
@@ -160,6 +166,7 @@ void RegisterCalibrateGyro(CLI::App* cal) {
     for (const auto& s : segs) js.push_back({{"t0_s", s.t0_s}, {"t1_s", s.t1_s}, {"axis", s.axis}, {"sign", s.sign}});
     nlohmann::json j = {{"bias", {bias.x(), bias.y(), bias.z()}}, {"scale", {k.x(), k.y(), k.z()}},
                         {"scale_std", {k_std.x(), k_std.y(), k_std.z()}}, {"segments", js},
+                        {"warnings", saturation.empty() ? nlohmann::json::array() : nlohmann::json::array({saturation})},
                         {"threshold", threshold}};
     std::ofstream f(o->json);
     PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
