@@ -127,7 +127,8 @@ ImuRecord SimulateImu(const ImuTrajectory& traj, const ImuModel& m, uint64_t see
       }
       double rw = 0;
       for (size_t k = 0; k < n; ++k) {
-        double b = e.turn_on_bias[axis] + rw;
+        const double dT = m.temperature_ramp_K_per_s * double(k) * dt;  // T(t) - T(0)
+        double b = e.turn_on_bias[axis] + rw + e.bias_temp_coeff * dT;
         for (size_t j = 0; j < T.size(); ++j) {
           b += gm[j];
           gm[j] = phi[j] * gm[j] + drive[j] * rng.Normal(1000 + j, axis, k + 1);

@@ -28,6 +28,7 @@ struct TriadErrors {
   double bias_instability = 0;   // B, SI: Allan floor = 0.664 B
   double flicker_tau_lo_s = 1, flicker_tau_hi_s = 1000;  // band where the floor is flat
   double rrw = 0;                // K, SI / sqrt(s): rate (or acceleration) random walk
+  double bias_temp_coeff = 0;    // bias change per kelvin of temperature change, SI / K
   double lsb = 0;                // quantisation step, SI; 0 = none
   double full_scale = 0;         // saturation, SI; 0 = none
 };
@@ -37,6 +38,8 @@ struct ImuModel {
   TriadErrors gyro, accel;
   double rate_hz = 200;
   double gravity = 9.80665;  // m/s^2, local gravity of the trajectories
+  // Sensor temperature T(t) = start + ramp * t, kelvin; drives TriadErrors::bias_temp_coeff.
+  double temperature_start_K = 298.15, temperature_ramp_K_per_s = 0;
 };
 
 // "mpu9150", "tactical", "ideal" (docs/sensors.md gives the figures and their sources). The

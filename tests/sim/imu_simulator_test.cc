@@ -70,6 +70,15 @@ TEST(ImuSimulator, AllanAnalysisRecoversConfiguredNoise) {
   EXPECT_NEAR(terms.rrw, m.gyro.rrw, 0.25 * m.gyro.rrw);
 }
 
+TEST(ImuSimulator, BiasFollowsTemperature) {
+  ImuModel m = ImuPreset("ideal", 0);
+  m.gyro.bias_temp_coeff = 0.01 * kDeg;  // 0.01 deg/s per K
+  m.temperature_ramp_K_per_s = 0.1;      // 10 K over the 100 s record
+  const auto rec = SimulateImu(*MakeStatic(Eigen::Matrix3d::Identity(), 100.0, m.gravity), m, 1);
+  EXPECT_NEAR(rec.samples.back().gyro.x() - rec.samples.front().gyro.x(), 10 * 0.01 * kDeg, 1e-12);
+  EXPECT_NEAR(rec.gyro_bias.back().z(), 10 * 0.01 * kDeg, 1e-12);
+}
+
 TEST(ImuSimulator, QuantisationAndSaturation) {
   ImuModel m = ImuPreset("mpu9150", 1);
   const auto rec = SimulateImu(*MakeTurntable(400 * kDeg, 3.14159265358979323846, 0.5, m.gravity), m, 2);
