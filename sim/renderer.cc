@@ -110,12 +110,12 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
   cv::Mat out(H, W, CV_32F);
   std::atomic<uint64_t> failed{0};
 
-  // Mean band radiance of `n` stratified samples over pixel (x, y); `salt` separates the sample
-  // streams of the base and the adaptive pass. Fills lo/hi with the sample extremes.
   const double* P = camera.params.data();
   const double fx = P[camera::BrownConrady::kFx], fy = P[camera::BrownConrady::kFy];
   const double cx = P[camera::BrownConrady::kCx], cy = P[camera::BrownConrady::kCy];
-  // `seed`: the exact inverse at the pixel centre; every sample of the pixel starts from it.
+  // Mean band radiance of `n` stratified samples over pixel (x, y); `salt` separates the sample
+  // streams of the base and the adaptive pass; `seed` is the exact distortion inverse at the
+  // pixel centre, from which every sample's inverse starts. Fills lo/hi with the extremes.
   auto sample_pixel = [&](int x, int y, int n, uint64_t salt, const camera::BrownConrady::UndistortSeed* seed,
                           float* lo, float* hi, uint64_t* failed_count) {
     const uint64_t pix = uint64_t(y) * W + x;

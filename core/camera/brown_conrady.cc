@@ -91,13 +91,8 @@ bool BrownConrady::UndistortFromSeed(const double* params, const UndistortSeed& 
 
 bool BrownConrady::Unproject(const double* params, const double uv[2], double ray[3]) {
   const double xd[2] = {(uv[0] - params[kCx]) / params[kFx], (uv[1] - params[kCy]) / params[kFy]};
-  return UnprojectNear(params, uv, xd, ray);
-}
-
-bool BrownConrady::UnprojectNear(const double* params, const double uv[2], const double guess[2], double ray[3]) {
-  const double xd[2] = {(uv[0] - params[kCx]) / params[kFx], (uv[1] - params[kCy]) / params[kFy]};
   double xn[2];
-  if (!Undistort(params, xd, guess, xn)) return false;
+  if (!Undistort(params, xd, xn)) return false;
   const double norm = std::sqrt(xn[0] * xn[0] + xn[1] * xn[1] + 1.0);
   ray[0] = xn[0] / norm;
   ray[1] = xn[1] / norm;

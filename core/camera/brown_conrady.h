@@ -56,8 +56,6 @@ struct BrownConrady {
 
   // Pixel -> unit ray in the camera frame (z > 0). False where Undistort fails.
   static bool Unproject(const double* params, const double uv[2], double ray[3]);
-  // The same, starting from the undistorted normalised point `guess` of a nearby pixel.
-  static bool UnprojectNear(const double* params, const double uv[2], const double guess[2], double ray[3]);
 
   // Fast exact inverse for many points near one solved point (the samples of one pixel): a
   // seed holds the solved point and the inverse Jacobian there; UndistortFromSeed predicts
