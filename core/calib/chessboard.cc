@@ -6,6 +6,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/calib/intrinsics.h"
+
 namespace panoptes::calib {
 
 bool ChessboardOptions::IsValid(std::string* why) const {
@@ -112,11 +114,6 @@ std::vector<Eigen::Vector3d> ChessboardObjectPoints(int cols, int rows, double s
   return pts;
 }
 
-}  // namespace panoptes::calib
-
-#include "core/calib/intrinsics.h"
-
-namespace panoptes::calib {
 
 BoardDetections DetectBoardViews(const std::vector<NamedImage>& images, const ChessboardOptions& options,
                                  double square_m) {

@@ -52,10 +52,6 @@ GridKink MeasureGridKink(const std::vector<Eigen::Vector2d>& corners, int cols, 
 // z = 0), metres, row-major like the detections.
 std::vector<Eigen::Vector3d> ChessboardObjectPoints(int cols, int rows, double square_m);
 
-}  // namespace panoptes::calib
-
-namespace panoptes::calib {
-
 struct CalibrationView;  // core/calib/intrinsics.h
 
 struct NamedImage {
