@@ -51,6 +51,24 @@ void ParseBoard(const std::string& s, int* cols, int* rows) {
   PANOPTES_INPUT_CHECK(*cols >= 2 && *rows >= 2, "--board", "'" << s << "' needs at least 2x2 inner corners");
 }
 
+// A 't x y z' IMU record, with a warning (printed and kept for the JSON) when it holds clipped samples.
+struct ImuRecordInput {
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> v;
+  nlohmann::json warnings = nlohmann::json::array();
+};
+
+ImuRecordInput ReadImuRecord(const std::string& path, const std::string& layout) {
+  ImuRecordInput r;
+  io::ReadTriadRecord(path, layout, &r.t, &r.v);
+  std::string saturation;
+  if (imu::CountSaturatedSamples(r.v, &saturation)) {
+    std::fprintf(stderr, "panoptes: warning: %s: %s\n", path.c_str(), saturation.c_str());
+    r.warnings.push_back(saturation);
+  }
+  return r;
+}
+
 }  // namespace
 
 void RegisterCalibrateAccel(CLI::App* cal) {
@@ -78,11 +96,9 @@ void RegisterCalibrateAccel(CLI::App* cal) {
   cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3], misalignment [3x3], residual, static_intervals")
       ->required();
   cmd->callback([o] {
-    std::vector<double> t;
-    std::vector<Eigen::Vector3d> a;
-    io::ReadTriadRecord(o->input, "t ax ay az", &t, &a);
-    std::string saturation;
-    if (imu::CountSaturatedSamples(a, &saturation)) std::fprintf(stderr, "panoptes: warning: %s: %s\n", o->input.c_str(), saturation.c_str());
+    const ImuRecordInput rec = ReadImuRecord(o->input, "t ax ay az");
+    const auto& t = rec.t;
+    const auto& a = rec.v;
     std::vector<imu::StaticPosition> pos;
     try {
       pos = imu::DetectStaticIntervals(t, a, o->detector);
@@ -108,7 +124,7 @@ void RegisterCalibrateAccel(CLI::App* cal) {
                         {"residual", c.residual_rms},
                         {"static_intervals", intervals},
                         {"mode", o->mode},
-                        {"warnings", saturation.empty() ? nlohmann::json::array() : nlohmann::json::array({saturation})},
+                        {"warnings", rec.warnings},
                         {"model", o->model},
                         {"gravity", o->gravity}};
     std::ofstream f(o->json);
@@ -138,11 +154,9 @@ void RegisterCalibrateGyro(CLI::App* cal) {
   cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3] (input unit per deg/s), scale_std [3] (white "
                                      "noise at rest), segments")->required();
   cmd->callback([o] {
-    std::vector<double> t;
-    std::vector<Eigen::Vector3d> w;
-    io::ReadTriadRecord(o->input, "t wx wy wz", &t, &w);
-    std::string saturation;
-    if (imu::CountSaturatedSamples(w, &saturation)) std::fprintf(stderr, "panoptes: warning: %s: %s\n", o->input.c_str(), saturation.c_str());
+    const ImuRecordInput rec = ReadImuRecord(o->input, "t wx wy wz");
+    const auto& t = rec.t;
+    const auto& w = rec.v;
     Eigen::Vector3d bias = Eigen::Vector3d::Zero(), var = Eigen::Vector3d::Zero();
     size_t n = 0;
     for (; n < t.size() && t[n] - t[0] <= o->init_s; ++n) bias += w[n];
@@ -166,7 +180,7 @@ void RegisterCalibrateGyro(CLI::App* cal) {
     for (const auto& s : segs) js.push_back({{"t0_s", s.t0_s}, {"t1_s", s.t1_s}, {"axis", s.axis}, {"sign", s.sign}});
     nlohmann::json j = {{"bias", {bias.x(), bias.y(), bias.z()}}, {"scale", {k.x(), k.y(), k.z()}},
                         {"scale_std", {k_std.x(), k_std.y(), k_std.z()}}, {"segments", js},
-                        {"warnings", saturation.empty() ? nlohmann::json::array() : nlohmann::json::array({saturation})},
+                        {"warnings", rec.warnings},
                         {"threshold", threshold}};
     std::ofstream f(o->json);
     PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
