@@ -1,12 +1,15 @@
 #include "core/calib/chessboard.h"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
+#include <ceres/ceres.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/calib/intrinsics.h"
+#include "core/common/error.h"
 
 namespace panoptes::calib {
 
@@ -15,6 +18,8 @@ bool ChessboardOptions::IsValid(std::string* why) const {
   if (cols < 2) os << "cols = " << cols << " must be >= 2 inner corners";
   else if (rows < 2) os << "rows = " << rows << " must be >= 2 inner corners";
   else if (refine.profile_half_width_px < 2) os << "refine.profile_half_width_px = " << refine.profile_half_width_px << " must be >= 2";
+  else if (!(max_board_residual_px > 0)) os << "max_board_residual_px = " << max_board_residual_px << " must be > 0";
+  else if (!(board_residual_factor > 1)) os << "board_residual_factor = " << board_residual_factor << " must be > 1";
   else return true;
   if (why) *why = os.str();
   return false;
@@ -43,23 +48,73 @@ cv::Mat ToGray8(const cv::Mat& image, bool invert) {
   return out;
 }
 
-GridKink MeasureGridKink(const std::vector<Eigen::Vector2d>& p, int cols, int rows) {
-  // Fourth differences along rows and columns: ~0 on any smooth (projective + distorted) grid,
-  // 6 d at a corner displaced by d.
-  std::vector<double> k;
-  auto at = [&](int c, int r) { return p[size_t(r) * cols + c]; };
+namespace {
+
+// Residual of one corner under the board model of FitBoardImage. h: H row-major with h33 = 1
+// (8), k: k1 k2 k3, c: centre (pixels).
+struct BoardCornerResidual {
+  double col, row, u, v, f;
+  template <typename T>
+  bool operator()(const T* h, const T* k, const T* c, T* r) const {
+    const T X = T(col), Y = T(row);
+    const T w = h[6] * X + h[7] * Y + T(1);
+    if (!(w > T(1e-12))) return false;
+    const T x = (h[0] * X + h[1] * Y + h[2]) / w, y = (h[3] * X + h[4] * Y + h[5]) / w;
+    const T r2 = x * x + y * y;
+    const T radial = T(1) + r2 * (k[0] + r2 * (k[1] + r2 * k[2]));
+    r[0] = c[0] + T(f) * x * radial - T(u);
+    r[1] = c[1] + T(f) * y * radial - T(v);
+    return true;
+  }
+};
+
+}  // namespace
+
+BoardFit FitBoardImage(const std::vector<Eigen::Vector2d>& corners, int cols, int rows, int width, int height) {
+  PANOPTES_CHECK(corners.size() == size_t(cols) * rows && cols >= 2 && rows >= 2 && width > 0 && height > 0);
+  BoardFit fit;
+  const double f = 0.5 * std::hypot(width, height);
+  double c[2] = {0.5 * (width - 1), 0.5 * (height - 1)};
+  std::vector<cv::Point2d> grid, normalised;
   for (int r = 0; r < rows; ++r)
-    for (int c = 2; c + 2 < cols; ++c)
-      k.push_back((at(c - 2, r) - 4 * at(c - 1, r) + 6 * at(c, r) - 4 * at(c + 1, r) + at(c + 2, r)).norm());
-  for (int c = 0; c < cols; ++c)
-    for (int r = 2; r + 2 < rows; ++r)
-      k.push_back((at(c, r - 2) - 4 * at(c, r - 1) + 6 * at(c, r) - 4 * at(c, r + 1) + at(c, r + 2)).norm());
-  GridKink g;
-  if (k.empty()) return g;
-  g.worst_px = *std::max_element(k.begin(), k.end());
-  std::nth_element(k.begin(), k.begin() + k.size() / 2, k.end());
-  g.median_px = k[k.size() / 2];
-  return g;
+    for (int q = 0; q < cols; ++q) {
+      const auto& p = corners[size_t(r) * cols + q];
+      grid.emplace_back(q, r);
+      normalised.emplace_back((p.x() - c[0]) / f, (p.y() - c[1]) / f);
+    }
+  const cv::Mat H0 = cv::findHomography(grid, normalised, 0);
+  if (H0.empty() || std::abs(H0.at<double>(2, 2)) < 1e-12) return fit;
+  double h[8], k[3] = {0, 0, 0};
+  for (int i = 0; i < 8; ++i) h[i] = H0.at<double>(i / 3, i % 3) / H0.at<double>(2, 2);
+  ceres::Problem problem;
+  // Robust: one mislocated corner must not drag the model towards itself.
+  for (size_t i = 0; i < corners.size(); ++i)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BoardCornerResidual, 2, 8, 3, 2>(new BoardCornerResidual{
+                                 grid[i].x, grid[i].y, corners[i].x(), corners[i].y(), f}),
+                             new ceres::CauchyLoss(0.5), h, k, c);
+  if (corners.size() < 12) problem.SetParameterBlockConstant(k);  // too few corners for the lens terms
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 100;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return fit;
+  fit.converged = true;
+  for (size_t i = 0; i < corners.size(); ++i) {
+    double r[2];
+    if (!BoardCornerResidual{grid[i].x, grid[i].y, corners[i].x(), corners[i].y(), f}(h, k, c, r)) {
+      fit.converged = false;
+      return fit;
+    }
+    fit.residual_px.push_back(std::hypot(r[0], r[1]));
+  }
+  const auto worst = std::max_element(fit.residual_px.begin(), fit.residual_px.end());
+  fit.worst_px = *worst;
+  fit.worst_index = int(worst - fit.residual_px.begin());
+  std::vector<double> sorted = fit.residual_px;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  fit.median_px = sorted[sorted.size() / 2];
+  return fit;
 }
 
 ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptions& options) {
@@ -86,11 +141,16 @@ ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptio
       std::vector<Eigen::Vector2d> pts;
       for (const auto& p : corners) pts.emplace_back(p.x, p.y);
       RefineCornersByEdgeLines(raw, options.cols, options.rows, &pts, options.refine);
-      const GridKink kink = MeasureGridKink(pts, options.cols, options.rows);
-      if (kink.worst_px > std::max(options.max_grid_kink_px, 6.0 * kink.median_px)) {
-        std::ostringstream os;
-        os << "corner grid is inconsistent (fourth difference " << kink.worst_px << " px, median "
-           << kink.median_px << " px)";
+      const BoardFit fit = FitBoardImage(pts, options.cols, options.rows, image.cols, image.rows);
+      std::ostringstream os;
+      if (!fit.converged) {
+        os << "corner grid does not fit a board seen through a lens (model fit failed)";
+        last_problem = os.str();
+        continue;
+      }
+      if (fit.worst_px > std::max(options.max_board_residual_px, options.board_residual_factor * fit.median_px)) {
+        os << "corner grid is inconsistent: corner " << fit.worst_index % options.cols << "," << fit.worst_index / options.cols
+           << " is " << fit.worst_px << " px off the board model (median " << fit.median_px << " px)";
         last_problem = os.str();
         continue;
       }

@@ -20,10 +20,14 @@ struct ChessboardOptions {
   bool invert = false;
   // Sub-pixel refinement by edge-line intersection (core/calib/corner_refine.h).
   CornerRefineOptions refine;
-  // Reject a detection whose grid has a kink: a fourth difference of corner positions along a
-  // row or column above max(this, 6 x their median), pixels. Perspective and lens distortion
-  // bend a grid smoothly (fourth differences ~0); a corner displaced by d adds 6 d.
-  double max_grid_kink_px = 1.5;
+  // Reject a detection with a mislocated corner: each board is fitted by a homography and a
+  // radial lens polynomial about the image centre (FitBoardImage); a corner whose residual
+  // exceeds max(this, board_residual_factor x the median residual) is mislocated, pixels.
+  // Perspective and strong lens distortion fit to the detection noise (OpenCV's real k1 = -0.42
+  // views: median 0.11-0.21 px, worst 0.23-0.86 px, worst / median <= 4.1); a corner displaced by
+  // 2 px or a swapped row does not (tests/core/board_fit_test.cc).
+  double max_board_residual_px = 1.0;
+  double board_residual_factor = 6.0;
 
   bool IsValid(std::string* why) const;
 };
@@ -41,12 +45,18 @@ cv::Mat ToGray8(const cv::Mat& image, bool invert);
 
 ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptions& options);
 
-// Fourth differences of a row-major cols x rows corner grid along its rows and columns (needs
-// >= 5 corners on a line), pixels: the largest and the median.
-struct GridKink {
+// Fit of one board's corners by a homography H of the board plane into normalised image
+// coordinates and a radial polynomial about the image centre c (robust least squares):
+//   u = c + f x (1 + k1 r^2 + k2 r^4 + k3 r^6),  x = dehom(H [col, row, 1]),  f = half diagonal.
+// The model a grid follows under any pose and any radially distorted lens, so its residuals
+// measure detection errors, not geometry.
+struct BoardFit {
+  bool converged = false;
+  std::vector<double> residual_px;  // per corner, row-major
   double worst_px = 0, median_px = 0;
+  int worst_index = -1;
 };
-GridKink MeasureGridKink(const std::vector<Eigen::Vector2d>& corners, int cols, int rows);
+BoardFit FitBoardImage(const std::vector<Eigen::Vector2d>& corners, int cols, int rows, int width, int height);
 
 // Planar object points of the inner corners in the target frame (x along columns, y along rows,
 // z = 0), metres, row-major like the detections.

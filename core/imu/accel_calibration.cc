@@ -35,6 +35,46 @@ struct GravityNormResidual {
   }
 };
 
+
+// Coverage of the sphere, judged in any unit and at any offset, about the first bias estimate
+// (the centre of the readings' bounding box): each axis's half-extent must be a good part of the
+// mean half-extent (the radius: scale factors differ by percent, not by 4 x), the readings must
+// lie on a sphere about the centre, and their directions must not lie on one great circle
+// (smallest eigenvalue of their second-moment matrix: 1/3 over the sphere or for the 6 faces of
+// a jig, 0 on a circle). Otherwise scale and bias are not separable.
+void CheckSpansSphere(const std::vector<StaticPosition>& positions, const Eigen::Vector3d& lo,
+                      const Eigen::Vector3d& hi) {
+  const Eigen::Vector3d mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+  const double radius = half.mean();
+  PANOPTES_INPUT_CHECK(radius > 0, kSource, "all positions give the same reading: they do not span the sphere");
+  for (int i = 0; i < 3; ++i)
+    PANOPTES_INPUT_CHECK(half[i] > 0.25 * radius, kSource,
+                         "axis " << "xyz"[i] << " changes by only " << 2 * half[i] << " over the positions, against "
+                                 << 2 * radius << " on average (bias estimate " << mid[i]
+                                 << "): the positions do not span the sphere");
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  double sum = 0, sum_sq = 0;
+  for (const auto& p : positions) {
+    const Eigen::Vector3d u = (p.mean_reading - mid).cwiseQuotient(half);
+    sum += u.norm();
+    sum_sq += u.squaredNorm();
+    M += u.normalized() * u.normalized().transpose();
+  }
+  const double n = double(positions.size());
+  M /= n;
+  // On a sphere every normalised reading has length ~1 (within percent); readings scattered
+  // by noise about one position (the box's extent is noise) do not.
+  const double mean_len = sum / n, std_len = std::sqrt(std::max(0.0, sum_sq / n - mean_len * mean_len));
+  PANOPTES_INPUT_CHECK(std_len < 0.15 * mean_len, kSource,
+                       "the readings do not lie on a sphere about the bias estimate (normalised radius "
+                           << mean_len << " +- " << std_len << "): the positions do not span the sphere");
+  const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(M).eigenvalues()[0];
+  PANOPTES_INPUT_CHECK(smallest > 0.05, kSource,
+                       "the directions of the readings about the bias estimate lie near one plane (smallest "
+                       "eigenvalue of their second moment "
+                           << smallest << ", 1/3 over the whole sphere): the positions do not span the sphere");
+}
+
 }  // namespace
 
 Eigen::Vector3d AccelCalibration::Apply(const Eigen::Vector3d& reading) const {
@@ -90,14 +130,7 @@ AccelCalibration CalibrateAccelArbitrary(const std::vector<StaticPosition>& posi
     lo = lo.cwiseMin(p.mean_reading);
     hi = hi.cwiseMax(p.mean_reading);
   }
-  // Each axis must swing over a good part of the gravity range (a quarter of the largest
-  // reading), or its scale and bias are not separable.
-  double largest = 0;
-  for (const auto& p : positions) largest = std::max(largest, p.mean_reading.cwiseAbs().maxCoeff());
-  for (int i = 0; i < 3; ++i)
-    PANOPTES_INPUT_CHECK(hi[i] - lo[i] > 0.25 * largest, kSource,
-                         "axis " << "xyz"[i] << " changes by only " << hi[i] - lo[i] << " over the positions (largest reading "
-                                 << largest << "): the positions do not span the sphere");
+  CheckSpansSphere(positions, lo, hi);
   double p[9] = {0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), 0.5 * (lo.z() + hi.z()),
                  0.5 * (hi.x() - lo.x()) / g0, 0.5 * (hi.y() - lo.y()) / g0, 0.5 * (hi.z() - lo.z()) / g0, 0, 0, 0};
   ceres::Problem problem;

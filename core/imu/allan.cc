@@ -78,6 +78,16 @@ AllanStatistic AllanStatisticFromName(const std::string& s) {
   throw InputError("--stat", "'" + s + "' is not one of adev, oadev, mdev, tdev, hdev, ohdev");
 }
 
+bool AllanOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(tau0_s > 0) || !std::isfinite(tau0_s)) os << "tau0_s = " << tau0_s << " must be > 0";
+  else if (!(confidence > 0 && confidence < 1)) os << "confidence = " << confidence << " must be in (0, 1)";
+  else if (!(max_tau_s >= 0) || !std::isfinite(max_tau_s)) os << "max_tau_s = " << max_tau_s << " must be >= 0 (0: no limit)";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
 AllanResult ComputeAllan(const std::vector<double>& samples, const AllanOptions& o) {
   PANOPTES_INPUT_CHECK(o.tau0_s > 0 && std::isfinite(o.tau0_s), "allan", "sample interval " << o.tau0_s << " s must be > 0");
   const bool rate = o.data == AllanData::kFrequency;

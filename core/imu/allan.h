@@ -25,6 +25,8 @@ struct AllanOptions {
   // Longest averaging time wanted (0: as long as the record allows). Taus beyond it are left
   // out; a record too short to reach it gives a warning in the result.
   double max_tau_s = 0;
+
+  bool IsValid(std::string* why) const;
 };
 
 struct AllanResult {

@@ -1,8 +1,15 @@
 #include "core/io/columns.h"
 
+#include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <memory>
+#include <sstream>
+#include <string_view>
 
 #include "core/common/error.h"
 
@@ -52,6 +59,242 @@ void ReadTriadRecord(const std::string& path, const std::string& layout, std::ve
     t_s->push_back(r[0]);
     xyz->emplace_back(r[1], r[2], r[3]);
   }
+}
+
+}  // namespace panoptes::io
+
+namespace panoptes::io {
+
+double SecondsPer(TimeUnit u) {
+  switch (u) {
+    case TimeUnit::kSeconds: return 1.0;
+    case TimeUnit::kMilliseconds: return 1e-3;
+    case TimeUnit::kMicroseconds: return 1e-6;
+    case TimeUnit::kNanoseconds: return 1e-9;
+  }
+  return 1.0;
+}
+
+const char* TimeUnitName(TimeUnit u) {
+  switch (u) {
+    case TimeUnit::kSeconds: return "s";
+    case TimeUnit::kMilliseconds: return "ms";
+    case TimeUnit::kMicroseconds: return "us";
+    case TimeUnit::kNanoseconds: return "ns";
+  }
+  return "s";
+}
+
+TimeUnit TimeUnitFromName(const std::string& name, const std::string& source) {
+  for (TimeUnit u : {TimeUnit::kSeconds, TimeUnit::kMilliseconds, TimeUnit::kMicroseconds, TimeUnit::kNanoseconds})
+    if (name == TimeUnitName(u)) return u;
+  throw InputError(source, "time unit '" + name + "' is not one of s, ms, us, ns");
+}
+
+bool UniformSeriesOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (value_column < -1) os << "value_column = " << value_column << " must be >= 0 (or -1: the last)";
+  else if (!(rate_hz >= 0) || !std::isfinite(rate_hz)) os << "rate_hz = " << rate_hz << " must be >= 0 (0: timestamps)";
+  else if (!(max_interval_deviation > 0 && max_interval_deviation < 1))
+    os << "max_interval_deviation = " << max_interval_deviation << " must be in (0, 1)";
+  else if (!(min_interval_s > 0 && max_interval_s > min_interval_s))
+    os << "plausible interval [" << min_interval_s << ", " << max_interval_s << "] s must be positive and non-empty";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+namespace {
+
+bool IsSeparator(char c) { return c == ' ' || c == '\t' || c == ',' || c == ';' || c == '\r'; }
+
+// The unit in brackets after the first column's name of a header ("#timestamp [ns],..."), if any.
+bool HeaderTimeUnit(std::string_view line, TimeUnit* unit) {
+  const auto end_of_first = line.find(',');
+  const std::string_view first = line.substr(0, end_of_first);
+  const auto open = first.find('['), close = first.find(']');
+  if (open == std::string_view::npos || close == std::string_view::npos || close < open) return false;
+  std::string name(first.substr(open + 1, close - open - 1));
+  if (name == "µs") name = "us";
+  for (TimeUnit u : {TimeUnit::kSeconds, TimeUnit::kMilliseconds, TimeUnit::kMicroseconds, TimeUnit::kNanoseconds})
+    if (name == TimeUnitName(u)) {
+      *unit = u;
+      return true;
+    }
+  return false;
+}
+
+// Streams lines of a file through a fixed buffer (no line is copied unless it straddles two reads).
+class LineReader {
+ public:
+  explicit LineReader(std::FILE* f) : f_(f), buf_(size_t(1) << 22) {}
+  bool Next(std::string_view* line) {
+    for (;;) {
+      const char* nl = static_cast<const char*>(std::memchr(buf_.data() + pos_, '\n', len_ - pos_));
+      if (nl) {
+        *line = std::string_view(buf_.data() + pos_, size_t(nl - (buf_.data() + pos_)));
+        pos_ = size_t(nl - buf_.data()) + 1;
+        return true;
+      }
+      if (eof_) {
+        if (pos_ == len_) return false;
+        *line = std::string_view(buf_.data() + pos_, len_ - pos_);
+        pos_ = len_;
+        return true;
+      }
+      std::memmove(buf_.data(), buf_.data() + pos_, len_ - pos_);
+      len_ -= pos_;
+      pos_ = 0;
+      if (len_ == buf_.size()) buf_.resize(buf_.size() * 2);  // a line longer than the buffer
+      const size_t got = std::fread(buf_.data() + len_, 1, buf_.size() - len_, f_);
+      len_ += got;
+      if (got == 0) eof_ = true;
+    }
+  }
+
+ private:
+  std::FILE* f_;
+  std::vector<char> buf_;
+  size_t pos_ = 0, len_ = 0;
+  bool eof_ = false;
+};
+
+}  // namespace
+
+UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOptions& o) {
+  std::string why;
+  PANOPTES_CHECK(o.IsValid(&why));
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
+  PANOPTES_INPUT_CHECK(file != nullptr, path, "cannot open file");
+  UniformSeries s;
+  s.time_unit = o.time_unit;
+  const bool timed = o.rate_hz <= 0;
+  // Reserve from the file size and the length of the first data line (below), so the sample
+  // vector is not reallocated (a reallocation would double the peak memory).
+  std::fseek(file.get(), 0, SEEK_END);
+  const long file_bytes = std::ftell(file.get());
+  std::fseek(file.get(), 0, SEEK_SET);
+
+  LineReader reader(file.get());
+  std::string_view line;
+  long lineno = 0;
+  bool all_integer_times = true;
+  int64_t ti_first = 0, ti_prev = 0;
+  double td_first = 0, td_prev = 0;
+  double dt_min = 0, dt_max = 0;
+  long dt_min_line = 0, dt_max_line = 0;
+  while (reader.Next(&line)) {
+    ++lineno;
+    size_t p = 0;
+    while (p < line.size() && (line[p] == ' ' || line[p] == '\t' || line[p] == '\r')) ++p;
+    if (p == line.size()) continue;
+    const std::string where = path + ":" + std::to_string(lineno);
+    if (line[p] == '#') {
+      TimeUnit u;
+      if (s.values.empty() && HeaderTimeUnit(line.substr(p + 1), &u) && !o.has_time_unit) {
+        s.time_unit = u;
+        s.time_unit_from_header = true;
+      }
+      continue;
+    }
+    int col = 0;
+    double value = 0, t_double = 0;
+    int64_t t_int = 0;
+    bool have_value = false, t_is_int = false;
+    const char* const begin = line.data();
+    const char* const end = line.data() + line.size();
+    const char* c = begin + p;
+    const int value_col = s.columns ? s.value_column : o.value_column;  // -1 until the first row is known
+    for (;;) {
+      while (c < end && IsSeparator(*c)) ++c;
+      if (c == end) break;
+      const char* tok_end = c;
+      while (tok_end < end && !IsSeparator(*tok_end)) ++tok_end;
+      const bool want_time = timed && col == 0;
+      const bool want_value = col == value_col || value_col < 0;
+      if (want_time || want_value || s.columns == 0) {
+        double v;
+        const auto r = std::from_chars(c, tok_end, v);
+        if (r.ec != std::errc() || r.ptr != tok_end) {
+          // A header row of names (not starting with '#') is allowed before the first data row.
+          if (s.columns == 0 && s.values.empty() && col == 0) {
+            TimeUnit u;
+            if (HeaderTimeUnit(line.substr(p), &u) && !o.has_time_unit) {
+              s.time_unit = u;
+              s.time_unit_from_header = true;
+            }
+            col = -1;
+            break;
+          }
+          throw InputError(where, "'" + std::string(c, std::min<size_t>(20, size_t(tok_end - c))) + "' is not a number");
+        }
+        if (want_time) {
+          const auto ri = std::from_chars(c, tok_end, t_int);
+          t_is_int = ri.ec == std::errc() && ri.ptr == tok_end;
+          t_double = v;
+        }
+        if (want_value) {
+          value = v;
+          have_value = true;
+        }
+      }
+      ++col;
+      c = tok_end;
+    }
+    if (col <= 0) continue;  // header row
+    if (s.columns == 0) {
+      s.columns = col;
+      s.value_column = o.value_column < 0 ? col - 1 : o.value_column;
+      PANOPTES_INPUT_CHECK(s.value_column < col, path,
+                           "column " << s.value_column << " does not exist (" << col << " columns)");
+      PANOPTES_INPUT_CHECK(!timed || (col >= 2 && s.value_column != 0), path,
+                           "without a sample rate, column 0 must hold timestamps and the data another column");
+      if (file_bytes > 0) s.values.reserve(size_t(double(file_bytes) / double(line.size() + 1) * 1.05) + 16);
+    }
+    PANOPTES_INPUT_CHECK(col == s.columns, where, "has " << col << " columns, the first row has " << s.columns);
+    PANOPTES_INPUT_CHECK(have_value && std::isfinite(value), where,
+                         "column " << s.value_column << " is not a finite number");
+    if (timed) {
+      PANOPTES_INPUT_CHECK(std::isfinite(t_double), where, "timestamp is not a finite number");
+      all_integer_times &= t_is_int;
+      if (s.values.empty()) {
+        ti_first = ti_prev = t_int;
+        td_first = td_prev = t_double;
+      } else {
+        const double dt = all_integer_times ? double(t_int - ti_prev) : t_double - td_prev;
+        PANOPTES_INPUT_CHECK(dt > 0, where, "timestamps not strictly increasing (" << (all_integer_times ? double(ti_prev) : td_prev)
+                                                 << " then " << (all_integer_times ? double(t_int) : t_double) << ")");
+        if (s.values.size() == 1 || dt < dt_min) { dt_min = dt; dt_min_line = lineno; }
+        if (s.values.size() == 1 || dt > dt_max) { dt_max = dt; dt_max_line = lineno; }
+      }
+      ti_prev = t_int;
+      td_prev = t_double;
+    }
+    s.values.push_back(value);
+  }
+  PANOPTES_INPUT_CHECK(!s.values.empty(), path, "holds no numeric rows");
+  if (!timed) {
+    s.tau0_s = 1.0 / o.rate_hz;
+    return s;
+  }
+  PANOPTES_INPUT_CHECK(s.values.size() >= 3, path, "needs at least 3 rows, got " << s.values.size());
+  const double n = double(s.values.size() - 1);
+  const double mean_dt = all_integer_times ? double(ti_prev - ti_first) / n : (td_prev - td_first) / n;
+  const double unit_s = SecondsPer(s.time_unit);
+  s.tau0_s = mean_dt * unit_s;
+  const std::string unit = TimeUnitName(s.time_unit);
+  const std::string unit_origin = s.time_unit_from_header ? " (the header's unit)" : o.has_time_unit ? "" : " (assumed: no unit in a header)";
+  PANOPTES_INPUT_CHECK(s.tau0_s >= o.min_interval_s && s.tau0_s <= o.max_interval_s, path,
+                       "timestamps in " << unit << unit_origin << " give one sample every " << s.tau0_s << " s ("
+                                        << 1.0 / s.tau0_s << " Hz), outside the plausible " << o.min_interval_s << " .. "
+                                        << o.max_interval_s << " s: give the unit (--time-unit s|ms|us|ns) or the rate");
+  const double tol = o.max_interval_deviation * mean_dt;
+  for (auto [dt, at] : {std::pair{dt_min, dt_min_line}, std::pair{dt_max, dt_max_line}})
+    PANOPTES_INPUT_CHECK(std::abs(dt - mean_dt) <= tol, path + ":" + std::to_string(at),
+                         "sample interval " << dt * unit_s << " s deviates > " << 100 * o.max_interval_deviation
+                                            << " % from the mean " << s.tau0_s
+                                            << " s (gaps are not supported; resample or give the rate)");
+  return s;
 }
 
 }  // namespace panoptes::io

@@ -19,3 +19,48 @@ void ReadTriadRecord(const std::string& path, const std::string& layout, std::ve
                      std::vector<Eigen::Vector3d>* xyz);
 
 }  // namespace panoptes::io
+
+namespace panoptes::io {
+
+// Unit of a timestamp column.
+enum class TimeUnit { kSeconds, kMilliseconds, kMicroseconds, kNanoseconds };
+double SecondsPer(TimeUnit unit);
+const char* TimeUnitName(TimeUnit unit);                                  // "s", "ms", "us", "ns"
+TimeUnit TimeUnitFromName(const std::string& name, const std::string& source);  // throws InputError(source)
+
+struct UniformSeriesOptions {
+  int value_column = -1;  // 0-based column of the samples; -1: the last column
+  // > 0: the sample rate (Hz); timestamps, if any, are not read. 0: column 0 holds timestamps.
+  double rate_hz = 0;
+  // Unit of the timestamps. Unset: taken from a header naming it in brackets (EuRoC's
+  // "#timestamp [ns],..."), else seconds.
+  bool has_time_unit = false;
+  TimeUnit time_unit = TimeUnit::kSeconds;
+  // Every sample interval must lie within this fraction of the mean interval (gaps and dropped
+  // samples are not supported by the Allan statistics).
+  double max_interval_deviation = 0.1;
+  // A mean sample interval outside [min, max] seconds is implausible for a sensor record: the
+  // timestamps are most likely in another unit (e.g. nanoseconds read as seconds).
+  double min_interval_s = 1e-6;
+  double max_interval_s = 86400;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct UniformSeries {
+  std::vector<double> values;
+  double tau0_s = 0;  // sample interval, seconds
+  TimeUnit time_unit = TimeUnit::kSeconds;
+  bool time_unit_from_header = false;
+  int columns = 0;   // per row
+  int value_column = 0;
+};
+
+// Reads one column of a uniformly sampled record (whitespace / comma separated, '#' comments,
+// one header row of names allowed first), streaming: only the time and value columns are parsed
+// (std::from_chars), memory ~ 8 bytes per sample. Throws InputError("<path>:<line>") on a bad
+// number, a ragged row, non-increasing or non-uniform timestamps, and InputError(path) on an
+// implausible sample interval (naming the unit it assumed and how to give another).
+UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOptions& options);
+
+}  // namespace panoptes::io

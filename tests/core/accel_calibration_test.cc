@@ -132,6 +132,42 @@ TEST(AccelCalibration, StaticIntervalsFromOneRecording) {
   }
 }
 
+// Raw ADC counts with large zero-g offsets (the MPU's ~33000 counts at 4000 counts/g) and any
+// unit: coverage is judged about the bias estimate, so 36 positions over the sphere calibrate at
+// every offset and scale, and positions on one great circle or in one small cap are refused.
+TEST(AccelCalibration, CoverageIsJudgedInAnyUnitAtAnyOffset) {
+  for (double offset : {0.0, 1e2, 33000.0, 1e5}) {
+    for (double scale : {1e-4, 1.0, 4000.0, 1e4}) {
+      TruthSensor s;
+      s.scale = scale * Eigen::Vector3d(1.02, 0.985, 1.01);
+      s.bias = Eigen::Vector3d(offset, -0.9 * offset, 1.1 * offset) + scale * Eigen::Vector3d(0.03, -0.02, 0.05);
+      s.noise_counts = 2e-4 * scale;  // 0.2 mg per averaged position
+      std::mt19937_64 rng(uint64_t(offset) * 7 + uint64_t(scale * 1e4));
+      std::vector<StaticPosition> sphere, circle, cap;
+      for (const auto& g : RandomDirections(36, &rng)) {
+        sphere.push_back(s.Read(g, &rng));
+        circle.push_back(s.Read(Eigen::Vector3d(g.x(), g.y(), 0).normalized(), &rng));
+        cap.push_back(s.Read(Eigen::Vector3d(0.2 * g.x(), 0.2 * g.y(), 1).normalized(), &rng));
+      }
+      SCOPED_TRACE(testing::Message() << "offset " << offset << ", scale " << scale);
+      AccelCalibration c;
+      ASSERT_NO_THROW(c = CalibrateAccelArbitrary(sphere, 1.0, AccelModel::kDiagonal));
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_LT(std::abs(c.scale[i] - s.scale[i]), 5 * c.scale_std[i] + 1e-12 * scale) << "axis " << i;
+        EXPECT_LT(std::abs(c.bias[i] - s.bias[i]), 5 * c.bias_std[i] + 1e-12 * (scale + offset)) << "axis " << i;
+      }
+      for (const auto* bad : {&circle, &cap}) {
+        try {
+          CalibrateAccelArbitrary(*bad, 1.0, AccelModel::kDiagonal);
+          ADD_FAILURE() << (bad == &circle ? "great circle" : "cap") << " accepted";
+        } catch (const InputError& e) {
+          EXPECT_NE(std::string(e.what()).find("do not span the sphere"), std::string::npos) << e.what();
+        }
+      }
+    }
+  }
+}
+
 TEST(AccelCalibration, DegenerateInputIsAnError) {
   const TruthSensor s;
   std::mt19937_64 rng(1);

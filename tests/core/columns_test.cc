@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/common/error.h"
 #include "core/io/columns.h"
 #include "tests/common/fuzz.h"
 
@@ -20,6 +21,115 @@ TEST(NumericColumns, FuzzedRecordsAreRectangularOrFailCleanly) {
     const auto rows = ReadNumericColumns(path);
     ASSERT_FALSE(rows.empty()) << path;
     for (const auto& r : rows) EXPECT_EQ(r.size(), rows[0].size()) << path;
+  });
+  EXPECT_GT(accepted, 0);
+}
+
+}  // namespace
+}  // namespace panoptes::io
+
+namespace panoptes::io {
+namespace {
+
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// EuRoC imu0/data.csv at 200 Hz, integer nanosecond timestamps near 1.4e18 (beyond double's
+// integer precision, so the intervals must come from integer arithmetic).
+std::string EurocRecord(bool header, int rows = 50, long gap_at = -1) {
+  std::ostringstream os;
+  if (header)
+    os << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+          "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  long long t = 1403636579758555392LL;
+  for (int i = 0; i < rows; ++i, t += 5000000LL) {
+    if (i == gap_at) t += 5000000LL;
+    os << t << "," << 0.001 * i << "," << -0.002 * i << "," << 0.5 << "," << 9.8 << ",0.1,0.2\n";
+  }
+  return os.str();
+}
+
+TEST(UniformSeries, EurocHeaderGivesNanoseconds) {
+  UniformSeriesOptions o;
+  o.value_column = 1;
+  const auto s = ReadUniformSeries(WriteTemp("euroc.csv", EurocRecord(true)), o);
+  EXPECT_TRUE(s.time_unit_from_header);
+  EXPECT_EQ(s.time_unit, TimeUnit::kNanoseconds);
+  EXPECT_DOUBLE_EQ(s.tau0_s, 5e-3);
+  ASSERT_EQ(s.values.size(), 50u);
+  for (size_t i = 0; i < s.values.size(); ++i) EXPECT_DOUBLE_EQ(s.values[i], 0.001 * double(i));
+  EXPECT_EQ(s.columns, 7);
+}
+
+TEST(UniformSeries, NanosecondsWithoutHeaderAreRefusedUnlessTheUnitIsGiven) {
+  const auto path = WriteTemp("noheader.csv", EurocRecord(false));
+  UniformSeriesOptions o;
+  o.value_column = 2;
+  try {
+    ReadUniformSeries(path, o);
+    ADD_FAILURE() << "nanoseconds read as seconds were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--time-unit"), std::string::npos) << e.what();
+  }
+  o.has_time_unit = true;
+  o.time_unit = TimeUnit::kNanoseconds;
+  const auto s = ReadUniformSeries(path, o);
+  EXPECT_DOUBLE_EQ(s.tau0_s, 5e-3);
+  EXPECT_DOUBLE_EQ(s.values[3], -0.006);
+}
+
+TEST(UniformSeries, AgreesWithTheFullTableReader) {
+  std::ostringstream os;
+  os << "# t y\n";
+  for (int i = 0; i < 100; ++i) os << 0.01 * i << " " << std::sin(0.3 * i) << " " << i << "\n";
+  const auto path = WriteTemp("plain.txt", os.str());
+  const auto rows = ReadNumericColumns(path);
+  UniformSeriesOptions o;
+  o.value_column = 1;
+  const auto s = ReadUniformSeries(path, o);
+  ASSERT_EQ(s.values.size(), rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(s.values[i], rows[i][1]);
+  EXPECT_NEAR(s.tau0_s, 0.01, 1e-15);
+  EXPECT_FALSE(s.time_unit_from_header);
+  o.value_column = -1;
+  EXPECT_EQ(ReadUniformSeries(path, o).values[7], 7.0);  // the last column
+  o.rate_hz = 50;  // timestamps not read
+  EXPECT_DOUBLE_EQ(ReadUniformSeries(path, o).tau0_s, 0.02);
+}
+
+TEST(UniformSeries, BadRecordsNameTheLine) {
+  UniformSeriesOptions o;
+  o.value_column = 1;
+  auto expect_error = [&](const std::string& text, const std::string& needle) {
+    try {
+      ReadUniformSeries(WriteTemp("bad.csv", text), o);
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  expect_error(EurocRecord(true, 50, 20), "bad.csv:22: sample interval");  // a dropped sample
+  expect_error("0 1\n0.1 2\n0.1 3\n0.3 4\n", "bad.csv:3: timestamps not strictly increasing");
+  expect_error("0 1\n0.1 2 5\n0.2 3\n", "bad.csv:2: has 3 columns");
+  expect_error("0 1\n0.1 x\n0.2 3\n", "bad.csv:2: 'x' is not a number");
+  expect_error("0 1\n0.1 inf\n0.2 3\n", "bad.csv:2: column 1 is not a finite number");
+  expect_error("0 1\n1e7 2\n2e7 3\n", "plausible");
+  expect_error("# nothing\n", "holds no numeric rows");
+  o.value_column = 5;
+  expect_error("0 1\n0.1 2\n0.2 3\n", "column 5 does not exist");
+}
+
+TEST(UniformSeries, FuzzedRecordsAreUniformOrFailCleanly) {
+  const int accepted = testing::FuzzParser(EurocRecord(true, 40), "imu.csv", 3000, 13, [](const std::string& path) {
+    UniformSeriesOptions o;
+    o.value_column = 1;
+    const auto s = ReadUniformSeries(path, o);
+    ASSERT_GE(s.values.size(), 3u) << path;
+    EXPECT_GT(s.tau0_s, 0) << path;
+    for (double v : s.values) EXPECT_TRUE(std::isfinite(v)) << path;
   });
   EXPECT_GT(accepted, 0);
 }

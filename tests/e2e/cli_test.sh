@@ -65,6 +65,9 @@ echo "1 0 0 0.6 0 1 0 0.375 0 0 1 -3.0 0 0 0 1" >"$tmp/pose.txt"
 "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band lwir --T_world_cam "$tmp/pose.txt" \
     --out "$tmp/lwir.png" --spp 1 >/dev/null 2>&1
 check "render lwir from a pose file (16-bit PNG)" test "$(head -c 26 "$tmp/lwir.png" | tail -c 2 | od -An -tu1 | tr -d ' ')" = "160"
+"$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band lwir --T_world_cam "1 0 0 0.6 0 1 0 0.375 0 0 1 -3.0 0 0 0 1" \
+    --out "$tmp/lwir_quoted.png" --spp 1 >/dev/null 2>&1
+check "render --T_world_cam as one quoted argument: the image of the pose file" cmp -s "$tmp/lwir.png" "$tmp/lwir_quoted.png"
 
 "$bin" calibrate intrinsics --images "$tmp/view_*.png" --board 9x6 --square 0.15 --band vis \
     --out "$tmp/est.yaml" --json "$tmp/est.json" --fix-k3 >"$tmp/cal.log" 2>&1
@@ -100,6 +103,9 @@ expect_error "not found in any" "$bin" calibrate intrinsics --images "$tmp/sky.p
 printf '%%YAML:1.0\n---\nimage_width: 640\nbogus: 1\n' >"$tmp/bad.yaml"
 expect_error "unknown key 'bogus'" "$bin" render --scene "$target" --camera "$tmp/bad.yaml" --band vis --T_world_cam "$tmp/pose.txt" --out "$tmp/x.png"
 expect_error "proper rotation" "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam 2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1 --out "$tmp/x.png"
+expect_error "threads" "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam "$tmp/pose.txt" --out "$tmp/x.png" --threads -1
+expect_error "must be a number > 0" "$bin" calibrate intrinsics --images "$tmp/view_0.png" --board 9x6 --square -1
+check "usage errors are one short line" test "$(wc -c <"$tmp/err")" -lt 200
 expect_error "16 numbers" "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam 1 0 0 --out "$tmp/x.png"
 printf '{"asset":{"version":"2.0"},"buffers":[{"byteLength":10,"uri":"gone.bin"}]}' >"$tmp/bad.gltf"
 expect_error "bad.gltf" "$bin" render --scene "$tmp/bad.gltf" --camera "$tmp/cam.yaml" --band vis --T_world_cam "$tmp/pose.txt" --out "$tmp/x.png"
@@ -217,6 +223,27 @@ f = [math.sqrt(r[4] ** 2 + r[5] ** 2 + r[6] ** 2) for r in rows]
 assert abs(sum(f) / len(f) - 9.7803) < 1e-9, sum(f) / len(f)
 assert json.load(open(sys.argv[2]))["gravity"] == 9.7803
 PY
+# Allan on the simulator's own EuRoC record: nanosecond timestamps from the header, not seconds;
+# the same file without its header is refused (implausible rate) unless --time-unit ns is given.
+"$bin" simulate imu --preset mpu9150 --profile static --duration 60 --rate 200 --seed 4 --out "$tmp/st" >/dev/null 2>&1
+"$bin" allan --input "$tmp/st/mav0/imu0/data.csv" --column 1 --json "$tmp/euroc_allan.json" >/dev/null 2>&1
+check "allan on EuRoC data.csv: tau0 from the [ns] header, ARW of the preset" python3 - "$tmp/euroc_allan.json" "$tmp/st/mav0/imu0/device_truth.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert abs(j["tau0_s"] - 1 / 200) < 1e-9, j["tau0_s"]
+assert abs(j["samples"] - 12000) <= 1, j["samples"]
+arw = json.load(open(sys.argv[2]))["gyro"]["white_density"]  # rad/s/sqrt(Hz), the record's unit
+assert abs(j["arw_u_per_sqrt_hz"] - arw) < 4 * j["arw_std_u_per_sqrt_hz"], (j["arw_u_per_sqrt_hz"], arw, j["arw_std_u_per_sqrt_hz"])
+PY
+grep -v '^#' "$tmp/st/mav0/imu0/data.csv" >"$tmp/noheader.csv"
+expect_error "plausible" "$bin" allan --input "$tmp/noheader.csv" --column 1 --json "$tmp/x.json"
+"$bin" allan --input "$tmp/noheader.csv" --column 1 --time-unit ns --json "$tmp/euroc_ns.json" >/dev/null 2>&1
+check "allan --time-unit ns: the header's result" python3 - "$tmp/euroc_allan.json" "$tmp/euroc_ns.json" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert a["tau0_s"] == b["tau0_s"] and a["dev"] == b["dev"], (a["tau0_s"], b["tau0_s"])
+PY
+expect_error "fortnights" "$bin" allan --input "$tmp/noheader.csv" --column 1 --time-unit fortnights --json "$tmp/x.json"
 "$bin" render --help >"$tmp/help" 2>&1
 check "render --help names units" grep -q "metres" "$tmp/help"
 exit $fail

@@ -1,4 +1,3 @@
-#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -14,7 +13,7 @@ namespace panoptes::cli {
 
 void RegisterAllan(CLI::App& app) {
   struct Opts {
-    std::string input, json, data = "freq", stat = "oadev", taus = "octave";
+    std::string input, json, data = "freq", stat = "oadev", taus = "octave", time_unit;
     int column = -1;
     double rate_hz = 0, tau_max_s = 0;
   };
@@ -23,8 +22,11 @@ void RegisterAllan(CLI::App& app) {
                                           "with EDF confidence intervals and, for rate data, the IMU noise terms.");
   cmd->add_option("--input", o->input, "whitespace or CSV file; '#' lines skipped")->required();
   cmd->add_option("--column", o->column, "0-based column holding the data (default: the last)");
-  cmd->add_option("--rate", o->rate_hz, "sample rate, Hz; without it column 0 holds timestamps in seconds")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--rate", o->rate_hz, "sample rate, Hz; without it column 0 holds timestamps")
+      ->check(Positive());
+  cmd->add_option("--time-unit", o->time_unit, "unit of the timestamps in column 0: s | ms | us | ns (default: the "
+                                               "header's, e.g. EuRoC's '#timestamp [ns]', else s)")
+      ->check(CLI::IsMember({"s", "ms", "us", "ns"}));
   cmd->add_option("--data", o->data, "freq (rate, e.g. deg/s) | phase (angle, e.g. deg)")->capture_default_str()
       ->check(CLI::IsMember({"freq", "phase"}));
   cmd->add_option("--stat", o->stat, "adev | oadev | mdev | tdev | hdev | ohdev")->capture_default_str();
@@ -32,7 +34,7 @@ void RegisterAllan(CLI::App& app) {
       ->check(CLI::IsMember({"octave", "decade", "all"}));
   cmd->add_option("--tau-max", o->tau_max_s, "longest averaging time wanted, seconds (default: as long as the record "
                                             "allows); a record too short for it gives a warning")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   cmd->add_option("--json", o->json, "output JSON: tau, dev, n, edf, dev_lo, dev_hi; for rate data arw_u_per_sqrt_hz, "
                                      "bias_instability_u, rrw_u_per_sqrt_s, quantization_u_s (u = the input's unit) and "
                                      "their standard deviations (*_std_*)")
@@ -43,36 +45,21 @@ void RegisterAllan(CLI::App& app) {
     ao.data = o->data == "phase" ? imu::AllanData::kPhase : imu::AllanData::kFrequency;
     ao.max_tau_s = o->tau_max_s;
     ao.taus = o->taus == "all" ? imu::TauSet::kAll : o->taus == "decade" ? imu::TauSet::kDecade : imu::TauSet::kOctave;
-    const auto rows = io::ReadNumericColumns(o->input);
-    const int ncol = int(rows[0].size());
-    const int col = o->column < 0 ? ncol - 1 : o->column;
-    PANOPTES_INPUT_CHECK(col < ncol, o->input, "column " << col << " does not exist (" << ncol << " columns)");
-    std::vector<double> y;
-    y.reserve(rows.size());
-    for (size_t i = 0; i < rows.size(); ++i) {
-      PANOPTES_INPUT_CHECK(std::isfinite(rows[i][size_t(col)]), o->input,
-                           "row " << i << ", column " << col << " is not a finite number");
-      y.push_back(rows[i][size_t(col)]);
+    io::UniformSeriesOptions so;
+    so.value_column = o->column;
+    so.rate_hz = o->rate_hz;
+    if (!o->time_unit.empty()) {
+      so.has_time_unit = true;
+      so.time_unit = io::TimeUnitFromName(o->time_unit, "--time-unit");
     }
-    if (o->rate_hz > 0) {
-      ao.tau0_s = 1.0 / o->rate_hz;
-    } else {
-      PANOPTES_INPUT_CHECK(ncol >= 2 && col != 0, o->input, "without --rate, column 0 must hold timestamps (s) and the data another column");
-      PANOPTES_INPUT_CHECK(rows.size() >= 3, o->input, "needs at least 3 rows");
-      for (size_t i = 1; i < rows.size(); ++i)
-        PANOPTES_INPUT_CHECK(rows[i][0] > rows[i - 1][0], o->input,
-                             "timestamps not strictly increasing at row " << i << " (" << rows[i - 1][0] << " then "
-                                                                          << rows[i][0] << ")");
-      ao.tau0_s = (rows.back()[0] - rows.front()[0]) / double(rows.size() - 1);
-      for (size_t i = 1; i < rows.size(); ++i) {
-        const double dt = rows[i][0] - rows[i - 1][0];
-        PANOPTES_INPUT_CHECK(std::abs(dt - ao.tau0_s) < 0.1 * ao.tau0_s, o->input,
-                             "sample interval " << dt << " s at row " << i << " deviates > 10 % from the mean "
-                                                << ao.tau0_s << " s (gaps are not supported; resample or pass --rate)");
-      }
-    }
+    RequireValid(so, "--column/--rate");
+    const io::UniformSeries series = io::ReadUniformSeries(o->input, so);
+    const std::vector<double>& y = series.values;
+    ao.tau0_s = series.tau0_s;
+    RequireValid(ao, o->input);
     const auto r = imu::ComputeAllan(y, ao);
-    nlohmann::json j = {{"statistic", o->stat}, {"data", o->data}, {"tau0_s", ao.tau0_s}, {"tau", r.tau_s},
+    nlohmann::json j = {{"statistic", o->stat}, {"data", o->data}, {"tau0_s", ao.tau0_s}, {"samples", y.size()},
+                        {"column", series.value_column}, {"tau", r.tau_s},
                         {"dev", r.dev}, {"n", r.n}, {"edf", r.edf}, {"dev_lo", r.dev_lo}, {"dev_hi", r.dev_hi},
                         {"warnings", r.warnings}};
     if (ao.data == imu::AllanData::kFrequency) {

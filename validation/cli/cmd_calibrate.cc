@@ -87,7 +87,7 @@ void RegisterCalibrateAccel(CLI::App* cal) {
   cmd->add_option("--model", o->model, "diag (the paper's K, b) | full (adds upper-triangular misalignment; arbitrary mode)")
       ->capture_default_str()->check(CLI::IsMember({"diag", "full"}));
   cmd->add_option("--gravity", o->gravity, "local gravity in the unit the scale is expressed per (1 = g; 9.80665 = m/s^2)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(Positive());
   cmd->add_option("--static-init", o->detector.init_s, "seconds at the start that are static (they set the noise "
                                                        "threshold of the static detector)")->capture_default_str();
   cmd->add_option("--static-factor", o->detector.threshold_factor, "a window is static when its variance is below "
@@ -169,7 +169,7 @@ void RegisterCalibrateGyro(CLI::App* cal) {
                                           "each axis a turn of --turn degrees one way and back (paper section 3.2, eq. 3).");
   cmd->add_option("--input", o->input, "rows 't wx wy wz': time in seconds, rates in any unit (e.g. deg/s or counts)")
       ->required();
-  cmd->add_option("--turn", o->turn_deg, "turn angle of each rotation, degrees")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--turn", o->turn_deg, "turn angle of each rotation, degrees")->capture_default_str()->check(Positive());
   cmd->add_option("--static-init", o->init_s, "seconds at the start at rest (the bias)")->capture_default_str();
   cmd->add_option("--segments", o->segments, "rotation segments instead of detecting them: rows 't0 t1 axis sign' "
                                              "(seconds, axis 0/1/2 = x/y/z, sign +1/-1), each turn with its ramps");
@@ -235,7 +235,7 @@ void RegisterCalibrate(CLI::App& app) {
       ->required()->expected(1, -1);
   cmd->add_option("--board", o->board, "inner corners <cols>x<rows>, e.g. 9x6")->required();
   cmd->add_option("--square", o->square, "square side, metres (sets the unit of the board poses)")->required()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   cmd->add_option("--band", o->band, "vis | swir | lwir; lwir inverts the image before detection (heated "
                                      "target: the pattern is negative)")->check(CLI::IsMember({"vis", "swir", "lwir"}));
   cmd->add_option("--out", o->out, "camera YAML to write (OpenCV layout + std devs, docs/formats.md)");
@@ -250,6 +250,8 @@ void RegisterCalibrate(CLI::App& app) {
     calib::ChessboardOptions co;
     ParseBoard(o->board, &co.cols, &co.rows);
     co.invert = o->band == "lwir";
+    RequireValid(co, "--board");
+    RequireValid(o->io, "calibrate intrinsics");
     std::vector<calib::NamedImage> images;
     for (const auto& f : ExpandImages(o->images)) {
       cv::Mat im;

@@ -1,3 +1,4 @@
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -37,13 +38,15 @@ geometry::Pose ParsePoseArgument(const std::vector<std::string>& args) {
       }
     }
   };
-  if (args.size() == 1) {
+  // One argument is a file, unless it is the 16 numbers quoted together ("1 0 0 0 ...").
+  const bool one_quoted_list = args.size() == 1 && args[0].find_first_of(" \t,") != std::string::npos &&
+                               !std::filesystem::exists(args[0]);
+  if (args.size() == 1 && !one_quoted_list) {
     std::ifstream f(args[0]);
     PANOPTES_INPUT_CHECK(f.good(), args[0], "cannot open pose file (expected a file or 16 numbers for --T_world_cam)");
     source = args[0];
     parse_tokens(f, source);
   } else {
-    std::istringstream in;
     for (const auto& a : args) {
       std::istringstream one(a);
       parse_tokens(one, source);
@@ -89,12 +92,13 @@ void RegisterRender(CLI::App& app) {
     PANOPTES_INPUT_CHECK(sensor.band == band, "--sensor", "preset '" << sensor.preset << "' is not a " << o->band << " sensor");
     sensor.width = cam.camera.width;
     sensor.height = cam.camera.height;
-    const sim::EmbreeScene scene(scenes::LoadGltf(o->scene).scene);
     sim::RenderOptions ro;
     ro.spp = o->spp;
     ro.seed = o->seed;
     ro.frame = o->frame;
     ro.threads = o->threads;
+    RequireValid(ro, "--spp/--threads");
+    const sim::EmbreeScene scene(scenes::LoadGltf(o->scene).scene);
     sim::RenderStats stats;
     const cv::Mat radiance = sim::RenderRadiance(scene, cam.camera, T_world_cam, band, ro, &stats);
     const cv::Mat image = sim::ApplySensor(radiance, sensor, {o->seed, o->frame, cam.camera_name.empty() ? "cam0" : cam.camera_name, !o->no_noise});

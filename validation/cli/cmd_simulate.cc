@@ -53,12 +53,12 @@ void RegisterSimulate(CLI::App& app) {
   cmd->add_option("--profile", o->profile, "static | jig6 | turntable | flight")->capture_default_str()
       ->check(CLI::IsMember({"static", "jig6", "turntable", "flight"}));
   cmd->add_option("--duration", o->duration, "seconds (static and flight; jig6 and turntable have fixed lengths)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(Positive());
   cmd->add_option("--rate", o->rate, "sample rate, Hz (default: the preset's)");
   cmd->add_option("--gravity", o->gravity, "local gravity, m/s^2 (default: the preset's 9.80665)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   cmd->add_option("--ground", o->ground, "flight: seconds at rest before the weave (the gyro bias of this power-on), "
-                                         "part of --duration")->capture_default_str()->check(CLI::NonNegativeNumber);
+                                         "part of --duration")->capture_default_str()->check(NonNegative());
   cmd->add_option("--seed", o->seed, "seed of the device errors and the noise")->capture_default_str();
   cmd->add_option("--out", o->out, "output directory")->required();
   cmd->callback([o] {

@@ -3,9 +3,40 @@
 // turns them into one line and a non-zero exit.
 #pragma once
 
+#include <string>
+
 #include <CLI/CLI.hpp>
 
+#include "core/common/error.h"
+
 namespace panoptes::cli {
+
+// Usage errors are bad input like any other (one line, exit 2): an Options struct that the
+// command line filled is checked before any work, naming the options it came from.
+template <typename Options>
+void RequireValid(const Options& options, const std::string& from) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError(from, why);
+}
+
+// Number checks with a short message ("must be > 0"): CLI11's own PositiveNumber prints the
+// range up to DBL_MAX in 300 digits.
+inline CLI::Validator Positive() {
+  return CLI::Validator(
+      [](std::string& in) -> std::string {
+        double v = 0;
+        return CLI::detail::lexical_cast(in, v) && v > 0 ? std::string() : "'" + in + "' must be a number > 0";
+      },
+      "> 0");
+}
+inline CLI::Validator NonNegative() {
+  return CLI::Validator(
+      [](std::string& in) -> std::string {
+        double v = 0;
+        return CLI::detail::lexical_cast(in, v) && v >= 0 ? std::string() : "'" + in + "' must be a number >= 0";
+      },
+      ">= 0");
+}
 
 void RegisterDemo(CLI::App& app);
 void RegisterRender(CLI::App& app);

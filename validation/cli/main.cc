@@ -1,6 +1,7 @@
 // panoptes: the command-line front end of the testbed. Thin: every subcommand calls library code.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -21,8 +22,19 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterSimulate(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // A usage error is bad input like any other: one line, exit code 2.
+    std::string what = e.what();
+    for (char& c : what)
+      if (c == '\n') c = ' ';
+    std::fprintf(stderr, "panoptes: error: %s (see --help)\n", what.c_str());
+    return 2;
   } catch (const panoptes::InputError& e) {
     std::fprintf(stderr, "panoptes: error: %s\n", e.what());
     return 2;
