@@ -6,13 +6,17 @@ panoptes_add_library(core
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc
+    estimation/covariance.cc
+    estimation/pose_block.cc
+    estimation/projection_uncertainty.cc
     imu/allan.cc
     imu/accel_calibration.cc
     imu/gyro_attitude.cc
     imu/record_checks.cc
     io/camera_yaml.cc
     io/columns.cc
-  PUBLIC_LINKS Eigen3::Eigen Ceres::ceres opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
+    io/results_json.cc
+  PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
   PRIVATE_LINKS TBB::tbb)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

@@ -2,12 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
+#include <ceres/ceres.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
 #include "core/common/error.h"
+#include "core/estimation/covariance.h"
+#include "core/estimation/pose_block.h"
+#include "core/estimation/residuals.h"
 
 namespace panoptes::calib {
 namespace {
@@ -37,14 +42,27 @@ double MaxDisplacementFromFirst(const std::vector<const CalibrationView*>& views
   return m;
 }
 
+// The estimate of one solve over a set of views.
 struct Solution {
-  cv::Mat K, dist, std_intr;
-  std::vector<cv::Mat> rvecs, tvecs;
-  cv::Mat per_view;
-  double rms = 0;
+  camera::CameraModel camera;
+  std::vector<geometry::Pose> T_cam_target;  // per view
+  std::vector<double> view_rms_px;            // per view
+  double rms = 0, initial_rms = 0;
+  int iterations = 0;
+  estimation::CovarianceResult covariance;
 };
 
-Solution Solve(const std::vector<const CalibrationView*>& views, int width, int height, int flags) {
+ceres::LossFunction* NewLoss(const IntrinsicsOptions& o) {
+  switch (o.loss) {
+    case IntrinsicsOptions::Loss::kNone: return nullptr;
+    case IntrinsicsOptions::Loss::kHuber: return new ceres::HuberLoss(o.loss_scale_px);
+    case IntrinsicsOptions::Loss::kCauchy: return new ceres::CauchyLoss(o.loss_scale_px);
+  }
+  return nullptr;
+}
+
+// cv::calibrateCamera (Zhang + LM) as the initialiser of the intrinsics and board poses.
+void Initialise(const std::vector<const CalibrationView*>& views, int width, int height, int flags, Solution* s) {
   std::vector<std::vector<cv::Point3f>> obj;
   std::vector<std::vector<cv::Point2f>> img;
   for (const auto* v : views) {
@@ -53,34 +71,110 @@ Solution Solve(const std::vector<const CalibrationView*>& views, int width, int 
     for (const auto& q : v->object_points) o.emplace_back(float(q.x()), float(q.y()), float(q.z()));
     for (const auto& q : v->image_points) p.emplace_back(float(q.x()), float(q.y()));
   }
-  Solution s;
-  s.K = cv::Mat::eye(3, 3, CV_64F);
-  s.dist = cv::Mat::zeros(5, 1, CV_64F);
-  cv::Mat std_extr;
+  cv::Mat K = cv::Mat::eye(3, 3, CV_64F), dist = cv::Mat::zeros(5, 1, CV_64F);
+  std::vector<cv::Mat> rvecs, tvecs;
   try {
-    s.rms = cv::calibrateCamera(
-        obj, img, cv::Size(width, height), s.K, s.dist, s.rvecs, s.tvecs, s.std_intr, std_extr,
-        s.per_view, flags,
-        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, DBL_EPSILON));
+    s->initial_rms = cv::calibrateCamera(
+        obj, img, cv::Size(width, height), K, dist, rvecs, tvecs, flags,
+        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, DBL_EPSILON));
   } catch (const cv::Exception& e) {
-    throw InputError(kSource, std::string("solver failed: ") + e.err);
+    throw NumericalError(kSource, std::string("initialisation (cv::calibrateCamera) failed: ") + e.err);
   }
-  PANOPTES_INPUT_CHECK(std::isfinite(s.rms) && cv::checkRange(s.K) && cv::checkRange(s.dist),
-                       kSource, "solver diverged (non-finite estimate)");
-  // OpenCV <= 4.6 divides the squared residuals by (points - parameters) instead of
-  // (residuals - parameters), residuals = 2 x points, which inflates every standard deviation
-  // (opencv/opencv#19803, fixed in 4.7 by #22992). Rescale to the unbiased estimate
-  // sigma^2 = |r|^2 / (2N - k) (Hartley & Zisserman, 2nd ed., 5.1.3).
-  if (CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR < 7) {
-    double n_points = 0;
-    for (const auto& o : obj) n_points += double(o.size());
-    int k_intr = 9;
-    if (flags & cv::CALIB_FIX_ASPECT_RATIO) k_intr -= 1;
-    if (flags & cv::CALIB_FIX_PRINCIPAL_POINT) k_intr -= 2;
-    if (flags & cv::CALIB_ZERO_TANGENT_DIST) k_intr -= 2;
-    if (flags & cv::CALIB_FIX_K3) k_intr -= 1;
-    const double k = k_intr + 6.0 * double(views.size());
-    if (n_points > k) s.std_intr *= std::sqrt((n_points - k) / (2 * n_points - k));
+  if (!std::isfinite(s->initial_rms) || !cv::checkRange(K) || !cv::checkRange(dist))
+    throw NumericalError(kSource, "initialisation diverged (non-finite estimate)");
+  const double* k = K.ptr<double>();
+  const double* d = dist.ptr<double>();
+  s->camera = camera::CameraModel::FromPinhole(width, height, k[0], k[4], k[2], k[5], {d[0], d[1], d[2], d[3], d[4]});
+  s->T_cam_target.clear();
+  for (size_t i = 0; i < views.size(); ++i) {
+    cv::Mat R;
+    cv::Rodrigues(rvecs[i], R);
+    Eigen::Matrix3d Re;
+    cv::cv2eigen(R, Re);
+    geometry::Pose T = geometry::Pose::Identity();
+    T.linear() = Re;
+    T.translation() = Eigen::Vector3d(tvecs[i].at<double>(0), tvecs[i].at<double>(1), tvecs[i].at<double>(2));
+    s->T_cam_target.push_back(T);
+  }
+}
+
+// Our Ceres problem: every corner's reprojection through BrownConrady::Project, the board
+// poses on SE(3), the fixed parameters held by a subset manifold; then the full covariance.
+Solution Solve(const std::vector<const CalibrationView*>& views, int width, int height, const IntrinsicsOptions& o,
+               bool fix_k3) {
+  using camera::BrownConrady;
+  IntrinsicsOptions init_options = o;
+  init_options.fix_k3 = fix_k3;
+  Solution s;
+  Initialise(views, width, height, OpenCvFlags(init_options), &s);
+
+  std::array<double, BrownConrady::kNumParams> intr = s.camera.params;
+  std::vector<int> fixed;
+  if (o.fix_aspect_ratio) fixed.push_back(BrownConrady::kFy);  // fy = fx (tied in the residual)
+  if (o.fix_principal_point) {
+    intr[BrownConrady::kCx] = 0.5 * (width - 1);
+    intr[BrownConrady::kCy] = 0.5 * (height - 1);
+    fixed.insert(fixed.end(), {BrownConrady::kCx, BrownConrady::kCy});
+  }
+  if (o.zero_tangential) {
+    intr[BrownConrady::kP1] = intr[BrownConrady::kP2] = 0;
+    fixed.insert(fixed.end(), {BrownConrady::kP1, BrownConrady::kP2});
+  }
+  if (fix_k3) {
+    intr[BrownConrady::kK3] = 0;
+    fixed.push_back(BrownConrady::kK3);
+  }
+  std::vector<estimation::PoseBlock> poses;
+  for (const auto& T : s.T_cam_target) poses.push_back(estimation::PoseBlock::FromPose(T));
+
+  ceres::Problem problem;
+  using Residual = estimation::TargetPointReprojection<BrownConrady>;
+  for (size_t v = 0; v < views.size(); ++v)
+    for (size_t i = 0; i < views[v]->object_points.size(); ++i) {
+      auto* f = new Residual{views[v]->object_points[i], views[v]->image_points[i], 1.0, o.fix_aspect_ratio, 1.0};
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Residual, 2, BrownConrady::kNumParams, 7>(f), NewLoss(o),
+                               intr.data(), poses[v].data());
+    }
+  for (auto& p : poses) problem.SetManifold(p.data(), new estimation::PoseManifold());
+  if (!fixed.empty()) problem.SetManifold(intr.data(), new ceres::SubsetManifold(BrownConrady::kNumParams, fixed));
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;  // intrinsics x board poses: Schur on the poses
+  so.max_num_iterations = 100;
+  so.function_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable())
+    throw NumericalError(kSource, "the Ceres solve failed: " + summary.message);
+  s.iterations = int(summary.iterations.size());
+  if (o.fix_aspect_ratio) intr[BrownConrady::kFy] = intr[BrownConrady::kFx];
+  s.camera.params = intr;
+  double total_sq = 0;
+  size_t total_n = 0;
+  s.view_rms_px.clear();
+  for (size_t v = 0; v < views.size(); ++v) {
+    s.T_cam_target[v] = poses[v].ToPose();
+    double sq = 0;
+    for (size_t i = 0; i < views[v]->object_points.size(); ++i) {
+      Eigen::Vector2d uv;
+      const Eigen::Vector3d p = s.T_cam_target[v] * views[v]->object_points[i];
+      if (!BrownConrady::Project(intr.data(), p.data(), uv.data()))
+        throw NumericalError(kSource, "view '" + views[v]->name + "': a corner is behind the camera after the solve");
+      sq += (uv - views[v]->image_points[i]).squaredNorm();
+    }
+    s.view_rms_px.push_back(std::sqrt(sq / double(views[v]->object_points.size())));
+    total_sq += sq;
+    total_n += views[v]->object_points.size();
+  }
+  s.rms = std::sqrt(total_sq / double(total_n));
+  s.covariance = estimation::EstimateCovariance(problem, {intr.data()}, estimation::CovarianceOptions{});
+  if (s.covariance.ok && o.fix_aspect_ratio) {  // fy = fx: fy's row and column are fx's
+    auto& C = s.covariance.matrix;
+    C.row(BrownConrady::kFy) = C.row(BrownConrady::kFx);
+    C.col(BrownConrady::kFy) = C.col(BrownConrady::kFx);
   }
   return s;
 }
@@ -89,9 +183,13 @@ Solution Solve(const std::vector<const CalibrationView*>& views, int width, int 
 
 bool IntrinsicsOptions::IsValid(std::string* why) const {
   std::ostringstream os;
+  std::string inner;
   if (min_views < 3) os << "min_views = " << min_views << " must be >= 3";
   else if (coverage_cols < 1 || coverage_rows < 1)
     os << "coverage grid " << coverage_cols << "x" << coverage_rows << " must be >= 1x1";
+  else if (!(k3_significance_sd > 0)) os << "k3_significance_sd = " << k3_significance_sd << " must be > 0";
+  else if (!(loss_scale_px > 0)) os << "loss_scale_px = " << loss_scale_px << " must be > 0";
+  else if (!projection.IsValid(&inner)) os << "projection: " << inner;
   else return true;
   if (why) *why = os.str();
   return false;
@@ -136,11 +234,11 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
                                    "move or tilt the target between views");
   }
 
-  const int flags = OpenCvFlags(options);
   std::vector<bool> rejected(views.size(), false);
-  Solution s = Solve(usable, width, height, flags);
+  bool fix_k3 = options.fix_k3;
+  Solution s = Solve(usable, width, height, options, fix_k3);
   if (options.outlier_view_factor > 0 && usable.size() > size_t(options.min_views)) {
-    std::vector<double> errs(s.per_view.begin<double>(), s.per_view.end<double>());
+    const std::vector<double>& errs = s.view_rms_px;
     const double limit = options.outlier_view_factor * Median(errs);
     std::vector<const CalibrationView*> kept;
     for (size_t i = 0; i < usable.size(); ++i) {
@@ -149,37 +247,62 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
     }
     if (kept.size() < usable.size() && int(kept.size()) >= options.min_views) {
       usable = kept;
-      s = Solve(usable, width, height, flags);
+      s = Solve(usable, width, height, options, fix_k3);
     } else {
       std::fill(rejected.begin(), rejected.end(), false);
     }
   }
 
   IntrinsicsSummary out;
-  const double* K = s.K.ptr<double>();
-  const double* d = s.dist.ptr<double>();
-  out.camera = camera::CameraModel::FromPinhole(width, height, K[0], K[4], K[2], K[5],
-                                                {d[0], d[1], d[2], d[3], d[4]});
-  for (int i = 0; i < camera::BrownConrady::kNumParams && i < s.std_intr.rows; ++i)
-    out.stddev[i] = s.std_intr.at<double>(i);
+  // k3 determined by the views? A Wald test on the covariance (|k3| / sd(k3)).
+  using camera::BrownConrady;
+  if (!fix_k3 && s.covariance.ok) {
+    const double k3 = s.camera.params[BrownConrady::kK3];
+    const double sd = std::sqrt(s.covariance.matrix(BrownConrady::kK3, BrownConrady::kK3));
+    if (std::abs(k3) < options.k3_significance_sd * sd) {
+      std::ostringstream os;
+      os << "k3 = " << k3 << " +- " << sd << " is not determined by the views (within " << options.k3_significance_sd
+         << " sd of 0; its uncertainty inflates the projection error at the frame corners): ";
+      if (options.auto_fix_k3) {
+        os << "refitted with k3 = 0";
+        fix_k3 = true;
+        out.k3_fixed_by_selection = true;
+        s = Solve(usable, width, height, options, fix_k3);
+      } else {
+        os << "fix it (--fix-k3) or add views with the board in the frame corners";
+      }
+      out.warnings.push_back(os.str());
+    }
+  }
+
+  out.camera = s.camera;
   out.rms_px = s.rms;
+  out.initial_rms_px = s.initial_rms;
+  out.solver_iterations = s.iterations;
+  out.covariance_ok = s.covariance.ok;
+  if (s.covariance.ok) {
+    out.covariance = s.covariance.matrix;
+    for (int i = 0; i < BrownConrady::kNumParams; ++i) out.stddev[size_t(i)] = std::sqrt(out.covariance(i, i));
+    out.projection = estimation::ComputeProjectionUncertainty(out.camera, out.covariance, options.projection);
+  } else {
+    out.covariance_message = s.covariance.message;
+    out.stddev.fill(std::numeric_limits<double>::quiet_NaN());
+    out.warnings.push_back("no uncertainty: " + s.covariance.message);
+  }
   out.view_rejected = rejected;
   out.view_rms_px.assign(views.size(), 0.0);
   out.T_cam_target.assign(views.size(), geometry::Pose::Identity());
   std::vector<std::vector<Eigen::Vector2d>> used_points;
   for (size_t k = 0; k < usable.size(); ++k) {
     const size_t i = usable[k] - views.data();
-    out.view_rms_px[i] = s.per_view.at<double>(int(k));
-    cv::Mat R;
-    cv::Rodrigues(s.rvecs[k], R);
-    Eigen::Matrix3d Re;
-    cv::cv2eigen(R, Re);
-    out.T_cam_target[i].linear() = Re;
-    out.T_cam_target[i].translation() =
-        Eigen::Vector3d(s.tvecs[k].at<double>(0), s.tvecs[k].at<double>(1), s.tvecs[k].at<double>(2));
+    out.view_rms_px[i] = s.view_rms_px[k];
+    out.T_cam_target[i] = s.T_cam_target[k];
     used_points.push_back(usable[k]->image_points);
   }
   // Rejected views: their pose and reprojection error under the final model, for the report.
+  cv::Mat K = (cv::Mat_<double>(3, 3) << out.camera.fx(), 0, out.camera.cx(), 0, out.camera.fy(), out.camera.cy(), 0, 0, 1);
+  const auto dd = out.camera.distortion();
+  cv::Mat dist = (cv::Mat_<double>(5, 1) << dd[0], dd[1], dd[2], dd[3], dd[4]);
   for (size_t i = 0; i < views.size(); ++i) {
     if (!rejected[i]) continue;
     std::vector<cv::Point3f> o;
@@ -187,8 +310,8 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
     for (const auto& q : views[i].object_points) o.emplace_back(q.x(), q.y(), q.z());
     for (const auto& q : views[i].image_points) p.emplace_back(q.x(), q.y());
     cv::Mat rvec, tvec;
-    if (!cv::solvePnP(o, p, s.K, s.dist, rvec, tvec)) continue;
-    cv::projectPoints(o, rvec, tvec, s.K, s.dist, reproj);
+    if (!cv::solvePnP(o, p, K, dist, rvec, tvec)) continue;
+    cv::projectPoints(o, rvec, tvec, K, dist, reproj);
     double sq = 0;
     for (size_t j = 0; j < p.size(); ++j) sq += std::pow(cv::norm(p[j] - reproj[j]), 2);
     out.view_rms_px[i] = std::sqrt(sq / p.size());
@@ -197,9 +320,9 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
   out.views_rejected = int(std::count(rejected.begin(), rejected.end(), true));
   out.coverage = CornerCoverage(used_points, width, height, options.coverage_cols, options.coverage_rows);
   if (out.coverage < 0.5) {
-    out.message = "corners cover only " + std::to_string(int(out.coverage * 100)) +
-                  " % of the frame: focal length, principal point and distortion are poorly "
-                  "constrained (METHOD.md 1, Fig. 3)";
+    out.warnings.push_back("corners cover only " + std::to_string(int(out.coverage * 100)) +
+                           " % of the frame: focal length, principal point and distortion are poorly "
+                           "constrained (METHOD.md 1, Fig. 3)");
   }
   return out;
 }

@@ -1,6 +1,8 @@
 // Intrinsic calibration of one camera from planar-target views (METHOD.md 1, step 2):
-// pinhole + Brown–Conrady, Zhang initialisation and Levenberg–Marquardt refinement
-// (cv::calibrateCamera), with parameter standard deviations from the covariance of the estimate.
+// pinhole + Brown–Conrady, initialised by cv::calibrateCamera (Zhang), solved by our own Ceres
+// problem over the templated BrownConrady::Project (board poses on SE(3), optional robust
+// loss), with the full covariance of the intrinsics and the per-pixel projection uncertainty
+// (core/estimation). The same residuals, manifolds and covariance serve the rig calibrations.
 #pragma once
 
 #include <array>
@@ -10,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "core/camera/brown_conrady.h"
+#include "core/estimation/projection_uncertainty.h"
 #include "core/geometry/pose.h"
 
 namespace panoptes::calib {
@@ -26,6 +29,18 @@ struct IntrinsicsOptions {
   bool fix_principal_point = false;  // keep (cx, cy) at the image centre ((w-1)/2, (h-1)/2)
   bool zero_tangential = false;      // p1 = p2 = 0
   bool fix_k3 = false;               // k3 = 0 (narrow-field lenses)
+  // A free k3 within this many of its standard deviations of 0 is not determined by the views
+  // (a Wald test at ~95 %): the summary warns and recommends fix_k3.
+  double k3_significance_sd = 2.0;
+  // Apply that recommendation: refit with k3 = 0 when k3 is not significant (model selection).
+  bool auto_fix_k3 = false;
+  // Robust loss on each corner's reprojection error (Ceres), with its scale in pixels: where
+  // the loss departs from least squares. kNone for Gaussian corner noise.
+  enum class Loss { kNone, kHuber, kCauchy };
+  Loss loss = Loss::kNone;
+  double loss_scale_px = 1.0;
+  // Grid on which the projection uncertainty is evaluated over the frame.
+  estimation::ProjectionUncertaintyOptions projection;
   // A view whose RMS reprojection error exceeds this multiple of the median view RMS is flagged
   // as an outlier and the calibration is repeated without it. <= 0 disables rejection.
   double outlier_view_factor = 3.0;
@@ -40,8 +55,18 @@ struct IntrinsicsOptions {
 
 struct IntrinsicsSummary {
   camera::CameraModel camera;
-  // Standard deviations of [fx, fy, cx, cy, k1, k2, p1, p2, k3] (0 for fixed parameters).
+  // Full covariance of [fx, fy, cx, cy, k1, k2, p1, p2, k3] (zero rows / columns for fixed
+  // parameters), marginal over the board poses, scaled by the residual variance.
+  estimation::IntrinsicsCovariance covariance = estimation::IntrinsicsCovariance::Zero();
+  bool covariance_ok = false;
+  std::string covariance_message;  // why the covariance failed, when it did
+  // Standard deviations: the square roots of the covariance's diagonal (NaN when it failed).
   std::array<double, camera::BrownConrady::kNumParams> stddev{};
+  // Worst-direction projection std over the frame (NaN grid points outside the domain).
+  estimation::ProjectionUncertainty projection;
+  bool k3_fixed_by_selection = false;  // auto_fix_k3 refitted with k3 = 0
+  int solver_iterations = 0;
+  double initial_rms_px = 0;  // cv::calibrateCamera's, before the Ceres solve
   double rms_px = 0;                  // RMS reprojection error over the used views
   std::vector<double> view_rms_px;    // per input view (rejected views too)
   std::vector<bool> view_rejected;    // per input view
@@ -49,11 +74,12 @@ struct IntrinsicsSummary {
   double coverage = 0;  // fraction of the coverage grid cells holding a corner, 0..1
   int views_used = 0;
   int views_rejected = 0;
-  std::string message;  // warnings (e.g. weak coverage), empty when none
+  std::vector<std::string> warnings;  // weak coverage, undetermined k3, failed covariance
 };
 
 // Throws InputError (source "calibration") for degenerate input: fewer than min_views views,
-// mismatched point counts, all views at one pose, or a solver that does not converge.
+// mismatched point counts, all views at one pose. A solver that does not converge throws
+// NumericalError; a singular covariance is reported in the summary (covariance_ok = false).
 IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views, int width,
                                       int height, const IntrinsicsOptions& options);
 

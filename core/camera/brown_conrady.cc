@@ -1,5 +1,7 @@
 #include "core/camera/brown_conrady.h"
 
+#include "core/common/error.h"
+
 namespace panoptes::camera {
 
 void BrownConrady::DistortJacobian(const double* params, const double xn[2], double J[4]) {
@@ -133,6 +135,39 @@ bool BrownConrady::Unproject(const double* params, const double uv[2], double ra
   ray[1] = xn[1] / norm;
   ray[2] = 1.0 / norm;
   return true;
+}
+
+bool BrownConrady::RadialMonotoneUpTo(const double* params, double r2) {
+  if (!(r2 >= 0) || !std::isfinite(r2)) return false;
+  const double k1 = params[kK1], k2 = params[kK2], k3 = params[kK3];
+  // d/dr [r (1 + k1 s + k2 s^2 + k3 s^3)] = g(s) = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3, s = r^2;
+  // g(0) = 1, so g > 0 on [0, r2] iff g > 0 at r2 and at every extremum of g inside (0, r2).
+  auto g = [&](double s) { return 1 + s * (3 * k1 + s * (5 * k2 + s * 7 * k3)); };
+  if (!(g(r2) > 0)) return false;
+  // g'(s) = 3 k1 + 10 k2 s + 21 k3 s^2.
+  const double a = 21 * k3, b = 10 * k2, c = 3 * k1;
+  auto inside = [&](double s) { return s > 0 && s < r2 && !(g(s) > 0); };
+  if (std::abs(a) < 1e-300) return std::abs(b) < 1e-300 || !inside(-c / b);
+  const double disc = b * b - 4 * a * c;
+  if (disc < 0) return true;
+  const double sq = std::sqrt(disc);
+  return !inside((-b - sq) / (2 * a)) && !inside((-b + sq) / (2 * a));
+}
+
+size_t CameraModel::ProjectMany(std::span<const Eigen::Vector3d> p_cam, std::span<Eigen::Vector2d> uv,
+                                std::span<std::uint8_t> valid) const {
+  PANOPTES_CHECK(uv.size() >= p_cam.size() && valid.size() >= p_cam.size());
+  size_t n = 0;
+  for (size_t i = 0; i < p_cam.size(); ++i) n += (valid[i] = Project(p_cam[i], &uv[i]) ? 1 : 0);
+  return n;
+}
+
+size_t CameraModel::UnprojectMany(std::span<const Eigen::Vector2d> uv, std::span<Eigen::Vector3d> ray,
+                                  std::span<std::uint8_t> valid) const {
+  PANOPTES_CHECK(ray.size() >= uv.size() && valid.size() >= uv.size());
+  size_t n = 0;
+  for (size_t i = 0; i < uv.size(); ++i) n += (valid[i] = Unproject(uv[i], &ray[i]) ? 1 : 0);
+  return n;
 }
 
 bool CameraModel::DistortionAt(const Eigen::Vector2d& uv_ideal,

@@ -8,6 +8,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <span>
 
 #include <Eigen/Core>
 
@@ -74,6 +76,12 @@ struct BrownConrady {
   // iteration does not converge in 8 steps.
   static bool UndistortFromSeed(const double* params, const UndistortSeed& seed, const double xd[2], double xn[2]);
 
+  // Validity domain: the radial mapping r -> r (1 + k1 r^2 + k2 r^4 + k3 r^6) of normalised
+  // radii must increase from the axis out to r (beyond its first turning point the lens folds
+  // back and sends points from far outside the field of view into the image). Exact: the
+  // derivative is a cubic in r^2, checked at r^2 and at its interior extrema.
+  static bool RadialMonotoneUpTo(const double* params, double r2);
+
   static constexpr double kMinDepth = 1e-12;
 };
 
@@ -92,12 +100,26 @@ struct CameraModel {
     return {params[4], params[5], params[6], params[7], params[8]};
   }
 
+  // A camera-frame point is in the model's domain when it is in front of the camera and its
+  // ray lies inside the lens's monotonic (non-folding) zone (BrownConrady::RadialMonotoneUpTo).
+  bool InDomain(const Eigen::Vector3d& p_cam) const {
+    if (!(p_cam.z() > BrownConrady::kMinDepth)) return false;
+    return BrownConrady::RadialMonotoneUpTo(params.data(), p_cam.head<2>().squaredNorm() / (p_cam.z() * p_cam.z()));
+  }
+  // False outside the domain: a folded-back point is never projected into the image.
   bool Project(const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv) const {
-    return BrownConrady::Project(params.data(), p_cam.data(), uv->data());
+    return InDomain(p_cam) && BrownConrady::Project(params.data(), p_cam.data(), uv->data());
   }
+  // False where the inverse does not exist or lands beyond the fold.
   bool Unproject(const Eigen::Vector2d& uv, Eigen::Vector3d* ray) const {
-    return BrownConrady::Unproject(params.data(), uv.data(), ray->data());
+    return BrownConrady::Unproject(params.data(), uv.data(), ray->data()) && InDomain(*ray);
   }
+  // Batched forms for renderers and the panorama: valid[i] = 1 where point i projects
+  // (unprojects); the others' outputs are left unspecified. Returns the number valid.
+  size_t ProjectMany(std::span<const Eigen::Vector3d> p_cam, std::span<Eigen::Vector2d> uv,
+                     std::span<std::uint8_t> valid) const;
+  size_t UnprojectMany(std::span<const Eigen::Vector2d> uv, std::span<Eigen::Vector3d> ray,
+                       std::span<std::uint8_t> valid) const;
   // Pixel displacement of the lens distortion at pixel uv of the *undistorted* image:
   // distorted pixel minus ideal pixel. False outside the model's domain.
   bool DistortionAt(const Eigen::Vector2d& uv_ideal, Eigen::Vector2d* displacement_px) const;

@@ -2,7 +2,8 @@
 //  1. programmer bugs abort with PANOPTES_CHECK;
 //  2. bad external input (file, config, image, device frame) throws InputError naming the input,
 //     the element and what was expected;
-//  3. expected numerical failure is a return value (bool / Summary), never an exception.
+//  3. expected numerical failure is a return value (bool / Summary); where a pipeline cannot go
+//     on without the number, NumericalError (never an InputError: the input may be fine).
 #pragma once
 
 #include <cstdio>
@@ -22,6 +23,13 @@ class InputError : public std::runtime_error {
 
  private:
   std::string source_;
+};
+
+// A solver that did not converge, a singular system the pipeline cannot do without. what() is
+// one line: "<stage>: <what failed>".
+class NumericalError : public std::runtime_error {
+ public:
+  NumericalError(const std::string& stage, const std::string& message) : std::runtime_error(stage + ": " + message) {}
 };
 
 namespace internal {

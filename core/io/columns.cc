@@ -1,5 +1,6 @@
 #include "core/io/columns.h"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -106,7 +107,13 @@ bool UniformSeriesOptions::IsValid(std::string* why) const {
 
 namespace {
 
-bool IsSeparator(char c) { return c == ' ' || c == '\t' || c == ',' || c == ';' || c == '\r'; }
+// Field separators: space, tab, comma, semicolon, carriage return (a table: this is the inner loop).
+constexpr std::array<bool, 256> kSeparator = [] {
+  std::array<bool, 256> t{};
+  for (unsigned char c : {' ', '\t', ',', ';', '\r'}) t[c] = true;
+  return t;
+}();
+inline bool IsSeparator(char c) { return kSeparator[static_cast<unsigned char>(c)]; }
 
 // The unit in brackets after the first column's name of a header ("#timestamp [ns],..."), if any.
 bool HeaderTimeUnit(std::string_view line, TimeUnit* unit) {
@@ -179,6 +186,7 @@ UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOpti
   std::string_view line;
   long lineno = 0;
   bool all_integer_times = true;
+  bool comma_only = false;  // rows are plain comma-separated fields (set from the first data row)
   int64_t ti_first = 0, ti_prev = 0;
   double td_first = 0, td_prev = 0;
   double dt_min = 0, dt_max = 0;
@@ -188,7 +196,7 @@ UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOpti
     size_t p = 0;
     while (p < line.size() && (line[p] == ' ' || line[p] == '\t' || line[p] == '\r')) ++p;
     if (p == line.size()) continue;
-    const std::string where = path + ":" + std::to_string(lineno);
+    const auto where = [&] { return path + ":" + std::to_string(lineno); };
     if (line[p] == '#') {
       TimeUnit u;
       if (s.values.empty() && HeaderTimeUnit(line.substr(p + 1), &u) && !o.has_time_unit) {
@@ -197,51 +205,60 @@ UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOpti
       }
       continue;
     }
+    // Locate the time and value fields of this row (and count its fields).
+    const std::string_view body = line.substr(p);
+    std::string_view time_tok, value_tok;
     int col = 0;
-    double value = 0, t_double = 0;
-    int64_t t_int = 0;
-    bool have_value = false, t_is_int = false;
-    const char* const begin = line.data();
-    const char* const end = line.data() + line.size();
-    const char* c = begin + p;
-    const int value_col = s.columns ? s.value_column : o.value_column;  // -1 until the first row is known
-    for (;;) {
-      while (c < end && IsSeparator(*c)) ++c;
-      if (c == end) break;
-      const char* tok_end = c;
-      while (tok_end < end && !IsSeparator(*tok_end)) ++tok_end;
-      const bool want_time = timed && col == 0;
-      const bool want_value = col == value_col || value_col < 0;
-      if (want_time || want_value || s.columns == 0) {
-        double v;
-        const auto r = std::from_chars(c, tok_end, v);
-        if (r.ec != std::errc() || r.ptr != tok_end) {
-          // A header row of names (not starting with '#') is allowed before the first data row.
-          if (s.columns == 0 && s.values.empty() && col == 0) {
-            TimeUnit u;
-            if (HeaderTimeUnit(line.substr(p), &u) && !o.has_time_unit) {
-              s.time_unit = u;
-              s.time_unit_from_header = true;
-            }
-            col = -1;
-            break;
-          }
-          throw InputError(where, "'" + std::string(c, std::min<size_t>(20, size_t(tok_end - c))) + "' is not a number");
-        }
-        if (want_time) {
-          const auto ri = std::from_chars(c, tok_end, t_int);
-          t_is_int = ri.ec == std::errc() && ri.ptr == tok_end;
-          t_double = v;
-        }
-        if (want_value) {
-          value = v;
-          have_value = true;
+    if (comma_only) {
+      // Fast path for comma-separated rows (EuRoC): fields between commas, counted vectorised.
+      std::string_view l = body;
+      if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+      col = 1 + int(std::count(l.begin(), l.end(), ','));
+      if (col == s.columns) {
+        size_t start = 0;
+        for (int k = 0; k <= s.value_column; ++k) {
+          const size_t comma = l.find(',', start);
+          const std::string_view field = l.substr(start, comma == std::string_view::npos ? l.npos : comma - start);
+          if (k == 0) time_tok = field;
+          if (k == s.value_column) value_tok = field;
+          start = comma + 1;
         }
       }
-      ++col;
-      c = tok_end;
+    } else {
+      const int value_col = s.columns ? s.value_column : o.value_column;  // -1: the last (first row)
+      bool header = false;
+      for (size_t c = 0;;) {
+        while (c < body.size() && IsSeparator(body[c])) ++c;
+        if (c == body.size()) break;
+        size_t e = c;
+        while (e < body.size() && !IsSeparator(body[e])) ++e;
+        const std::string_view tok = body.substr(c, e - c);
+        if (s.columns == 0) {
+          // The first data row is checked in full; a row of names before it is a header.
+          double v;
+          const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+          if (r.ec != std::errc() || r.ptr != tok.data() + tok.size()) {
+            PANOPTES_INPUT_CHECK(col == 0 && s.values.empty(), where(),
+                                 "'" << tok.substr(0, 20) << "' is not a number");
+            header = true;
+            break;
+          }
+        }
+        if (col == 0) time_tok = tok;
+        if (col == value_col || value_col < 0) value_tok = tok;
+        ++col;
+        c = e;
+      }
+      if (header) {
+        TimeUnit u;
+        if (HeaderTimeUnit(body, &u) && !o.has_time_unit) {
+          s.time_unit = u;
+          s.time_unit_from_header = true;
+        }
+        continue;
+      }
     }
-    if (col <= 0) continue;  // header row
+    if (col == 0) continue;
     if (s.columns == 0) {
       s.columns = col;
       s.value_column = o.value_column < 0 ? col - 1 : o.value_column;
@@ -250,19 +267,39 @@ UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOpti
       PANOPTES_INPUT_CHECK(!timed || (col >= 2 && s.value_column != 0), path,
                            "without a sample rate, column 0 must hold timestamps and the data another column");
       if (file_bytes > 0) s.values.reserve(size_t(double(file_bytes) / double(line.size() + 1) * 1.05) + 16);
+      comma_only = body.find_first_of(" \t;") == std::string_view::npos && col > 1;
     }
-    PANOPTES_INPUT_CHECK(col == s.columns, where, "has " << col << " columns, the first row has " << s.columns);
-    PANOPTES_INPUT_CHECK(have_value && std::isfinite(value), where,
-                         "column " << s.value_column << " is not a finite number");
+    PANOPTES_INPUT_CHECK(col == s.columns, where(), "has " << col << " columns, the first row has " << s.columns);
+    double value = 0;
+    {
+      const auto r = std::from_chars(value_tok.data(), value_tok.data() + value_tok.size(), value);
+      PANOPTES_INPUT_CHECK(r.ec == std::errc() && r.ptr == value_tok.data() + value_tok.size(), where(),
+                           "'" << value_tok.substr(0, 20) << "' is not a number");
+      PANOPTES_INPUT_CHECK(std::isfinite(value), where(), "column " << s.value_column << " is not a finite number");
+    }
     if (timed) {
-      PANOPTES_INPUT_CHECK(std::isfinite(t_double), where, "timestamp is not a finite number");
+      // Integer timestamps (EuRoC's ns) exactly, beyond double's 2^53; a decimal one as a double.
+      int64_t t_int = 0;
+      double t_double = 0;
+      const char* tb = time_tok.data();
+      const char* te = tb + time_tok.size();
+      const auto ri = std::from_chars(tb, te, t_int);
+      const bool t_is_int = ri.ec == std::errc() && ri.ptr == te;
+      if (t_is_int) {
+        t_double = double(t_int);
+      } else {
+        const auto rd = std::from_chars(tb, te, t_double);
+        PANOPTES_INPUT_CHECK(rd.ec == std::errc() && rd.ptr == te, where(),
+                             "'" << time_tok.substr(0, 20) << "' is not a number");
+      }
+      PANOPTES_INPUT_CHECK(std::isfinite(t_double), where(), "timestamp is not a finite number");
       all_integer_times &= t_is_int;
       if (s.values.empty()) {
         ti_first = ti_prev = t_int;
         td_first = td_prev = t_double;
       } else {
         const double dt = all_integer_times ? double(t_int - ti_prev) : t_double - td_prev;
-        PANOPTES_INPUT_CHECK(dt > 0, where, "timestamps not strictly increasing (" << (all_integer_times ? double(ti_prev) : td_prev)
+        PANOPTES_INPUT_CHECK(dt > 0, where(), "timestamps not strictly increasing (" << (all_integer_times ? double(ti_prev) : td_prev)
                                                  << " then " << (all_integer_times ? double(t_int) : t_double) << ")");
         if (s.values.size() == 1 || dt < dt_min) { dt_min = dt; dt_min_line = lineno; }
         if (s.values.size() == 1 || dt > dt_max) { dt_max = dt; dt_max_line = lineno; }

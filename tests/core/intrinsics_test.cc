@@ -3,11 +3,14 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/Dense>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
 #include "core/calib/chessboard.h"
 #include "core/common/error.h"
+#include "core/estimation/projection_uncertainty.h"
 #include "core/io/camera_yaml.h"
 
 namespace panoptes::calib {
@@ -73,7 +76,8 @@ struct Synth {
                                                                {-0.28, 0.11, 4e-4, -3e-4, -0.02});
   std::vector<geometry::Pose> poses;
   std::vector<CalibrationView> views;
-  explicit Synth(double noise_px, uint32_t seed, int n_views = 15) {
+  explicit Synth(double noise_px, uint32_t seed, int n_views = 15, const camera::CameraModel* lens = nullptr) {
+    if (lens) truth = *lens;
     std::mt19937 g(seed);
     std::normal_distribution<double> N(0, noise_px);
     std::uniform_real_distribution<double> U(-1, 1);
@@ -100,36 +104,62 @@ struct Synth {
   }
 };
 
-// cv::calibrateCamera takes single-precision points: exact corners are rounded to ~3e-5 px
-// (float spacing at 1000 px is 6e-5), which bounds what "exact" recovery can reach.
+// The Ceres solve is in double (cv::calibrateCamera, single precision, only initialises it):
+// exact corners are recovered to the solver's tolerances (1e-12 relative), far below any noise.
 TEST(Intrinsics, RecoversTruthFromExactCorners) {
   const Synth s(0.0, 3);
   const auto r = CalibrateIntrinsics(s.views, 1280, 1024, IntrinsicsOptions{});
-  EXPECT_LT(r.rms_px, 6e-5);
-  // Tolerances: 30x the estimator's own standard deviation at this rounding noise.
-  for (int i = 0; i < 9; ++i) EXPECT_NEAR(r.camera.params[i], s.truth.params[i], std::max(30 * r.stddev[i], 1e-12)) << "param " << i;
+  EXPECT_LT(r.rms_px, 1e-8);
+  EXPECT_GT(r.initial_rms_px, 1e-6);  // the float initialiser alone does not get there
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(r.camera.params[i], s.truth.params[i], 1e-8) << "param " << i;
   for (size_t k = 0; k < s.poses.size(); ++k)
-    EXPECT_LT((r.T_cam_target[k].matrix() - s.poses[k].matrix()).norm(), 1e-5);
+    EXPECT_LT((r.T_cam_target[k].matrix() - s.poses[k].matrix()).norm(), 1e-9);
 }
 
 // The reported standard deviations are the estimator's own uncertainty: over many noisy
 // trials the spread of the error must match them (ratio 1 within sampling error of 40 trials,
 // about +-11 % at 1 sigma), and the mean error must be small against them (no bias).
+//
+// The full covariance too: the mean Mahalanobis distance e^T Sigma^-1 e of the 9-parameter
+// error is chi-square with 9 degrees of freedom (mean 9, sd of a 40-trial mean 0.67), which
+// holds only when the correlations are right. And the projection uncertainty: at the frame
+// centre and corner, the spread of the whole-model error |Project_est(Unproject_true(u)) - u|
+// over the trials matches the predicted worst-direction projection std.
 TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
   constexpr int kTrials = 40;
   const double noise = 0.1;
   std::array<double, 9> sum_sq{}, sum_err{}, sum_std{};
+  double sum_mahalanobis = 0;
+  const std::vector<Eigen::Vector2d> pixels = {{640, 512}, {0, 0}, {1279, 1023}};
+  std::vector<Eigen::Matrix2d> model_err_cov(pixels.size(), Eigen::Matrix2d::Zero());
+  std::vector<double> predicted_std(pixels.size(), 0.0);
   for (int t = 0; t < kTrials; ++t) {
     const Synth s(noise, 100 + t);
     IntrinsicsOptions o;
     o.outlier_view_factor = 0;
     const auto r = CalibrateIntrinsics(s.views, 1280, 1024, o);
+    ASSERT_TRUE(r.covariance_ok);
+    Eigen::Matrix<double, 9, 1> e;
     for (int i = 0; i < 9; ++i) {
-      const double e = r.camera.params[i] - s.truth.params[i];
-      sum_sq[i] += e * e;
-      sum_err[i] += e;
+      e[i] = r.camera.params[i] - s.truth.params[i];
+      sum_sq[i] += e[i] * e[i];
+      sum_err[i] += e[i];
       sum_std[i] += r.stddev[i];
+      EXPECT_NEAR(r.stddev[i], std::sqrt(r.covariance(i, i)), 1e-15 + 1e-12 * r.stddev[i]);
     }
+    sum_mahalanobis += e.dot(r.covariance.ldlt().solve(e));
+    for (size_t k = 0; k < pixels.size(); ++k) {
+      Eigen::Vector3d ray;
+      Eigen::Vector2d q;
+      ASSERT_TRUE(s.truth.Unproject(pixels[k], &ray) && r.camera.Project(ray, &q));
+      model_err_cov[k] += (q - pixels[k]) * (q - pixels[k]).transpose() / kTrials;
+      const double predicted = estimation::ProjectionStdPx(r.camera, r.covariance, ray);
+      predicted_std[k] += predicted / kTrials;
+      // The frame's grid holds the image corners: its maximum is at least theirs.
+      if (k > 0) EXPECT_GE(r.projection.max_px, 0.98 * predicted);
+    }
+    EXPECT_EQ(r.projection.invalid, 0);
+    EXPECT_GT(r.projection.max_px, r.projection.rms_px);
   }
   for (int i = 0; i < 9; ++i) {
     const double spread = std::sqrt(sum_sq[i] / kTrials), reported = sum_std[i] / kTrials;
@@ -137,6 +167,63 @@ TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
     EXPECT_LT(spread / reported, 1.3) << "param " << i;
     EXPECT_LT(std::abs(sum_err[i] / kTrials), 3.0 * reported / std::sqrt(double(kTrials))) << "bias of param " << i;
   }
+  EXPECT_NEAR(sum_mahalanobis / kTrials, 9.0, 3 * std::sqrt(18.0 / kTrials));
+  for (size_t k = 0; k < pixels.size(); ++k) {
+    const double spread = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(model_err_cov[k]).eigenvalues()[1]);
+    EXPECT_GT(spread / predicted_std[k], 0.7) << "pixel " << pixels[k].transpose();
+    EXPECT_LT(spread / predicted_std[k], 1.3) << "pixel " << pixels[k].transpose();
+  }
+}
+
+// A few grossly mislocated corners (5 px) bias least squares; the Cauchy loss keeps the
+// estimate within 4 of its standard deviations of the truth.
+TEST(Intrinsics, RobustLossResistsMislocatedCorners) {
+  Synth s(0.05, 21);
+  for (int v : {2, 7, 11}) s.views[size_t(v)].image_points[10] += Eigen::Vector2d(5, -4);
+  IntrinsicsOptions o;
+  o.outlier_view_factor = 0;
+  const auto plain = CalibrateIntrinsics(s.views, 1280, 1024, o);
+  o.loss = IntrinsicsOptions::Loss::kCauchy;
+  o.loss_scale_px = 0.3;
+  const auto robust = CalibrateIntrinsics(s.views, 1280, 1024, o);
+  const auto clean = CalibrateIntrinsics(Synth(0.05, 21).views, 1280, 1024, IntrinsicsOptions{});
+  double worst_plain = 0, worst_robust = 0;
+  for (int i = 0; i < 9; ++i) {
+    worst_plain = std::max(worst_plain, std::abs(plain.camera.params[i] - s.truth.params[i]) / clean.stddev[i]);
+    worst_robust = std::max(worst_robust, std::abs(robust.camera.params[i] - s.truth.params[i]) / clean.stddev[i]);
+  }
+  EXPECT_GT(worst_plain, 4.0);
+  EXPECT_LT(worst_robust, 4.0);
+}
+
+// k3: a wide-angle lens's k3 = 0.15 (f = 700 px over 1280 px: r^6 reaches 2.6) is determined and
+// kept; at f = 1400 px the same views do not determine a k3 (r^6 <= 0.04), and the
+// calibration says so, and refits with k3 = 0 when asked.
+TEST(Intrinsics, SaysWhenK3IsNotDetermined) {
+  const auto wide_lens = camera::CameraModel::FromPinhole(1280, 1024, 700.0, 699.6, 641.3, 509.8, {-0.3, 0.0, 4e-4, -3e-4, 0.15});
+  const Synth wide(0.1, 31, 15, &wide_lens);
+  const auto kept = CalibrateIntrinsics(wide.views, 1280, 1024, IntrinsicsOptions{});
+  EXPECT_GT(std::abs(kept.camera.params[8]), 2 * kept.stddev[8]);
+  for (const auto& w : kept.warnings) EXPECT_EQ(w.find("k3"), std::string::npos) << w;
+  EXPECT_FALSE(kept.k3_fixed_by_selection);
+  EXPECT_NEAR(kept.camera.params[8], 0.15, 4 * kept.stddev[8]);
+
+  auto narrow_lens = Synth(0, 0, 1).truth;
+  narrow_lens.params[camera::BrownConrady::kK3] = 0;
+  const Synth narrow(0.1, 32, 15, &narrow_lens);
+  IntrinsicsOptions o;
+  const auto warned = CalibrateIntrinsics(narrow.views, 1280, 1024, o);
+  ASSERT_TRUE(warned.covariance_ok);
+  const double k3 = warned.camera.params[camera::BrownConrady::kK3];
+  ASSERT_LT(std::abs(k3), 2 * warned.stddev[8]) << "k3 resolved at f = 1400 px";
+  ASSERT_FALSE(warned.warnings.empty());
+  EXPECT_NE(warned.warnings[0].find("--fix-k3"), std::string::npos) << warned.warnings[0];
+  o.auto_fix_k3 = true;
+  const auto refit = CalibrateIntrinsics(narrow.views, 1280, 1024, o);
+  EXPECT_TRUE(refit.k3_fixed_by_selection);
+  EXPECT_EQ(refit.camera.params[camera::BrownConrady::kK3], 0.0);
+  EXPECT_EQ(refit.stddev[8], 0.0);
+  EXPECT_LT(refit.projection.max_px, warned.projection.max_px);  // the corners are better known
 }
 
 TEST(Intrinsics, FlagsAndRejectsAnOutlierView) {

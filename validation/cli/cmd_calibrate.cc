@@ -14,6 +14,7 @@
 #include "core/imu/gyro_attitude.h"
 #include "core/imu/record_checks.h"
 #include "core/io/camera_yaml.h"
+#include "core/io/results_json.h"
 #include "core/io/columns.h"
 #include "validation/cli/commands.h"
 
@@ -226,6 +227,7 @@ void RegisterCalibrate(CLI::App& app) {
     std::string board, band, out, json;
     double square = 0;
     calib::IntrinsicsOptions io;
+    std::string loss = "none";
     bool no_reject = false;
   };
   auto o = std::make_shared<Opts>();
@@ -244,6 +246,11 @@ void RegisterCalibrate(CLI::App& app) {
   cmd->add_flag("--fix-principal-point", o->io.fix_principal_point, "keep the principal point at the image centre");
   cmd->add_flag("--zero-tangent", o->io.zero_tangential, "p1 = p2 = 0");
   cmd->add_flag("--fix-k3", o->io.fix_k3, "k3 = 0 (narrow lenses; fewer views)");
+  cmd->add_flag("--auto-k3", o->io.auto_fix_k3, "refit with k3 = 0 when the views do not determine it (|k3| < 2 sd)");
+  cmd->add_option("--robust", o->loss, "robust loss on the corner reprojection errors: none | huber | cauchy")
+      ->capture_default_str()->check(CLI::IsMember({"none", "huber", "cauchy"}));
+  cmd->add_option("--robust-scale", o->io.loss_scale_px, "robust loss scale, pixels (where it departs from least squares)")
+      ->capture_default_str()->check(Positive());
   cmd->add_option("--outlier-factor", o->io.outlier_view_factor,
                   "reject views whose RMS exceeds this multiple of the median view RMS; <= 0 keeps all")->capture_default_str();
   cmd->callback([o] {
@@ -251,6 +258,9 @@ void RegisterCalibrate(CLI::App& app) {
     ParseBoard(o->board, &co.cols, &co.rows);
     co.invert = o->band == "lwir";
     RequireValid(co, "--board");
+    o->io.loss = o->loss == "huber" ? calib::IntrinsicsOptions::Loss::kHuber
+                 : o->loss == "cauchy" ? calib::IntrinsicsOptions::Loss::kCauchy
+                                       : calib::IntrinsicsOptions::Loss::kNone;
     RequireValid(o->io, "calibrate intrinsics");
     std::vector<calib::NamedImage> images;
     for (const auto& f : ExpandImages(o->images)) {
@@ -271,28 +281,15 @@ void RegisterCalibrate(CLI::App& app) {
     PANOPTES_INPUT_CHECK(!det.views.empty(), "calibration", "the " << o->board << " board was not found in any of the "
                                                                     << images.size() << " images");
     const auto s = calib::CalibrateIntrinsics(det.views, images[0].image.cols, images[0].image.rows, o->io);
-    if (!s.message.empty()) std::fprintf(stderr, "panoptes: warning: %s\n", s.message.c_str());
+    for (const auto& w : s.warnings) std::fprintf(stderr, "panoptes: warning: %s\n", w.c_str());
     if (!o->out.empty())
       io::WriteCameraYaml(o->out, {"", o->band, s.camera, s.stddev, s.rms_px, s.views_used, s.views_rejected});
-    nlohmann::json j;
-    j["rms_px"] = s.rms_px;
-    j["fx"] = s.camera.fx();
-    j["fy"] = s.camera.fy();
-    j["cx"] = s.camera.cx();
-    j["cy"] = s.camera.cy();
-    const auto d = s.camera.distortion();
-    j["dist"] = std::vector<double>(d.begin(), d.end());
-    j["std"] = {{"fx", s.stddev[0]}, {"fy", s.stddev[1]}, {"cx", s.stddev[2]}, {"cy", s.stddev[3]},
-                {"dist", {s.stddev[4], s.stddev[5], s.stddev[6], s.stddev[7], s.stddev[8]}}};
-    j["views_used"] = s.views_used;
-    j["views_rejected"] = s.views_rejected;
-    j["coverage"] = s.coverage;
+    nlohmann::json j = io::ToJson(s);
     j["detection_failures"] = det.failures;
     nlohmann::json per_view = nlohmann::json::array();
     for (size_t i = 0; i < det.views.size(); ++i)
       per_view.push_back({{"image", det.views[i].name}, {"rms_px", s.view_rms_px[i]}, {"rejected", bool(s.view_rejected[i])}});
     j["views"] = per_view;
-    if (!s.message.empty()) j["warning"] = s.message;
     if (!o->json.empty()) {
       std::ofstream f(o->json);
       PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");

@@ -38,11 +38,15 @@ int main(int argc, char** argv) {
   } catch (const panoptes::InputError& e) {
     std::fprintf(stderr, "panoptes: error: %s\n", e.what());
     return 2;
+  } catch (const panoptes::NumericalError& e) {
+    std::fprintf(stderr, "panoptes: error: numerical failure: %s\n", e.what());
+    return 3;
   } catch (const cv::Exception& e) {
-    std::fprintf(stderr, "panoptes: error: OpenCV: %s\n", e.err.c_str());
-    return 2;
+    // Bad input is turned into InputError where it is read; an OpenCV exception here is a bug.
+    std::fprintf(stderr, "panoptes: internal error: OpenCV: %s (%s:%d)\n", e.err.c_str(), e.file.c_str(), e.line);
+    return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "panoptes: error: %s\n", e.what());
+    std::fprintf(stderr, "panoptes: internal error: %s\n", e.what());
     return 1;
   }
   return 0;
