@@ -65,6 +65,14 @@ std::vector<std::string> PlotIntrinsicsStage(const IntrinsicsStageResult& result
     plots::VectorField(files.back(),
                        r.name + ": model error vs truth, max " + Sci(emax) + " px (arrows x" + Sci(escale) + ")",
                        ToArrows(err), escale, W, H);
+    if (r.summary.covariance_ok) {
+      const auto& pu = r.summary.projection;
+      files.push_back(dir + "/" + r.name + "_projection_std.png");
+      plots::HeatMap(files.back(),
+                     r.name + ": projection std over the frame (intrinsics covariance), max " + Sci(pu.max_px) +
+                         " px, RMS " + Sci(pu.rms_px) + " px",
+                     {pu.cols, pu.rows, pu.std_px, "std (px)"}, W, H);
+    }
     files.push_back(dir + "/" + r.name + "_coverage.png");
     plots::Scatter(files.back(),
                    r.name + ": detected corners, coverage " + Sci(100 * r.summary.coverage) + " % of the frame",

@@ -1,6 +1,7 @@
 #include "validation/intrinsics_stage.h"
 
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
@@ -9,7 +10,9 @@
 
 #include "core/calib/chessboard.h"
 #include "core/common/error.h"
+#include "core/estimation/projection_uncertainty.h"
 #include "core/io/camera_yaml.h"
+#include "core/io/results_json.h"
 #include "scenes/gltf_loader.h"
 #include "sim/embree_scene.h"
 #include "validation/plots.h"
@@ -18,14 +21,18 @@ namespace panoptes::validation {
 namespace fs = std::filesystem;
 
 std::vector<FieldSample> ModelErrorField(const camera::CameraModel& truth, const camera::CameraModel& est,
-                                         int cols, int rows) {
+                                         int cols, int rows, int* failures) {
   std::vector<FieldSample> out;
+  if (failures) *failures = 0;
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) {
       const Eigen::Vector2d u(c * (truth.width - 1.0) / (cols - 1), r * (truth.height - 1.0) / (rows - 1));
       Eigen::Vector3d ray;
       Eigen::Vector2d v;
-      if (!truth.Unproject(u, &ray) || !est.Project(ray, &v)) continue;
+      if (!truth.Unproject(u, &ray) || !est.Project(ray, &v)) {
+        if (failures) ++*failures;
+        continue;
+      }
       out.push_back({u, v - u});
     }
   return out;
@@ -121,7 +128,7 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   const auto det = calib::DetectBoardViews(images, co, s.target.square_m);
   run.detection_failures = det.failures;
   for (const auto& v : det.views) run.view_names.push_back(fs::relative(v.name, o.out_dir).string());
-  run.summary = calib::CalibrateIntrinsics(det.views, cam.truth.width, cam.truth.height, calib::IntrinsicsOptions{});
+  run.summary = calib::CalibrateIntrinsics(det.views, cam.truth.width, cam.truth.height, o.calibration);
 
   auto& e = run.errors;
   const auto& est = run.summary.camera;
@@ -138,7 +145,34 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
     *rms = std::sqrt(sq / double(std::max<size_t>(1, field.size())));
   };
   max_rms(DistortionFieldError(cam.truth, est, 33, 27), &e.dist_field_err_max_px, &e.dist_field_err_rms_px);
-  max_rms(ModelErrorField(cam.truth, est, 33, 27), &e.model_err_max_px, &e.model_err_rms_px);
+  const auto model_err = ModelErrorField(cam.truth, est, 33, 27, &e.model_err_failures);
+  max_rms(model_err, &e.model_err_max_px, &e.model_err_rms_px);
+  e.model_err_over_projection_std_max = std::numeric_limits<double>::quiet_NaN();
+  const auto aligned = estimation::RotationAlignedModelError(cam.truth, est, 33, 27);
+  e.model_err_aligned_max_px = aligned.max_px;
+  e.model_err_aligned_rms_px = aligned.rms_px;
+  e.model_err_failures = std::max(e.model_err_failures, aligned.failures);
+  e.model_err_aligned_over_std_max = std::numeric_limits<double>::quiet_NaN();
+  if (run.summary.covariance_ok) {
+    estimation::ProjectionUncertaintyOptions po;
+    po.cols = 33;
+    po.rows = 27;
+    po.frame = estimation::ProjectionUncertaintyOptions::Frame::kRotationAligned;
+    const auto sd = estimation::ComputeProjectionUncertainty(est, run.summary.covariance, po);
+    e.model_err_aligned_over_std_max = 0;
+    for (size_t i = 0; i < aligned.error_px.size(); ++i)
+      if (std::isfinite(aligned.error_px[i].x()))
+        e.model_err_aligned_over_std_max = std::max(e.model_err_aligned_over_std_max, aligned.error_px[i].norm() / sd.std_px[i]);
+  }
+  if (run.summary.covariance_ok) {
+    e.model_err_over_projection_std_max = 0;
+    for (const auto& f : model_err) {
+      Eigen::Vector3d ray;
+      PANOPTES_CHECK(cam.truth.Unproject(f.at, &ray));
+      const double sd = estimation::ProjectionStdPx(est, run.summary.covariance, ray);
+      e.model_err_over_projection_std_max = std::max(e.model_err_over_projection_std_max, f.vec.norm() / sd);
+    }
+  }
   Eigen::Vector2d sum(0, 0);
   for (size_t v = 0; v < det.views.size(); ++v) {
     const size_t first = e.corner_err_px.size();
@@ -166,35 +200,29 @@ nlohmann::json ViewMetrics(const CameraRun& r) {
 }
 
 nlohmann::json CameraMetrics(const CameraRun& r) {
-  const auto& s = r.summary;
   const auto& e = r.errors;
-  nlohmann::json std_obj = {{"fx", s.stddev[0]}, {"fy", s.stddev[1]}, {"cx", s.stddev[2]}, {"cy", s.stddev[3]},
-                            {"dist", {s.stddev[4], s.stddev[5], s.stddev[6], s.stddev[7], s.stddev[8]}}};
-  return {{"band", r.band},
-          {"rms_px", s.rms_px},
-          {"fx_rel_err", e.fx_rel_err},
-          {"fy_rel_err", e.fy_rel_err},
-          {"cx_err_px", e.cx_err_px},
-          {"cy_err_px", e.cy_err_px},
-          {"dist_field_err_max_px", e.dist_field_err_max_px},
-          {"dist_field_err_rms_px", e.dist_field_err_rms_px},
-          {"model_err_max_px", e.model_err_max_px},
-          {"model_err_rms_px", e.model_err_rms_px},
-          {"corner_err_rms_px", e.corner_err_rms_px},
-          {"corner_bias_px", {e.corner_bias_px.x(), e.corner_bias_px.y()}},
-          {"fx", s.camera.fx()},
-          {"fy", s.camera.fy()},
-          {"cx", s.camera.cx()},
-          {"cy", s.camera.cy()},
-          {"dist", ArrayOf(s.camera.distortion())},
-          {"std", std_obj},
-          {"truth", {{"fx", r.truth.fx()}, {"fy", r.truth.fy()}, {"cx", r.truth.cx()}, {"cy", r.truth.cy()},
-                     {"dist", ArrayOf(r.truth.distortion())}}},
-          {"views_used", s.views_used},
-          {"views_rejected", s.views_rejected},
-          {"detection_failures", r.detection_failures},
-          {"coverage", s.coverage},
-          {"views", ViewMetrics(r)}};
+  nlohmann::json j = io::ToJson(r.summary);  // the estimate, as `calibrate intrinsics` writes it
+  j["band"] = r.band;
+  j["fx_rel_err"] = e.fx_rel_err;
+  j["fy_rel_err"] = e.fy_rel_err;
+  j["cx_err_px"] = e.cx_err_px;
+  j["cy_err_px"] = e.cy_err_px;
+  j["dist_field_err_max_px"] = e.dist_field_err_max_px;
+  j["dist_field_err_rms_px"] = e.dist_field_err_rms_px;
+  j["model_err_max_px"] = e.model_err_max_px;
+  j["model_err_rms_px"] = e.model_err_rms_px;
+  j["model_err_failures"] = e.model_err_failures;
+  j["model_err_over_projection_std_max"] = io::NumberOrNull(e.model_err_over_projection_std_max);
+  j["model_err_aligned_max_px"] = e.model_err_aligned_max_px;
+  j["model_err_aligned_rms_px"] = e.model_err_aligned_rms_px;
+  j["model_err_aligned_over_std_max"] = io::NumberOrNull(e.model_err_aligned_over_std_max);
+  j["corner_err_rms_px"] = e.corner_err_rms_px;
+  j["corner_bias_px"] = {e.corner_bias_px.x(), e.corner_bias_px.y()};
+  j["truth"] = {{"fx", r.truth.fx()}, {"fy", r.truth.fy()}, {"cx", r.truth.cx()}, {"cy", r.truth.cy()},
+                {"dist", ArrayOf(r.truth.distortion())}};
+  j["detection_failures"] = r.detection_failures;
+  j["views"] = ViewMetrics(r);
+  return j;
 }
 
 }  // namespace
@@ -217,8 +245,9 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
   rep.push_back("## Intrinsic calibration from rendered views (METHOD.md 1)");
   rep.push_back("");
   rep.push_back("| camera | band | views used/rejected | RMS px | fx rel err | fy rel err | cx err px | cy err px | "
-                "distortion field err max px | model err max px | corner err RMS px |");
-  rep.push_back("|---|---|---|---|---|---|---|---|---|---|---|");
+                "distortion field err max px | model err max px | projection std max px | model err / projection std max | "
+                "corner err RMS px |");
+  rep.push_back("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
   for (const auto& r : result.cameras) {
     m[r.name] = CameraMetrics(r);
     io::CameraFile f{r.name, r.band, r.summary.camera, r.summary.stddev, r.summary.rms_px, r.summary.views_used,
@@ -229,9 +258,11 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
                   std::to_string(r.summary.views_rejected) + " | " + Fmt(r.summary.rms_px) + " | " +
                   Fmt(e.fx_rel_err, 3) + " | " + Fmt(e.fy_rel_err, 3) + " | " + Fmt(e.cx_err_px, 3) + " | " +
                   Fmt(e.cy_err_px, 3) + " | " + Fmt(e.dist_field_err_max_px, 3) + " | " + Fmt(e.model_err_max_px, 3) + " | " +
+                  Fmt(r.summary.projection.max_px, 3) + " | " + Fmt(e.model_err_over_projection_std_max, 3) + " | " +
                   Fmt(e.corner_err_rms_px, 3) +
                   " |");
     for (const auto& f : r.detection_failures) rep.push_back("- detection failed: " + f);
+    for (const auto& w : r.summary.warnings) rep.push_back("- " + r.name + ": " + w);
   }
   if (!result.one_sided.empty()) {
     const auto& a = result.cameras[0];

@@ -27,6 +27,19 @@ struct IntrinsicsErrors {
   // estimated model sends the true ray of each pixel (distortion, focal, principal point), px.
   double model_err_max_px = 0;
   double model_err_rms_px = 0;
+  // Grid points where the true ray cannot be unprojected or the estimate cannot project it
+  // (outside a model's domain): failures, counted, never skipped.
+  int model_err_failures = 0;
+  // Largest ratio over the grid of the model error to the predicted projection std there
+  // (the estimator's own uncertainty, core/estimation/projection_uncertainty.h); NaN without a
+  // covariance.
+  double model_err_over_projection_std_max = 0;
+  // The same after the rotation of the camera frame that best aligns the estimate to the truth
+  // (mrcal's projection diff; a rig's calibrated extrinsic rotation absorbs it): what the
+  // panorama sees of the intrinsics. Against the rotation-aligned projection std.
+  double model_err_aligned_max_px = 0;
+  double model_err_aligned_rms_px = 0;
+  double model_err_aligned_over_std_max = 0;
   double corner_err_rms_px = 0;       // detected vs projected true corners
   Eigen::Vector2d corner_bias_px{0, 0};
   std::vector<double> corner_err_px;  // every corner's error magnitude (for histograms)
@@ -38,8 +51,9 @@ struct IntrinsicsErrors {
 struct FieldSample {
   Eigen::Vector2d at, vec;
 };
+// `failures` (optional) counts the grid points where either model fails (outside its domain).
 std::vector<FieldSample> ModelErrorField(const camera::CameraModel& truth, const camera::CameraModel& est,
-                                         int cols, int rows);
+                                         int cols, int rows, int* failures = nullptr);
 // The lens distortion displacement of a model at a grid of ideal pixels.
 std::vector<FieldSample> DistortionField(const camera::CameraModel& model, int cols, int rows);
 // D_est - D_true on the same grid.
@@ -62,6 +76,10 @@ struct CameraRun {
 };
 
 struct IntrinsicsStageOptions {
+  // The calibration's options. k3 stays free: where the views do not determine it the
+  // calibration says so, and its projection std carries the consequence (refitting with k3 = 0,
+  // auto_fix_k3, biases a lens whose true k3 is small but not 0).
+  calib::IntrinsicsOptions calibration;
   std::string out_dir;        // images/, calib/ and plots/ are written below it
   bool write_images = true;   // keep the rendered PNGs (the dataset the calibration used)
   bool plots = true;          // VTK plots (need a display: xvfb-run)

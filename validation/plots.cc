@@ -7,11 +7,15 @@
 
 #include <X11/Xlib.h>
 #include <vtkAxis.h>
+#include <vtkChartHistogram2D.h>
 #include <vtkChartLegend.h>
+#include <vtkColorLegend.h>
+#include <vtkColorTransferFunction.h>
 #include <vtkChartXY.h>
 #include <vtkContextScene.h>
 #include <vtkContextView.h>
 #include <vtkDoubleArray.h>
+#include <vtkImageData.h>
 #include <vtkNew.h>
 #include <vtkPNGWriter.h>
 #include <vtkPen.h>
@@ -47,6 +51,20 @@ vtkSmartPointer<vtkTable> MakeTable(const std::vector<double>& x, const std::vec
   return t;
 }
 
+void SaveView(vtkContextView* view, const std::string& png) {
+  std::filesystem::create_directories(std::filesystem::path(png).parent_path());
+  view->GetRenderWindow()->Render();
+  vtkNew<vtkWindowToImageFilter> grab;
+  grab->SetInput(view->GetRenderWindow());
+  grab->ReadFrontBufferOff();
+  grab->Update();
+  vtkNew<vtkPNGWriter> writer;
+  writer->SetFileName(png.c_str());
+  writer->SetInputConnection(grab->GetOutputPort());
+  writer->Write();
+  PANOPTES_INPUT_CHECK(std::filesystem::exists(png), png, "plot could not be written");
+}
+
 struct Canvas {
   vtkNew<vtkContextView> view;
   vtkNew<vtkChartXY> chart;
@@ -80,19 +98,7 @@ struct Canvas {
     }
     ly->SetCustomTickPositions(pos, lab);
   }
-  void Save(const std::string& png) {
-    std::filesystem::create_directories(std::filesystem::path(png).parent_path());
-    view->GetRenderWindow()->Render();
-    vtkNew<vtkWindowToImageFilter> grab;
-    grab->SetInput(view->GetRenderWindow());
-    grab->ReadFrontBufferOff();
-    grab->Update();
-    vtkNew<vtkPNGWriter> writer;
-    writer->SetFileName(png.c_str());
-    writer->SetInputConnection(grab->GetOutputPort());
-    writer->Write();
-    PANOPTES_INPUT_CHECK(std::filesystem::exists(png), png, "plot could not be written");
-  }
+  void Save(const std::string& png) { SaveView(view, png); }
 };
 
 }  // namespace
@@ -199,6 +205,45 @@ void LogLog(const std::string& png, const std::string& title, const std::string&
   }
   c.chart->SetShowLegend(true);
   c.Save(png);
+}
+
+void HeatMap(const std::string& png, const std::string& title, const Grid& g, int image_cols, int image_rows) {
+  PANOPTES_CHECK(g.cols >= 2 && g.rows >= 2 && g.values.size() == size_t(g.cols) * g.rows);
+  RequireDisplay();
+  vtkNew<vtkContextView> view;
+  view->GetRenderer()->SetBackground(1.0, 1.0, 1.0);
+  view->GetRenderWindow()->SetSize(1000, int(1000.0 * image_rows / image_cols) + 80);
+  view->GetRenderWindow()->SetOffScreenRendering(1);
+  vtkNew<vtkChartHistogram2D> chart;
+  view->GetScene()->AddItem(chart);
+  chart->SetTitle(title);
+  chart->GetTitleProperties()->SetFontSize(16);
+  // Image rows grow downwards: the grid is drawn at y = -v, row 0 on top.
+  vtkNew<vtkImageData> data;
+  data->SetExtent(0, g.cols - 1, 0, g.rows - 1, 0, 0);
+  data->SetOrigin(0, -(image_rows - 1.0), 0);
+  data->SetSpacing((image_cols - 1.0) / (g.cols - 1), (image_rows - 1.0) / (g.rows - 1), 1);
+  data->AllocateScalars(VTK_DOUBLE, 1);
+  double hi = 0;
+  for (double v : g.values)
+    if (std::isfinite(v)) hi = std::max(hi, v);
+  hi = hi > 0 ? hi : 1.0;
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c)
+      *static_cast<double*>(data->GetScalarPointer(c, g.rows - 1 - r, 0)) = g.values[size_t(r) * g.cols + c];
+  chart->SetInputData(data);
+  vtkNew<vtkColorTransferFunction> tf;
+  tf->AddRGBPoint(0.0, 0.05, 0.05, 0.45);
+  tf->AddRGBPoint(0.35 * hi, 0.1, 0.55, 0.75);
+  tf->AddRGBPoint(0.7 * hi, 0.95, 0.8, 0.2);
+  tf->AddRGBPoint(hi, 0.75, 0.05, 0.05);
+  tf->SetNanColor(0.6, 0.6, 0.6);
+  chart->SetTransferFunction(tf);
+  chart->GetAxis(vtkAxis::BOTTOM)->SetTitle("u (px)");
+  chart->GetAxis(vtkAxis::LEFT)->SetTitle("-v (px)");
+  chart->SetShowLegend(true);
+  if (auto* legend = vtkColorLegend::SafeDownCast(chart->GetLegend())) legend->SetTitle(g.label.c_str());
+  SaveView(view, png);
 }
 
 }  // namespace panoptes::validation::plots

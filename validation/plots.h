@@ -41,4 +41,13 @@ void Histogram(const std::string& png, const std::string& title, const std::stri
 void LogLog(const std::string& png, const std::string& title, const std::string& xlabel,
             const std::string& ylabel, const std::vector<Series>& series);
 
+// A scalar field on a cols x rows grid spanning an image frame (row-major, row 0 at the top;
+// NaN drawn grey), as a colour map with a legend titled `label`.
+struct Grid {
+  int cols = 0, rows = 0;
+  std::vector<double> values;
+  std::string label;
+};
+void HeatMap(const std::string& png, const std::string& title, const Grid& grid, int image_cols, int image_rows);
+
 }  // namespace panoptes::validation::plots

@@ -283,7 +283,11 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
   if (s.covariance.ok) {
     out.covariance = s.covariance.matrix;
     for (int i = 0; i < BrownConrady::kNumParams; ++i) out.stddev[size_t(i)] = std::sqrt(out.covariance(i, i));
-    out.projection = estimation::ComputeProjectionUncertainty(out.camera, out.covariance, options.projection);
+    auto po = options.projection;
+    po.frame = estimation::ProjectionUncertaintyOptions::Frame::kCamera;
+    out.projection = estimation::ComputeProjectionUncertainty(out.camera, out.covariance, po);
+    po.frame = estimation::ProjectionUncertaintyOptions::Frame::kRotationAligned;
+    out.projection_aligned = estimation::ComputeProjectionUncertainty(out.camera, out.covariance, po);
   } else {
     out.covariance_message = s.covariance.message;
     out.stddev.fill(std::numeric_limits<double>::quiet_NaN());

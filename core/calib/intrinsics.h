@@ -62,8 +62,9 @@ struct IntrinsicsSummary {
   std::string covariance_message;  // why the covariance failed, when it did
   // Standard deviations: the square roots of the covariance's diagonal (NaN when it failed).
   std::array<double, camera::BrownConrady::kNumParams> stddev{};
-  // Worst-direction projection std over the frame (NaN grid points outside the domain).
-  estimation::ProjectionUncertainty projection;
+  // Worst-direction projection std over the frame (NaN grid points outside the domain), with
+  // directions fixed in the camera frame, and after the rotation a rig calibration absorbs.
+  estimation::ProjectionUncertainty projection, projection_aligned;
   bool k3_fixed_by_selection = false;  // auto_fix_k3 refitted with k3 = 0
   int solver_iterations = 0;
   double initial_rms_px = 0;  // cv::calibrateCamera's, before the Ceres solve

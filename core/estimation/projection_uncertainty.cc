@@ -5,7 +5,9 @@
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
+#include <ceres/ceres.h>
 #include <ceres/jet.h>
+#include <ceres/rotation.h>
 
 #include "core/common/error.h"
 
@@ -36,6 +38,108 @@ double ProjectionStdPx(const camera::CameraModel& model, const IntrinsicsCovaria
   return std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(V, Eigen::EigenvaluesOnly).eigenvalues()[1]));
 }
 
+namespace {
+
+constexpr int kN = camera::BrownConrady::kNumParams;
+
+// Projection of R(w) ray through `params`, any scalar (w: angle-axis).
+template <typename T>
+bool ProjectRotated(const T* params, const T* w, const Eigen::Vector3d& ray, T* q) {
+  const T r[3] = {T(ray.x()), T(ray.y()), T(ray.z())};
+  T p[3];
+  ceres::AngleAxisRotatePoint(w, r, p);
+  return camera::BrownConrady::Project(params, p, q);
+}
+
+// d q / d params (2 x 9) and d q / d w (2 x 3) at w = 0.
+bool ProjectionJacobians(const camera::CameraModel& model, const Eigen::Vector3d& ray, Eigen::Matrix<double, 2, kN>* Jp,
+                         Eigen::Matrix<double, 2, 3>* Jw) {
+  using Jet = ceres::Jet<double, kN + 3>;
+  Jet params[kN], w[3];
+  for (int i = 0; i < kN; ++i) params[i] = Jet(model.params[size_t(i)], i);
+  for (int i = 0; i < 3; ++i) w[i] = Jet(0.0, kN + i);
+  Jet q[2];
+  if (!model.InDomain(ray) || !ProjectRotated(params, w, ray, q)) return false;
+  for (int r = 0; r < 2; ++r) {
+    Jp->row(r) = q[r].v.head<kN>().transpose();
+    Jw->row(r) = q[r].v.tail<3>().transpose();
+  }
+  return true;
+}
+
+// Residual of one grid pixel under a rotation of the truth's ray.
+struct AlignedResidual {
+  const camera::CameraModel* est;
+  Eigen::Vector3d ray;
+  Eigen::Vector2d u;
+  template <typename T>
+  bool operator()(const T* w, T* r) const {
+    T params[kN];
+    for (int i = 0; i < kN; ++i) params[i] = T(est->params[size_t(i)]);
+    T q[2];
+    if (!ProjectRotated(params, w, ray, q)) return false;
+    r[0] = q[0] - T(u.x());
+    r[1] = q[1] - T(u.y());
+    return true;
+  }
+};
+
+Eigen::Vector2d GridPixel(const camera::CameraModel& m, int c, int r, int cols, int rows) {
+  return {c * (m.width - 1.0) / (cols - 1), r * (m.height - 1.0) / (rows - 1)};
+}
+
+}  // namespace
+
+AlignedModelError RotationAlignedModelError(const camera::CameraModel& truth, const camera::CameraModel& est, int cols,
+                                            int rows) {
+  PANOPTES_CHECK(cols >= 2 && rows >= 2);
+  AlignedModelError out;
+  std::vector<Eigen::Vector3d> rays;
+  std::vector<char> ok;
+  ceres::Problem problem;
+  double w[3] = {0, 0, 0};
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const Eigen::Vector2d u = GridPixel(truth, c, r, cols, rows);
+      out.at.push_back(u);
+      Eigen::Vector3d ray;
+      Eigen::Vector2d v;
+      const bool good = truth.Unproject(u, &ray) && est.Project(ray, &v);
+      rays.push_back(ray);
+      ok.push_back(good);
+      if (!good) {
+        ++out.failures;
+        continue;
+      }
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AlignedResidual, 2, 3>(new AlignedResidual{&est, ray, u}),
+                               nullptr, w);
+    }
+  if (problem.NumResidualBlocks() > 0) {
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+  }
+  out.rotation = Eigen::Vector3d(w[0], w[1], w[2]);
+  double sq = 0;
+  int n = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    Eigen::Vector2d e(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
+    double params[kN];
+    for (int k = 0; k < kN; ++k) params[k] = est.params[size_t(k)];
+    double q[2];
+    if (ok[i] && ProjectRotated(params, w, rays[i], q)) {
+      e = Eigen::Vector2d(q[0], q[1]) - out.at[i];
+      out.max_px = std::max(out.max_px, e.norm());
+      sq += e.squaredNorm();
+      ++n;
+    }
+    out.error_px.push_back(e);
+  }
+  out.rms_px = n ? std::sqrt(sq / n) : std::numeric_limits<double>::quiet_NaN();
+  return out;
+}
+
 ProjectionUncertainty ComputeProjectionUncertainty(const camera::CameraModel& model, const IntrinsicsCovariance& cov,
                                                    const ProjectionUncertaintyOptions& o) {
   std::string why;
@@ -43,24 +147,48 @@ ProjectionUncertainty ComputeProjectionUncertainty(const camera::CameraModel& mo
   ProjectionUncertainty out;
   out.cols = o.cols;
   out.rows = o.rows;
-  double sq = 0;
-  int valid = 0;
+  // Stack every grid point's Jacobians; for the aligned frame, remove what a rotation absorbs:
+  // the error field J dp less its least-squares rotation K w, i.e. P J with
+  // P = I - K (K^T K)^-1 K^T over the valid grid points.
+  const int n = o.cols * o.rows;
+  Eigen::MatrixXd A(2 * n, kN), B(2 * n, 3);
+  std::vector<char> valid(size_t(n), 0);
   for (int r = 0; r < o.rows; ++r)
     for (int c = 0; c < o.cols; ++c) {
-      const Eigen::Vector2d u(c * (model.width - 1.0) / (o.cols - 1), r * (model.height - 1.0) / (o.rows - 1));
+      const int i = r * o.cols + c;
+      const Eigen::Vector2d u = GridPixel(model, c, r, o.cols, o.rows);
       out.at.push_back(u);
       Eigen::Vector3d ray;
-      const double s = model.Unproject(u, &ray) ? ProjectionStdPx(model, cov, ray) : std::numeric_limits<double>::quiet_NaN();
-      out.std_px.push_back(s);
-      if (!std::isfinite(s)) {
-        ++out.invalid;
-        continue;
+      Eigen::Matrix<double, 2, kN> Jp;
+      Eigen::Matrix<double, 2, 3> Jw;
+      if (model.Unproject(u, &ray) && ProjectionJacobians(model, ray, &Jp, &Jw)) {
+        valid[size_t(i)] = 1;
+        A.middleRows(2 * i, 2) = Jp;
+        B.middleRows(2 * i, 2) = Jw;
+      } else {
+        A.middleRows(2 * i, 2).setZero();
+        B.middleRows(2 * i, 2).setZero();
       }
+    }
+  if (o.frame == ProjectionUncertaintyOptions::Frame::kRotationAligned)
+    A -= B * (B.transpose() * B).ldlt().solve(B.transpose() * A);
+  double sq = 0;
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    double s = std::numeric_limits<double>::quiet_NaN();
+    if (valid[size_t(i)]) {
+      const Eigen::Matrix<double, 2, kN> J = A.middleRows(2 * i, 2);
+      const Eigen::Matrix2d V = J * cov * J.transpose();
+      s = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(V, Eigen::EigenvaluesOnly).eigenvalues()[1]));
       out.max_px = std::max(out.max_px, s);
       sq += s * s;
-      ++valid;
+      ++count;
+    } else {
+      ++out.invalid;
     }
-  out.rms_px = valid ? std::sqrt(sq / valid) : std::numeric_limits<double>::quiet_NaN();
+    out.std_px.push_back(s);
+  }
+  out.rms_px = count ? std::sqrt(sq / count) : std::numeric_limits<double>::quiet_NaN();
   return out;
 }
 

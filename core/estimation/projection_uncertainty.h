@@ -22,6 +22,12 @@ using IntrinsicsCovariance = Eigen::Matrix<double, camera::BrownConrady::kNumPar
 
 struct ProjectionUncertaintyOptions {
   int cols = 65, rows = 52;  // grid over the frame, corners included
+  // kCamera: directions fixed in the camera frame. kRotationAligned: the part of the error a
+  // rotation of the camera frame absorbs (fitted by least squares over the grid, as
+  // RotationAlignedModelError does) is removed, as mrcal's frame re-alignment does: what a rig
+  // whose extrinsic rotations are calibrated with these intrinsics still sees.
+  enum class Frame { kCamera, kRotationAligned };
+  Frame frame = Frame::kCamera;
   bool IsValid(std::string* why) const;
 };
 
@@ -36,8 +42,21 @@ struct ProjectionUncertainty {
 ProjectionUncertainty ComputeProjectionUncertainty(const camera::CameraModel& model, const IntrinsicsCovariance& cov,
                                                    const ProjectionUncertaintyOptions& options);
 
-// Worst-direction std (pixels) of the projection of the camera-frame direction `ray`; NaN when
-// the ray is outside the model's domain.
+// Worst-direction std (pixels), camera frame, of the projection of the camera-frame direction
+// `ray`; NaN when the ray is outside the model's domain.
 double ProjectionStdPx(const camera::CameraModel& model, const IntrinsicsCovariance& cov, const Eigen::Vector3d& ray);
+
+// The rotation R (angle-axis, radians) that best aligns `est` to `truth` over a cols x rows grid
+// of the frame, min sum |Project_est(R Unproject_true(u)) - u|^2, and the residual field
+// Project_est(R Unproject_true(u)) - u at each grid pixel (NaN where a model fails; counted in
+// `failures`). The model error that survives a calibrated camera rotation.
+struct AlignedModelError {
+  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector2d> at, error_px;
+  int failures = 0;
+  double max_px = 0, rms_px = 0;
+};
+AlignedModelError RotationAlignedModelError(const camera::CameraModel& truth, const camera::CameraModel& est, int cols,
+                                            int rows);
 
 }  // namespace panoptes::estimation

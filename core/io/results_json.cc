@@ -29,11 +29,15 @@ nlohmann::json ToJson(const calib::IntrinsicsSummary& s) {
     j["covariance"] = rows;
     j["projection_std_px_max"] = NumberOrNull(s.projection.max_px);
     j["projection_std_px_rms"] = NumberOrNull(s.projection.rms_px);
+    j["projection_std_aligned_px_max"] = NumberOrNull(s.projection_aligned.max_px);
+    j["projection_std_aligned_px_rms"] = NumberOrNull(s.projection_aligned.rms_px);
     j["projection_grid_invalid"] = s.projection.invalid;
   } else {
     j["covariance"] = nullptr;
     j["projection_std_px_max"] = nullptr;
     j["projection_std_px_rms"] = nullptr;
+    j["projection_std_aligned_px_max"] = nullptr;
+    j["projection_std_aligned_px_rms"] = nullptr;
     j["covariance_failure"] = s.covariance_message;
   }
   j["views_used"] = s.views_used;

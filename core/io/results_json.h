@@ -10,7 +10,8 @@ namespace panoptes::io {
 
 // rms_px, fx fy cx cy dist, std {fx fy cx cy dist}, covariance (9x9, parameter order
 // [fx fy cx cy k1 k2 p1 p2 k3]), projection_std_px_max / _rms (worst-direction projection std
-// over the frame, null without a covariance), views_used / _rejected, coverage, k3_fixed,
+// over the frame, null without a covariance; *_aligned_*: after the camera rotation a rig
+// calibration absorbs), views_used / _rejected, coverage, k3_fixed,
 // warnings.
 nlohmann::json ToJson(const calib::IntrinsicsSummary& s);
 

@@ -124,7 +124,8 @@ TEST(Intrinsics, RecoversTruthFromExactCorners) {
 // error is chi-square with 9 degrees of freedom (mean 9, sd of a 40-trial mean 0.67), which
 // holds only when the correlations are right. And the projection uncertainty: at the frame
 // centre and corner, the spread of the whole-model error |Project_est(Unproject_true(u)) - u|
-// over the trials matches the predicted worst-direction projection std.
+// over the trials matches the predicted worst-direction projection std, in the camera frame
+// and after the best-fitting camera rotation.
 TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
   constexpr int kTrials = 40;
   const double noise = 0.1;
@@ -133,6 +134,9 @@ TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
   const std::vector<Eigen::Vector2d> pixels = {{640, 512}, {0, 0}, {1279, 1023}};
   std::vector<Eigen::Matrix2d> model_err_cov(pixels.size(), Eigen::Matrix2d::Zero());
   std::vector<double> predicted_std(pixels.size(), 0.0);
+  const std::vector<size_t> aligned_at = {0, 13 * 33 + 16, 27 * 33 - 1};  // corner, centre, corner
+  std::vector<Eigen::Matrix2d> aligned_cov(aligned_at.size(), Eigen::Matrix2d::Zero());
+  std::vector<double> aligned_std(aligned_at.size(), 0.0);
   for (int t = 0; t < kTrials; ++t) {
     const Synth s(noise, 100 + t);
     IntrinsicsOptions o;
@@ -160,6 +164,18 @@ TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
     }
     EXPECT_EQ(r.projection.invalid, 0);
     EXPECT_GT(r.projection.max_px, r.projection.rms_px);
+    // After the best camera rotation: the aligned error against the aligned std, same grid.
+    const auto aligned = estimation::RotationAlignedModelError(s.truth, r.camera, 33, 27);
+    estimation::ProjectionUncertaintyOptions po;
+    po.cols = 33;
+    po.rows = 27;
+    po.frame = estimation::ProjectionUncertaintyOptions::Frame::kRotationAligned;
+    const auto sd = estimation::ComputeProjectionUncertainty(r.camera, r.covariance, po);
+    for (size_t k = 0; k < aligned_at.size(); ++k) {
+      const auto& e = aligned.error_px[aligned_at[k]];
+      aligned_cov[k] += e * e.transpose() / kTrials;
+      aligned_std[k] += sd.std_px[aligned_at[k]] / kTrials;
+    }
   }
   for (int i = 0; i < 9; ++i) {
     const double spread = std::sqrt(sum_sq[i] / kTrials), reported = sum_std[i] / kTrials;
@@ -168,6 +184,11 @@ TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
     EXPECT_LT(std::abs(sum_err[i] / kTrials), 3.0 * reported / std::sqrt(double(kTrials))) << "bias of param " << i;
   }
   EXPECT_NEAR(sum_mahalanobis / kTrials, 9.0, 3 * std::sqrt(18.0 / kTrials));
+  for (size_t k = 0; k < aligned_at.size(); ++k) {
+    const double spread = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(aligned_cov[k]).eigenvalues()[1]);
+    EXPECT_GT(spread / aligned_std[k], 0.7) << "aligned grid point " << aligned_at[k];
+    EXPECT_LT(spread / aligned_std[k], 1.3) << "aligned grid point " << aligned_at[k];
+  }
   for (size_t k = 0; k < pixels.size(); ++k) {
     const double spread = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(model_err_cov[k]).eigenvalues()[1]);
     EXPECT_GT(spread / predicted_std[k], 0.7) << "pixel " << pixels[k].transpose();

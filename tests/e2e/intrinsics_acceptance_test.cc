@@ -29,8 +29,12 @@ class DefaultScenarioIntrinsics : public ::testing::Test {
 };
 IntrinsicsStageResult* DefaultScenarioIntrinsics::result_ = nullptr;
 
-TEST_F(DefaultScenarioIntrinsics, EveryCameraUsesMostViews) {
-  for (const auto& c : result_->cameras) EXPECT_GE(c.summary.views_used, 14) << c.name;
+// The README's "15 of 15 views": every planned view is detected and used in every band.
+TEST_F(DefaultScenarioIntrinsics, EveryCameraUsesEveryView) {
+  for (const auto& c : result_->cameras) {
+    EXPECT_EQ(c.summary.views_used, 15) << c.name;
+    EXPECT_TRUE(c.detection_failures.empty()) << c.name;
+  }
 }
 
 // Issue bounds: corners within 0.05 px RMS of the truth in VIS and 0.15 px in LWIR.
@@ -45,7 +49,8 @@ TEST_F(DefaultScenarioIntrinsics, DetectedCornersMatchTruth) {
   }
 }
 
-// Issue bounds: |fx|, |fy| relative error <= 0.1 %; distortion field <= 0.2 px (VIS), 0.5 px (LWIR).
+// Issue bounds: |fx|, |fy| relative error <= 0.1 %; distortion field <= 0.2 px (VIS), 0.5 px (LWIR
+// and the SWIR camera of the same 640x512 class).
 TEST_F(DefaultScenarioIntrinsics, FocalLengthAndDistortionRecoverTruth) {
   for (const auto& c : result_->cameras) {
     EXPECT_LT(std::abs(c.errors.fx_rel_err), 1e-3) << c.name;
@@ -53,6 +58,7 @@ TEST_F(DefaultScenarioIntrinsics, FocalLengthAndDistortionRecoverTruth) {
   }
   EXPECT_LT(Camera("vis").errors.dist_field_err_max_px, 0.2);
   EXPECT_LT(Camera("lwir").errors.dist_field_err_max_px, 0.5);
+  EXPECT_LT(Camera("swir").errors.dist_field_err_max_px, 0.5);
 }
 
 // Every estimate lies within 4 of its own reported standard deviations of the truth (the
@@ -64,6 +70,25 @@ TEST_F(DefaultScenarioIntrinsics, ErrorsAreWithinReportedUncertainty) {
           << c.name << " parameter " << i;
     EXPECT_LT(std::abs(c.errors.cx_err_px), 0.5) << c.name;
     EXPECT_LT(std::abs(c.errors.cy_err_px), 0.5) << c.name;
+  }
+}
+
+// The whole-model error over the frame, in the camera frame and after the camera rotation a
+// rig calibration absorbs, lies within 3 of the predicted projection standard deviations at
+// every grid point of every band (the estimator's own uncertainty is honest), no grid point
+// fails, and the projection uncertainty is reported. The issue's further 0.3 px bound on the
+// largest error is not asserted: it holds for VIS and LWIR but the SWIR views leave k3 at
+// 0.13 sd, so a 0.3 px bound is beyond what their projection std (0.34-0.50 px at the corners)
+// can promise (README, "What the demo does").
+TEST_F(DefaultScenarioIntrinsics, ModelErrorIsWithinItsPredictedUncertainty) {
+  for (const auto& c : result_->cameras) {
+    ASSERT_TRUE(c.summary.covariance_ok) << c.name;
+    EXPECT_EQ(c.errors.model_err_failures, 0) << c.name;
+    EXPECT_LT(c.errors.model_err_over_projection_std_max, 3.0) << c.name;
+    EXPECT_LT(c.errors.model_err_aligned_over_std_max, 3.0) << c.name;
+    EXPECT_EQ(c.summary.projection.invalid, 0) << c.name;
+    EXPECT_GT(c.summary.projection.max_px, 0.0) << c.name;
+    EXPECT_LT(c.summary.projection_aligned.rms_px, c.summary.projection.rms_px) << c.name;
   }
 }
 
