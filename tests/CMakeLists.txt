@@ -19,6 +19,10 @@ find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
   add_test(NAME e2e_demo_quick COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/demo_test.sh $<TARGET_FILE:panoptes>)
   set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e TIMEOUT 900)
+else()
+  # Never silently absent: reported as skipped, with the reason.
+  add_test(NAME e2e_demo_quick COMMAND sh -c "echo 'e2e_demo_quick SKIPPED: xvfb-run not found (apt-get install xvfb xauth); the demo plots need an X display'; exit 77")
+  set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e SKIP_RETURN_CODE 77)
 endif()
 panoptes_add_test(e2e_imu_stage
   SOURCES e2e/imu_stage_test.cc

@@ -51,12 +51,47 @@ std::vector<imu::StaticPosition> DetectedPositions(const sim::ImuRecord& rec, do
   return positions;
 }
 
+// The warning ExtractNoiseTerms gave about a term, or "".
+std::string Warning(const imu::NoiseTerms& t, const std::string& name) {
+  for (const auto& w : t.warnings)
+    if (w.rfind(name, 0) == 0) return w;
+  return "";
+}
+
+// The bias a record actually carried over the samples an estimate used, [first, first + n):
+// every bias estimate is scored against this, one way for every method.
+Eigen::Vector3d CarriedBias(const std::vector<Eigen::Vector3d>& bias, size_t first, size_t n) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (size_t i = first; i < first + n && i < bias.size(); ++i) sum += bias[i];
+  return sum / double(std::max<size_t>(1, std::min(n, bias.size() - std::min(first, bias.size()))));
+}
+
+// The samples of `rec` inside the static intervals (the data a static calibration used).
+Eigen::Vector3d CarriedBiasAtPositions(const std::vector<Eigen::Vector3d>& bias, const sim::ImuRecord& rec,
+                                       const std::vector<imu::StaticPosition>& positions) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  size_t n = 0;
+  for (const auto& p : positions)
+    for (size_t i = 0; i < rec.samples.size(); ++i) {
+      const double t = rec.samples[i].t_ns * 1e-9;
+      if (t >= p.t0_s && t <= p.t1_s) sum += bias[i], ++n;
+    }
+  return sum / double(std::max<size_t>(1, n));
+}
+
 }  // namespace
+
+nlohmann::json ScoreNoiseTerm(double estimate, double std, double truth, const std::string& unresolved_reason) {
+  if (!(estimate > 0) || !(std > 0) || !std::isfinite(estimate) || !std::isfinite(std) || !(truth > 0))
+    return {{"value", nullptr}, {"std", nullptr}, {"rel_err", nullptr}, {"err_sigma", nullptr},
+            {"unresolved", unresolved_reason.empty() ? "not identifiable from this record" : unresolved_reason}};
+  return {{"value", estimate}, {"std", std}, {"rel_err", estimate / truth - 1}, {"err_sigma", std::abs(estimate - truth) / std}};
+}
 
 ImuStageResult RunImuStage(const ImuStageOptions& o) {
   namespace fs = std::filesystem;
   ImuStageResult result;
-  const sim::ImuModel model = sim::ImuPreset(o.preset, o.seed);
+  const sim::ImuModel model = sim::ImuPreset(o.preset, StreamSeed(o.seed, "imu/device"));
   const double g0 = model.gravity;
   auto& m = result.metrics;
   auto& rep = result.report_lines;
@@ -73,23 +108,25 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
     tumble.push_back({8.0, Eigen::Vector3d::UnitZ(), 0});
   }
   const sim::SegmentTrajectory tumble_traj(Eigen::Matrix3d::Identity(), tumble, g0);
-  const auto tumble_rec = sim::SimulateImu(tumble_traj, model, o.seed + 1);
+  const auto tumble_rec = sim::SimulateImu(tumble_traj, model, StreamSeed(o.seed, "imu/tumble"));
   std::vector<Eigen::Vector3d> tumble_gravity;
   const auto positions = DetectedPositions(tumble_rec, g0, &tumble_gravity);
   const auto accel = imu::CalibrateAccelArbitrary(positions, g0, imu::AccelModel::kFull);
   const Eigen::Vector3d true_scale = Eigen::Vector3d::Ones() + model.accel.scale_error;
   const Eigen::Vector3d scale_rel = (accel.scale.array() / true_scale.array() - 1).matrix();
-  // Truth: the mean bias the sensor carried over the recording (turn-on + instability + walk).
-  Eigen::Vector3d mean_bias = Eigen::Vector3d::Zero();
-  for (const auto& b : tumble_rec.accel_bias) mean_bias += b;
-  mean_bias /= double(tumble_rec.accel_bias.size());
-  const Eigen::Vector3d bias_err = accel.bias - mean_bias;
+  // Truth: the bias the sensor carried at the positions used (turn-on + instability + walk).
+  const Eigen::Vector3d bias_err = accel.bias - CarriedBiasAtPositions(tumble_rec.accel_bias, tumble_rec, positions);
+  // The fit's T (unit upper-triangular) against the simulator's sensor matrix diag(1+s) M:
+  // T K = diag(1+s) M with K diagonal gives T = diag(1+s) M diag(1+s)^-1 (like with like).
+  const Eigen::Matrix3d S = (Eigen::Vector3d::Ones() + model.accel.scale_error).asDiagonal();
+  const Eigen::Matrix3d T_true = S * model.accel.misalignment * S.inverse();
 
-  const auto jig = sim::MakeJig6(10.0, 3.0, 0.2 * kDeg, o.seed, g0);
-  const auto jig_rec = sim::SimulateImu(*jig, model, o.seed + 2);
+  const auto jig = sim::MakeJig6(10.0, 3.0, 0.2 * kDeg, StreamSeed(o.seed, "imu/jig6_faces"), g0);
+  const auto jig_rec = sim::SimulateImu(*jig, model, StreamSeed(o.seed, "imu/jig6"));
   auto jig_pos = DetectedPositions(jig_rec, g0, nullptr);
   imu::AssignAxisAlignedGravity(&jig_pos, g0);  // the operator knows only which face is up
   const auto accel6 = imu::CalibrateAccelKnownPositions(jig_pos);
+  const Eigen::Vector3d bias6_err = accel6.bias - CarriedBiasAtPositions(jig_rec.accel_bias, jig_rec, jig_pos);
   const Eigen::Vector3d scale6_rel = (accel6.scale.array() / true_scale.array() - 1).matrix();
 
   // Levelling (eq. 4) at the tumble positions with the calibrated accelerometer; roll is
@@ -108,12 +145,13 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   // 2. Gyro: bias from the first hold, scale from a turntable (+-90 deg at 30 deg/s per axis)
   //    with the turns detected in the rates, as `calibrate gyro` does.
   const auto table = sim::MakeTurntable(30 * kDeg, 90 * kDeg, 5.0, g0);
-  const auto table_rec = sim::SimulateImu(*table, model, o.seed + 3);
+  const auto table_rec = sim::SimulateImu(*table, model, StreamSeed(o.seed, "imu/turntable"));
   std::vector<double> t;
   std::vector<Eigen::Vector3d> w;
   Readings(table_rec, false, &t, &w);
   const imu::RestStatistics rest = imu::StatisticsAtRest(t, w, 4.5);
   const Eigen::Vector3d& gyro_bias = rest.mean;
+  const Eigen::Vector3d gyro_bias_err = gyro_bias - CarriedBias(table_rec.gyro_bias, 0, rest.samples);
   const auto segs = imu::DetectRotationSegments(t, w, gyro_bias, 10 * rest.sigma.maxCoeff(), 0.5);
   Eigen::Vector3d gyro_scale_std;
   const Eigen::Vector3d gyro_scale =
@@ -127,7 +165,7 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   allan_model.rate_hz = o.allan_rate_hz;
   allan_model.gyro.lsb = 0;  // quantisation at this LSB would dominate the shortest taus
   const auto stat = sim::SimulateImu(*sim::MakeStatic(Eigen::Matrix3d::Identity(), o.allan_hours * 3600, g0),
-                                     allan_model, o.seed + 4);
+                                     allan_model, StreamSeed(o.seed, "imu/allan_static"));
   std::vector<double> y;
   y.reserve(stat.samples.size());
   for (const auto& s : stat.samples) y.push_back(s.gyro.x() / kDeg);  // deg/s
@@ -142,7 +180,7 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   //    gyro bias of this power-on is measured in the 20 s pre-flight rest (a MEMS gyro's bias
   //    differs between power-ons by ~2 B: the slow part of its flicker).
   const sim::FlightTrajectory flight(200.0, g0, 20.0);
-  const auto fl = sim::SimulateImu(flight, model, o.seed + 5);
+  const auto fl = sim::SimulateImu(flight, model, StreamSeed(o.seed, "imu/flight"));
   std::vector<double> fl_t;
   std::vector<Eigen::Vector3d> fl_w;
   Readings(fl, false, &fl_t, &fl_w);
@@ -168,28 +206,29 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
        {"accel_bias_err", bias_err.cwiseAbs().maxCoeff()},
        {"accel_static_intervals", positions.size()},  // the tumble holds 31 positions
        {"accel_scale_rel_err_6pos", scale6_rel.cwiseAbs().maxCoeff()},
-       {"accel_bias_err_6pos", (accel6.bias - model.accel.turn_on_bias).cwiseAbs().maxCoeff()},
+       {"accel_bias_err_6pos", bias6_err.cwiseAbs().maxCoeff()},
+       {"accel_scale_err_sigma_6pos", ((accel6.scale - true_scale).cwiseAbs().array() / accel6.scale_std.array()).maxCoeff()},
+       {"accel_bias_err_sigma_6pos", (bias6_err.cwiseAbs().array() / accel6.bias_std.array()).maxCoeff()},
        {"accel_bias_err_sigma", (bias_err.cwiseAbs().array() / accel.bias_std.array()).maxCoeff()},
        {"accel_scale_err_sigma",
         ((accel.scale - true_scale).cwiseAbs().array() / accel.scale_std.array()).maxCoeff()},
        {"accel_scale_std_rel", (accel.scale_std.array() / accel.scale.array()).maxCoeff()},
        {"accel_bias_std", accel.bias_std.maxCoeff()},
-       {"accel_misalignment_err", (accel.misalignment - model.accel.misalignment).cwiseAbs().maxCoeff()},
+       {"accel_misalignment_err", (accel.misalignment - T_true).cwiseAbs().maxCoeff()},
        {"gyro_scale_rel_err", gyro_scale_rel.cwiseAbs().maxCoeff()},
        {"gyro_scale_err_sigma",
         ((gyro_scale - gyro_true_scale).cwiseAbs().array() / gyro_scale_std.array()).maxCoeff()},
        {"gyro_turns_detected", segs.size()},
-       {"gyro_bias_err_dps", (gyro_bias - model.gyro.turn_on_bias).cwiseAbs().maxCoeff() / kDeg},
-       {"arw_rel_err", terms.arw / N_true - 1},
-       {"bias_instability_rel_err", terms.bias_instability / B_true - 1},
-       {"rrw_rel_err", K_true > 0 ? terms.rrw / K_true - 1 : 0.0},
-       {"arw_err_sigma", std::abs(terms.arw - N_true) / terms.arw_std},
-       {"bias_instability_err_sigma", std::abs(terms.bias_instability - B_true) / terms.bias_instability_std},
-       {"rrw_err_sigma", terms.rrw_std > 0 ? std::abs(terms.rrw - K_true) / terms.rrw_std : 0.0},
-       {"rrw_std_rel", K_true > 0 ? terms.rrw_std / K_true : 0.0},
-       {"arw_dps_per_sqrt_hz", terms.arw},
-       {"bias_instability_dps", terms.bias_instability},
-       {"rrw_dps_per_sqrt_s", terms.rrw},
+       {"gyro_bias_err_dps", gyro_bias_err.cwiseAbs().maxCoeff() / kDeg},
+       {"gyro_bias_std_dps", rest.sigma.maxCoeff() / std::sqrt(double(rest.samples)) / kDeg},
+       // Allan noise terms (deg/s units), each {value, std, rel_err, err_sigma} or nulls with
+       // the reason it is unresolved.
+       {"allan_arw_dps_per_sqrt_hz", ScoreNoiseTerm(terms.arw, terms.arw_std, N_true, Warning(terms, "angle random walk"))},
+       {"allan_bias_instability_dps",
+        ScoreNoiseTerm(terms.bias_instability, terms.bias_instability_std, B_true, Warning(terms, "bias instability"))},
+       {"allan_rrw_dps_per_sqrt_s", ScoreNoiseTerm(terms.rrw, terms.rrw_std, K_true, Warning(terms, "rate random walk"))},
+       {"allan_sensor", o.preset + " gyro x at " + Fmt(o.allan_rate_hz) + " Hz with quantisation off (the preset's LSB "
+                        "would dominate the shortest taus)"},
        {"level_err_max_deg", level_err},
        {"roll_rms_err_deg", std::sqrt(sq_roll / nf)},
        {"pitch_rms_err_deg", std::sqrt(sq_pitch / nf)},
@@ -201,7 +240,8 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   rep.push_back("| accel scale (6-position jig, eq. 1-2, 0.2 deg face errors) | " +
                 Fmt(100 * scale6_rel.cwiseAbs().maxCoeff()) + " % |");
   rep.push_back("| gyro scale (turntable, eq. 3) | " + Fmt(100 * gyro_scale_rel.cwiseAbs().maxCoeff()) + " % |");
-  rep.push_back("| ARW / bias instability / RRW (Allan, " + Fmt(o.allan_hours) + " h) | " +
+  rep.push_back("| ARW / bias instability / RRW (Allan, " + Fmt(o.allan_hours) + " h, " + Fmt(o.allan_rate_hz) +
+                " Hz, quantisation off) | " +
                 Fmt(100 * (terms.arw / N_true - 1)) + " % / " + Fmt(100 * (terms.bias_instability / B_true - 1)) +
                 " % / " + Fmt(100 * (terms.rrw / K_true - 1)) + " % (reported sd " + Fmt(100 * terms.arw_std / N_true, 2) +
                 " / " + Fmt(100 * terms.bias_instability_std / B_true, 2) + " / " + Fmt(100 * terms.rrw_std / K_true, 2) +

@@ -29,4 +29,9 @@ struct ImuStageResult {
 
 ImuStageResult RunImuStage(const ImuStageOptions& options);
 
+// Scores an Allan noise term against its truth: {value, std, rel_err, err_sigma}; a term the
+// record does not resolve (estimate 0, no std) is all null with `unresolved` saying why, never
+// 0 (a "within 3 sd" check must not pass by default).
+nlohmann::json ScoreNoiseTerm(double estimate, double std, double truth, const std::string& unresolved_reason);
+
 }  // namespace panoptes::validation

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/calib/chessboard.h"
+#include "core/common/counter_rng.h"
 #include "core/common/error.h"
 #include "core/estimation/projection_uncertainty.h"
 #include "core/io/camera_yaml.h"
@@ -93,7 +94,7 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   run.truth = cam.truth;
   sim::PosePlanOptions po = s.poses;
   po.plan = plan;
-  po.seed = s.seed + uint64_t(cam_index);
+  po.seed = StreamSeed(s.seed, "intrinsics/pose_plan/" + cam.name);
   const auto poses = sim::PlanTargetPoses(cam.truth, s.target, po);
   const auto object = calib::ChessboardObjectPoints(s.target.cols, s.target.rows, s.target.square_m);
   const std::string plan_name = plan == sim::PosePlan::kCoverFrame ? "cover" : "one_sided";

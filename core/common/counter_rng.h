@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 
 namespace panoptes {
 
@@ -52,14 +53,21 @@ class CounterRng {
   }
 
   // FNV-1a hash of a name, for stream ids ("cam0/shot_noise").
-  static constexpr uint64_t StreamId(const char* name) {
+  static constexpr uint64_t StreamId(std::string_view name) {
     uint64_t h = 0xCBF29CE484222325ull;
-    for (; *name; ++name) h = (h ^ uint64_t(static_cast<unsigned char>(*name))) * 0x100000001B3ull;
+    for (char c : name) h = (h ^ uint64_t(static_cast<unsigned char>(c))) * 0x100000001B3ull;
     return h;
   }
 
  private:
   uint64_t key_;
 };
+
+// The seed of one named random stream of a run: a hash of (master seed, stream name, index), so
+// two records, sensors or trials never share noise (DESIGN.md: never `seed + k`, under which
+// the jig record of seed S would replay the tumble of seed S + 1).
+inline uint64_t StreamSeed(uint64_t master_seed, std::string_view stream, uint64_t index = 0) {
+  return CounterRng(master_seed, CounterRng::StreamId(stream)).Bits(index, 0x5EEDull);
+}
 
 }  // namespace panoptes

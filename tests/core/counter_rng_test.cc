@@ -1,6 +1,7 @@
 #include "core/common/counter_rng.h"
 
 #include <cmath>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -43,6 +44,25 @@ TEST(CounterRng, SameCountersSameValue) {
   EXPECT_NE(a.Bits(1, 2, 3), c.Bits(1, 2, 3));
   EXPECT_NE(a.Bits(1, 2, 3), a.Bits(1, 2, 4));
   EXPECT_EQ(CounterRng::FromPrefix(a.Prefix(1, 2), 3), a.Bits(1, 2, 3));  // the two-step form
+}
+
+
+// Named streams: every (master seed, name, index) gets its own seed, deterministic, and the
+// arithmetic neighbours that `seed + k` would have confused stay distinct.
+TEST(CounterRng, StreamSeedsAreDistinctPerNameIndexAndTrial) {
+  EXPECT_EQ(StreamSeed(2019, "imu/jig6"), StreamSeed(2019, "imu/jig6"));
+  std::set<uint64_t> seen;
+  const char* names[] = {"imu/tumble", "imu/jig6", "imu/turntable", "imu/allan_static", "imu/flight", "imu/device"};
+  for (uint64_t master = 0; master < 50; ++master)
+    for (const char* n : names)
+      for (uint64_t i = 0; i < 4; ++i) seen.insert(StreamSeed(master, n, i));
+  EXPECT_EQ(seen.size(), 50u * 6u * 4u);
+  // The jig record of trial S no longer replays the tumble of trial S + 1.
+  for (uint64_t s = 0; s < 100; ++s) EXPECT_NE(StreamSeed(s, "imu/jig6"), StreamSeed(s + 1, "imu/tumble"));
+  // Seeds are well mixed: one bit of the master seed flips about half of the output bits.
+  double flipped = 0;
+  for (uint64_t s = 0; s < 1000; ++s) flipped += __builtin_popcountll(StreamSeed(s, "x") ^ StreamSeed(s ^ 1, "x"));
+  EXPECT_NEAR(flipped / 1000, 32.0, 1.0);
 }
 
 }  // namespace

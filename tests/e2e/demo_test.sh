@@ -18,10 +18,26 @@ for name, c in cams.items():
         assert k in c, (name, k)
     # Quick mode (9 views): the calibration still lands near the truth.
     assert abs(c["fx_rel_err"]) < 3e-3 and c["corner_err_rms_px"] < 0.15, (name, c)
+    # The estimator's own uncertainty holds the whole-model error at every grid point.
+    assert c["projection_std_px_max"] > 0 and c["projection_std_px_rms"] > 0, (name, c)
+    assert c["model_err_failures"] == 0, (name, c["model_err_failures"])
+    assert c["model_err_over_projection_std_max"] < 3, (name, c["model_err_over_projection_std_max"])
+    assert len(c["covariance"]) == 9 and all(len(r) == 9 for r in c["covariance"]), name
+# The IMU stage against its truth (quick mode runs the same IMU stage as the full demo).
+imu = m["imu"]
+assert imu["accel_static_intervals"] == 31 and imu["gyro_turns_detected"] == 6, imu
+assert imu["accel_scale_err_sigma"] < 4 and imu["accel_bias_err_sigma"] < 4, imu
+assert imu["level_err_max_deg"] < 0.05, imu["level_err_max_deg"]
+assert abs(imu["allan_arw_dps_per_sqrt_hz"]["rel_err"]) < 0.05, imu["allan_arw_dps_per_sqrt_hz"]
+assert abs(imu["allan_bias_instability_dps"]["rel_err"]) < 0.25, imu["allan_bias_instability_dps"]
+k = imu["allan_rrw_dps_per_sqrt_s"]
+assert k["unresolved"] if k["err_sigma"] is None else k["err_sigma"] < 3, k
+assert imu["gyro_bias_err_dps"] < 4 * imu["gyro_bias_std_dps"], imu
 report = open(os.path.join(out, "report.md")).read()
 assert "cam0_vis" in report and "Coverage study" in report
 plots = sorted(os.listdir(os.path.join(out, "plots")))
-assert len(plots) >= 12, plots
+assert len(plots) >= 15, plots
+assert sum(p.endswith("_projection_std.png") for p in plots) == 3, plots
 for p in plots:
     data = open(os.path.join(out, "plots", p), "rb").read()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", p

@@ -264,7 +264,15 @@ TEST(PosePlanner, EveryViewShowsTheWholeBoardAndPlansDifferInCoverage) {
         EXPECT_LT(uv.y(), cam.height);
         pts.push_back(uv);
       }
-      // Board at least ~half the frame width (METHOD.md 1, step 1) at the nominal distance.
+      // Board at least ~half the frame width (METHOD.md 1, step 1) at the nominal distance: the
+      // inner corners span (cols - 1) / (cols + 1) of the board, the distance varies by up to
+      // +10 %, and a tilt of up to 45 deg foreshortens one direction only, so the corner
+      // diagonal is at least board_fraction x 0.8 / 1.1 x cos 45 deg of the width.
+      double diagonal = 0;
+      for (const auto& a : pts)
+        for (const auto& b : pts) diagonal = std::max(diagonal, (a - b).norm());
+      if (plan == PosePlan::kCoverFrame)
+        EXPECT_GT(diagonal, po.board_fraction * (t.cols - 1.0) / (t.cols + 1.0) / 1.1 * std::cos(M_PI / 4) * cam.width);
     }
   }
   const double c_cover = calib::CornerCoverage(cover, 640, 512, 8, 6), c_side = calib::CornerCoverage(side, 640, 512, 8, 6);

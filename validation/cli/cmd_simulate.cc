@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/common/counter_rng.h"
 #include "core/common/error.h"
 #include "sim/imu_simulator.h"
 #include "validation/cli/commands.h"
@@ -62,7 +63,7 @@ void RegisterSimulate(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "seed of the device errors and the noise")->capture_default_str();
   cmd->add_option("--out", o->out, "output directory")->required();
   cmd->callback([o] {
-    sim::ImuModel m = sim::ImuPreset(o->preset, o->seed);
+    sim::ImuModel m = sim::ImuPreset(o->preset, StreamSeed(o->seed, "imu/device"));
     if (o->rate > 0) m.rate_hz = o->rate;
     if (o->gravity > 0) m.gravity = o->gravity;
     PANOPTES_INPUT_CHECK(o->duration * m.rate_hz < 2e8, "--duration", o->duration << " s at " << m.rate_hz
@@ -70,11 +71,11 @@ void RegisterSimulate(CLI::App& app) {
     const double kDeg = 3.14159265358979323846 / 180.0;
     std::unique_ptr<sim::ImuTrajectory> traj;
     if (o->profile == "static") traj = sim::MakeStatic(Eigen::Matrix3d::Identity(), o->duration, m.gravity);
-    else if (o->profile == "jig6") traj = sim::MakeJig6(10.0, 3.0, 0.2 * kDeg, o->seed, m.gravity);
+    else if (o->profile == "jig6") traj = sim::MakeJig6(10.0, 3.0, 0.2 * kDeg, StreamSeed(o->seed, "imu/jig6_faces"), m.gravity);
     else if (o->profile == "turntable") traj = sim::MakeTurntable(30 * kDeg, 90 * kDeg, 5.0, m.gravity);
     else traj = std::make_unique<sim::FlightTrajectory>(o->duration, m.gravity, std::min(o->ground, o->duration));
     const std::string dir = o->out + "/mav0/imu0";
-    sim::WriteEurocImu(dir, sim::SimulateImu(*traj, m, o->seed));
+    sim::WriteEurocImu(dir, sim::SimulateImu(*traj, m, StreamSeed(o->seed, "imu/" + o->profile)));
     WriteDeviceTruth(dir + "/device_truth.json", m, o->seed);
   });
 }
