@@ -17,13 +17,18 @@ endif()
 
 option(PANOPTES_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PANOPTES_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
+# OFF: the rig-side build (core, hw and the calibrate / allan commands) for a rig computer,
+# without Embree, tinygltf or VTK.
+option(PANOPTES_WITH_SIM "Build the simulator (scenes, sim, the demo and the VTK plots)" ON)
 
 include(cmake/PanoptesDependencies.cmake)
 include(cmake/PanoptesTargets.cmake)
 
 add_subdirectory(core)
-add_subdirectory(scenes)
-add_subdirectory(sim)
+if(PANOPTES_WITH_SIM)
+  add_subdirectory(scenes)
+  add_subdirectory(sim)
+endif()
 add_subdirectory(hw)
 add_subdirectory(validation)
 

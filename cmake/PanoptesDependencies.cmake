@@ -5,12 +5,14 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
 find_package(TBB REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(embree 3 REQUIRED)
-find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(VTK REQUIRED COMPONENTS
-  ChartsCore CommonCore CommonDataModel IOImage InteractionStyle RenderingContext2D RenderingContextOpenGL2
-  RenderingCore RenderingFreeType RenderingOpenGL2 ViewsContext2D)
+if(PANOPTES_WITH_SIM)
+  find_package(embree 3 REQUIRED)
+  find_package(TinyGLTF REQUIRED)
+  find_package(VTK REQUIRED COMPONENTS
+    ChartsCore CommonCore CommonDataModel IOImage InteractionStyle RenderingContext2D RenderingContextOpenGL2
+    RenderingCore RenderingFreeType RenderingOpenGL2 ViewsContext2D)
+endif()
 if(PANOPTES_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -1,5 +1,7 @@
 # Google Benchmark executables. A performance figure is a ratio against a baseline in the same run.
-add_executable(render_bench render_bench.cc)
-target_link_libraries(render_bench PRIVATE panoptes::validation panoptes::sim benchmark::benchmark TBB::tbb)
+if(PANOPTES_WITH_SIM)
+  add_executable(render_bench render_bench.cc)
+  target_link_libraries(render_bench PRIVATE panoptes::validation panoptes::sim benchmark::benchmark TBB::tbb)
+endif()
 add_executable(allan_bench allan_bench.cc)
 target_link_libraries(allan_bench PRIVATE panoptes::core benchmark::benchmark)

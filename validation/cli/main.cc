@@ -14,12 +14,18 @@ int main(int argc, char** argv) {
                "(multispectral cameras, IMU, range sensors). See README.md and docs/."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "panoptes 0.1.0");
+#ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterDemo(app);
   panoptes::cli::RegisterRender(app);
+#endif
   panoptes::cli::RegisterCalibrate(app);
+#ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterGenerate(app);
+#endif
   panoptes::cli::RegisterAllan(app);
+#ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterSimulate(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# The rig-side commands (calibrate, allan) on real-like input; runs in both build configurations
+# (with and without the simulator). Usage: cli_rig_test.sh <panoptes binary> <source dir>
+set -u
+bin=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+check() {  # check <description> <command...>
+  local what=$1; shift
+  if "$@"; then echo "ok   $what"; else echo "FAIL $what"; fail=1; fi
+}
+
+# An accelerometer in raw ADC counts: zero-g offset ~33000 counts, ~4000 counts/g, 36 static
+# positions over the sphere joined by 1 s turns, 100 Hz, 3 counts of noise; 3 s static first.
+python3 - "$tmp/counts.txt" "$tmp/truth.json" <<'PY'
+import json, math, random, sys
+random.seed(7)
+bias = [33012.0, 32871.0, 33240.0]
+scale = [4012.0, 3987.0, 4021.0]
+def unit(v):
+    n = math.sqrt(sum(x * x for x in v)); return [x / n for x in v]
+dirs = [unit([random.gauss(0, 1) for _ in range(3)]) for _ in range(36)]
+rows, t, dt = [], 0.0, 0.01
+def emit(g):
+    global t
+    rows.append("%.4f %.2f %.2f %.2f" % (t, *[bias[i] + scale[i] * g[i] + random.gauss(0, 3.0) for i in range(3)])); t += dt
+for k, d in enumerate(dirs):
+    for _ in range(300 if k else 500): emit(d)
+    if k + 1 < len(dirs):
+        e = dirs[k + 1]
+        for s in range(100):
+            a = (s + 1) / 101.0
+            emit(unit([(1 - a) * d[i] + a * e[i] + 0.3 * math.sin(math.pi * a) * (i - 1) for i in range(3)]))
+open(sys.argv[1], "w").write("\n".join(rows) + "\n")
+json.dump({"bias": bias, "scale": scale, "positions": len(dirs)}, open(sys.argv[2], "w"))
+PY
+"$bin" calibrate accel --input "$tmp/counts.txt" --json "$tmp/counts.json" >"$tmp/out" 2>&1
+check "calibrate accel on raw ADC counts (offset 33000): exits 0" test $? -eq 0
+check "calibrate accel on raw counts: 36 positions, bias and scale within 5 sd of the truth" python3 - "$tmp/counts.json" "$tmp/truth.json" <<'PY'
+import json, sys
+j, t = (json.load(open(p)) for p in sys.argv[1:3])
+assert len(j["static_intervals"]) == t["positions"], len(j["static_intervals"])
+for i in range(3):
+    assert abs(j["bias"][i] - t["bias"][i]) < 5 * j["bias_std"][i], (i, j["bias"][i], t["bias"][i], j["bias_std"][i])
+    assert abs(j["scale"][i] - t["scale"][i]) < 5 * j["scale_std"][i], (i, j["scale"][i], t["scale"][i], j["scale_std"][i])
+PY
+
+# Allan deviation: NBS14 published ADEV (NIST SP 1065), 1e-4 relative.
+"$bin" allan --input "$src/tests/data/allan-nbs14/nbs14_1000point_freq.txt" --rate 1 --stat adev --taus decade \
+    --json "$tmp/allan.json" >/dev/null 2>&1
+check "allan NBS14 ADEV" python3 - "$tmp/allan.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+for tau, want in [(1, 2.922319e-01), (10, 9.965736e-02), (100, 3.897804e-02)]:
+    got = j["dev"][j["tau"].index(tau)]
+    assert abs(got - want) < 1e-4 * want, (tau, got, want)
+PY
+"$bin" --help >"$tmp/help" 2>&1
+check "help lists the rig-side commands" grep -q "calibrate" "$tmp/help"
+"$bin" no-such-command >"$tmp/out" 2>"$tmp/err"
+check "an unknown command is a usage error: exit 2, one line" test $? -eq 2 -a "$(grep -c '^panoptes: error: ' "$tmp/err")" -eq 1
+exit $fail
