@@ -16,6 +16,7 @@ panoptes_add_library(core
     io/camera_yaml.cc
     io/columns.cc
     io/results_json.cc
+    rig/rig.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
   PRIVATE_LINKS TBB::tbb)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).

@@ -12,6 +12,8 @@
 
 #include <Eigen/Core>
 
+#include "core/rig/measurements.h"
+
 #include "sim/imu_trajectory.h"
 
 namespace panoptes::sim {
@@ -49,11 +51,8 @@ struct ImuModel {
 // datasheet tolerances.
 ImuModel ImuPreset(const std::string& name, uint64_t seed);
 
-struct ImuSample {
-  int64_t t_ns = 0;
-  Eigen::Vector3d gyro, accel;  // rad/s, m/s^2 (IMU frame)
-  bool saturated = false;
-};
+// The simulator emits core's measurement type, as a recorded or live IMU does.
+using rig::ImuSample;
 
 struct ImuRecord {
   std::vector<ImuSample> samples;

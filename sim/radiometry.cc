@@ -7,22 +7,6 @@
 
 namespace panoptes::sim {
 
-const char* BandName(Band b) {
-  switch (b) {
-    case Band::kVis: return "vis";
-    case Band::kSwir: return "swir";
-    case Band::kLwir: return "lwir";
-  }
-  return "?";
-}
-
-Band BandFromName(const std::string& name, const std::string& source) {
-  if (name == "vis") return Band::kVis;
-  if (name == "swir") return Band::kSwir;
-  if (name == "lwir") return Band::kLwir;
-  throw InputError(source, "band '" + name + "' is not one of vis, swir, lwir");
-}
-
 double PlanckSpectralRadiance(double lambda_m, double T_K) {
   constexpr double h = 6.62607015e-34, c = 299792458.0, k = 1.380649e-23;
   const double l5 = std::pow(lambda_m, 5);

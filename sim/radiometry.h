@@ -6,11 +6,14 @@
 
 #include <Eigen/Core>
 
+#include "core/rig/band.h"
+
 namespace panoptes::sim {
 
-enum class Band { kVis, kSwir, kLwir };
-const char* BandName(Band b);  // "vis" | "swir" | "lwir"
-Band BandFromName(const std::string& name, const std::string& source);  // throws InputError
+// The band enum is core's (core/rig/band.h), one definition everywhere.
+using rig::Band;
+using rig::BandFromName;
+using rig::BandName;
 
 // Planck spectral radiance, W m^-2 sr^-1 m^-1, at wavelength lambda_m and temperature T_K.
 double PlanckSpectralRadiance(double lambda_m, double T_K);

@@ -9,6 +9,19 @@ std::string DefaultScenesDir() {
   return PANOPTES_SOURCE_SCENES_DIR;
 }
 
+rig::Rig Scenario::TruthRig() const {
+  rig::Rig r;
+  for (const auto& c : cameras) {
+    rig::Sensor s;
+    s.name = c.name;
+    s.kind = rig::SensorKind::kCamera;
+    s.band = c.sensor.band;
+    s.intrinsics = c.truth;
+    r.sensors.push_back(s);
+  }
+  return r;
+}
+
 Scenario DefaultScenario(const std::string& scenes_dir, bool quick) {
   Scenario s;
   s.target_gltf = scenes_dir + "/targets/heated_chessboard_9x6.gltf";

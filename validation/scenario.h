@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/camera/brown_conrady.h"
+#include "core/rig/rig.h"
 #include "scenes/target_generator.h"
 #include "sim/renderer.h"
 #include "sim/sensor_model.h"
@@ -29,6 +30,10 @@ struct Scenario {
   sim::PosePlanOptions poses;           // views per camera and their plan
   sim::RenderOptions render;            // spp, lighting, seed
   uint64_t seed = 2019;                 // master seed: renders and noise derive from it
+
+  // The scenario's true rig, in core's types (the cameras' true intrinsics and bands; the rig
+  // frame is each camera's own until the rig stage places them).
+  rig::Rig TruthRig() const;
 };
 
 // The built-in default scenario; `scenes_dir` holds targets/heated_chessboard_9x6.gltf.

@@ -7,13 +7,12 @@
 #include <opencv2/core.hpp>
 
 #include "core/common/error.h"
+#include "core/rig/band.h"
 
 namespace panoptes::io {
 
 std::string CheckBandName(const std::string& band, const std::string& source) {
-  PANOPTES_INPUT_CHECK(band == "vis" || band == "swir" || band == "lwir", source,
-                       "band '" << band << "' is not one of vis, swir, lwir");
-  return band;
+  return rig::BandName(rig::BandFromName(band, source));
 }
 
 namespace {
