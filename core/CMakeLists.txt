@@ -13,6 +13,7 @@ panoptes_add_library(core
     imu/accel_calibration.cc
     imu/gyro_attitude.cc
     imu/record_checks.cc
+    imu/turntable_pipeline.cc
     io/camera_yaml.cc
     io/columns.cc
     io/results_json.cc

@@ -10,6 +10,7 @@
 #include "core/imu/allan.h"
 #include "core/imu/gyro_attitude.h"
 #include "core/imu/record_checks.h"
+#include "core/imu/turntable_pipeline.h"
 #include "sim/imu_simulator.h"
 #include "validation/plots.h"
 
@@ -34,21 +35,30 @@ void Readings(const sim::ImuRecord& rec, bool accel, std::vector<double>* t, std
   }
 }
 
-// The static intervals the detector finds in the accelerometer readings (the calibration sees
-// nothing else); their true gravity direction (units of g0), if asked for, is for scoring only.
-std::vector<imu::StaticPosition> DetectedPositions(const sim::ImuRecord& rec, double g0,
-                                                   std::vector<Eigen::Vector3d>* true_gravity) {
+// The true gravity direction (units of g0) at the middle of each static interval, for scoring.
+std::vector<Eigen::Vector3d> TrueGravityAt(const sim::ImuRecord& rec, const std::vector<imu::StaticPosition>& positions,
+                                           double g0) {
+  std::vector<Eigen::Vector3d> out;
+  const double dt = (rec.samples[1].t_ns - rec.samples[0].t_ns) * 1e-9;
+  for (const auto& p : positions) {
+    const size_t mid = size_t(std::lround(0.5 * (p.t0_s + p.t1_s) / dt));
+    out.push_back(rec.truth[std::min(mid, rec.truth.size() - 1)].f_imu / g0);
+  }
+  return out;
+}
+
+// The accelerometer pipeline of `calibrate accel` on a simulated record: the calibration sees
+// only the readings.
+imu::AccelRecordSummary CalibrateAccelRecord(const sim::ImuRecord& rec, imu::AccelMethod method, imu::AccelModel model,
+                                             double g0) {
   std::vector<double> t;
   std::vector<Eigen::Vector3d> a;
   Readings(rec, true, &t, &a);
-  auto positions = imu::DetectStaticIntervals(t, a, imu::StaticDetectorOptions{});
-  if (!true_gravity) return positions;
-  true_gravity->clear();
-  for (const auto& p : positions) {
-    const size_t mid = size_t(std::lround(0.5 * (p.t0_s + p.t1_s) / (t[1] - t[0])));
-    true_gravity->push_back(rec.truth[std::min(mid, rec.truth.size() - 1)].f_imu / g0);
-  }
-  return positions;
+  imu::AccelRecordOptions o;
+  o.method = method;
+  o.model = model;
+  o.gravity = g0;
+  return imu::CalibrateAccelFromRecord(t, a, o);
 }
 
 // The warning ExtractNoiseTerms gave about a term, or "".
@@ -109,9 +119,10 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   }
   const sim::SegmentTrajectory tumble_traj(Eigen::Matrix3d::Identity(), tumble, g0);
   const auto tumble_rec = sim::SimulateImu(tumble_traj, model, StreamSeed(o.seed, "imu/tumble"));
-  std::vector<Eigen::Vector3d> tumble_gravity;
-  const auto positions = DetectedPositions(tumble_rec, g0, &tumble_gravity);
-  const auto accel = imu::CalibrateAccelArbitrary(positions, g0, imu::AccelModel::kFull);
+  const auto tumble_cal = CalibrateAccelRecord(tumble_rec, imu::AccelMethod::kArbitrary, imu::AccelModel::kFull, g0);
+  const auto& positions = tumble_cal.positions;
+  const auto& accel = tumble_cal.calibration;
+  const std::vector<Eigen::Vector3d> tumble_gravity = TrueGravityAt(tumble_rec, positions, g0);
   const Eigen::Vector3d true_scale = Eigen::Vector3d::Ones() + model.accel.scale_error;
   const Eigen::Vector3d scale_rel = (accel.scale.array() / true_scale.array() - 1).matrix();
   // Truth: the bias the sensor carried at the positions used (turn-on + instability + walk).
@@ -123,9 +134,10 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
 
   const auto jig = sim::MakeJig6(10.0, 3.0, 0.2 * kDeg, StreamSeed(o.seed, "imu/jig6_faces"), g0);
   const auto jig_rec = sim::SimulateImu(*jig, model, StreamSeed(o.seed, "imu/jig6"));
-  auto jig_pos = DetectedPositions(jig_rec, g0, nullptr);
-  imu::AssignAxisAlignedGravity(&jig_pos, g0);  // the operator knows only which face is up
-  const auto accel6 = imu::CalibrateAccelKnownPositions(jig_pos);
+  // The operator knows only which face is up: the pipeline assigns each interval its axis.
+  const auto jig_cal = CalibrateAccelRecord(jig_rec, imu::AccelMethod::kKnownPositions, imu::AccelModel::kDiagonal, g0);
+  const auto& jig_pos = jig_cal.positions;
+  const auto& accel6 = jig_cal.calibration;
   const Eigen::Vector3d bias6_err = accel6.bias - CarriedBiasAtPositions(jig_rec.accel_bias, jig_rec, jig_pos);
   const Eigen::Vector3d scale6_rel = (accel6.scale.array() / true_scale.array() - 1).matrix();
 
@@ -149,13 +161,16 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   std::vector<double> t;
   std::vector<Eigen::Vector3d> w;
   Readings(table_rec, false, &t, &w);
-  const imu::RestStatistics rest = imu::StatisticsAtRest(t, w, 4.5);
+  imu::TurntableOptions to;
+  to.turn_angle_rad = 90 * kDeg;
+  to.init_s = 4.5;
+  const imu::TurntableSummary turntable = imu::CalibrateGyroTurntable(t, w, to);  // as `calibrate gyro` does
+  const imu::RestStatistics& rest = turntable.rest;
   const Eigen::Vector3d& gyro_bias = rest.mean;
   const Eigen::Vector3d gyro_bias_err = gyro_bias - CarriedBias(table_rec.gyro_bias, 0, rest.samples);
-  const auto segs = imu::DetectRotationSegments(t, w, gyro_bias, 10 * rest.sigma.maxCoeff(), 0.5);
-  Eigen::Vector3d gyro_scale_std;
-  const Eigen::Vector3d gyro_scale =
-      imu::GyroScaleFromTurntable(t, w, segs, gyro_bias, 90 * kDeg, rest.sigma, &gyro_scale_std);
+  const auto& segs = turntable.segments;
+  const Eigen::Vector3d& gyro_scale = turntable.scale;
+  const Eigen::Vector3d& gyro_scale_std = turntable.scale_std;
   // The diagonal of the true gyro matrix diag(1+s) M (M has a unit diagonal).
   const Eigen::Vector3d gyro_true_scale = Eigen::Vector3d::Ones() + model.gyro.scale_error;
   const Eigen::Vector3d gyro_scale_rel = (gyro_scale.array() / gyro_true_scale.array() - 1).matrix();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
@@ -241,6 +242,45 @@ void AssignAxisAlignedGravity(std::vector<StaticPosition>* positions, double g0)
     p.gravity.setZero();
     p.gravity[k] = u[k] > 0 ? g0 : -g0;
   }
+}
+
+bool StaticDetectorOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(init_s > 0)) os << "initial static period " << init_s << " s must be > 0";
+  else if (!(threshold_factor > 1)) os << "threshold factor " << threshold_factor << " must be > 1";
+  else if (!(window_s > 0)) os << "window " << window_s << " s must be > 0";
+  else if (!(trim_s >= 0)) os << "trim " << trim_s << " s must be >= 0";
+  else if (!(min_interval_s > 0)) os << "shortest static interval " << min_interval_s << " s must be > 0";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+bool AccelRecordOptions::IsValid(std::string* why) const {
+  std::string inner;
+  std::ostringstream os;
+  if (!(gravity > 0)) os << "gravity " << gravity << " must be > 0";
+  else if (method == AccelMethod::kKnownPositions && model != AccelModel::kDiagonal)
+    os << "the known-positions method (eq. 1-2) has the diagonal model only";
+  else if (!detector.IsValid(&inner)) os << "static detector: " << inner;
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+AccelRecordSummary CalibrateAccelFromRecord(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& a,
+                                            const AccelRecordOptions& o) {
+  std::string why;
+  PANOPTES_CHECK(o.IsValid(&why));
+  AccelRecordSummary s;
+  s.positions = DetectStaticIntervals(t, a, o.detector);
+  if (o.method == AccelMethod::kKnownPositions) {
+    AssignAxisAlignedGravity(&s.positions, o.gravity);
+    s.calibration = CalibrateAccelKnownPositions(s.positions);
+  } else {
+    s.calibration = CalibrateAccelArbitrary(s.positions, o.gravity, o.model);
+  }
+  return s;
 }
 
 }  // namespace panoptes::imu

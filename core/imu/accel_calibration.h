@@ -56,6 +56,8 @@ struct StaticDetectorOptions {
   // start and end of a motion, whose readings would bias the mean.
   double trim_s = 0.5;
   double min_interval_s = 1.0;  // shorter static stretches (after trimming) are dropped
+
+  bool IsValid(std::string* why) const;
 };
 
 // Static intervals of a recording (t_s strictly increasing, readings in sensor units).
@@ -67,5 +69,24 @@ std::vector<StaticPosition> DetectStaticIntervals(const std::vector<double>& t_s
 // For a 6-position jig with axis-aligned faces: each interval's gravity is the signed axis of its
 // largest bias-free reading component, times g0. Throws InputError when two axes tie.
 void AssignAxisAlignedGravity(std::vector<StaticPosition>* positions, double g0);
+
+// The accelerometer pipeline of one recording, in one place for the CLI and the demo: detect
+// the static intervals, then either eq. (1)-(2) on a jig's axis-aligned faces (kKnownPositions:
+// each interval's gravity is the axis it reads most) or the |g| = g0 fit (kArbitrary).
+enum class AccelMethod { kKnownPositions, kArbitrary };
+struct AccelRecordOptions {
+  AccelMethod method = AccelMethod::kArbitrary;
+  AccelModel model = AccelModel::kDiagonal;  // kFull with kArbitrary only
+  double gravity = 1.0;                      // g0 in the unit the scale is expressed per
+  StaticDetectorOptions detector;
+
+  bool IsValid(std::string* why) const;
+};
+struct AccelRecordSummary {
+  std::vector<StaticPosition> positions;
+  AccelCalibration calibration;
+};
+AccelRecordSummary CalibrateAccelFromRecord(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& readings,
+                                            const AccelRecordOptions& options);
 
 }  // namespace panoptes::imu

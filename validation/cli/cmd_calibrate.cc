@@ -13,6 +13,7 @@
 #include "core/imu/accel_calibration.h"
 #include "core/imu/gyro_attitude.h"
 #include "core/imu/record_checks.h"
+#include "core/imu/turntable_pipeline.h"
 #include "core/io/camera_yaml.h"
 #include "core/io/results_json.h"
 #include "core/io/columns.h"
@@ -100,20 +101,20 @@ void RegisterCalibrateAccel(CLI::App* cal) {
     const ImuRecordInput rec = ReadImuRecord(o->input, "t ax ay az");
     const auto& t = rec.t;
     const auto& a = rec.v;
-    std::vector<imu::StaticPosition> pos;
+    imu::AccelRecordOptions ao;
+    ao.method = o->mode == "positions" ? imu::AccelMethod::kKnownPositions : imu::AccelMethod::kArbitrary;
+    ao.model = o->model == "full" ? imu::AccelModel::kFull : imu::AccelModel::kDiagonal;
+    ao.gravity = o->gravity;
+    ao.detector = o->detector;
+    RequireValid(ao, "calibrate accel");
+    imu::AccelRecordSummary result;
     try {
-      pos = imu::DetectStaticIntervals(t, a, o->detector);
+      result = imu::CalibrateAccelFromRecord(t, a, ao);
     } catch (const InputError& e) {
       throw InputError(o->input, e.what());
     }
-    imu::AccelCalibration c;
-    if (o->mode == "positions") {
-      PANOPTES_INPUT_CHECK(o->model == "diag", "--model", "the known-positions method (eq. 1-2) has the diagonal model only");
-      imu::AssignAxisAlignedGravity(&pos, o->gravity);
-      c = imu::CalibrateAccelKnownPositions(pos);
-    } else {
-      c = imu::CalibrateAccelArbitrary(pos, o->gravity, o->model == "full" ? imu::AccelModel::kFull : imu::AccelModel::kDiagonal);
-    }
+    const auto& pos = result.positions;
+    const imu::AccelCalibration& c = result.calibration;
     auto vec = [](const Eigen::Vector3d& v) { return std::vector<double>{v.x(), v.y(), v.z()}; };
     nlohmann::json intervals = nlohmann::json::array();
     for (const auto& p : pos) intervals.push_back({{"t0_s", p.t0_s}, {"t1_s", p.t1_s}, {"samples", p.samples}});
@@ -184,25 +185,26 @@ void RegisterCalibrateGyro(CLI::App* cal) {
     const ImuRecordInput rec = ReadImuRecord(o->input, "t wx wy wz");
     const auto& t = rec.t;
     const auto& w = rec.v;
-    imu::RestStatistics rest;
-    std::vector<imu::RotationSegment> segs;
-    double threshold = 0;
+    const double kDeg = 3.14159265358979323846 / 180.0;
+    imu::TurntableOptions to;
+    to.turn_angle_rad = o->turn_deg * kDeg;
+    to.init_s = o->init_s;
+    to.threshold = o->threshold_dps;
+    to.margin_s = o->margin_s;
+    RequireValid(to, "calibrate gyro");
+    std::vector<imu::RotationSegment> given;
+    if (!o->segments.empty()) given = ReadRotationSegments(o->segments, t);
+    imu::TurntableSummary ts;
     try {
-      imu::CheckRecord(t, w);
-      rest = imu::StatisticsAtRest(t, w, o->init_s);
-      if (o->segments.empty()) {
-        threshold = o->threshold_dps > 0 ? o->threshold_dps : 10 * rest.sigma.maxCoeff();
-        segs = imu::DetectRotationSegments(t, w, rest.mean, threshold, o->margin_s);
-      }
+      ts = imu::CalibrateGyroTurntable(t, w, to, o->segments.empty() ? nullptr : &given);
     } catch (const InputError& e) {
       throw InputError(o->input, e.what());
     }
-    if (!o->segments.empty()) segs = ReadRotationSegments(o->segments, t);
-    const double kDeg = 3.14159265358979323846 / 180.0;
-    Eigen::Vector3d k_std;
-    const Eigen::Vector3d k =
-        imu::GyroScaleFromTurntable(t, w, segs, rest.mean, o->turn_deg * kDeg, rest.sigma, &k_std) * kDeg;
-    k_std *= kDeg;
+    const auto& segs = ts.segments;
+    const auto& rest = ts.rest;
+    const double threshold = ts.threshold;
+    // Scale in the input's unit per deg/s (the pipeline's is per rad/s of the turn angle).
+    const Eigen::Vector3d k = ts.scale * kDeg, k_std = ts.scale_std * kDeg;
     nlohmann::json js = nlohmann::json::array();
     for (const auto& s : segs) js.push_back({{"t0_s", s.t0_s}, {"t1_s", s.t1_s}, {"axis", s.axis}, {"sign", s.sign}});
     const Eigen::Vector3d& bias = rest.mean;
