@@ -16,6 +16,7 @@ panoptes_add_library(core
     imu/turntable_pipeline.cc
     io/camera_yaml.cc
     io/columns.cc
+    io/images.cc
     io/results_json.cc
     rig/rig.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs

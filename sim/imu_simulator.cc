@@ -6,6 +6,7 @@
 
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
+#include "core/imu/gyro_attitude.h"
 
 namespace panoptes::sim {
 namespace {
@@ -181,9 +182,9 @@ void WriteEurocImu(const std::string& dir, const ImuRecord& r) {
       << s.accel.y() << "," << s.accel.z() << "\n";
     const auto& t = r.truth[k];
     const Eigen::Vector3d up = t.R_world_imu.transpose().col(2);  // world z in the IMU frame
-    const double roll = std::atan2(up.y(), up.z()), pitch = -std::atan2(up.x(), std::hypot(up.y(), up.z()));
+    const Eigen::Vector2d level = imu::LevelFromGravity(up);  // eq. (4), core's one implementation
     g << s.t_ns << "," << t.omega_imu.x() << "," << t.omega_imu.y() << "," << t.omega_imu.z() << "," << t.f_imu.x()
-      << "," << t.f_imu.y() << "," << t.f_imu.z() << "," << roll << "," << pitch << "\n";
+      << "," << t.f_imu.y() << "," << t.f_imu.z() << "," << level.x() << "," << level.y() << "\n";
   }
 }
 

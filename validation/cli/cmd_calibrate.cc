@@ -1,4 +1,3 @@
-#include <glob.h>
 
 #include <cstdio>
 #include <fstream>
@@ -17,27 +16,11 @@
 #include "core/io/camera_yaml.h"
 #include "core/io/results_json.h"
 #include "core/io/columns.h"
+#include "core/io/images.h"
 #include "validation/cli/commands.h"
 
 namespace panoptes::cli {
 namespace {
-
-std::vector<std::string> ExpandImages(const std::vector<std::string>& args) {
-  std::vector<std::string> files;
-  for (const auto& a : args) {
-    if (a.find_first_of("*?[") == std::string::npos) {
-      files.push_back(a);
-      continue;
-    }
-    glob_t g{};
-    const int rc = glob(a.c_str(), 0, nullptr, &g);
-    if (rc == 0)
-      for (size_t i = 0; i < g.gl_pathc; ++i) files.emplace_back(g.gl_pathv[i]);
-    globfree(&g);
-    PANOPTES_INPUT_CHECK(rc == 0, a, "the pattern matches no file");
-  }
-  return files;
-}
 
 void ParseBoard(const std::string& s, int* cols, int* rows) {
   const auto x = s.find_first_of("xX");
@@ -264,20 +247,7 @@ void RegisterCalibrate(CLI::App& app) {
                  : o->loss == "cauchy" ? calib::IntrinsicsOptions::Loss::kCauchy
                                        : calib::IntrinsicsOptions::Loss::kNone;
     RequireValid(o->io, "calibrate intrinsics");
-    std::vector<calib::NamedImage> images;
-    for (const auto& f : ExpandImages(o->images)) {
-      cv::Mat im;
-      try {
-        im = cv::imread(f, cv::IMREAD_UNCHANGED);
-      } catch (const cv::Exception& e) {
-        throw InputError(f, "cannot decode image: " + e.err);
-      }
-      PANOPTES_INPUT_CHECK(!im.empty(), f, "cannot read or decode image");
-      PANOPTES_INPUT_CHECK(images.empty() || im.size() == images[0].image.size(), f,
-                           "image is " << im.cols << "x" << im.rows << " but " << images[0].name << " is "
-                                       << images[0].image.cols << "x" << images[0].image.rows);
-      images.push_back({f, im});
-    }
+    const std::vector<calib::NamedImage> images = io::LoadImages(io::ExpandImagePaths(o->images));
     const auto det = calib::DetectBoardViews(images, co, o->square);
     for (const auto& f : det.failures) std::fprintf(stderr, "panoptes: warning: %s\n", f.c_str());
     PANOPTES_INPUT_CHECK(!det.views.empty(), "calibration", "the " << o->board << " board was not found in any of the "
