@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
 
 #include "core/common/error.h"
+#include "core/estimation/covariance.h"
 #include "core/imu/record_checks.h"
 
 namespace panoptes::imu {
@@ -154,19 +156,17 @@ AccelCalibration CalibrateAccelArbitrary(const std::vector<StaticPosition>& posi
   c.bias = Eigen::Vector3d(p[0], p[1], p[2]);
   c.scale = Eigen::Vector3d(p[3], p[4], p[5]);
   c.misalignment << 1, p[6], p[7], 0, 1, p[8], 0, 0, 1;
-  const double s2 = 2.0 * summary.final_cost / std::max(1, N - n_params);
   c.residual_rms = std::sqrt(2.0 * summary.final_cost / N);
-  ceres::Covariance::Options co;
-  ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {{p, p}};
-  if (cov.Compute(blocks, &problem)) {
-    double C[81];
-    cov.GetCovarianceBlock(p, p, C);
+  // The covariance, scaled by the residual variance of the fit (N - free parameters dof).
+  const auto cov = estimation::EstimateCovariance(problem, {p}, estimation::CovarianceOptions{});
+  if (cov.ok) {
     for (int i = 0; i < 3; ++i) {
-      c.bias_std[i] = std::sqrt(s2 * C[10 * i]);
-      c.scale_std[i] = std::sqrt(s2 * C[10 * (i + 3)]);
+      c.bias_std[i] = std::sqrt(cov.matrix(i, i));
+      c.scale_std[i] = std::sqrt(cov.matrix(i + 3, i + 3));
     }
   } else {
+    c.covariance_ok = false;
+    c.covariance_message = cov.message;
     c.bias_std.setConstant(std::numeric_limits<double>::quiet_NaN());
     c.scale_std.setConstant(std::numeric_limits<double>::quiet_NaN());
   }

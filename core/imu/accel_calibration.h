@@ -32,6 +32,10 @@ struct AccelCalibration {
   Eigen::Matrix3d misalignment = Eigen::Matrix3d::Identity();  // T (identity in the diagonal model)
   Eigen::Vector3d bias_std = Eigen::Vector3d::Zero(), scale_std = Eigen::Vector3d::Zero();
   double residual_rms = 0;  // RMS of the fit residuals (sensor units, or units of g0 for |g| fits)
+  // The |g| fit's covariance failed (a parameter the positions do not determine): the sds are
+  // NaN and the message says why.
+  bool covariance_ok = true;
+  std::string covariance_message;
   int positions = 0;
 
   // Calibrated specific force in units of g0 from a reading.

@@ -98,18 +98,23 @@ void RegisterCalibrateAccel(CLI::App* cal) {
     }
     const auto& pos = result.positions;
     const imu::AccelCalibration& c = result.calibration;
+    nlohmann::json warnings = rec.warnings;
+    if (!c.covariance_ok) {
+      warnings.push_back("no uncertainty: " + c.covariance_message);
+      std::fprintf(stderr, "panoptes: warning: %s: no uncertainty: %s\n", o->input.c_str(), c.covariance_message.c_str());
+    }
     auto vec = [](const Eigen::Vector3d& v) { return std::vector<double>{v.x(), v.y(), v.z()}; };
     nlohmann::json intervals = nlohmann::json::array();
     for (const auto& p : pos) intervals.push_back({{"t0_s", p.t0_s}, {"t1_s", p.t1_s}, {"samples", p.samples}});
     nlohmann::json j = {{"bias", vec(c.bias)},
                         {"scale", vec(c.scale)},
-                        {"bias_std", vec(c.bias_std)},
-                        {"scale_std", vec(c.scale_std)},
+                        {"bias_std", c.covariance_ok ? nlohmann::json(vec(c.bias_std)) : nlohmann::json(nullptr)},
+                        {"scale_std", c.covariance_ok ? nlohmann::json(vec(c.scale_std)) : nlohmann::json(nullptr)},
                         {"misalignment", {vec(c.misalignment.row(0)), vec(c.misalignment.row(1)), vec(c.misalignment.row(2))}},
                         {"residual", c.residual_rms},
                         {"static_intervals", intervals},
                         {"mode", o->mode},
-                        {"warnings", rec.warnings},
+                        {"warnings", warnings},
                         {"model", o->model},
                         {"gravity", o->gravity}};
     std::ofstream f(o->json);
