@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/common/counter_rng.h"
+#include "core/common/error.h"
 #include "core/imu/accel_calibration.h"
 #include "core/imu/allan.h"
 #include "core/imu/gyro_attitude.h"
@@ -91,6 +92,16 @@ Eigen::Vector3d CarriedBiasAtPositions(const std::vector<Eigen::Vector3d>& bias,
 
 }  // namespace
 
+bool ImuStageOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(allan_hours > 0 && allan_hours <= 100)) os << "allan_hours = " << allan_hours << " must be in (0, 100]";
+  else if (!(allan_rate_hz >= 1 && allan_rate_hz <= 10000)) os << "allan_rate_hz = " << allan_rate_hz << " must be in [1, 10000]";
+  else if ((plots || write_data) && out_dir.empty()) os << "out_dir is empty but plots or data are to be written";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
 nlohmann::json ScoreNoiseTerm(double estimate, double std, double truth, const std::string& unresolved_reason) {
   if (!(estimate > 0) || !(std > 0) || !std::isfinite(estimate) || !std::isfinite(std) || !(truth > 0))
     return {{"value", nullptr}, {"std", nullptr}, {"rel_err", nullptr}, {"err_sigma", nullptr},
@@ -99,6 +110,8 @@ nlohmann::json ScoreNoiseTerm(double estimate, double std, double truth, const s
 }
 
 ImuStageResult RunImuStage(const ImuStageOptions& o) {
+  std::string why;
+  PANOPTES_CHECK(o.IsValid(&why));
   namespace fs = std::filesystem;
   ImuStageResult result;
   const sim::ImuModel model = sim::ImuPreset(o.preset, StreamSeed(o.seed, "imu/device"));

@@ -20,6 +20,8 @@ struct ImuStageOptions {
   std::string out_dir;          // imu/ data and plots/ below it
   bool plots = true;
   bool write_data = true;       // EuRoC-layout CSVs of the simulated records
+
+  bool IsValid(std::string* why) const;
 };
 
 struct ImuStageResult {

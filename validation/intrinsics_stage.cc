@@ -228,7 +228,22 @@ nlohmann::json CameraMetrics(const CameraRun& r) {
 
 }  // namespace
 
+bool IntrinsicsStageOptions::IsValid(std::string* why) const {
+  std::string inner;
+  if (out_dir.empty()) {
+    if (why) *why = "out_dir is empty (calib/, images/ and plots/ are written below it)";
+    return false;
+  }
+  if (!calibration.IsValid(&inner)) {
+    if (why) *why = "calibration: " + inner;
+    return false;
+  }
+  return true;
+}
+
 IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStageOptions& o) {
+  std::string why;
+  PANOPTES_CHECK(o.IsValid(&why));
   IntrinsicsStageResult result;
   const auto loaded = scenes::LoadGltf(s.target_gltf);
   const sim::EmbreeScene scene(loaded.scene);

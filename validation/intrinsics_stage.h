@@ -86,6 +86,8 @@ struct IntrinsicsStageOptions {
   bool coverage_study = true; // also calibrate the VIS camera from the one-sided plan (Fig. 3)
   // Progress: (done, total, what).
   std::function<void(int, int, const std::string&)> progress;
+
+  bool IsValid(std::string* why) const;
 };
 
 struct IntrinsicsStageResult {

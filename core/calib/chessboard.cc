@@ -15,9 +15,10 @@ namespace panoptes::calib {
 
 bool ChessboardOptions::IsValid(std::string* why) const {
   std::ostringstream os;
+  std::string inner;
   if (cols < 2) os << "cols = " << cols << " must be >= 2 inner corners";
   else if (rows < 2) os << "rows = " << rows << " must be >= 2 inner corners";
-  else if (refine.profile_half_width_px < 2) os << "refine.profile_half_width_px = " << refine.profile_half_width_px << " must be >= 2";
+  else if (!refine.IsValid(&inner)) os << "refine." << inner;
   else if (!(max_board_residual_px > 0)) os << "max_board_residual_px = " << max_board_residual_px << " must be > 0";
   else if (!(board_residual_factor > 1)) os << "board_residual_factor = " << board_residual_factor << " must be > 1";
   else return true;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include <Eigen/Dense>
 
@@ -101,6 +102,16 @@ bool Intersect(const LineFrame& f1, const EdgeFit& c1, const LineFrame& f2, cons
 }
 
 }  // namespace
+
+bool CornerRefineOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (profile_half_width_px < 2) os << "profile_half_width_px = " << profile_half_width_px << " must be >= 2";
+  else if (!(corner_clearance_px >= 0)) os << "corner_clearance_px = " << corner_clearance_px << " must be >= 0";
+  else if (!(max_shift_px > 0)) os << "max_shift_px = " << max_shift_px << " must be > 0";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
 
 int RefineCornersByEdgeLines(const cv::Mat& gray, int cols, int rows, std::vector<Eigen::Vector2d>* corners,
                              const CornerRefineOptions& o) {

@@ -21,6 +21,8 @@ struct CornerRefineOptions {
   int profile_half_width_px = 5;    // half-length of the centroid window across an edge
   double corner_clearance_px = 3.0; // skip edge samples this close to a corner (crossing edge)
   double max_shift_px = 1.5;        // keep the initial estimate if refinement moves it further
+
+  bool IsValid(std::string* why) const;
 };
 
 // Refines `corners` (row-major cols x rows inner corners, pixels) in place on a single-channel

@@ -149,7 +149,7 @@ AccelCalibration CalibrateAccelArbitrary(const std::vector<StaticPosition>& posi
   so.parameter_tolerance = 1e-15;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  PANOPTES_INPUT_CHECK(summary.IsSolutionUsable(), kSource, "|g| fit failed: " << summary.message);
+  if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "the |g| fit failed: " + summary.message);
 
   AccelCalibration c;
   c.positions = N;

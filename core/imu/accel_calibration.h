@@ -46,7 +46,8 @@ struct AccelCalibration {
 AccelCalibration CalibrateAccelKnownPositions(const std::vector<StaticPosition>& positions);
 
 // |g| = g0 least squares. Throws InputError("calibration") with fewer positions than parameters
-// + 3 (6 -> 9 diagonal, 9 -> 12 full) or positions that do not span the sphere.
+// + 3 (6 -> 9 diagonal, 9 -> 12 full) or positions that do not span the sphere (judged about a
+// first bias estimate, in any unit), NumericalError when the solver fails.
 AccelCalibration CalibrateAccelArbitrary(const std::vector<StaticPosition>& positions, double g0, AccelModel model);
 
 struct StaticDetectorOptions {

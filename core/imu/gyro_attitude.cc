@@ -1,6 +1,7 @@
 #include "core/imu/gyro_attitude.h"
 
 #include <cmath>
+#include <sstream>
 
 #include "core/common/error.h"
 #include "core/imu/record_checks.h"
@@ -64,6 +65,21 @@ Eigen::Vector3d GyroScaleFromTurntable(const std::vector<double>& t, const std::
 
 Eigen::Vector2d LevelFromGravity(const Eigen::Vector3d& g) {
   return {std::atan2(g.y(), g.z()), -std::atan2(g.x(), std::hypot(g.y(), g.z()))};  // eq. (4)
+}
+
+bool MahonyOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(kp >= 0)) os << "kp = " << kp << " must be >= 0";
+  else if (!(ki >= 0)) os << "ki = " << ki << " must be >= 0";
+  else if (!(accel_gate > 0)) os << "accel_gate = " << accel_gate << " must be > 0";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+MahonyFilter::MahonyFilter(const MahonyOptions& o) : o_(o) {
+  std::string why;
+  PANOPTES_CHECK(o.IsValid(&why));
 }
 
 void MahonyFilter::Initialise(const Eigen::Vector3d& f) {

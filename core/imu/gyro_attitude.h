@@ -50,12 +50,14 @@ struct MahonyOptions {
   double ki = 0.01;  // integral gain (gyro-bias tracking), rad/s^2
   // Accelerometer corrections are skipped when | |f| / g0 - 1 | exceeds this (manoeuvres).
   double accel_gate = 0.1;
+
+  bool IsValid(std::string* why) const;
 };
 
 // Mahony, Hamel & Pflimlin (2008) explicit complementary filter. Frame: IMU z up when level.
 class MahonyFilter {
  public:
-  explicit MahonyFilter(const MahonyOptions& o = {}) : o_(o) {}
+  explicit MahonyFilter(const MahonyOptions& o = {});
   void Initialise(const Eigen::Vector3d& f);  // level from eq. (4), yaw 0
   void Update(const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& f, double g0, double dt_s);
   Eigen::Vector2d RollPitch() const;  // rad

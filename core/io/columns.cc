@@ -50,18 +50,6 @@ std::vector<std::vector<double>> ReadNumericColumns(const std::string& path) {
   return rows;
 }
 
-void ReadTriadRecord(const std::string& path, const std::string& layout, std::vector<double>* t_s,
-                     std::vector<Eigen::Vector3d>* xyz) {
-  const auto rows = ReadNumericColumns(path);
-  PANOPTES_INPUT_CHECK(rows[0].size() == 4, path, "expected 4 columns '" << layout << "', got " << rows[0].size());
-  t_s->clear();
-  xyz->clear();
-  for (const auto& r : rows) {
-    t_s->push_back(r[0]);
-    xyz->emplace_back(r[1], r[2], r[3]);
-  }
-}
-
 }  // namespace panoptes::io
 
 namespace panoptes::io {
@@ -166,31 +154,30 @@ class LineReader {
   bool eof_ = false;
 };
 
-}  // namespace
-
-UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOptions& o) {
-  std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+// Streams the data rows of a numeric-column file, handing `on_row` the fields of the wanted
+// columns (indices; -1: the last column). '#' lines and one header row of names before the data
+// are skipped; a header naming a time unit in brackets after its first column ("#timestamp
+// [ns],...") sets `header_unit`. The first data row is checked in full and fixes the column
+// count; later rows must match it and only the wanted fields are parsed by the caller.
+// Comma-separated files (EuRoC) take a fast path: fields between commas, counted vectorised.
+// `required_count`: the first wanted columns that must exist; the others are left empty where
+// a file has fewer columns.
+template <typename OnRow>
+void ScanColumns(const std::string& path, std::vector<int> wanted, size_t required_count, int* columns,
+                 bool* has_header_unit, TimeUnit* header_unit, size_t* expected_rows, OnRow on_row) {
+  const auto required = [&](size_t i) { return i < required_count; };
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
   PANOPTES_INPUT_CHECK(file != nullptr, path, "cannot open file");
-  UniformSeries s;
-  s.time_unit = o.time_unit;
-  const bool timed = o.rate_hz <= 0;
-  // Reserve from the file size and the length of the first data line (below), so the sample
-  // vector is not reallocated (a reallocation would double the peak memory).
   std::fseek(file.get(), 0, SEEK_END);
   const long file_bytes = std::ftell(file.get());
   std::fseek(file.get(), 0, SEEK_SET);
-
   LineReader reader(file.get());
   std::string_view line;
   long lineno = 0;
-  bool all_integer_times = true;
-  bool comma_only = false;  // rows are plain comma-separated fields (set from the first data row)
-  int64_t ti_first = 0, ti_prev = 0;
-  double td_first = 0, td_prev = 0;
-  double dt_min = 0, dt_max = 0;
-  long dt_min_line = 0, dt_max_line = 0;
+  *columns = 0;
+  *has_header_unit = false;
+  bool comma_only = false, any_data = false;
+  std::vector<std::string_view> fields(wanted.size());
   while (reader.Next(&line)) {
     ++lineno;
     size_t p = 0;
@@ -198,125 +185,163 @@ UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOpti
     if (p == line.size()) continue;
     const auto where = [&] { return path + ":" + std::to_string(lineno); };
     if (line[p] == '#') {
-      TimeUnit u;
-      if (s.values.empty() && HeaderTimeUnit(line.substr(p + 1), &u) && !o.has_time_unit) {
-        s.time_unit = u;
-        s.time_unit_from_header = true;
-      }
+      if (!any_data && HeaderTimeUnit(line.substr(p + 1), header_unit)) *has_header_unit = true;
       continue;
     }
-    // Locate the time and value fields of this row (and count its fields).
     const std::string_view body = line.substr(p);
-    std::string_view time_tok, value_tok;
     int col = 0;
+    std::fill(fields.begin(), fields.end(), std::string_view());
     if (comma_only) {
-      // Fast path for comma-separated rows (EuRoC): fields between commas, counted vectorised.
       std::string_view l = body;
       if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
       col = 1 + int(std::count(l.begin(), l.end(), ','));
-      if (col == s.columns) {
-        size_t start = 0;
-        for (int k = 0; k <= s.value_column; ++k) {
-          const size_t comma = l.find(',', start);
-          const std::string_view field = l.substr(start, comma == std::string_view::npos ? l.npos : comma - start);
-          if (k == 0) time_tok = field;
-          if (k == s.value_column) value_tok = field;
-          start = comma + 1;
-        }
+      PANOPTES_INPUT_CHECK(col == *columns, where(), "has " << col << " columns, the first row has " << *columns);
+      int last = 0;
+      for (int w : wanted) last = std::max(last, w);
+      size_t start = 0;
+      for (int k = 0; k <= last && k < col; ++k) {
+        const size_t comma = l.find(',', start);
+        const std::string_view field = l.substr(start, comma == std::string_view::npos ? l.npos : comma - start);
+        for (size_t i = 0; i < wanted.size(); ++i)
+          if (wanted[i] == k) fields[i] = field;
+        if (comma == std::string_view::npos) break;
+        start = comma + 1;
       }
     } else {
-      const int value_col = s.columns ? s.value_column : o.value_column;  // -1: the last (first row)
       bool header = false;
+      std::vector<std::string_view> all;
       for (size_t c = 0;;) {
         while (c < body.size() && IsSeparator(body[c])) ++c;
         if (c == body.size()) break;
         size_t e = c;
         while (e < body.size() && !IsSeparator(body[e])) ++e;
         const std::string_view tok = body.substr(c, e - c);
-        if (s.columns == 0) {
-          // The first data row is checked in full; a row of names before it is a header.
+        if (*columns == 0) {
           double v;
           const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
           if (r.ec != std::errc() || r.ptr != tok.data() + tok.size()) {
-            PANOPTES_INPUT_CHECK(col == 0 && s.values.empty(), where(),
-                                 "'" << tok.substr(0, 20) << "' is not a number");
+            PANOPTES_INPUT_CHECK(col == 0 && !any_data, where(), "'" << tok.substr(0, 20) << "' is not a number");
             header = true;
             break;
           }
+          all.push_back(tok);
         }
-        if (col == 0) time_tok = tok;
-        if (col == value_col || value_col < 0) value_tok = tok;
+        for (size_t i = 0; i < wanted.size(); ++i)
+          if (wanted[i] == col) fields[i] = tok;
         ++col;
         c = e;
       }
       if (header) {
-        TimeUnit u;
-        if (HeaderTimeUnit(body, &u) && !o.has_time_unit) {
-          s.time_unit = u;
-          s.time_unit_from_header = true;
-        }
+        if (HeaderTimeUnit(body, header_unit)) *has_header_unit = true;
         continue;
       }
-    }
-    if (col == 0) continue;
-    if (s.columns == 0) {
-      s.columns = col;
-      s.value_column = o.value_column < 0 ? col - 1 : o.value_column;
-      PANOPTES_INPUT_CHECK(s.value_column < col, path,
-                           "column " << s.value_column << " does not exist (" << col << " columns)");
-      PANOPTES_INPUT_CHECK(!timed || (col >= 2 && s.value_column != 0), path,
-                           "without a sample rate, column 0 must hold timestamps and the data another column");
-      if (file_bytes > 0) s.values.reserve(size_t(double(file_bytes) / double(line.size() + 1) * 1.05) + 16);
-      comma_only = body.find_first_of(" \t;") == std::string_view::npos && col > 1;
-    }
-    PANOPTES_INPUT_CHECK(col == s.columns, where(), "has " << col << " columns, the first row has " << s.columns);
-    double value = 0;
-    {
-      const auto r = std::from_chars(value_tok.data(), value_tok.data() + value_tok.size(), value);
-      PANOPTES_INPUT_CHECK(r.ec == std::errc() && r.ptr == value_tok.data() + value_tok.size(), where(),
-                           "'" << value_tok.substr(0, 20) << "' is not a number");
-      PANOPTES_INPUT_CHECK(std::isfinite(value), where(), "column " << s.value_column << " is not a finite number");
-    }
-    if (timed) {
-      // Integer timestamps (EuRoC's ns) exactly, beyond double's 2^53; a decimal one as a double.
-      int64_t t_int = 0;
-      double t_double = 0;
-      const char* tb = time_tok.data();
-      const char* te = tb + time_tok.size();
-      const auto ri = std::from_chars(tb, te, t_int);
-      const bool t_is_int = ri.ec == std::errc() && ri.ptr == te;
-      if (t_is_int) {
-        t_double = double(t_int);
-      } else {
-        const auto rd = std::from_chars(tb, te, t_double);
-        PANOPTES_INPUT_CHECK(rd.ec == std::errc() && rd.ptr == te, where(),
-                             "'" << time_tok.substr(0, 20) << "' is not a number");
+      if (col == 0) continue;
+      if (*columns == 0) {
+        *columns = col;
+        for (size_t i = 0; i < wanted.size(); ++i) {
+          if (wanted[i] < 0) wanted[i] = col - 1;
+          PANOPTES_INPUT_CHECK(wanted[i] < col || !required(i), path,
+                               "column " << wanted[i] << " does not exist (" << col << " columns)");
+          if (wanted[i] < col) fields[i] = all[size_t(wanted[i])];
+        }
+        if (file_bytes > 0) *expected_rows = size_t(double(file_bytes) / double(line.size() + 1) * 1.05) + 16;
+        comma_only = body.find_first_of(" \t;") == std::string_view::npos && col > 1;
       }
-      PANOPTES_INPUT_CHECK(std::isfinite(t_double), where(), "timestamp is not a finite number");
-      all_integer_times &= t_is_int;
-      if (s.values.empty()) {
-        ti_first = ti_prev = t_int;
-        td_first = td_prev = t_double;
-      } else {
-        const double dt = all_integer_times ? double(t_int - ti_prev) : t_double - td_prev;
-        PANOPTES_INPUT_CHECK(dt > 0, where(), "timestamps not strictly increasing (" << (all_integer_times ? double(ti_prev) : td_prev)
-                                                 << " then " << (all_integer_times ? double(t_int) : t_double) << ")");
-        if (s.values.size() == 1 || dt < dt_min) { dt_min = dt; dt_min_line = lineno; }
-        if (s.values.size() == 1 || dt > dt_max) { dt_max = dt; dt_max_line = lineno; }
-      }
-      ti_prev = t_int;
-      td_prev = t_double;
+      PANOPTES_INPUT_CHECK(col == *columns, where(), "has " << col << " columns, the first row has " << *columns);
     }
-    s.values.push_back(value);
+    any_data = true;
+    on_row(lineno, fields.data(), wanted.data());
   }
+}
+
+// A number field, or an InputError naming the line.
+double ParseNumber(std::string_view tok, const std::string& where) {
+  double v = 0;
+  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+  PANOPTES_INPUT_CHECK(r.ec == std::errc() && r.ptr == tok.data() + tok.size() && !tok.empty(), where,
+                       "'" << tok.substr(0, 20) << "' is not a number");
+  return v;
+}
+
+// Timestamps: integers exactly (EuRoC's 1.4e18 ns exceed double's 2^53), decimals as doubles;
+// the differences a record needs are taken in whichever holds every row.
+class TimeColumn {
+ public:
+  void Add(std::string_view tok, const std::string& where) {
+    int64_t i = 0;
+    const auto ri = std::from_chars(tok.data(), tok.data() + tok.size(), i);
+    const bool is_int = ri.ec == std::errc() && ri.ptr == tok.data() + tok.size() && !tok.empty();
+    const double d = is_int ? double(i) : ParseNumber(tok, where);
+    PANOPTES_INPUT_CHECK(std::isfinite(d), where, "timestamp is not a finite number");
+    if (n_ == 0) first_i_ = i, first_d_ = d;
+    all_int_ &= is_int;
+    if (n_ > 0) {
+      const double dt = all_int_ ? double(i - prev_i_) : d - prev_d_;
+      PANOPTES_INPUT_CHECK(dt > 0, where, "timestamps not strictly increasing (" << (all_int_ ? double(prev_i_) : prev_d_)
+                                              << " then " << (all_int_ ? double(i) : d) << ")");
+    }
+    prev_i_ = i;
+    prev_d_ = d;
+    ++n_;
+  }
+  // Time of the last sample added since the first, in the file's unit.
+  double SinceFirst() const { return all_int_ ? double(prev_i_ - first_i_) : prev_d_ - first_d_; }
+  // The last sample's interval, in the file's unit (after at least two samples).
+  size_t size() const { return n_; }
+
+ private:
+  bool all_int_ = true;
+  int64_t first_i_ = 0, prev_i_ = 0;
+  double first_d_ = 0, prev_d_ = 0;
+  size_t n_ = 0;
+};
+
+}  // namespace
+
+UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOptions& o) {
+  std::string why;
+  PANOPTES_CHECK(o.IsValid(&why));
+  UniformSeries s;
+  const bool timed = o.rate_hz <= 0;
+  std::vector<int> wanted = {o.value_column};
+  if (timed) wanted.push_back(0);
+  bool has_header_unit = false;
+  TimeUnit header_unit = TimeUnit::kSeconds;
+  size_t expected_rows = 0;
+  TimeColumn time;
+  double prev_since_first = 0, dt_min = 0, dt_max = 0;
+  long dt_min_line = 0, dt_max_line = 0;
+  ScanColumns(path, wanted, wanted.size(), &s.columns, &has_header_unit, &header_unit, &expected_rows,
+              [&](long lineno, const std::string_view* f, const int* cols) {
+                const auto where = [&] { return path + ":" + std::to_string(lineno); };
+                if (s.values.empty()) {
+                  s.value_column = cols[0];
+                  PANOPTES_INPUT_CHECK(!timed || (s.columns >= 2 && s.value_column != 0), path,
+                                       "without a sample rate, column 0 must hold timestamps and the data another column");
+                  s.values.reserve(expected_rows);
+                }
+                const double v = ParseNumber(f[0], where());
+                PANOPTES_INPUT_CHECK(std::isfinite(v), where(), "column " << s.value_column << " is not a finite number");
+                if (timed) {
+                  time.Add(f[1], where());
+                  if (time.size() >= 2) {
+                    const double since = time.SinceFirst(), dt = since - prev_since_first;
+                    if (time.size() == 2 || dt < dt_min) dt_min = dt, dt_min_line = lineno;
+                    if (time.size() == 2 || dt > dt_max) dt_max = dt, dt_max_line = lineno;
+                    prev_since_first = since;
+                  }
+                }
+                s.values.push_back(v);
+              });
   PANOPTES_INPUT_CHECK(!s.values.empty(), path, "holds no numeric rows");
+  s.time_unit = o.has_time_unit ? o.time_unit : has_header_unit ? header_unit : TimeUnit::kSeconds;
+  s.time_unit_from_header = !o.has_time_unit && has_header_unit;
   if (!timed) {
     s.tau0_s = 1.0 / o.rate_hz;
     return s;
   }
   PANOPTES_INPUT_CHECK(s.values.size() >= 3, path, "needs at least 3 rows, got " << s.values.size());
-  const double n = double(s.values.size() - 1);
-  const double mean_dt = all_integer_times ? double(ti_prev - ti_first) / n : (td_prev - td_first) / n;
+  const double mean_dt = time.SinceFirst() / double(s.values.size() - 1);
   const double unit_s = SecondsPer(s.time_unit);
   s.tau0_s = mean_dt * unit_s;
   const std::string unit = TimeUnitName(s.time_unit);
@@ -332,6 +357,85 @@ UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOpti
                                             << " % from the mean " << s.tau0_s
                                             << " s (gaps are not supported; resample or give the rate)");
   return s;
+}
+
+std::vector<double> ImuRecordFile::SecondsSinceOrigin() const {
+  std::vector<double> t;
+  t.reserve(samples.size());
+  for (const auto& s : samples) t.push_back(rig::NsToSeconds(s.t_ns - time_origin_ns));
+  return t;
+}
+
+std::vector<Eigen::Vector3d> ImuRecordFile::Triad(ImuTriad triad) const {
+  std::vector<Eigen::Vector3d> v;
+  v.reserve(samples.size());
+  for (const auto& s : samples) v.push_back(triad == ImuTriad::kGyro ? s.gyro : s.accel);
+  return v;
+}
+
+ImuRecordFile ReadImuRecord(const std::string& path, const ImuRecordOptions& o) {
+  ImuRecordFile r;
+  bool has_header_unit = false;
+  TimeUnit header_unit = TimeUnit::kSeconds;
+  size_t expected_rows = 0;
+  int columns = 0;
+  TimeColumn time;
+  std::vector<double> t_file;  // timestamps in the file's unit (exact integers kept below)
+  std::vector<int64_t> t_int;
+  bool all_int = true;
+  // Columns 0..6: a 4-column file fills 0..3 and leaves the rest empty.
+  ScanColumns(path, {0, 1, 2, 3, 4, 5, 6}, 4, &columns, &has_header_unit, &header_unit, &expected_rows,
+              [&](long lineno, const std::string_view* f, const int*) {
+                const auto where = [&] { return path + ":" + std::to_string(lineno); };
+                if (r.samples.empty()) {
+                  PANOPTES_INPUT_CHECK(columns == 4 || columns == 7, path,
+                                       "expected 4 columns 't x y z' or EuRoC's 7 't w_xyz a_xyz', got " << columns);
+                  r.euroc = columns == 7;
+                  r.samples.reserve(expected_rows);
+                }
+                time.Add(f[0], where());
+                int64_t ti = 0;
+                const auto ri = std::from_chars(f[0].data(), f[0].data() + f[0].size(), ti);
+                const bool is_int = ri.ec == std::errc() && ri.ptr == f[0].data() + f[0].size();
+                all_int &= is_int;
+                t_int.push_back(ti);
+                t_file.push_back(is_int ? double(ti) : ParseNumber(f[0], where()));
+                rig::ImuSample s;
+                Eigen::Vector3d v[2];
+                for (int k = 0; k < (r.euroc ? 2 : 1); ++k)
+                  for (int i = 0; i < 3; ++i) {
+                    v[k][i] = ParseNumber(f[1 + 3 * k + i], where());
+                    PANOPTES_INPUT_CHECK(std::isfinite(v[k][i]), where(), "column " << 1 + 3 * k + i << " is not a finite number");
+                  }
+                if (r.euroc) {
+                  s.gyro = v[0];
+                  s.accel = v[1];
+                } else if (o.triad == ImuTriad::kGyro) {
+                  s.gyro = v[0];
+                } else {
+                  s.accel = v[0];
+                }
+                r.samples.push_back(s);
+              });
+  PANOPTES_INPUT_CHECK(r.samples.size() >= 3, path, "needs >= 3 samples, got " << r.samples.size());
+  r.time_unit = o.has_time_unit ? o.time_unit : has_header_unit ? header_unit : TimeUnit::kSeconds;
+  r.time_unit_from_header = !o.has_time_unit && has_header_unit;
+  // To int64 ns: integers in ns exactly, others scaled (rounded to the ns).
+  const double unit_ns = SecondsPer(r.time_unit) * 1e9;
+  for (size_t i = 0; i < r.samples.size(); ++i) {
+    const bool exact = all_int && r.time_unit == TimeUnit::kNanoseconds;
+    const double ns = t_file[i] * unit_ns;
+    PANOPTES_INPUT_CHECK(exact || std::abs(ns) < 9.2e18, path, "timestamp " << t_file[i] << " overflows the ns clock");
+    r.samples[i].t_ns = exact ? t_int[i] : int64_t(std::llround(ns));
+  }
+  const double mean_dt_s = rig::NsToSeconds(r.samples.back().t_ns - r.samples.front().t_ns) / double(r.samples.size() - 1);
+  PANOPTES_INPUT_CHECK(mean_dt_s >= 1e-6 && mean_dt_s <= 60, path,
+                       "timestamps in " << TimeUnitName(r.time_unit)
+                                        << (r.time_unit_from_header ? " (the header's unit)" : o.has_time_unit ? "" : " (assumed)")
+                                        << " give one sample every " << mean_dt_s
+                                        << " s, implausible for an IMU: give the unit (--time-unit s|ms|us|ns)");
+  if (std::abs(rig::NsToSeconds(r.samples.front().t_ns)) > 1e6) r.time_origin_ns = r.samples.front().t_ns;
+  return r;
 }
 
 }  // namespace panoptes::io

@@ -7,16 +7,13 @@
 
 #include <Eigen/Core>
 
+#include "core/rig/measurements.h"
+
 namespace panoptes::io {
 
 // Rows of numbers. Throws InputError("<path>:<line>") on a token that is not a number or a row
 // whose column count differs from the first row.
 std::vector<std::vector<double>> ReadNumericColumns(const std::string& path);
-
-// A 3-axis time series in rows 't x y z' (t in seconds). `layout` names the columns in the error
-// message, e.g. "t ax ay az".
-void ReadTriadRecord(const std::string& path, const std::string& layout, std::vector<double>* t_s,
-                     std::vector<Eigen::Vector3d>* xyz);
 
 }  // namespace panoptes::io
 
@@ -62,5 +59,31 @@ struct UniformSeries {
 // number, a ragged row, non-increasing or non-uniform timestamps, and InputError(path) on an
 // implausible sample interval (naming the unit it assumed and how to give another).
 UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOptions& options);
+
+enum class ImuTriad { kGyro, kAccel };
+
+struct ImuRecordOptions {
+  ImuTriad triad = ImuTriad::kAccel;  // which triad a 4-column 't x y z' file holds
+  // Unit of the timestamps; unset: the header's ("#timestamp [ns]"), else seconds.
+  bool has_time_unit = false;
+  TimeUnit time_unit = TimeUnit::kSeconds;
+};
+
+struct ImuRecordFile {
+  std::vector<rig::ImuSample> samples;  // t_ns on the file's clock
+  bool euroc = false;                   // 7 columns: t, w_xyz, a_xyz (EuRoC imu0/data.csv)
+  TimeUnit time_unit = TimeUnit::kSeconds;
+  bool time_unit_from_header = false;
+  // Origin of the seconds the calibrations work in: 0, or the first sample's t_ns when the
+  // clock is an epoch (beyond 1e6 s), where double seconds would lose sub-microsecond precision.
+  int64_t time_origin_ns = 0;
+  std::vector<double> SecondsSinceOrigin() const;
+  std::vector<Eigen::Vector3d> Triad(ImuTriad triad) const;
+};
+
+// An IMU recording: rows 't x y z' (4 columns; the triad named in the options) or EuRoC's
+// imu0/data.csv (7 columns, '#timestamp [ns]' header). Streaming like ReadUniformSeries. Throws
+// InputError("<path>:<line>") on a bad number, a ragged row or non-increasing timestamps.
+ImuRecordFile ReadImuRecord(const std::string& path, const ImuRecordOptions& options);
 
 }  // namespace panoptes::io

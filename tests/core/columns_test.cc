@@ -136,3 +136,63 @@ TEST(UniformSeries, FuzzedRecordsAreUniformOrFailCleanly) {
 
 }  // namespace
 }  // namespace panoptes::io
+
+namespace panoptes::io {
+namespace {
+
+std::string EurocRecordForImu() {
+  std::ostringstream os;
+  os << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+        "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  long long t = 1403636579758555393LL;
+  for (int i = 0; i < 50; ++i, t += 5000000LL) os << t << "," << 0.001 * i << ",0,0," << 9.8 << ",0.1,0.2\n";
+  return os.str();
+}
+
+TEST(ImuRecord, ReadsEurocWithExactNanosecondsAndAnEpochOrigin) {
+  const auto path = ::testing::TempDir() + "imu_euroc.csv";
+  std::ofstream(path) << EurocRecordForImu();
+  const auto r = ReadImuRecord(path, ImuRecordOptions{});
+  ASSERT_TRUE(r.euroc);
+  ASSERT_EQ(r.samples.size(), 50u);
+  EXPECT_EQ(r.samples[0].t_ns, 1403636579758555393LL);  // beyond double's integers: kept exact
+  EXPECT_EQ(r.samples[1].t_ns - r.samples[0].t_ns, 5000000);
+  EXPECT_EQ(r.time_origin_ns, r.samples[0].t_ns);
+  const auto t = r.SecondsSinceOrigin();
+  EXPECT_DOUBLE_EQ(t[10], 0.05);
+  EXPECT_DOUBLE_EQ(r.samples[3].gyro.x(), 0.003);
+  EXPECT_DOUBLE_EQ(r.samples[3].accel.x(), 9.8);
+}
+
+TEST(ImuRecord, ReadsFourColumnSecondsIntoTheNamedTriad) {
+  const auto path = ::testing::TempDir() + "imu_4col.txt";
+  std::ofstream(path) << "# t ax ay az\n0 1 2 3\n0.01 1 2 3\n0.02 1 2 4\n";
+  ImuRecordOptions o;
+  o.triad = ImuTriad::kAccel;
+  const auto r = ReadImuRecord(path, o);
+  EXPECT_FALSE(r.euroc);
+  EXPECT_EQ(r.time_origin_ns, 0);
+  EXPECT_EQ(r.samples[2].t_ns, 20000000);
+  EXPECT_DOUBLE_EQ(r.samples[2].accel.z(), 4.0);
+  EXPECT_EQ(r.samples[2].gyro, Eigen::Vector3d::Zero());
+  std::ofstream(path) << "0 1 2\n1 1 2\n2 1 2\n";
+  EXPECT_THROW(ReadImuRecord(path, o), InputError);  // 3 columns
+  std::ofstream(path) << "0 1 2 3\n100 1 2 3\n200 1 2 3\n";
+  EXPECT_THROW(ReadImuRecord(path, o), InputError);  // one sample per 100 s: not an IMU
+  o.has_time_unit = true;
+  o.time_unit = TimeUnit::kMilliseconds;
+  EXPECT_EQ(ReadImuRecord(path, o).samples[2].t_ns, 200000000);
+}
+
+TEST(ImuRecord, FuzzedRecordsAreReadOrFailCleanly) {
+  const int accepted = testing::FuzzParser(EurocRecordForImu(), "imu.csv", 2000, 17, [](const std::string& path) {
+    const auto r = ReadImuRecord(path, ImuRecordOptions{});
+    ASSERT_GE(r.samples.size(), 3u) << path;
+    for (size_t i = 1; i < r.samples.size(); ++i) EXPECT_GT(r.samples[i].t_ns, r.samples[i - 1].t_ns) << path;
+  });
+  EXPECT_GT(accepted, 0);
+}
+
+}  // namespace
+}  // namespace panoptes::io
+

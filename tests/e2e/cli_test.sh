@@ -192,6 +192,17 @@ for i, (k, sd) in enumerate(zip(j["scale"], j["scale_std"])):
     true_k = (1 + truth["scale_error"][i]) * truth["misalignment"][i][i]
     assert abs(k - true_k) < 5 * sd, (i, k, true_k, sd)
 PY
+# The simulator's EuRoC data.csv read directly (ns timestamps, gyro columns): the same scale as
+# the converted 't wx wy wz' file, in rad/s per deg/s.
+"$bin" calibrate gyro --input "$tmp/table/mav0/imu0/data.csv" --turn 90 --json "$tmp/gyro_euroc.json" >/dev/null 2>&1
+check "calibrate gyro on EuRoC data.csv: the converted file's scale" python3 - "$tmp/gyro.json" "$tmp/gyro_euroc.json" <<'PY'
+import json, math, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert len(b["segments"]) == 6, b["segments"]
+for x, y, sd in zip(a["scale"], b["scale"], a["scale_std"]):
+    # a: deg/s per deg/s; b: rad/s per deg/s. The converted file rounds to 1e-9 deg/s.
+    assert abs(y * 180 / math.pi - x) < 0.05 * sd, (x, y * 180 / math.pi, sd)
+PY
 # The same turns given as a segments file (written at full precision: a boundary on a sample
 # time must round-trip) give the same scale.
 python3 - "$tmp/gyro.json" "$tmp/segments.txt" <<'PY'
@@ -244,6 +255,19 @@ a, b = (json.load(open(p)) for p in sys.argv[1:3])
 assert a["tau0_s"] == b["tau0_s"] and a["dev"] == b["dev"], (a["tau0_s"], b["tau0_s"])
 PY
 expect_error "fortnights" "$bin" allan --input "$tmp/noheader.csv" --column 1 --time-unit fortnights --json "$tmp/x.json"
+# A 6-position jig recorded as EuRoC data.csv: calibrate accel reads the accel columns.
+"$bin" simulate imu --preset mpu9150 --profile jig6 --seed 8 --out "$tmp/jig" >/dev/null 2>&1
+"$bin" calibrate accel --input "$tmp/jig/mav0/imu0/data.csv" --mode positions --gravity 9.80665 \
+    --json "$tmp/jig.json" >/dev/null 2>&1
+check "calibrate accel on EuRoC data.csv (jig, eq. 1-2): scale within 5 sd of the device truth" python3 - "$tmp/jig.json" "$tmp/jig/mav0/imu0/device_truth.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+truth = json.load(open(sys.argv[2]))["accel"]
+assert len(j["static_intervals"]) == 6, len(j["static_intervals"])
+for i in range(3):
+    k = 1 + truth["scale_error"][i]
+    assert abs(j["scale"][i] - k) < 5 * j["scale_std"][i] + 2e-5, (i, j["scale"][i], k, j["scale_std"][i])
+PY
 "$bin" render --help >"$tmp/help" 2>&1
 check "render --help names units" grep -q "metres" "$tmp/help"
 exit $fail

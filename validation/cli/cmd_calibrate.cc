@@ -36,16 +36,27 @@ void ParseBoard(const std::string& s, int* cols, int* rows) {
   PANOPTES_INPUT_CHECK(*cols >= 2 && *rows >= 2, "--board", "'" << s << "' needs at least 2x2 inner corners");
 }
 
-// A 't x y z' IMU record, with a warning (printed and kept for the JSON) when it holds clipped samples.
+// One triad of an IMU recording ('t x y z' or EuRoC's data.csv), in seconds since the record's
+// time origin, with a warning (printed and kept for the JSON) when it holds clipped samples.
 struct ImuRecordInput {
   std::vector<double> t;
   std::vector<Eigen::Vector3d> v;
+  int64_t time_origin_ns = 0;
   nlohmann::json warnings = nlohmann::json::array();
 };
 
-ImuRecordInput ReadImuRecord(const std::string& path, const std::string& layout) {
+ImuRecordInput ReadTriad(const std::string& path, io::ImuTriad triad, const std::string& time_unit) {
+  io::ImuRecordOptions ro;
+  ro.triad = triad;
+  if (!time_unit.empty()) {
+    ro.has_time_unit = true;
+    ro.time_unit = io::TimeUnitFromName(time_unit, "--time-unit");
+  }
+  const io::ImuRecordFile file = io::ReadImuRecord(path, ro);
   ImuRecordInput r;
-  io::ReadTriadRecord(path, layout, &r.t, &r.v);
+  r.t = file.SecondsSinceOrigin();
+  r.v = file.Triad(triad);
+  r.time_origin_ns = file.time_origin_ns;
   std::string saturation;
   if (imu::CountSaturatedSamples(r.v, &saturation)) {
     std::fprintf(stderr, "panoptes: warning: %s: %s\n", path.c_str(), saturation.c_str());
@@ -54,19 +65,24 @@ ImuRecordInput ReadImuRecord(const std::string& path, const std::string& layout)
   return r;
 }
 
+const char* kImuInputHelp =
+    "rows 't x y z' (t in seconds unless --time-unit; readings in any sensor unit, e.g. raw counts) or EuRoC's "
+    "imu0/data.csv ('#timestamp [ns]', gyro and accel columns)";
+const char* kTimeUnitHelp = "unit of the timestamps: s | ms | us | ns (default: the header's, e.g. EuRoC's [ns], else s)";
+
 }  // namespace
 
 void RegisterCalibrateAccel(CLI::App* cal) {
   struct Opts {
-    std::string input, json, mode = "arbitrary", model = "diag";
+    std::string input, json, mode = "arbitrary", model = "diag", time_unit;
     double gravity = 1.0;
     imu::StaticDetectorOptions detector;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = cal->add_subcommand("accel", "Accelerometer scale factors and biases at rest (paper section 3.1) from one "
                                            "recording with several static positions, detected automatically.");
-  cmd->add_option("--input", o->input, "rows 't ax ay az': time in seconds, readings in any sensor unit (e.g. raw counts)")
-      ->required();
+  cmd->add_option("--input", o->input, kImuInputHelp)->required();
+  cmd->add_option("--time-unit", o->time_unit, kTimeUnitHelp)->check(CLI::IsMember({"s", "ms", "us", "ns"}));
   cmd->add_option("--mode", o->mode, "positions: axis-aligned jig faces, eq. (1)-(2) | arbitrary: |g| = g0 least squares")
       ->capture_default_str()->check(CLI::IsMember({"positions", "arbitrary"}));
   cmd->add_option("--model", o->model, "diag (the paper's K, b) | full (adds upper-triangular misalignment; arbitrary mode)")
@@ -81,7 +97,7 @@ void RegisterCalibrateAccel(CLI::App* cal) {
   cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3], misalignment [3x3], residual, static_intervals")
       ->required();
   cmd->callback([o] {
-    const ImuRecordInput rec = ReadImuRecord(o->input, "t ax ay az");
+    const ImuRecordInput rec = ReadTriad(o->input, io::ImuTriad::kAccel, o->time_unit);
     const auto& t = rec.t;
     const auto& a = rec.v;
     imu::AccelRecordOptions ao;
@@ -114,6 +130,7 @@ void RegisterCalibrateAccel(CLI::App* cal) {
                         {"residual", c.residual_rms},
                         {"static_intervals", intervals},
                         {"mode", o->mode},
+                        {"time_origin_ns", rec.time_origin_ns},
                         {"warnings", warnings},
                         {"model", o->model},
                         {"gravity", o->gravity}};
@@ -151,14 +168,14 @@ std::vector<imu::RotationSegment> ReadRotationSegments(const std::string& path, 
 
 void RegisterCalibrateGyro(CLI::App* cal) {
   struct Opts {
-    std::string input, json, segments;
+    std::string input, json, segments, time_unit;
     double turn_deg = 90, init_s = 2.0, threshold_dps = 0, margin_s = 0.5;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = cal->add_subcommand("gyro", "Gyro bias (mean at rest) and scale factors from a turntable recording: about "
                                           "each axis a turn of --turn degrees one way and back (paper section 3.2, eq. 3).");
-  cmd->add_option("--input", o->input, "rows 't wx wy wz': time in seconds, rates in any unit (e.g. deg/s or counts)")
-      ->required();
+  cmd->add_option("--input", o->input, kImuInputHelp)->required();
+  cmd->add_option("--time-unit", o->time_unit, kTimeUnitHelp)->check(CLI::IsMember({"s", "ms", "us", "ns"}));
   cmd->add_option("--turn", o->turn_deg, "turn angle of each rotation, degrees")->capture_default_str()->check(Positive());
   cmd->add_option("--static-init", o->init_s, "seconds at the start at rest (the bias)")->capture_default_str();
   cmd->add_option("--segments", o->segments, "rotation segments instead of detecting them: rows 't0 t1 axis sign' "
@@ -170,7 +187,7 @@ void RegisterCalibrateGyro(CLI::App* cal) {
   cmd->add_option("--json", o->json, "output JSON: bias [3], scale [3] (input unit per deg/s), scale_std [3] (white "
                                      "noise at rest), segments")->required();
   cmd->callback([o] {
-    const ImuRecordInput rec = ReadImuRecord(o->input, "t wx wy wz");
+    const ImuRecordInput rec = ReadTriad(o->input, io::ImuTriad::kGyro, o->time_unit);
     const auto& t = rec.t;
     const auto& w = rec.v;
     const double kDeg = 3.14159265358979323846 / 180.0;
@@ -199,6 +216,7 @@ void RegisterCalibrateGyro(CLI::App* cal) {
     nlohmann::json j = {{"bias", {bias.x(), bias.y(), bias.z()}}, {"scale", {k.x(), k.y(), k.z()}},
                         {"scale_std", {k_std.x(), k_std.y(), k_std.z()}}, {"segments", js},
                         {"segments_from", o->segments.empty() ? "detected" : o->segments},
+                        {"time_origin_ns", rec.time_origin_ns},
                         {"warnings", rec.warnings}};
     if (o->segments.empty()) j["threshold"] = threshold;
     std::ofstream f(o->json);
