@@ -254,11 +254,18 @@ void ScanColumns(const std::string& path, std::vector<int> wanted, size_t requir
   }
 }
 
+// "<path>:<line>", built only for an error message.
+struct Where {
+  const std::string& path;
+  long line;
+  std::string str() const { return path + ":" + std::to_string(line); }
+};
+
 // A number field, or an InputError naming the line.
-double ParseNumber(std::string_view tok, const std::string& where) {
+double ParseNumber(std::string_view tok, const Where& where) {
   double v = 0;
   const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  PANOPTES_INPUT_CHECK(r.ec == std::errc() && r.ptr == tok.data() + tok.size() && !tok.empty(), where,
+  PANOPTES_INPUT_CHECK(r.ec == std::errc() && r.ptr == tok.data() + tok.size() && !tok.empty(), where.str(),
                        "'" << tok.substr(0, 20) << "' is not a number");
   return v;
 }
@@ -267,17 +274,17 @@ double ParseNumber(std::string_view tok, const std::string& where) {
 // the differences a record needs are taken in whichever holds every row.
 class TimeColumn {
  public:
-  void Add(std::string_view tok, const std::string& where) {
+  void Add(std::string_view tok, const Where& where) {
     int64_t i = 0;
     const auto ri = std::from_chars(tok.data(), tok.data() + tok.size(), i);
     const bool is_int = ri.ec == std::errc() && ri.ptr == tok.data() + tok.size() && !tok.empty();
     const double d = is_int ? double(i) : ParseNumber(tok, where);
-    PANOPTES_INPUT_CHECK(std::isfinite(d), where, "timestamp is not a finite number");
+    PANOPTES_INPUT_CHECK(std::isfinite(d), where.str(), "timestamp is not a finite number");
     if (n_ == 0) first_i_ = i, first_d_ = d;
     all_int_ &= is_int;
     if (n_ > 0) {
       const double dt = all_int_ ? double(i - prev_i_) : d - prev_d_;
-      PANOPTES_INPUT_CHECK(dt > 0, where, "timestamps not strictly increasing (" << (all_int_ ? double(prev_i_) : prev_d_)
+      PANOPTES_INPUT_CHECK(dt > 0, where.str(), "timestamps not strictly increasing (" << (all_int_ ? double(prev_i_) : prev_d_)
                                               << " then " << (all_int_ ? double(i) : d) << ")");
     }
     prev_i_ = i;
@@ -313,17 +320,17 @@ UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOpti
   long dt_min_line = 0, dt_max_line = 0;
   ScanColumns(path, wanted, wanted.size(), &s.columns, &has_header_unit, &header_unit, &expected_rows,
               [&](long lineno, const std::string_view* f, const int* cols) {
-                const auto where = [&] { return path + ":" + std::to_string(lineno); };
+                const Where where{path, lineno};
                 if (s.values.empty()) {
                   s.value_column = cols[0];
                   PANOPTES_INPUT_CHECK(!timed || (s.columns >= 2 && s.value_column != 0), path,
                                        "without a sample rate, column 0 must hold timestamps and the data another column");
                   s.values.reserve(expected_rows);
                 }
-                const double v = ParseNumber(f[0], where());
-                PANOPTES_INPUT_CHECK(std::isfinite(v), where(), "column " << s.value_column << " is not a finite number");
+                const double v = ParseNumber(f[0], where);
+                PANOPTES_INPUT_CHECK(std::isfinite(v), where.str(), "column " << s.value_column << " is not a finite number");
                 if (timed) {
-                  time.Add(f[1], where());
+                  time.Add(f[1], where);
                   if (time.size() >= 2) {
                     const double since = time.SinceFirst(), dt = since - prev_since_first;
                     if (time.size() == 2 || dt < dt_min) dt_min = dt, dt_min_line = lineno;
@@ -386,26 +393,26 @@ ImuRecordFile ReadImuRecord(const std::string& path, const ImuRecordOptions& o) 
   // Columns 0..6: a 4-column file fills 0..3 and leaves the rest empty.
   ScanColumns(path, {0, 1, 2, 3, 4, 5, 6}, 4, &columns, &has_header_unit, &header_unit, &expected_rows,
               [&](long lineno, const std::string_view* f, const int*) {
-                const auto where = [&] { return path + ":" + std::to_string(lineno); };
+                const Where where{path, lineno};
                 if (r.samples.empty()) {
                   PANOPTES_INPUT_CHECK(columns == 4 || columns == 7, path,
                                        "expected 4 columns 't x y z' or EuRoC's 7 't w_xyz a_xyz', got " << columns);
                   r.euroc = columns == 7;
                   r.samples.reserve(expected_rows);
                 }
-                time.Add(f[0], where());
+                time.Add(f[0], where);
                 int64_t ti = 0;
                 const auto ri = std::from_chars(f[0].data(), f[0].data() + f[0].size(), ti);
                 const bool is_int = ri.ec == std::errc() && ri.ptr == f[0].data() + f[0].size();
                 all_int &= is_int;
                 t_int.push_back(ti);
-                t_file.push_back(is_int ? double(ti) : ParseNumber(f[0], where()));
+                t_file.push_back(is_int ? double(ti) : ParseNumber(f[0], where));
                 rig::ImuSample s;
                 Eigen::Vector3d v[2];
                 for (int k = 0; k < (r.euroc ? 2 : 1); ++k)
                   for (int i = 0; i < 3; ++i) {
-                    v[k][i] = ParseNumber(f[1 + 3 * k + i], where());
-                    PANOPTES_INPUT_CHECK(std::isfinite(v[k][i]), where(), "column " << 1 + 3 * k + i << " is not a finite number");
+                    v[k][i] = ParseNumber(f[1 + 3 * k + i], where);
+                    PANOPTES_INPUT_CHECK(std::isfinite(v[k][i]), where.str(), "column " << 1 + 3 * k + i << " is not a finite number");
                   }
                 if (r.euroc) {
                   s.gyro = v[0];
