@@ -1,16 +1,8 @@
 #!/usr/bin/env bash
 # The rig-side commands (calibrate, allan) on real-like input; runs in both build configurations
 # (with and without the simulator). Usage: cli_rig_test.sh <panoptes binary> <source dir>
-set -u
-bin=$1
-src=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-check() {  # check <description> <command...>
-  local what=$1; shift
-  if "$@"; then echo "ok   $what"; else echo "FAIL $what"; fail=1; fi
-}
+# shellcheck source=cli_common.sh
+source "$(dirname "$0")/cli_common.sh" "$@"
 
 # An accelerometer in raw ADC counts: zero-g offset ~33000 counts, ~4000 counts/g, 36 static
 # positions over the sphere joined by 1 s turns, 100 Hz, 3 counts of noise; 3 s static first.
@@ -59,6 +51,5 @@ for tau, want in [(1, 2.922319e-01), (10, 9.965736e-02), (100, 3.897804e-02)]:
 PY
 "$bin" --help >"$tmp/help" 2>&1
 check "help lists the rig-side commands" grep -q "calibrate" "$tmp/help"
-"$bin" no-such-command >"$tmp/out" 2>"$tmp/err"
-check "an unknown command is a usage error: exit 2, one line" test $? -eq 2 -a "$(grep -c '^panoptes: error: ' "$tmp/err")" -eq 1
+expect_error "subcommand" "$bin" no-such-command
 exit $fail

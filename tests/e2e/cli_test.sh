@@ -1,30 +1,8 @@
 #!/usr/bin/env bash
 # CLI contracts and bad-input behaviour of `panoptes` (issue: camera path end to end).
 # Usage: cli_test.sh <panoptes binary> <source dir>
-set -u
-bin=$1
-src=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-check() {  # check <description> <condition command...>
-  local what=$1; shift
-  if "$@"; then echo "ok   $what"; else echo "FAIL $what"; fail=1; fi
-}
-# expect_error <needle> <command...>: exit code 2 (bad input) and exactly one error line, naming
-# the input (per-image warnings may precede it).
-expect_error() {
-  local needle=$1; shift
-  "$@" >"$tmp/out" 2>"$tmp/err"
-  local rc=$?
-  local lines
-  lines=$(grep -c '^panoptes: error: ' "$tmp/err")
-  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep '^panoptes: error: ' "$tmp/err" | grep -q -- "$needle"; then
-    echo "ok   error '$needle'"
-  else
-    echo "FAIL error '$needle': rc=$rc, stderr: $(cat "$tmp/err")"; fail=1
-  fi
-}
+# shellcheck source=cli_common.sh
+source "$(dirname "$0")/cli_common.sh" "$@"
 
 target=$src/scenes/targets/heated_chessboard_9x6.gltf
 cat >"$tmp/cam.yaml" <<'YAML'
