@@ -287,12 +287,14 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
                            {"cover_frame", {{"coverage", a.summary.coverage},
                                             {"dist_field_err_max_px", a.errors.dist_field_err_max_px},
                                             {"model_err_max_px", a.errors.model_err_max_px},
+                                            {"projection_std_px_max", a.summary.projection.max_px},
                                             {"fx_rel_err", a.errors.fx_rel_err},
                                             {"std_fx", a.summary.stddev[0]},
                                             {"std_k1", a.summary.stddev[4]}}},
                            {"one_sided", {{"coverage", b.summary.coverage},
                                           {"dist_field_err_max_px", b.errors.dist_field_err_max_px},
                                           {"model_err_max_px", b.errors.model_err_max_px},
+                                            {"projection_std_px_max", b.summary.projection.max_px},
                                           {"fx_rel_err", b.errors.fx_rel_err},
                                           {"std_fx", b.summary.stddev[0]},
                                           {"std_k1", b.summary.stddev[4]}}}};
@@ -301,7 +303,8 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
                   Fmt(100 * a.summary.coverage, 3) + " % vs " + Fmt(100 * b.summary.coverage, 3) +
                   " % of the frame; distortion field error max " + Fmt(a.errors.dist_field_err_max_px, 3) + " px vs " +
                   Fmt(b.errors.dist_field_err_max_px, 3) + " px; model error max " + Fmt(a.errors.model_err_max_px, 3) +
-                  " px vs " + Fmt(b.errors.model_err_max_px, 3) + " px; std(fx) " + Fmt(a.summary.stddev[0], 3) +
+                  " px vs " + Fmt(b.errors.model_err_max_px, 3) + " px; projection std max " + Fmt(a.summary.projection.max_px, 3) + " px vs " + Fmt(b.summary.projection.max_px, 3) +
+                  " px; std(fx) " + Fmt(a.summary.stddev[0], 3) +
                   " px vs " + Fmt(b.summary.stddev[0], 3) + " px; std(k1) " + Fmt(a.summary.stddev[4], 3) +
                   " vs " + Fmt(b.summary.stddev[4], 3) + ".");
   }

@@ -99,7 +99,11 @@ TEST_F(DefaultScenarioIntrinsics, WholeFramePlanBeatsOneSidedPlan) {
   const auto& a = result_->cameras[0];
   const auto& b = result_->one_sided[0];
   EXPECT_GT(a.summary.coverage, b.summary.coverage + 0.25);
-  EXPECT_LT(a.errors.model_err_max_px, b.errors.model_err_max_px);
+  // Compared by what each plan's views determine (the estimator's own uncertainty), not by one
+  // draw of the model error, which is a sample of it: worst and RMS projection std over the
+  // frame, and std(fx).
+  EXPECT_LT(a.summary.projection.max_px, b.summary.projection.max_px);
+  EXPECT_LT(a.summary.projection.rms_px, b.summary.projection.rms_px);
   EXPECT_LT(a.summary.stddev[0], b.summary.stddev[0]);  // std(fx)
 }
 
