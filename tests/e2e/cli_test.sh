@@ -68,6 +68,63 @@ PY
 check "calibration YAML readable by render" "$bin" render --scene "$target" --camera "$tmp/est.yaml" --band swir \
     --T_world_cam "$tmp/pose.txt" --out "$tmp/swir.png" --spp 1
 
+# Real-like wide-angle photographs: a 640x480 lens with k1 = -0.35 and the board filling most of
+# the frame at up to 25 degrees of tilt, so its outer corners sit in the strongly distorted
+# periphery. Every view is detected and accepted by the board-model check, and the calibration
+# recovers the lens within 4 of its reported sds.
+cat >"$tmp/wide.yaml" <<'YAML'
+%YAML:1.0
+---
+format_version: 1
+camera_name: wide
+band: vis
+image_width: 640
+image_height: 480
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 420., 0., 322.5, 0., 420., 236.5, 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 5
+   cols: 1
+   dt: d
+   data: [ -0.35, 0.09, 0., 0., 0. ]
+YAML
+python3 - >"$tmp/wide_poses.txt" <<'PY'
+import math
+def rot(ax, ay, az):
+    cx, sx, cy, sy, cz, sz = math.cos(ax), math.sin(ax), math.cos(ay), math.sin(ay), math.cos(az), math.sin(az)
+    Rx = [[1, 0, 0], [0, cx, -sx], [0, sx, cx]]
+    Ry = [[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]
+    Rz = [[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]]
+    mul = lambda A, B: [[sum(A[i][k] * B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    return mul(mul(Ry, Rx), Rz)
+centre = [0.6, 0.375, 0.0]
+for k, (ax, ay, az, d, ox, oy) in enumerate([(0, 0, 0, 1.45, 0, 0), (0.35, 0, 0.1, 1.5, 0.1, 0.2), (-0.35, 0, -0.1, 1.5, -0.1, -0.2),
+                                             (0, 0.4, 0.05, 1.5, 0.25, 0), (0, -0.4, -0.05, 1.5, -0.25, 0), (0.25, 0.3, 0.2, 1.6, 0.2, 0.15),
+                                             (-0.25, -0.3, -0.2, 1.6, -0.2, -0.15), (0.2, -0.3, 0.3, 1.7, -0.15, 0.2)]):
+    R = rot(ax, ay, az)
+    c = [centre[i] + ox * (i == 0) + oy * (i == 1) - d * R[i][2] for i in range(3)]
+    print(" ".join("%.9f" % v for v in [R[0][0], R[0][1], R[0][2], c[0], R[1][0], R[1][1], R[1][2], c[1], R[2][0], R[2][1], R[2][2], c[2], 0, 0, 0, 1]))
+PY
+i=0
+while read -r pose; do
+  "$bin" render --scene "$target" --camera "$tmp/wide.yaml" --band vis --T_world_cam "$pose" \
+      --out "$tmp/wide_$i.png" --spp 4 --seed $i --frame $i >/dev/null 2>&1
+  i=$((i + 1))
+done <"$tmp/wide_poses.txt"
+"$bin" calibrate intrinsics --images "$tmp/wide_*.png" --board 9x6 --square 0.15 --json "$tmp/wide.json" >/dev/null 2>"$tmp/wide.err"
+check "wide-angle k1 = -0.35 views: all 8 detected and used, lens within 4 sd" python3 - "$tmp/wide.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["detection_failures"] == [], j["detection_failures"]
+assert j["views_used"] == 8, (j["views_used"], j["views_rejected"])
+for key, truth in [("fx", 420.0), ("fy", 420.0), ("cx", 322.5), ("cy", 236.5)]:
+    assert abs(j[key] - truth) < 4 * j["std"][key], (key, j[key], j["std"][key])
+assert abs(j["dist"][0] + 0.35) < 4 * j["std"]["dist"][0], (j["dist"], j["std"]["dist"])
+assert j["projection_std_px_max"] > 0
+PY
 # Bad input: one line, exit code 2, naming the input.
 expect_error "does_not_exist.png" "$bin" calibrate intrinsics --images "$tmp/does_not_exist.png" --board 9x6 --square 0.15
 printf 'not a png' >"$tmp/corrupt.png"
