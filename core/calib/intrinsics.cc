@@ -50,6 +50,9 @@ struct Solution {
   double rms = 0, initial_rms = 0;
   int iterations = 0;
   estimation::CovarianceResult covariance;
+  // [9 intrinsics, then (rotation vector, translation) of each view's board pose]: the joint
+  // covariance mrcal's uncertainty propagates (empty when it failed).
+  Eigen::MatrixXd joint_covariance;
 };
 
 ceres::LossFunction* NewLoss(const IntrinsicsOptions& o) {
@@ -171,10 +174,38 @@ Solution Solve(const std::vector<const CalibrationView*>& views, int width, int 
   }
   s.rms = std::sqrt(total_sq / double(total_n));
   s.covariance = estimation::EstimateCovariance(problem, {intr.data()}, estimation::CovarianceOptions{});
-  if (s.covariance.ok && o.fix_aspect_ratio) {  // fy = fx: fy's row and column are fx's
-    auto& C = s.covariance.matrix;
-    C.row(BrownConrady::kFy) = C.row(BrownConrady::kFx);
-    C.col(BrownConrady::kFy) = C.col(BrownConrady::kFx);
+  if (s.covariance.ok) {
+    // Joint with the board poses, in the tangent spaces; mapped to the intrinsics' 9 ambient
+    // parameters (the subset manifold's Plus Jacobian) and to rotation vectors (Ceres's
+    // quaternion Plus rotates by twice the tangent: w = 2 delta).
+    std::vector<const double*> blocks = {intr.data()};
+    for (const auto& p : poses) blocks.push_back(p.data());
+    estimation::CovarianceOptions co;
+    co.tangent_space = true;
+    const auto joint = estimation::EstimateCovariance(problem, blocks, co);
+    if (joint.ok) {
+      const int k = problem.ParameterBlockTangentSize(intr.data()), n = int(poses.size());
+      Eigen::MatrixXd T = Eigen::MatrixXd::Zero(BrownConrady::kNumParams + 6 * n, k + 6 * n);
+      if (const ceres::Manifold* m = problem.GetManifold(intr.data())) {
+        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(BrownConrady::kNumParams, k);
+        m->PlusJacobian(intr.data(), J.data());
+        T.topLeftCorner(BrownConrady::kNumParams, k) = J;
+      } else {
+        T.topLeftCorner(BrownConrady::kNumParams, k).setIdentity();
+      }
+      for (int v = 0; v < n; ++v) {
+        T.block(BrownConrady::kNumParams + 6 * v, k + 6 * v, 3, 3) = 2 * Eigen::Matrix3d::Identity();
+        T.block(BrownConrady::kNumParams + 6 * v + 3, k + 6 * v + 3, 3, 3).setIdentity();
+      }
+      s.joint_covariance = T * joint.matrix * T.transpose();
+    }
+  }
+  if (o.fix_aspect_ratio) {  // fy = fx: fy's row and column are fx's
+    for (Eigen::MatrixXd* C : {&s.covariance.matrix, &s.joint_covariance}) {
+      if (C->size() == 0) continue;
+      C->row(BrownConrady::kFy) = C->row(BrownConrady::kFx);
+      C->col(BrownConrady::kFy) = C->col(BrownConrady::kFx);
+    }
   }
   return s;
 }
@@ -190,6 +221,7 @@ bool IntrinsicsOptions::IsValid(std::string* why) const {
   else if (!(k3_significance_sd > 0)) os << "k3_significance_sd = " << k3_significance_sd << " must be > 0";
   else if (!(loss_scale_px > 0)) os << "loss_scale_px = " << loss_scale_px << " must be > 0";
   else if (!projection.IsValid(&inner)) os << "projection: " << inner;
+  else if (!(projection_range_m > 0)) os << "projection_range_m = " << projection_range_m << " must be > 0 (inf: a direction)";
   else return true;
   if (why) *why = os.str();
   return false;
@@ -288,6 +320,11 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
     out.projection = estimation::ComputeProjectionUncertainty(out.camera, out.covariance, po);
     po.frame = estimation::ProjectionUncertaintyOptions::Frame::kRotationAligned;
     out.projection_aligned = estimation::ComputeProjectionUncertainty(out.camera, out.covariance, po);
+    if (s.joint_covariance.size() > 0) {
+      out.joint_covariance = s.joint_covariance;
+      out.projection_board_frame = estimation::ComputeProjectionUncertaintyWithPoses(
+          out.camera, s.joint_covariance, s.T_cam_target, options.projection_range_m, options.projection);
+    }
   } else {
     out.covariance_message = s.covariance.message;
     out.stddev.fill(std::numeric_limits<double>::quiet_NaN());

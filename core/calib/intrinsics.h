@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -39,8 +40,10 @@ struct IntrinsicsOptions {
   enum class Loss { kNone, kHuber, kCauchy };
   Loss loss = Loss::kNone;
   double loss_scale_px = 1.0;
-  // Grid on which the projection uncertainty is evaluated over the frame.
+  // Grid on which the projection uncertainty is evaluated over the frame, and the range of the
+  // observed points for the board-frame uncertainty (infinity: directions).
   estimation::ProjectionUncertaintyOptions projection;
+  double projection_range_m = std::numeric_limits<double>::infinity();
   // A view whose RMS reprojection error exceeds this multiple of the median view RMS is flagged
   // as an outlier and the calibration is repeated without it. <= 0 disables rejection.
   double outlier_view_factor = 3.0;
@@ -65,6 +68,12 @@ struct IntrinsicsSummary {
   // Worst-direction projection std over the frame (NaN grid points outside the domain), with
   // directions fixed in the camera frame, and after the rotation a rig calibration absorbs.
   estimation::ProjectionUncertainty projection, projection_aligned;
+  // mrcal's: the point held in the boards' reference frame at projection_range_m, through the
+  // joint covariance of the intrinsics and the board poses (ComputeProjectionUncertaintyWithPoses).
+  estimation::ProjectionUncertainty projection_board_frame;
+  // [9 intrinsics, then (rotation vector, translation) per used view, in the order of the used
+  // views]; empty without a covariance.
+  Eigen::MatrixXd joint_covariance;
   bool k3_fixed_by_selection = false;  // auto_fix_k3 refitted with k3 = 0
   int solver_iterations = 0;
   double initial_rms_px = 0;  // cv::calibrateCamera's, before the Ceres solve

@@ -58,6 +58,22 @@ CovarianceResult EstimateCovariance(ceres::Problem& problem, const std::vector<c
     out.message = "the covariance is singular: some parameter is not determined by the data (J^T J rank-deficient)";
     return out;
   }
+  if (options.tangent_space) {
+    int n = 0;
+    for (const double* b : blocks) {
+      out.offsets.push_back(n);
+      n += problem.ParameterBlockTangentSize(const_cast<double*>(b));
+    }
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(n, n);
+    if (!cov.GetCovarianceMatrixInTangentSpace(blocks, C.data())) {
+      out.message = "the tangent-space covariance could not be assembled";
+      return out;
+    }
+    out.matrix = C * out.residual_variance;
+    out.ok = out.matrix.allFinite();
+    if (!out.ok) out.message = "the covariance is not finite";
+    return out;
+  }
   int n = 0;
   for (const double* b : blocks) {
     out.offsets.push_back(n);

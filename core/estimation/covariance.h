@@ -19,6 +19,9 @@ struct CovarianceOptions {
   bool scale_by_residual_variance = true;
   // Smallest reciprocal condition number of J^T J accepted (ceres::Covariance::Options).
   double min_reciprocal_condition_number = 1e-14;
+  // Return the covariance in the blocks' tangent spaces (a pose block: [rotation, translation]
+  // of its manifold's Plus, PoseBlock; a subset manifold: its free parameters), not ambient.
+  bool tangent_space = false;
 
   bool IsValid(std::string* why) const;
 };
@@ -28,8 +31,8 @@ struct CovarianceResult {
   std::string message;          // why not, when !ok
   double residual_variance = 1; // sigma^2 the covariance was scaled by
   int residuals = 0, free_parameters = 0;
-  // Joint covariance of the requested blocks in their ambient coordinates, in the order given;
-  // zero rows / columns for parameters a manifold holds constant.
+  // Joint covariance of the requested blocks in their ambient coordinates (or tangent, as
+  // asked), in the order given; zero rows / columns for parameters a manifold holds constant.
   Eigen::MatrixXd matrix;
   std::vector<int> offsets;  // row of each block in `matrix`
 };

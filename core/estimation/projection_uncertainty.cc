@@ -192,4 +192,66 @@ ProjectionUncertainty ComputeProjectionUncertainty(const camera::CameraModel& mo
   return out;
 }
 
+ProjectionUncertainty ComputeProjectionUncertaintyWithPoses(const camera::CameraModel& model,
+                                                            const Eigen::MatrixXd& joint_cov,
+                                                            const std::vector<geometry::Pose>& T_cam_board,
+                                                            double range_m, const ProjectionUncertaintyOptions& o) {
+  std::string why;
+  PANOPTES_CHECK(o.IsValid(&why));
+  const int n_boards = int(T_cam_board.size());
+  PANOPTES_CHECK(n_boards > 0 && joint_cov.rows() == kN + 6 * n_boards && joint_cov.cols() == joint_cov.rows());
+  PANOPTES_CHECK(range_m > 0);
+  const bool infinite = !std::isfinite(range_m);
+  ProjectionUncertainty out;
+  out.cols = o.cols;
+  out.rows = o.rows;
+  double sq = 0;
+  int count = 0;
+  using Jet = ceres::Jet<double, kN + 3>;
+  Eigen::MatrixXd A(2, kN + 6 * n_boards);
+  for (int r = 0; r < o.rows; ++r)
+    for (int c = 0; c < o.cols; ++c) {
+      const Eigen::Vector2d u = GridPixel(model, c, r, o.cols, o.rows);
+      out.at.push_back(u);
+      Eigen::Vector3d ray;
+      double s = std::numeric_limits<double>::quiet_NaN();
+      if (model.Unproject(u, &ray)) {
+        // The point: a direction at infinity (the projection depends on it alone), else range x ray.
+        const Eigen::Vector3d p = infinite ? ray : Eigen::Vector3d(range_m * ray);
+        Jet params[kN], pj[3];
+        for (int i = 0; i < kN; ++i) params[i] = Jet(model.params[size_t(i)], i);
+        for (int i = 0; i < 3; ++i) pj[i] = Jet(p[i], kN + i);
+        Jet q[2];
+        if (camera::BrownConrady::Project(params, pj, q)) {
+          Eigen::Matrix<double, 2, 3> Jp;
+          for (int k = 0; k < 2; ++k) {
+            A.block(k, 0, 1, kN) = q[k].v.head<kN>().transpose();
+            Jp.row(k) = q[k].v.tail<3>().transpose();
+          }
+          for (int b = 0; b < n_boards; ++b) {
+            // d p = w x (p - t_b) + tau (scaled 1/N): at infinity p is the direction and the
+            // translation terms vanish against the infinite range.
+            const Eigen::Vector3d lever = infinite ? p : Eigen::Vector3d(p - T_cam_board[size_t(b)].translation());
+            Eigen::Matrix3d skew;
+            skew << 0, -lever.z(), lever.y(), lever.z(), 0, -lever.x(), -lever.y(), lever.x(), 0;
+            A.block(0, kN + 6 * b, 2, 3) = -Jp * skew / n_boards;
+            A.block(0, kN + 6 * b + 3, 2, 3) = infinite ? Eigen::Matrix<double, 2, 3>::Zero().eval() : Eigen::Matrix<double, 2, 3>(Jp / n_boards);
+          }
+          const Eigen::Matrix2d V = A * joint_cov * A.transpose();
+          s = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(V, Eigen::EigenvaluesOnly).eigenvalues()[1]));
+        }
+      }
+      out.std_px.push_back(s);
+      if (!std::isfinite(s)) {
+        ++out.invalid;
+        continue;
+      }
+      out.max_px = std::max(out.max_px, s);
+      sq += s * s;
+      ++count;
+    }
+  out.rms_px = count ? std::sqrt(sq / count) : std::numeric_limits<double>::quiet_NaN();
+  return out;
+}
+
 }  // namespace panoptes::estimation

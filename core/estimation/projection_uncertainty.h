@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include "core/camera/brown_conrady.h"
+#include "core/geometry/pose.h"
 
 namespace panoptes::estimation {
 
@@ -45,6 +46,20 @@ ProjectionUncertainty ComputeProjectionUncertainty(const camera::CameraModel& mo
 // Worst-direction std (pixels), camera frame, of the projection of the camera-frame direction
 // `ray`; NaN when the ray is outside the model's domain.
 double ProjectionStdPx(const camera::CameraModel& model, const IntrinsicsCovariance& cov, const Eigen::Vector3d& ray);
+
+// mrcal's uncertainty with the board poses: the observed point — at `range_m` along the ray of
+// each grid pixel (infinity: a direction) — is held fixed in the reference frame the boards
+// define, and re-expressed in the camera after a perturbation of the intrinsics and of every
+// board pose through the mean over the boards (mrcal's "mean frames"):
+//   dq = J_intr d_intr + J_p (1/N) sum_i (w_i x (p - t_i) + tau_i),
+// p the camera-frame point, t_i board i's translation T_cam_board_i, (w_i, tau_i) its
+// perturbation (rotation vector on the left, translation). `joint_cov` is over
+// [9 intrinsics, then 6 per board (w_i, tau_i)], as IntrinsicsSummary::joint_covariance holds it.
+// At infinity the translations drop out and the rotations count through the direction alone.
+ProjectionUncertainty ComputeProjectionUncertaintyWithPoses(const camera::CameraModel& model,
+                                                            const Eigen::MatrixXd& joint_cov,
+                                                            const std::vector<geometry::Pose>& T_cam_board,
+                                                            double range_m, const ProjectionUncertaintyOptions& options);
 
 // The rotation R (angle-axis, radians) that best aligns `est` to `truth` over a cols x rows grid
 // of the frame, min sum |Project_est(R Unproject_true(u)) - u|^2, and the residual field

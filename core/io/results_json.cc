@@ -31,6 +31,8 @@ nlohmann::json ToJson(const calib::IntrinsicsSummary& s) {
     j["projection_std_px_rms"] = NumberOrNull(s.projection.rms_px);
     j["projection_std_aligned_px_max"] = NumberOrNull(s.projection_aligned.max_px);
     j["projection_std_aligned_px_rms"] = NumberOrNull(s.projection_aligned.rms_px);
+    j["projection_std_board_frame_px_max"] = NumberOrNull(s.projection_board_frame.max_px);
+    j["projection_std_board_frame_px_rms"] = NumberOrNull(s.projection_board_frame.rms_px);
     j["projection_grid_invalid"] = s.projection.invalid;
   } else {
     j["covariance"] = nullptr;
@@ -38,6 +40,8 @@ nlohmann::json ToJson(const calib::IntrinsicsSummary& s) {
     j["projection_std_px_rms"] = nullptr;
     j["projection_std_aligned_px_max"] = nullptr;
     j["projection_std_aligned_px_rms"] = nullptr;
+    j["projection_std_board_frame_px_max"] = nullptr;
+    j["projection_std_board_frame_px_rms"] = nullptr;
     j["covariance_failure"] = s.covariance_message;
   }
   j["views_used"] = s.views_used;

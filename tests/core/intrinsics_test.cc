@@ -1,6 +1,7 @@
 #include "core/calib/intrinsics.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <Eigen/Dense>
@@ -125,7 +126,8 @@ TEST(Intrinsics, RecoversTruthFromExactCorners) {
 // holds only when the correlations are right. And the projection uncertainty: at the frame
 // centre and corner, the spread of the whole-model error |Project_est(Unproject_true(u)) - u|
 // over the trials matches the predicted worst-direction projection std, in the camera frame
-// and after the best-fitting camera rotation.
+// and after the best-fitting camera rotation, and (mrcal's) with the point held in the boards'
+// frame at 4 m and at infinity through the joint covariance of intrinsics and board poses.
 TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
   constexpr int kTrials = 40;
   const double noise = 0.1;
@@ -137,6 +139,8 @@ TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
   const std::vector<size_t> aligned_at = {0, 13 * 33 + 16, 27 * 33 - 1};  // corner, centre, corner
   std::vector<Eigen::Matrix2d> aligned_cov(aligned_at.size(), Eigen::Matrix2d::Zero());
   std::vector<double> aligned_std(aligned_at.size(), 0.0);
+  std::vector<std::array<Eigen::Matrix2d, 2>> board_cov(aligned_at.size(), {Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()});
+  std::vector<std::array<double, 2>> board_std(aligned_at.size(), {0.0, 0.0});
   for (int t = 0; t < kTrials; ++t) {
     const Synth s(noise, 100 + t);
     IntrinsicsOptions o;
@@ -176,6 +180,32 @@ TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
       aligned_cov[k] += e * e.transpose() / kTrials;
       aligned_std[k] += sd.std_px[aligned_at[k]] / kTrials;
     }
+    // mrcal's: the true point of a pixel, at 4 m and at infinity, held in the boards' frame: the
+    // estimate sees it through its own board poses (mean over the boards).
+    ASSERT_EQ(r.joint_covariance.rows(), 9 + 6 * int(s.poses.size()));
+    estimation::ProjectionUncertaintyOptions bo;
+    bo.cols = 33;
+    bo.rows = 27;
+    const double ranges[2] = {4.0, std::numeric_limits<double>::infinity()};
+    const estimation::ProjectionUncertainty bsd[2] = {
+        estimation::ComputeProjectionUncertaintyWithPoses(r.camera, r.joint_covariance, r.T_cam_target, ranges[0], bo),
+        estimation::ComputeProjectionUncertaintyWithPoses(r.camera, r.joint_covariance, r.T_cam_target, ranges[1], bo)};
+    for (size_t k = 0; k < aligned_at.size(); ++k)
+      for (int range_i = 0; range_i < 2; ++range_i) {
+        const double range = ranges[range_i];
+        const Eigen::Vector2d u = sd.at[aligned_at[k]];
+        Eigen::Vector3d ray;
+        ASSERT_TRUE(s.truth.Unproject(u, &ray));
+        Eigen::Vector3d p_est = Eigen::Vector3d::Zero();
+        for (size_t b = 0; b < s.poses.size(); ++b) {
+          const geometry::Pose T = r.T_cam_target[b] * s.poses[b].inverse();  // estimated cam <- true cam
+          p_est += (std::isfinite(range) ? Eigen::Vector3d(T * (range * ray)) : Eigen::Vector3d(T.linear() * ray)) / double(s.poses.size());
+        }
+        Eigen::Vector2d q;
+        ASSERT_TRUE(r.camera.Project(p_est, &q));
+        board_cov[k][range_i] += (q - u) * (q - u).transpose() / kTrials;
+        board_std[k][range_i] += bsd[range_i].std_px[aligned_at[k]] / kTrials;
+      }
   }
   for (int i = 0; i < 9; ++i) {
     const double spread = std::sqrt(sum_sq[i] / kTrials), reported = sum_std[i] / kTrials;
@@ -184,6 +214,12 @@ TEST(Intrinsics, ErrorSpreadMatchesReportedStandardDeviations) {
     EXPECT_LT(std::abs(sum_err[i] / kTrials), 3.0 * reported / std::sqrt(double(kTrials))) << "bias of param " << i;
   }
   EXPECT_NEAR(sum_mahalanobis / kTrials, 9.0, 3 * std::sqrt(18.0 / kTrials));
+  for (size_t k = 0; k < aligned_at.size(); ++k)
+    for (int range_i = 0; range_i < 2; ++range_i) {
+      const double spread = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(board_cov[k][range_i]).eigenvalues()[1]);
+      EXPECT_GT(spread / board_std[k][range_i], 0.7) << "board frame, grid point " << aligned_at[k] << " range " << range_i;
+      EXPECT_LT(spread / board_std[k][range_i], 1.3) << "board frame, grid point " << aligned_at[k] << " range " << range_i;
+    }
   for (size_t k = 0; k < aligned_at.size(); ++k) {
     const double spread = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(aligned_cov[k]).eigenvalues()[1]);
     EXPECT_GT(spread / aligned_std[k], 0.7) << "aligned grid point " << aligned_at[k];

@@ -123,7 +123,9 @@ assert j["views_used"] == 8, (j["views_used"], j["views_rejected"])
 for key, truth in [("fx", 420.0), ("fy", 420.0), ("cx", 322.5), ("cy", 236.5)]:
     assert abs(j[key] - truth) < 4 * j["std"][key], (key, j[key], j["std"][key])
 assert abs(j["dist"][0] + 0.35) < 4 * j["std"]["dist"][0], (j["dist"], j["std"]["dist"])
-assert j["projection_std_px_max"] > 0
+assert j["projection_std_px_max"] > 0 and j["projection_std_board_frame_px_max"] > 0
+assert j["projection_range_m"] is None  # infinity
+assert len(j["covariance"]) == 9
 PY
 # Bad input: one line, exit code 2, naming the input.
 expect_error "does_not_exist.png" "$bin" calibrate intrinsics --images "$tmp/does_not_exist.png" --board 9x6 --square 0.15

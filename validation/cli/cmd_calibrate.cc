@@ -254,6 +254,9 @@ void RegisterCalibrate(CLI::App& app) {
   cmd->add_flag("--fix-principal-point", o->io.fix_principal_point, "keep the principal point at the image centre");
   cmd->add_flag("--zero-tangent", o->io.zero_tangential, "p1 = p2 = 0");
   cmd->add_flag("--fix-k3", o->io.fix_k3, "k3 = 0 (narrow lenses; fewer views)");
+  cmd->add_option("--projection-range", o->io.projection_range_m,
+                  "range of the observed points for the board-frame projection uncertainty, metres (default: infinity)")
+      ->check(Positive());
   cmd->add_flag("--auto-k3", o->io.auto_fix_k3, "refit with k3 = 0 when the views do not determine it (|k3| < 2 sd)");
   cmd->add_option("--robust", o->loss, "robust loss on the corner reprojection errors: none | huber | cauchy")
       ->capture_default_str()->check(CLI::IsMember({"none", "huber", "cauchy"}));
@@ -280,6 +283,7 @@ void RegisterCalibrate(CLI::App& app) {
     if (!o->out.empty())
       io::WriteCameraYaml(o->out, {"", o->band, s.camera, s.stddev, s.rms_px, s.views_used, s.views_rejected});
     nlohmann::json j = io::ToJson(s);
+    j["projection_range_m"] = io::NumberOrNull(o->io.projection_range_m);  // null: infinity
     j["detection_failures"] = det.failures;
     nlohmann::json per_view = nlohmann::json::array();
     for (size_t i = 0; i < det.views.size(); ++i)
