@@ -3,6 +3,7 @@ panoptes_add_library(core
   SOURCES
     camera/brown_conrady.cc
     geometry/pose.cc
+    calib/cam_imu_rotation.cc
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc

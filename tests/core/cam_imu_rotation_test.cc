@@ -1,0 +1,115 @@
+// Camera-IMU rotation (METHOD.md 5): the paper's least squares, the sign-aligned average and
+// Markley's optimal average against the truth, with quaternions of either sign.
+#include "core/calib/cam_imu_rotation.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/common/error.h"
+
+namespace panoptes::calib {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+double AngleDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  return Eigen::AngleAxisd(a.conjugate() * b).angle() / kDeg;
+}
+
+Eigen::Quaterniond Small(std::mt19937_64* g, double sigma_rad) {
+  std::normal_distribution<double> N(0, sigma_rad);
+  const Eigen::Vector3d w(N(*g), N(*g), N(*g));
+  return w.norm() > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) : Eigen::Quaterniond::Identity();
+}
+
+Eigen::Quaterniond Random(std::mt19937_64* g) {
+  std::normal_distribution<double> N(0, 1);
+  return Eigen::Quaterniond(N(*g), N(*g), N(*g), N(*g)).normalized();
+}
+
+// M positions of a rig with a known mounting rotation; the camera's pose and the IMU attitude
+// carry independent noise of `sigma` rad per axis.
+struct Scene {
+  Eigen::Quaterniond q_cam_imu;
+  std::vector<CamImuObservation> obs;
+  Scene(int M, double sigma, uint64_t seed) {
+    std::mt19937_64 g(seed);
+    q_cam_imu = Eigen::Quaterniond(Eigen::AngleAxisd(3 * kDeg, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()));
+    const Eigen::Quaterniond q_world_cam0 = Random(&g);  // the rig, fixed
+    for (int n = 0; n < M; ++n) {
+      const Eigen::Quaterniond q_world_target = Random(&g);
+      const Eigen::Quaterniond q_cam_target = q_world_cam0.conjugate() * q_world_target;
+      const Eigen::Quaterniond q_world_imu = q_world_cam0 * q_cam_imu;
+      obs.push_back({(q_cam_target * Small(&g, sigma)).normalized(), q_world_target,
+                     (q_world_imu * Small(&g, sigma)).normalized()});
+    }
+  }
+};
+
+TEST(CamImuRotation, ExactDataGiveTheTruthToEveryEstimator) {
+  const Scene s(10, 0.0, 1);
+  const auto r = EstimateCamImuRotation(s.obs);
+  EXPECT_EQ(r.positions, 10);
+  for (const auto* e : {&r.paper, &r.sign_aligned, &r.optimal}) {
+    EXPECT_LT(AngleDeg(e->q_cam_imu, s.q_cam_imu), 1e-9);
+    EXPECT_LT(e->residual_rms_deg, 1e-9);
+  }
+}
+
+// Eq. (9): L(q) p = q . p in [w x y z].
+TEST(CamImuRotation, LeftMultiplicationMatrixIsTheQuaternionProduct) {
+  std::mt19937_64 g(2);
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Quaterniond a = Random(&g), b = Random(&g), ab = a * b;
+    const Eigen::Vector4d got = LeftMultiplicationMatrix(a) * Eigen::Vector4d(b.w(), b.x(), b.y(), b.z());
+    EXPECT_LT((got - Eigen::Vector4d(ab.w(), ab.x(), ab.y(), ab.z())).norm(), 1e-12);
+  }
+}
+
+// q and -q are one rotation; a filter's output may deliver either. With half the IMU
+// quaternions negated, the paper's average falls apart and says so; the sign-aligned and the
+// optimal estimators do not change at all.
+TEST(CamImuRotation, MixedSignsBreakThePapersFormOnly) {
+  Scene s(10, 0.05 * kDeg, 3);
+  const auto clean = EstimateCamImuRotation(s.obs);
+  for (size_t n = 0; n < s.obs.size(); n += 2) s.obs[n].q_world_imu.coeffs() *= -1;
+  const auto mixed = EstimateCamImuRotation(s.obs);
+  EXPECT_GT(AngleDeg(mixed.paper.q_cam_imu, s.q_cam_imu), 10.0);
+  EXPECT_FALSE(mixed.message.empty());
+  EXPECT_TRUE(clean.message.empty());
+  EXPECT_LT(AngleDeg(mixed.sign_aligned.q_cam_imu, clean.sign_aligned.q_cam_imu), 1e-9);
+  EXPECT_LT(AngleDeg(mixed.optimal.q_cam_imu, clean.optimal.q_cam_imu), 1e-9);
+  EXPECT_LT(AngleDeg(mixed.optimal.q_cam_imu, s.q_cam_imu), 0.05);
+}
+
+// Monte Carlo at M = 10 and 0.05 deg per axis of noise on each source: the optimal estimate's
+// error spread matches its reported std within +-25 % (the bound), per axis.
+TEST(CamImuRotation, ReportedStdMatchesTheSpread) {
+  constexpr int kTrials = 400;
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero(), reported = Eigen::Vector3d::Zero();
+  for (int t = 0; t < kTrials; ++t) {
+    const Scene s(10, 0.05 * kDeg, 100 + t);
+    const auto r = EstimateCamImuRotation(s.obs);
+    const Eigen::AngleAxisd d(s.q_cam_imu.conjugate() * r.optimal.q_cam_imu);
+    const Eigen::Vector3d w = d.angle() * d.axis() / kDeg;
+    sq += w.cwiseAbs2();
+    reported += r.optimal.std_deg;
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double spread = std::sqrt(sq[i] / kTrials), sd = reported[i] / kTrials;
+    EXPECT_GT(spread / sd, 0.75) << "axis " << i;
+    EXPECT_LT(spread / sd, 1.25) << "axis " << i;
+  }
+}
+
+TEST(CamImuRotation, BadInputIsAnError) {
+  EXPECT_THROW(EstimateCamImuRotation({}), InputError);
+  Scene s(3, 0.0, 4);
+  s.obs[1].q_world_imu.coeffs() *= 2;
+  EXPECT_THROW(EstimateCamImuRotation(s.obs), InputError);
+}
+
+}  // namespace
+}  // namespace panoptes::calib
