@@ -19,8 +19,9 @@ panoptes_add_library(core
     io/columns.cc
     io/images.cc
     io/results_json.cc
+    io/rig_yaml.cc
     rig/rig.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
-  PRIVATE_LINKS TBB::tbb)
+  PRIVATE_LINKS TBB::tbb yaml-cpp)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

@@ -18,9 +18,11 @@ enum class SensorKind { kCamera, kImu, kLidar, kRangefinder };
 
 struct Sensor {
   std::string name;  // "cam0", "imu0", "lidar0", "range0"
+  // A rangefinder's beam leaves T_rig_sensor's origin along its +z axis.
   SensorKind kind = SensorKind::kCamera;
   std::optional<Band> band;                       // cameras only
   std::optional<camera::CameraModel> intrinsics;  // cameras only
+  std::string role;  // cameras, optional: "reference" | "auxiliary" (the paper's camera 3)
   geometry::Pose T_rig_sensor = geometry::Pose::Identity();
   int64_t time_offset_ns = 0;  // sensor clock + offset = rig clock
 };

@@ -21,9 +21,16 @@ TEST(Rig, BandNamesRoundTripAndBadNamesNameTheSource) {
 
 TEST(Rig, FindsSensorsByNameAndKind) {
   Rig r;
-  r.sensors.push_back({"cam0", SensorKind::kCamera, Band::kVis, camera::CameraModel::FromPinhole(640, 480, 500, 500, 320, 240), {}, 0});
-  r.sensors.push_back({"imu0", SensorKind::kImu, std::nullopt, std::nullopt, {}, 1500});
-  r.sensors.push_back({"cam1", SensorKind::kCamera, Band::kLwir, std::nullopt, {}, 0});
+  Sensor cam0, imu0, cam1;
+  cam0.name = "cam0";
+  cam0.band = Band::kVis;
+  cam0.intrinsics = camera::CameraModel::FromPinhole(640, 480, 500, 500, 320, 240);
+  imu0.name = "imu0";
+  imu0.kind = SensorKind::kImu;
+  imu0.time_offset_ns = 1500;
+  cam1.name = "cam1";
+  cam1.band = Band::kLwir;
+  r.sensors = {cam0, imu0, cam1};
   ASSERT_NE(r.Find("imu0"), nullptr);
   EXPECT_EQ(r.Find("imu0")->time_offset_ns, 1500);
   EXPECT_EQ(r.Find("lidar0"), nullptr);

@@ -44,5 +44,6 @@ void RegisterCalibrate(CLI::App& app);
 void RegisterGenerate(CLI::App& app);
 void RegisterAllan(CLI::App& app);
 void RegisterSimulate(CLI::App& app);
+void RegisterRig(CLI::App& app);
 
 }  // namespace panoptes::cli

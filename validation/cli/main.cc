@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterGenerate(app);
 #endif
   panoptes::cli::RegisterAllan(app);
+  panoptes::cli::RegisterRig(app);
 #ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterSimulate(app);
 #endif
