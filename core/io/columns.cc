@@ -445,4 +445,23 @@ ImuRecordFile ReadImuRecord(const std::string& path, const ImuRecordOptions& o) 
   return r;
 }
 
+std::vector<imu::RotationSegment> ReadRotationSegments(const std::string& path, double t_first_s, double t_last_s) {
+  std::vector<imu::RotationSegment> segs;
+  const auto rows = ReadNumericColumns(path);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    const std::string where = path + ": segment " + std::to_string(i + 1);
+    PANOPTES_INPUT_CHECK(r.size() == 4, where, "needs 4 columns 't0 t1 axis sign', got " << r.size());
+    for (double v : r) PANOPTES_INPUT_CHECK(std::isfinite(v), where, "holds a non-finite number");
+    PANOPTES_INPUT_CHECK(r[0] < r[1], where, "t0 " << r[0] << " s is not before t1 " << r[1] << " s");
+    PANOPTES_INPUT_CHECK(r[0] >= t_first_s && r[1] <= t_last_s, where,
+                         "[" << r[0] << ", " << r[1] << "] s is outside the recording [" << t_first_s << ", " << t_last_s
+                             << "] s");
+    PANOPTES_INPUT_CHECK(r[2] == 0 || r[2] == 1 || r[2] == 2, where, "axis " << r[2] << " is not 0, 1 or 2");
+    PANOPTES_INPUT_CHECK(r[3] == 1 || r[3] == -1, where, "sign " << r[3] << " is not +1 or -1");
+    segs.push_back({r[0], r[1], int(r[2]), int(r[3])});
+  }
+  return segs;
+}
+
 }  // namespace panoptes::io

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "core/imu/gyro_attitude.h"
 #include "core/rig/measurements.h"
 
 namespace panoptes::io {
@@ -85,5 +86,10 @@ struct ImuRecordFile {
 // imu0/data.csv (7 columns, '#timestamp [ns]' header). Streaming like ReadUniformSeries. Throws
 // InputError("<path>:<line>") on a bad number, a ragged row or non-increasing timestamps.
 ImuRecordFile ReadImuRecord(const std::string& path, const ImuRecordOptions& options);
+
+// Rotation segments of a turntable record given by the user: rows 't0 t1 axis sign' (seconds
+// inside [t_first_s, t_last_s], t0 < t1; axis 0 / 1 / 2 = x / y / z; sign +1 / -1). Throws
+// InputError("<path>: segment K") naming the bad row.
+std::vector<imu::RotationSegment> ReadRotationSegments(const std::string& path, double t_first_s, double t_last_s);
 
 }  // namespace panoptes::io

@@ -196,3 +196,36 @@ TEST(ImuRecord, FuzzedRecordsAreReadOrFailCleanly) {
 }  // namespace
 }  // namespace panoptes::io
 
+namespace panoptes::io {
+namespace {
+
+TEST(RotationSegments, ReadsRowsAndNamesTheBadOne) {
+  const auto path = ::testing::TempDir() + "segments.txt";
+  std::ofstream(path) << "# t0 t1 axis sign\n1 4 0 1\n5 8 0 -1\n";
+  const auto s = ReadRotationSegments(path, 0, 10);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[1].sign, -1);
+  EXPECT_DOUBLE_EQ(s[1].t1_s, 8.0);
+  std::ofstream(path) << "1 4 0 1\n5 8 3 -1\n";
+  try {
+    ReadRotationSegments(path, 0, 10);
+    ADD_FAILURE() << "axis 3 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("segment 2: axis 3"), std::string::npos) << e.what();
+  }
+  std::ofstream(path) << "1 40 0 1\n";
+  EXPECT_THROW(ReadRotationSegments(path, 0, 10), InputError);  // outside the recording
+}
+
+TEST(RotationSegments, FuzzedFilesAreReadOrFailCleanly) {
+  const int accepted = testing::FuzzParser("# t0 t1 axis sign\n1 4 0 1\n5 8 0 -1\n10 12 1 1\n13 15 1 -1\n", "seg.txt", 1500, 23,
+                                           [](const std::string& p) {
+                                             const auto s = ReadRotationSegments(p, 0, 100);
+                                             for (const auto& x : s) EXPECT_LT(x.t0_s, x.t1_s) << p;
+                                           });
+  EXPECT_GT(accepted, 0);
+}
+
+}  // namespace
+}  // namespace panoptes::io
+

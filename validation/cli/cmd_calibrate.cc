@@ -144,26 +144,6 @@ void RegisterCalibrateAccel(CLI::App* cal) {
 
 namespace {
 
-// Rotation segments given by the user: rows 't0 t1 axis sign' (seconds, axis 0/1/2 = x/y/z,
-// sign +1/-1), each inside the recording.
-std::vector<imu::RotationSegment> ReadRotationSegments(const std::string& path, const std::vector<double>& t) {
-  std::vector<imu::RotationSegment> segs;
-  const auto rows = io::ReadNumericColumns(path);
-  PANOPTES_INPUT_CHECK(!rows.empty(), path, "no segments (rows 't0 t1 axis sign')");
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const auto& r = rows[i];
-    const std::string where = path + ": segment " + std::to_string(i + 1);
-    PANOPTES_INPUT_CHECK(r.size() == 4, where, "needs 4 columns 't0 t1 axis sign', got " << r.size());
-    PANOPTES_INPUT_CHECK(r[0] < r[1], where, "t0 " << r[0] << " s is not before t1 " << r[1] << " s");
-    PANOPTES_INPUT_CHECK(r[0] >= t.front() && r[1] <= t.back(), where,
-                         "[" << r[0] << ", " << r[1] << "] s is outside the recording [" << t.front() << ", " << t.back() << "] s");
-    PANOPTES_INPUT_CHECK(r[2] == 0 || r[2] == 1 || r[2] == 2, where, "axis " << r[2] << " is not 0, 1 or 2");
-    PANOPTES_INPUT_CHECK(r[3] == 1 || r[3] == -1, where, "sign " << r[3] << " is not +1 or -1");
-    segs.push_back({r[0], r[1], int(r[2]), int(r[3])});
-  }
-  return segs;
-}
-
 }  // namespace
 
 void RegisterCalibrateGyro(CLI::App* cal) {
@@ -198,7 +178,7 @@ void RegisterCalibrateGyro(CLI::App* cal) {
     to.margin_s = o->margin_s;
     RequireValid(to, "calibrate gyro");
     std::vector<imu::RotationSegment> given;
-    if (!o->segments.empty()) given = ReadRotationSegments(o->segments, t);
+    if (!o->segments.empty()) given = io::ReadRotationSegments(o->segments, t.front(), t.back());
     imu::TurntableSummary ts;
     try {
       ts = imu::CalibrateGyroTurntable(t, w, to, o->segments.empty() ? nullptr : &given);
