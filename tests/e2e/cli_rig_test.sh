@@ -50,37 +50,7 @@ for tau, want in [(1, 2.922319e-01), (10, 9.965736e-02), (100, 3.897804e-02)]:
     assert abs(got - want) < 1e-4 * want, (tau, got, want)
 PY
 # Kalibr camchain -> rig file -> camchain: every number back to 1e-9.
-cat >"$tmp/camchain.yaml" <<'YAML'
-cam0:
-  camera_model: pinhole
-  intrinsics: [458.654, 457.296, 367.215, 248.375]
-  distortion_model: radtan
-  distortion_coeffs: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
-  resolution: [752, 480]
-  T_cam_imu:
-  - [0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975]
-  - [0.999557249008, 0.0149672133247, 0.025715529948, -0.064676986768]
-  - [-0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949]
-  - [0.0, 0.0, 0.0, 1.0]
-  timeshift_cam_imu: 0.0013
-cam1:
-  camera_model: pinhole
-  intrinsics: [457.587, 456.134, 379.999, 255.238]
-  distortion_model: radtan
-  distortion_coeffs: [-0.28368365, 0.07451284, -0.00010473, -3.55590700e-05]
-  resolution: [752, 480]
-  T_cn_cnm1:
-  - [0.999997256477797, -0.002317135723275, -0.000343393120620, 0.110074137800478]
-  - [0.002312067192432, 0.999898048507103, -0.014090668452683, -0.000156612054392]
-  - [0.000376008102320, 0.014089835846691, 0.999900662638081, 0.000889382785432]
-  - [0.0, 0.0, 0.0, 1.0]
-  T_cam_imu:
-  - [0.0125552670891, -0.999755099723, 0.0182237714554, -0.0198435579556]
-  - [0.999598781151, 0.0130119051815, 0.0251588363115, 0.0453689425024]
-  - [-0.0253898008918, 0.0179005838253, 0.999517347078, 0.00786212447038]
-  - [0.0, 0.0, 0.0, 1.0]
-  timeshift_cam_imu: 0.0013
-YAML
+cp "$src/tests/data/kalibr/camchain-imucam.yaml" "$tmp/camchain.yaml"
 "$bin" rig from-kalibr --camchain "$tmp/camchain.yaml" --out "$tmp/rig.yaml" >/dev/null 2>&1
 "$bin" rig to-kalibr --rig "$tmp/rig.yaml" --out "$tmp/camchain2.yaml" >/dev/null 2>&1
 check "rig from-kalibr / to-kalibr round trip (cam0 intrinsics, T_cn_cnm1, timeshift)" python3 - "$tmp/camchain.yaml" "$tmp/camchain2.yaml" <<'PY'
@@ -91,7 +61,7 @@ def nums(path, key, cam):
     m = re.search(key + r":\s*((?:\s*-\s*\[[^\]]*\])+|\[[^\]]*\]|[-0-9.e]+)", block)
     return [float(x) for x in re.findall(r"-?[0-9][0-9.e+-]*", m.group(1))]
 a, b = sys.argv[1:3]
-for cam, key in [("cam0", "intrinsics"), ("cam0", "distortion_coeffs"), ("cam1", "T_cn_cnm1"), ("cam0", "timeshift_cam_imu")]:
+for cam, key in [("cam0", "intrinsics"), ("cam0", "distortion_coeffs"), ("cam0", "T_cam_imu"), ("cam1", "T_cn_cnm1"), ("cam1", "T_cam_imu"), ("cam0", "timeshift_cam_imu")]:
     x, y = nums(a, key, cam), nums(b, key, cam)
     assert len(x) == len(y) and all(abs(p - q) < 1e-9 for p, q in zip(x, y)), (cam, key, x, y)
 PY
