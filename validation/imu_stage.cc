@@ -268,12 +268,15 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   rep.push_back("| accel scale (6-position jig, eq. 1-2, 0.2 deg face errors) | " +
                 Fmt(100 * scale6_rel.cwiseAbs().maxCoeff()) + " % |");
   rep.push_back("| gyro scale (turntable, eq. 3) | " + Fmt(100 * gyro_scale_rel.cwiseAbs().maxCoeff()) + " % |");
+  // Each Allan term as it was scored: error and reported sd, or unresolved (never -100 %).
+  auto term_cell = [](const nlohmann::json& t) {
+    if (t["rel_err"].is_null()) return std::string("unresolved");
+    return Fmt(100 * t["rel_err"].get<double>()) + " % (sd " +
+           Fmt(100 * t["std"].get<double>() / (t["value"].get<double>() / (1 + t["rel_err"].get<double>())), 2) + " %)";
+  };
   rep.push_back("| ARW / bias instability / RRW (Allan, " + Fmt(o.allan_hours) + " h, " + Fmt(o.allan_rate_hz) +
-                " Hz, quantisation off) | " +
-                Fmt(100 * (terms.arw / N_true - 1)) + " % / " + Fmt(100 * (terms.bias_instability / B_true - 1)) +
-                " % / " + Fmt(100 * (terms.rrw / K_true - 1)) + " % (reported sd " + Fmt(100 * terms.arw_std / N_true, 2) +
-                " / " + Fmt(100 * terms.bias_instability_std / B_true, 2) + " / " + Fmt(100 * terms.rrw_std / K_true, 2) +
-                " %) |");
+                " Hz, quantisation off) | " + term_cell(m["allan_arw_dps_per_sqrt_hz"]) + " / " +
+                term_cell(m["allan_bias_instability_dps"]) + " / " + term_cell(m["allan_rrw_dps_per_sqrt_s"]) + " |");
   rep.push_back("| levelling, eq. (4), max over " + std::to_string(level_n) + " positions (|pitch| <= 60 deg) | " + Fmt(level_err) + " deg |");
   rep.push_back("| Mahony roll / pitch RMS on the flight profile | " + Fmt(std::sqrt(sq_roll / nf)) + " / " +
                 Fmt(std::sqrt(sq_pitch / nf)) + " deg |");

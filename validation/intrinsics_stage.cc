@@ -277,7 +277,11 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
                   Fmt(r.summary.projection.max_px, 3) + " | " + Fmt(e.model_err_over_projection_std_max, 3) + " | " +
                   Fmt(e.corner_err_rms_px, 3) +
                   " |");
-    for (const auto& f : r.detection_failures) rep.push_back("- detection failed: " + f);
+  }
+  // Failures and warnings below the table (a list line inside it would end the table).
+  rep.push_back("");
+  for (const auto& r : result.cameras) {
+    for (const auto& f : r.detection_failures) rep.push_back("- " + r.name + ": detection failed: " + f);
     for (const auto& w : r.summary.warnings) rep.push_back("- " + r.name + ": " + w);
   }
   if (!result.one_sided.empty()) {

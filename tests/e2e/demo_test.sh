@@ -35,6 +35,13 @@ assert k["unresolved"] if k["err_sigma"] is None else k["err_sigma"] < 3, k
 assert imu["gyro_bias_err_dps"] < 4 * imu["gyro_bias_std_dps"], imu
 report = open(os.path.join(out, "report.md")).read()
 assert "cam0_vis" in report and "Coverage study" in report
+# An unresolved Allan term reads "unresolved" in the report, never as an error of -100 %.
+assert "-100 %" not in report, "unresolved term reported as -100 %"
+if k["err_sigma"] is None:
+    assert "/ unresolved |" in report, [l for l in report.splitlines() if "Allan" in l]
+# The intrinsics table is one block: no list line between its rows.
+rows = [i for i, l in enumerate(report.splitlines()) if l.startswith("| cam") and not l.startswith("| camera")]
+assert rows == list(range(rows[0], rows[0] + len(rows))), rows
 plots = sorted(os.listdir(os.path.join(out, "plots")))
 assert len(plots) >= 15, plots
 assert sum(p.endswith("_projection_std.png") for p in plots) == 3, plots
