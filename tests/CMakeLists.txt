@@ -12,7 +12,7 @@ panoptes_add_test(scenes_tests
   SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)
 panoptes_add_test(sim_tests
-  SOURCES sim/renderer_test.cc sim/imu_simulator_test.cc
+  SOURCES sim/renderer_test.cc sim/imu_simulator_test.cc sim/rangefinder_test.cc
   LINKS panoptes::sim)
 
 panoptes_add_test(e2e_intrinsics_acceptance
