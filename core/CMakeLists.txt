@@ -4,6 +4,7 @@ panoptes_add_library(core
     camera/brown_conrady.cc
     geometry/pose.cc
     calib/cam_imu_rotation.cc
+    calib/camera_pair.cc
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc

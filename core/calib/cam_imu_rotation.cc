@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 
 #include "core/common/error.h"
+#include "core/geometry/pose.h"
 
 namespace panoptes::calib {
 namespace {
@@ -93,10 +94,7 @@ CamImuRotationSummary EstimateCamImuRotation(const std::vector<CamImuObservation
   }
   s.sign_aligned = Score(FromWxyz(sum.normalized()), s.per_position);
   // Optimal (Markley, Cheng, Crassidis, Oshman 2007): dominant eigenvector of sum q q^T.
-  Eigen::Matrix4d S = Eigen::Matrix4d::Zero();
-  for (const auto& q : s.per_position) S += Wxyz(q) * Wxyz(q).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(S);
-  s.optimal = Score(FromWxyz(eig.eigenvectors().col(3)), s.per_position);
+  s.optimal = Score(geometry::AverageRotation(s.per_position), s.per_position);
   return s;
 }
 

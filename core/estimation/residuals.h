@@ -37,4 +37,28 @@ struct TargetPointReprojection {
   }
 };
 
+// The same through a second camera rigidly attached to the first: camera b sees the target
+// point at T_b_a * T_a_target * X. Parameter blocks: b's intrinsics, T_b_a, T_a_target
+// (PoseBlocks). The extrinsics of a camera pair (and of a rig) are solved with it.
+template <typename CameraModelT>
+struct TargetPointReprojectionThroughPose {
+  Eigen::Vector3d X_target;
+  Eigen::Vector2d uv;
+  double sigma_px = 1.0;
+
+  template <typename T>
+  bool operator()(const T* intrinsics, const T* T_b_a, const T* T_a_target, T* r) const {
+    const T X[3] = {T(X_target.x()), T(X_target.y()), T(X_target.z())};
+    T p_a[3], p_b[3];
+    TransformPoint(T_a_target, X, p_a);
+    TransformPoint(T_b_a, p_a, p_b);
+    T q[2];
+    if (!CameraModelT::Project(intrinsics, p_b, q)) return false;
+    r[0] = (q[0] - T(uv.x())) / T(sigma_px);
+    r[1] = (q[1] - T(uv.y())) / T(sigma_px);
+    return true;
+  }
+};
+
 }  // namespace panoptes::estimation
+

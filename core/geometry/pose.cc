@@ -1,5 +1,7 @@
 #include "core/geometry/pose.h"
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 
 #include "core/common/error.h"
@@ -65,4 +67,14 @@ Pose LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eig
   return T;
 }
 
+Eigen::Quaterniond AverageRotation(const std::vector<Eigen::Quaterniond>& q) {
+  PANOPTES_CHECK(!q.empty());
+  Eigen::Matrix4d S = Eigen::Matrix4d::Zero();
+  for (const auto& r : q) S += r.coeffs() * r.coeffs().transpose();  // Eigen's [x y z w]
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(S);
+  const Eigen::Vector4d v = eig.eigenvectors().col(3);
+  return Eigen::Quaterniond(v[3], v[0], v[1], v[2]).normalized();
+}
+
 }  // namespace panoptes::geometry
+

@@ -26,6 +26,11 @@ Eigen::Matrix3d Rx(double theta);
 // Angle of the rotation R_a^T R_b, radians.
 double RotationAngleBetween(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b);
 
+// Markley's average of rotations (Markley, Cheng, Crassidis, Oshman 2007): the dominant
+// eigenvector of sum q q^T — sign-invariant (q and -q count alike), the maximum-likelihood mean
+// for isotropic noise. `q` must not be empty.
+Eigen::Quaterniond AverageRotation(const std::vector<Eigen::Quaterniond>& q);
+
 // A pose that looks from `eye` toward `target` with camera y (down) as close as possible to
 // `down` (all in frame w). Returns T_w_cam (camera x right, y down, z forward).
 Pose LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& down);

@@ -68,6 +68,61 @@ PY
 check "calibration YAML readable by render" "$bin" render --scene "$target" --camera "$tmp/est.yaml" --band swir \
     --T_world_cam "$tmp/pose.txt" --out "$tmp/swir.png" --spp 1
 
+# A second camera 0.2 m to the right of the first, turned 5 degrees about y: the same six board
+# poses rendered through it; `calibrate pair` recovers T_a_b within 5 of its reported sds.
+python3 - "$tmp" <<'PY'
+import math, sys
+tmp = sys.argv[1]
+poses = ["1 0 0 0.6  0 1 0 0.375  0 0 1 -3.0  0 0 0 1",
+         "0.9397 0 0.3420 -0.45  0 1 0 0.375  -0.3420 0 0.9397 -2.8  0 0 0 1",
+         "0.9397 0 -0.3420 1.55  0 1 0 0.375  0.3420 0 0.9397 -2.6  0 0 0 1",
+         "1 0 0 0.6  0 0.9397 -0.3420 1.30  0 0.3420 0.9397 -2.7  0 0 0 1",
+         "1 0 0 0.6  0 0.9397 0.3420 -0.60  0 -0.3420 0.9397 -2.7  0 0 0 1",
+         "0.98480775 -0.17364818 0 0.75  0.17364818 0.98480775 0 0.2  0 0 1 -3.4  0 0 0 1"]
+c, s_ = math.cos(math.radians(5)), math.sin(math.radians(5))
+T_a_b = [[c, 0, s_, 0.2], [0, 1, 0, 0], [-s_, 0, c, 0], [0, 0, 0, 1]]
+def mat(text):
+    v = [float(x) for x in text.split()]
+    return [v[4 * i:4 * i + 4] for i in range(4)]
+def orth(M):  # re-orthonormalise the 4-digit rotations of the list (Gram-Schmidt on rows)
+    R = [row[:3] for row in M[:3]]
+    out = []
+    for r in R:
+        for q in out:
+            d = sum(a * b for a, b in zip(r, q)); r = [a - d * b for a, b in zip(r, q)]
+        n = math.sqrt(sum(a * a for a in r)); out.append([a / n for a in r])
+    return [out[i] + [M[i][3]] for i in range(3)] + [[0, 0, 0, 1]]
+with open(tmp + "/pair_poses.txt", "w") as f:
+    for p in poses:
+        A = orth(mat(p))
+        B = [[sum(A[i][k] * T_a_b[k][j] for k in range(4)) for j in range(4)] for i in range(4)]
+        f.write(" ".join("%.12f" % B[i][j] for i in range(4) for j in range(4)) + "\n")
+open(tmp + "/pair_truth.txt", "w").write(" ".join("%.12f" % T_a_b[i][j] for i in range(4) for j in range(4)))
+PY
+i=0
+while read -r pose; do
+  "$bin" render --scene "$target" --camera "$tmp/cam.yaml" --band vis --T_world_cam "$pose" \
+      --out "$tmp/pairb_$i.png" --spp 4 --seed $((i + 10)) --frame $i >/dev/null 2>&1
+  i=$((i + 1))
+done <"$tmp/pair_poses.txt"
+"$bin" calibrate pair --images-a "$tmp/view_*.png" --images-b "$tmp/pairb_*.png" --camera-a "$tmp/cam.yaml" \
+    --camera-b "$tmp/cam.yaml" --board 9x6 --square 0.15 --json "$tmp/pair.json" --out "$tmp/pair_rig.yaml" >/dev/null 2>"$tmp/pair.err"
+check "calibrate pair: T_a_b within 5 sd of the truth, a rig file written" python3 - "$tmp/pair.json" "$tmp/pair_truth.txt" "$tmp/pair_rig.yaml" <<'PY'
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+truth = [float(x) for x in open(sys.argv[2]).read().split()]
+assert j["pairs_used"] >= 4, (j["pairs_used"], j["rejected"])
+T = j["T_a_b"]
+for k, axis in zip((3, 7, 11), range(3)):
+    assert abs(T[k] - truth[k]) < 5 * j["std"]["t_m"][axis] + 1e-4, (axis, T[k], truth[k], j["std"]["t_m"])
+assert abs(j["rot_deg"] - 5.0) < 5 * max(j["std"]["rot_deg"]) + 1e-3, (j["rot_deg"], j["std"]["rot_deg"])
+assert abs(j["baseline_m"] - 0.2) < 0.01, j["baseline_m"]
+rig = open(sys.argv[3]).read()
+assert rig.count("T_rig_") == 2 and "kind: camera" in rig, rig
+PY
+expect_error "pair by position" "$bin" calibrate pair --images-a "$tmp/view_*.png" --images-b "$tmp/pairb_0.png" \
+    --camera-a "$tmp/cam.yaml" --camera-b "$tmp/cam.yaml" --board 9x6 --square 0.15 --json "$tmp/x.json"
+
 # Real-like wide-angle photographs: a 640x480 lens with k1 = -0.35 and the board filling most of
 # the frame at up to 25 degrees of tilt, so its outer corners sit in the strongly distorted
 # periphery. Every view is detected and accepted by the board-model check, and the calibration

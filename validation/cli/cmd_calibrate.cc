@@ -1,4 +1,5 @@
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -6,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/calib/camera_pair.h"
 #include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
 #include "core/common/error.h"
@@ -17,6 +19,7 @@
 #include "core/io/results_json.h"
 #include "core/io/columns.h"
 #include "core/io/images.h"
+#include "core/io/rig_yaml.h"
 #include "validation/cli/commands.h"
 
 namespace panoptes::cli {
@@ -205,11 +208,99 @@ void RegisterCalibrateGyro(CLI::App* cal) {
   });
 }
 
+void RegisterCalibratePair(CLI::App* cal) {
+  struct Opts {
+    std::vector<std::string> images_a, images_b;
+    std::string camera_a, camera_b, board, json, out;
+    double square = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = cal->add_subcommand("pair", "Extrinsics of two calibrated cameras that see the board together (METHOD.md 1, "
+                                          "step 3): T_a_b with its covariance, both intrinsics held fixed.");
+  cmd->add_option("--images-a", o->images_a, "camera a's images or quoted globs; paired with b's by position in the sorted lists")
+      ->required()->expected(1, -1);
+  cmd->add_option("--images-b", o->images_b, "camera b's images or quoted globs")->required()->expected(1, -1);
+  cmd->add_option("--camera-a", o->camera_a, "camera a's intrinsics YAML (docs/formats.md)")->required();
+  cmd->add_option("--camera-b", o->camera_b, "camera b's intrinsics YAML")->required();
+  cmd->add_option("--board", o->board, "inner corners <cols>x<rows>, e.g. 9x6")->required();
+  cmd->add_option("--square", o->square, "square side, metres (the unit of the baseline)")->required()->check(Positive());
+  cmd->add_option("--json", o->json, "output JSON: T_a_b (16 numbers, row-major, p_a = T_a_b p_b, metres), rot_deg, "
+                                     "baseline_m, rms_px, pairs_used, pairs_rejected, std {rot_deg [3], t_m [3]}")
+      ->required();
+  cmd->add_option("--out", o->out, "rig file with the two cameras (a's frame = the rig frame)");
+  cmd->callback([o] {
+    calib::ChessboardOptions co;
+    ParseBoard(o->board, &co.cols, &co.rows);
+    const io::CameraFile fa = io::ReadCameraYaml(o->camera_a), fb = io::ReadCameraYaml(o->camera_b);
+    auto sorted = [](std::vector<std::string> v) {
+      std::sort(v.begin(), v.end());
+      return v;
+    };
+    const auto files_a = sorted(io::ExpandImagePaths(o->images_a)), files_b = sorted(io::ExpandImagePaths(o->images_b));
+    PANOPTES_INPUT_CHECK(files_a.size() == files_b.size(), "--images-b",
+                         files_b.size() << " images for camera b, " << files_a.size() << " for camera a: they pair by position");
+    const auto images_a = io::LoadImages(files_a), images_b = io::LoadImages(files_b);
+    // Heated target: the pattern is negative in LWIR (METHOD.md 1).
+    calib::ChessboardOptions co_a = co, co_b = co;
+    co_a.invert = fa.band == "lwir";
+    co_b.invert = fb.band == "lwir";
+    const auto det_a = calib::DetectBoardViews(images_a, co_a, o->square), det_b = calib::DetectBoardViews(images_b, co_b, o->square);
+    std::vector<calib::PairView> pairs;
+    nlohmann::json rejected = nlohmann::json::array();
+    for (size_t i = 0; i < images_a.size(); ++i) {
+      const auto ia = std::find(det_a.source_index.begin(), det_a.source_index.end(), int(i));
+      const auto ib = std::find(det_b.source_index.begin(), det_b.source_index.end(), int(i));
+      if (ia == det_a.source_index.end() || ib == det_b.source_index.end()) {
+        rejected.push_back(images_a[i].name + " / " + images_b[i].name + ": the board is not seen in both");
+        continue;
+      }
+      pairs.push_back({det_a.views[size_t(ia - det_a.source_index.begin())], det_b.views[size_t(ib - det_b.source_index.begin())]});
+    }
+    for (const auto& r : rejected) std::fprintf(stderr, "panoptes: warning: %s\n", r.get<std::string>().c_str());
+    const auto s = calib::CalibrateCameraPair(fa.camera, fb.camera, pairs);
+    if (!s.covariance_ok) std::fprintf(stderr, "panoptes: warning: no uncertainty: %s\n", s.covariance_message.c_str());
+    const Eigen::AngleAxisd aa(s.T_a_b.linear());
+    nlohmann::json j = {{"T_a_b", geometry::PoseToRowMajor(s.T_a_b)},
+                        {"rot_deg", aa.angle() * 180 / 3.14159265358979323846},
+                        {"baseline_m", s.T_a_b.translation().norm()},
+                        {"rms_px", s.rms_px},
+                        {"pairs_used", s.pairs_used},
+                        {"pairs_rejected", rejected.size()},
+                        {"rejected", rejected},
+                        {"std", s.covariance_ok ? nlohmann::json{{"rot_deg", {s.rot_std_deg.x(), s.rot_std_deg.y(), s.rot_std_deg.z()}},
+                                                                 {"t_m", {s.t_std_m.x(), s.t_std_m.y(), s.t_std_m.z()}}}
+                                                : nlohmann::json(nullptr)}};
+    std::ofstream f(o->json);
+    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
+    f << j.dump(2) << "\n";
+    if (!o->out.empty()) {
+      rig::Rig r;
+      for (int k = 0; k < 2; ++k) {
+        const io::CameraFile& cf = k == 0 ? fa : fb;
+        rig::Sensor sensor;
+        sensor.name = cf.camera_name.empty() ? (k == 0 ? "cam_a" : "cam_b") : cf.camera_name;
+        sensor.band = rig::BandFromName(cf.band.empty() ? "vis" : cf.band, k == 0 ? o->camera_a : o->camera_b);
+        sensor.intrinsics = cf.camera;
+        sensor.T_rig_sensor = k == 0 ? geometry::Pose::Identity() : s.T_a_b;
+        r.sensors.push_back(sensor);
+      }
+      if (r.sensors[0].name == r.sensors[1].name) {  // one camera file for both: keep them apart
+        r.sensors[0].name += "_a";
+        r.sensors[1].name += "_b";
+      }
+      io::WriteRigYaml(o->out, r);
+    }
+    std::printf("T_a_b: rotation %.4f deg, baseline %.4f m, rms %.4f px, %d pairs\n", aa.angle() * 180 / 3.14159265358979323846,
+                s.T_a_b.translation().norm(), s.rms_px, s.pairs_used);
+  });
+}
+
 void RegisterCalibrate(CLI::App& app) {
   auto* cal = app.add_subcommand("calibrate", "Calibrations of the paper (METHOD.md).");
   cal->require_subcommand(1);
   RegisterCalibrateAccel(cal);
   RegisterCalibrateGyro(cal);
+  RegisterCalibratePair(cal);
   struct Opts {
     std::vector<std::string> images;
     std::string board, band, out, json;

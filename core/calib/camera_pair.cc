@@ -1,0 +1,157 @@
+#include "core/calib/camera_pair.h"
+
+#include <cmath>
+#include <limits>
+
+#include <ceres/ceres.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "core/common/error.h"
+#include "core/estimation/covariance.h"
+#include "core/estimation/pose_block.h"
+#include "core/estimation/residuals.h"
+
+namespace panoptes::calib {
+namespace {
+
+constexpr char kSource[] = "camera pair";
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+// T_cam_target of one view by PnP through the camera's model (the initial value).
+geometry::Pose InitialPose(const camera::CameraModel& cam, const CalibrationView& v) {
+  std::vector<cv::Point3d> o;
+  std::vector<cv::Point2d> p;
+  for (const auto& q : v.object_points) o.emplace_back(q.x(), q.y(), q.z());
+  for (const auto& q : v.image_points) p.emplace_back(q.x(), q.y());
+  const cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx(), 0, cam.cx(), 0, cam.fy(), cam.cy(), 0, 0, 1);
+  const auto d = cam.distortion();
+  const cv::Mat dist = (cv::Mat_<double>(5, 1) << d[0], d[1], d[2], d[3], d[4]);
+  cv::Mat rvec, tvec;
+  PANOPTES_INPUT_CHECK(cv::solvePnP(o, p, K, dist, rvec, tvec), kSource, "view '" << v.name << "': no board pose (PnP failed)");
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  Eigen::Matrix3d Re;
+  cv::cv2eigen(R, Re);
+  geometry::Pose T = geometry::Pose::Identity();
+  T.linear() = Re;
+  T.translation() = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  return T;
+}
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+}  // namespace
+
+CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const camera::CameraModel& camera_b,
+                                      const std::vector<PairView>& pairs) {
+  using camera::BrownConrady;
+  PANOPTES_INPUT_CHECK(pairs.size() >= 2, kSource, "needs >= 2 views of the board seen by both cameras, got " << pairs.size());
+  for (const auto& pv : pairs)
+    PANOPTES_INPUT_CHECK(pv.a.object_points.size() == pv.a.image_points.size() && pv.b.object_points.size() == pv.b.image_points.size() &&
+                             pv.a.object_points.size() >= 4 && pv.b.object_points.size() >= 4,
+                         kSource, "view '" << pv.a.name << "': mismatched or too few points");
+  // Initial values: per-view PnP in both cameras; T_b_a from the rotation average of the
+  // per-view estimates (Markley) and the mean translation.
+  std::vector<estimation::PoseBlock> T_a_target;
+  std::vector<Eigen::Quaterniond> rotations;
+  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+  for (const auto& pv : pairs) {
+    const geometry::Pose Ta = InitialPose(camera_a, pv.a), Tb = InitialPose(camera_b, pv.b);
+    T_a_target.push_back(estimation::PoseBlock::FromPose(Ta));
+    const geometry::Pose T_b_a_view = Tb * Ta.inverse();
+    rotations.emplace_back(T_b_a_view.linear());
+    t_sum += T_b_a_view.translation();
+  }
+  geometry::Pose T_b_a0 = geometry::Pose::Identity();
+  T_b_a0.linear() = geometry::AverageRotation(rotations).toRotationMatrix();
+  T_b_a0.translation() = t_sum / double(pairs.size());
+  estimation::PoseBlock T_b_a = estimation::PoseBlock::FromPose(T_b_a0);
+
+  std::array<double, BrownConrady::kNumParams> intr_a = camera_a.params, intr_b = camera_b.params;
+  ceres::Problem problem;
+  using ResA = estimation::TargetPointReprojection<BrownConrady>;
+  using ResB = estimation::TargetPointReprojectionThroughPose<BrownConrady>;
+  for (size_t v = 0; v < pairs.size(); ++v) {
+    for (size_t i = 0; i < pairs[v].a.object_points.size(); ++i)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ResA, 2, BrownConrady::kNumParams, 7>(
+                                   new ResA{pairs[v].a.object_points[i], pairs[v].a.image_points[i]}),
+                               nullptr, intr_a.data(), T_a_target[v].data());
+    for (size_t i = 0; i < pairs[v].b.object_points.size(); ++i)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ResB, 2, BrownConrady::kNumParams, 7, 7>(
+                                   new ResB{pairs[v].b.object_points[i], pairs[v].b.image_points[i]}),
+                               nullptr, intr_b.data(), T_b_a.data(), T_a_target[v].data());
+  }
+  problem.SetParameterBlockConstant(intr_a.data());
+  problem.SetParameterBlockConstant(intr_b.data());
+  problem.SetManifold(T_b_a.data(), new estimation::PoseManifold());
+  for (auto& p : T_a_target) problem.SetManifold(p.data(), new estimation::PoseManifold());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.max_num_iterations = 100;
+  so.function_tolerance = so.gradient_tolerance = so.parameter_tolerance = 1e-12;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "the Ceres solve failed: " + summary.message);
+
+  CameraPairSummary out;
+  out.pairs_used = int(pairs.size());
+  const geometry::Pose Tba = T_b_a.ToPose();
+  out.T_a_b = Tba.inverse();
+  double total = 0;
+  size_t n = 0;
+  for (size_t v = 0; v < pairs.size(); ++v) {
+    const geometry::Pose Ta = T_a_target[v].ToPose();
+    double sq = 0;
+    size_t m = 0;
+    for (int cam = 0; cam < 2; ++cam) {
+      const auto& view = cam == 0 ? pairs[v].a : pairs[v].b;
+      const geometry::Pose T = cam == 0 ? Ta : Tba * Ta;
+      const auto& model = cam == 0 ? camera_a : camera_b;
+      for (size_t i = 0; i < view.object_points.size(); ++i) {
+        Eigen::Vector2d q;
+        const Eigen::Vector3d p = T * view.object_points[i];
+        if (!BrownConrady::Project(model.params.data(), p.data(), q.data()))
+          throw NumericalError(kSource, "view '" + view.name + "': a corner is behind the camera after the solve");
+        sq += (q - view.image_points[i]).squaredNorm();
+        ++m;
+      }
+    }
+    out.view_rms_px.push_back(std::sqrt(sq / double(m)));
+    total += sq;
+    n += m;
+  }
+  out.rms_px = std::sqrt(total / double(n));
+  estimation::CovarianceOptions co;
+  co.tangent_space = true;
+  const auto cov = estimation::EstimateCovariance(problem, {T_b_a.data()}, co);
+  if (!cov.ok) {
+    out.covariance_message = cov.message;
+    out.rot_std_deg.setConstant(std::numeric_limits<double>::quiet_NaN());
+    out.t_std_m.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return out;
+  }
+  // Tangent of T_b_a: Ceres's quaternion delta (w = 2 delta), translation. Then to T_a_b = T_b_a^-1:
+  // w_ab = -R^T w, tau_ab = -R^T tau - R^T [t]x w (R, t of T_b_a).
+  Eigen::Matrix<double, 6, 6> S = Eigen::Matrix<double, 6, 6>::Identity();
+  S.topLeftCorner<3, 3>() *= 2;
+  const Eigen::Matrix3d R = Tba.linear();
+  const Eigen::Vector3d t = Tba.translation();
+  Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
+  J.topLeftCorner<3, 3>() = -R.transpose();
+  J.bottomLeftCorner<3, 3>() = -R.transpose() * Skew(t);
+  J.bottomRightCorner<3, 3>() = -R.transpose();
+  out.covariance = J * S * cov.matrix * S.transpose() * J.transpose();
+  out.covariance_ok = true;
+  for (int i = 0; i < 3; ++i) {
+    out.rot_std_deg[i] = std::sqrt(out.covariance(i, i)) * kRadToDeg;
+    out.t_std_m[i] = std::sqrt(out.covariance(i + 3, i + 3));
+  }
+  return out;
+}
+
+}  // namespace panoptes::calib
