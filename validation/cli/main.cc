@@ -1,4 +1,8 @@
 // panoptes: the command-line front end of the testbed. Thin: every subcommand calls library code.
+#include <execinfo.h>
+#include <unistd.h>
+
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -9,7 +13,24 @@
 #include "core/common/error.h"
 #include "validation/cli/commands.h"
 
+namespace {
+
+// A crash is a bug: leave a backtrace on stderr (addresses resolve with addr2line against the
+// binary), then die of the same signal.
+void PrintBacktraceAndDie(int sig) {
+  static const char kMsg[] = "panoptes: internal error: fatal signal; backtrace:\n";
+  (void)!write(STDERR_FILENO, kMsg, sizeof kMsg - 1);
+  void* frames[64];
+  const int n = backtrace(frames, 64);
+  backtrace_symbols_fd(frames, n, STDERR_FILENO);
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, PrintBacktraceAndDie);
   CLI::App app{"panoptes — simulation and validation testbed for distributed-aperture panoramic vision "
                "(multispectral cameras, IMU, range sensors). See README.md and docs/."};
   app.require_subcommand(1);
