@@ -173,32 +173,31 @@ Solution Solve(const std::vector<const CalibrationView*>& views, int width, int 
     total_n += views[v]->object_points.size();
   }
   s.rms = std::sqrt(total_sq / double(total_n));
-  s.covariance = estimation::EstimateCovariance(problem, {intr.data()}, estimation::CovarianceOptions{});
+  // One covariance computation: jointly with the board poses, in the tangent spaces; mapped to
+  // the intrinsics' 9 ambient parameters (the subset manifold's Plus Jacobian) and to rotation
+  // vectors (Ceres's quaternion Plus rotates by twice the tangent: w = 2 delta). The
+  // intrinsics' covariance is its top-left block.
+  std::vector<const double*> blocks = {intr.data()};
+  for (const auto& p : poses) blocks.push_back(p.data());
+  estimation::CovarianceOptions co;
+  co.tangent_space = true;
+  s.covariance = estimation::EstimateCovariance(problem, blocks, co);
   if (s.covariance.ok) {
-    // Joint with the board poses, in the tangent spaces; mapped to the intrinsics' 9 ambient
-    // parameters (the subset manifold's Plus Jacobian) and to rotation vectors (Ceres's
-    // quaternion Plus rotates by twice the tangent: w = 2 delta).
-    std::vector<const double*> blocks = {intr.data()};
-    for (const auto& p : poses) blocks.push_back(p.data());
-    estimation::CovarianceOptions co;
-    co.tangent_space = true;
-    const auto joint = estimation::EstimateCovariance(problem, blocks, co);
-    if (joint.ok) {
-      const int k = problem.ParameterBlockTangentSize(intr.data()), n = int(poses.size());
-      Eigen::MatrixXd T = Eigen::MatrixXd::Zero(BrownConrady::kNumParams + 6 * n, k + 6 * n);
-      if (const ceres::Manifold* m = problem.GetManifold(intr.data())) {
-        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(BrownConrady::kNumParams, k);
-        m->PlusJacobian(intr.data(), J.data());
-        T.topLeftCorner(BrownConrady::kNumParams, k) = J;
-      } else {
-        T.topLeftCorner(BrownConrady::kNumParams, k).setIdentity();
-      }
-      for (int v = 0; v < n; ++v) {
-        T.block(BrownConrady::kNumParams + 6 * v, k + 6 * v, 3, 3) = 2 * Eigen::Matrix3d::Identity();
-        T.block(BrownConrady::kNumParams + 6 * v + 3, k + 6 * v + 3, 3, 3).setIdentity();
-      }
-      s.joint_covariance = T * joint.matrix * T.transpose();
+    const int k = problem.ParameterBlockTangentSize(intr.data()), n = int(poses.size());
+    Eigen::MatrixXd T = Eigen::MatrixXd::Zero(BrownConrady::kNumParams + 6 * n, k + 6 * n);
+    if (const ceres::Manifold* m = problem.GetManifold(intr.data())) {
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(BrownConrady::kNumParams, k);
+      m->PlusJacobian(intr.data(), J.data());
+      T.topLeftCorner(BrownConrady::kNumParams, k) = J;
+    } else {
+      T.topLeftCorner(BrownConrady::kNumParams, k).setIdentity();
     }
+    for (int v = 0; v < n; ++v) {
+      T.block(BrownConrady::kNumParams + 6 * v, k + 6 * v, 3, 3) = 2 * Eigen::Matrix3d::Identity();
+      T.block(BrownConrady::kNumParams + 6 * v + 3, k + 6 * v + 3, 3, 3).setIdentity();
+    }
+    s.joint_covariance = T * s.covariance.matrix * T.transpose();
+    s.covariance.matrix = s.joint_covariance.topLeftCorner(BrownConrady::kNumParams, BrownConrady::kNumParams);
   }
   if (o.fix_aspect_ratio) {  // fy = fx: fy's row and column are fx's
     for (Eigen::MatrixXd* C : {&s.covariance.matrix, &s.joint_covariance}) {
