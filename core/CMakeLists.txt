@@ -5,11 +5,13 @@ panoptes_add_library(core
     geometry/pose.cc
     calib/cam_imu_rotation.cc
     calib/camera_pair.cc
+    calib/rig_extrinsics.cc
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc
     estimation/covariance.cc
     estimation/pose_block.cc
+    estimation/pose_covariance.cc
     estimation/projection_uncertainty.cc
     imu/allan.cc
     imu/accel_calibration.cc

@@ -10,6 +10,7 @@
 #include "core/common/error.h"
 #include "core/estimation/covariance.h"
 #include "core/estimation/pose_block.h"
+#include "core/estimation/pose_covariance.h"
 #include "core/estimation/residuals.h"
 
 namespace panoptes::calib {
@@ -18,8 +19,9 @@ namespace {
 constexpr char kSource[] = "camera pair";
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
-// T_cam_target of one view by PnP through the camera's model (the initial value).
-geometry::Pose InitialPose(const camera::CameraModel& cam, const CalibrationView& v) {
+}  // namespace
+
+geometry::Pose BoardPoseByPnP(const camera::CameraModel& cam, const CalibrationView& v) {
   std::vector<cv::Point3d> o;
   std::vector<cv::Point2d> p;
   for (const auto& q : v.object_points) o.emplace_back(q.x(), q.y(), q.z());
@@ -39,14 +41,6 @@ geometry::Pose InitialPose(const camera::CameraModel& cam, const CalibrationView
   return T;
 }
 
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
-
-}  // namespace
-
 CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const camera::CameraModel& camera_b,
                                       const std::vector<PairView>& pairs) {
   using camera::BrownConrady;
@@ -61,7 +55,7 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
   std::vector<Eigen::Quaterniond> rotations;
   Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
   for (const auto& pv : pairs) {
-    const geometry::Pose Ta = InitialPose(camera_a, pv.a), Tb = InitialPose(camera_b, pv.b);
+    const geometry::Pose Ta = BoardPoseByPnP(camera_a, pv.a), Tb = BoardPoseByPnP(camera_b, pv.b);
     T_a_target.push_back(estimation::PoseBlock::FromPose(Ta));
     const geometry::Pose T_b_a_view = Tb * Ta.inverse();
     rotations.emplace_back(T_b_a_view.linear());
@@ -135,17 +129,7 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
     out.t_std_m.setConstant(std::numeric_limits<double>::quiet_NaN());
     return out;
   }
-  // Tangent of T_b_a: Ceres's quaternion delta (w = 2 delta), translation. Then to T_a_b = T_b_a^-1:
-  // w_ab = -R^T w, tau_ab = -R^T tau - R^T [t]x w (R, t of T_b_a).
-  Eigen::Matrix<double, 6, 6> S = Eigen::Matrix<double, 6, 6>::Identity();
-  S.topLeftCorner<3, 3>() *= 2;
-  const Eigen::Matrix3d R = Tba.linear();
-  const Eigen::Vector3d t = Tba.translation();
-  Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
-  J.topLeftCorner<3, 3>() = -R.transpose();
-  J.bottomLeftCorner<3, 3>() = -R.transpose() * Skew(t);
-  J.bottomRightCorner<3, 3>() = -R.transpose();
-  out.covariance = J * S * cov.matrix * S.transpose() * J.transpose();
+  out.covariance = estimation::InversePoseCovariance(Tba, estimation::PoseCovarianceFromCeresTangent(cov.matrix));
   out.covariance_ok = true;
   for (int i = 0; i < 3; ++i) {
     out.rot_std_deg[i] = std::sqrt(out.covariance(i, i)) * kRadToDeg;
