@@ -6,6 +6,7 @@ panoptes_add_library(core
     calib/cam_imu_rotation.cc
     calib/camera_pair.cc
     calib/rig_extrinsics.cc
+    calib/rangefinder_calibration.cc
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc
