@@ -135,6 +135,8 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   const auto tumble_cal = CalibrateAccelRecord(tumble_rec, imu::AccelMethod::kArbitrary, imu::AccelModel::kFull, g0);
   const auto& positions = tumble_cal.positions;
   const auto& accel = tumble_cal.calibration;
+  result.model = model;
+  result.accel = accel;
   const std::vector<Eigen::Vector3d> tumble_gravity = TrueGravityAt(tumble_rec, positions, g0);
   const Eigen::Vector3d true_scale = Eigen::Vector3d::Ones() + model.accel.scale_error;
   const Eigen::Vector3d scale_rel = (accel.scale.array() / true_scale.array() - 1).matrix();

@@ -10,6 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/imu/accel_calibration.h"
+#include "sim/imu_simulator.h"
+
 namespace panoptes::validation {
 
 struct ImuStageOptions {
@@ -25,6 +28,10 @@ struct ImuStageOptions {
 };
 
 struct ImuStageResult {
+  // The simulated device and the accelerometer calibration the stage estimated for it (the
+  // |g| = g0 fit of the tumble, the one its attitude filter uses): later stages level with them.
+  sim::ImuModel model;
+  imu::AccelCalibration accel;
   nlohmann::json metrics;  // metrics.json "imu"
   std::vector<std::string> report_lines, plot_files;
 };

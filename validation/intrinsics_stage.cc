@@ -104,14 +104,10 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   std::vector<calib::NamedImage> images;
   std::vector<std::vector<Eigen::Vector2d>> truth_corners;
   for (size_t k = 0; k < poses.size(); ++k) {
-    sim::RenderOptions ro = s.render;
-    ro.seed = s.seed;
-    ro.frame = uint64_t(cam_index) * 100000 + (plan == sim::PosePlan::kOneSided ? 50000 : 0) + k;
-    const cv::Mat radiance = sim::RenderRadiance(scene, cam.truth, poses[k].inverse(), cam.sensor.band, ro);
-    const sim::NoiseKey key{s.seed, ro.frame, cam.name, true};
+    const uint64_t frame = uint64_t(cam_index) * 100000 + (plan == sim::PosePlan::kOneSided ? 50000 : 0) + k;
     std::ostringstream name;
     name << "view_" << std::setw(2) << std::setfill('0') << k << ".png";
-    images.push_back({(image_dir / name.str()).string(), sim::ApplySensor(radiance, cam.sensor, key)});
+    images.push_back({(image_dir / name.str()).string(), RenderTargetView(s, cam, scene, poses[k], frame)});
     if (o.write_images) cv::imwrite(images.back().name, images.back().image);
     auto& tc = truth_corners.emplace_back();
     for (const auto& p : object) {
@@ -122,11 +118,7 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
     if (o.progress) o.progress(++*done, total, cam.name + " " + plan_name + " " + name.str());
   }
 
-  calib::ChessboardOptions co;
-  co.cols = s.target.cols;
-  co.rows = s.target.rows;
-  co.invert = cam.sensor.band == sim::Band::kLwir;  // METHOD.md 1: the LWIR pattern is negative
-  const auto det = calib::DetectBoardViews(images, co, s.target.square_m);
+  const auto det = calib::DetectBoardViews(images, BoardDetection(s, cam), s.target.square_m);
   run.detection_failures = det.failures;
   for (const auto& v : det.views) run.view_names.push_back(fs::relative(v.name, o.out_dir).string());
   run.summary = calib::CalibrateIntrinsics(det.views, cam.truth.width, cam.truth.height, o.calibration);

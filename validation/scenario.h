@@ -4,9 +4,11 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
+#include "core/calib/chessboard.h"
 #include "core/camera/brown_conrady.h"
 #include "core/rig/rig.h"
 #include "scenes/target_generator.h"
@@ -22,6 +24,32 @@ struct SimCamera {
   camera::CameraModel truth;    // exact intrinsics and distortion the renderer uses
 };
 
+// Where the rig's sensors sit, and how its extrinsics are calibrated (METHOD.md 1, 5, 6). The
+// rig frame is the reference camera's.
+struct SimRig {
+  std::string reference = "cam0_vis";
+  std::map<std::string, geometry::Pose> T_rig_camera;  // every scenario camera but the auxiliary
+  // The auxiliary camera (METHOD.md 1 step 3, camera 3) is set up, for each camera that shares
+  // no view with the reference, where it sees the reference's field and that camera's: two
+  // sessions of board views, one seen by the auxiliary camera and the reference, one by it and
+  // the camera.
+  struct AuxPlacement {
+    std::string name;    // e.g. "aux0_vis@left"
+    std::string camera;  // the rig camera it ties to the reference
+    geometry::Pose T_rig_aux;
+    Eigen::Vector3d look_reference, look_camera;  // board directions of the two sessions (rig frame)
+  };
+  std::string auxiliary = "aux0_vis";
+  std::vector<AuxPlacement> placements;
+  // Cameras whose field the reference's overlaps enough to share board views directly.
+  std::vector<std::string> direct;
+  geometry::Pose T_rig_imu = geometry::Pose::Identity();
+  geometry::Pose T_rig_lidar = geometry::Pose::Identity();
+  geometry::Pose T_rig_rangefinder = geometry::Pose::Identity();  // beam along its +z
+  int views_per_session = 10;
+  double board_distance_m = 4.5;  // mean board distance of the sessions
+};
+
 struct Scenario {
   std::string name = "default";
   std::vector<SimCamera> cameras;
@@ -30,11 +58,23 @@ struct Scenario {
   sim::PosePlanOptions poses;           // views per camera and their plan
   sim::RenderOptions render;            // spp, lighting, seed
   uint64_t seed = 2019;                 // master seed: renders and noise derive from it
+  SimRig rig;
 
-  // The scenario's true rig, in core's types (the cameras' true intrinsics and bands; the rig
-  // frame is each camera's own until the rig stage places them).
+  const SimCamera& Camera(const std::string& name) const;  // throws InputError when absent
+
+  // The scenario's true rig, in core's types: every camera but the auxiliary one with its true
+  // intrinsics, band and T_rig_cam, the IMU, the lidar and the rangefinder.
   rig::Rig TruthRig() const;
 };
+
+// The digital image `camera` takes of the scenario's target at T_cam_target (the target scene's
+// world frame is the target's): rendered with the scenario's options, through its sensor model,
+// noise keyed by (scenario seed, frame, camera).
+cv::Mat RenderTargetView(const Scenario& scenario, const SimCamera& camera, const sim::EmbreeScene& scene,
+                         const geometry::Pose& T_cam_target, uint64_t frame);
+// The chessboard detector's options for the scenario's target in the camera's band (LWIR: the
+// pattern is negative, METHOD.md 1).
+calib::ChessboardOptions BoardDetection(const Scenario& scenario, const SimCamera& camera);
 
 // The built-in default scenario; `scenes_dir` holds targets/heated_chessboard_9x6.gltf.
 // quick = true keeps every accuracy-relevant setting and renders fewer views (smoke tests).

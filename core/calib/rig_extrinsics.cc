@@ -15,6 +15,9 @@ namespace {
 
 constexpr char kSource[] = "rig extrinsics";
 
+// "aux0@left" -> "aux0": the physical camera of a placement.
+std::string PhysicalCamera(const std::string& name) { return name.substr(0, name.find('@')); }
+
 }  // namespace
 
 bool RigRefinementOptions::IsValid(std::string* why) const {
@@ -41,27 +44,36 @@ RigRefinementResult RefineRigExtrinsics(const std::map<std::string, camera::Came
   using camera::BrownConrady;
   std::string why;
   PANOPTES_INPUT_CHECK(options.IsValid(&why), kSource, why);
-  PANOPTES_INPUT_CHECK(views.size() >= 2, kSource, "needs >= 2 board views, got " << views.size());
-  PANOPTES_INPUT_CHECK(intrinsics.count(reference), kSource, "no intrinsics for the reference camera '" << reference << "'");
-  // Parameters: T_cam_ref per camera (the reference's held at the identity), T_ref_target per view.
-  std::map<std::string, estimation::PoseBlock> T_cam_ref;
   std::map<std::string, std::array<double, BrownConrady::kNumParams>> intr;
   for (const auto& [name, model] : intrinsics) intr[name] = model.params;
+  PANOPTES_INPUT_CHECK(views.size() >= 2, kSource, "needs >= 2 board views, got " << views.size());
+  PANOPTES_INPUT_CHECK(intrinsics.count(reference), kSource, "no intrinsics for the reference camera '" << reference << "'");
+  auto intrinsics_of = [&](const std::string& name) -> std::array<double, BrownConrady::kNumParams>& {
+    return intr.at(PhysicalCamera(name));
+  };
+  // Parameters: T_cam_ref per camera (the reference's held at the identity), T_ref_target per view.
+  std::map<std::string, estimation::PoseBlock> T_cam_ref;
   T_cam_ref[reference] = estimation::PoseBlock::FromPose(geometry::Pose::Identity());
   for (const auto& v : views)
     for (const auto& [name, view] : v.seen) {
-      PANOPTES_INPUT_CHECK(intrinsics.count(name), kSource, "view '" << view.name << "': no intrinsics for camera '" << name << "'");
-      if (name == reference || T_cam_ref.count(name)) continue;
+      PANOPTES_INPUT_CHECK(intrinsics.count(PhysicalCamera(name)), kSource, "view '" << view.name << "': no intrinsics for camera '" << PhysicalCamera(name) << "'");
+      if (v.seen.size() == 1 || name == reference || T_cam_ref.count(name)) continue;
       const auto it = T_ref_camera_init.find(name);
       PANOPTES_INPUT_CHECK(it != T_ref_camera_init.end(), kSource, "no initial pose of camera '" << name << "'");
       T_cam_ref[name] = estimation::PoseBlock::FromPose(it->second.inverse());
     }
+  // A view one camera saw (an intrinsics view) holds its board pose in that camera's frame:
+  // its camera block is a constant identity.
+  estimation::PoseBlock identity;
+  auto camera_block = [&](size_t v, const std::string& name) -> estimation::PoseBlock& {
+    return views[v].seen.size() == 1 ? identity : T_cam_ref.at(name);
+  };
   std::vector<estimation::PoseBlock> T_ref_target(views.size());
   for (size_t v = 0; v < views.size(); ++v) {
     PANOPTES_INPUT_CHECK(!views[v].seen.empty(), kSource, "board view " << v << " is seen by no camera");
     const auto& [name, view] = views[v].seen.front();
-    T_ref_target[v] = estimation::PoseBlock::FromPose(T_cam_ref[name].ToPose().inverse() *
-                                                      BoardPoseByPnP(intrinsics.at(name), view));
+    T_ref_target[v] = estimation::PoseBlock::FromPose(camera_block(v, name).ToPose().inverse() *
+                                                      BoardPoseByPnP(intrinsics.at(PhysicalCamera(name)), view));
   }
 
   // Connectivity: every camera must reach the reference through shared views.
@@ -87,11 +99,11 @@ RigRefinementResult RefineRigExtrinsics(const std::map<std::string, camera::Came
     size_t n = 0;
     for (size_t v = 0; v < views.size(); ++v)
       for (const auto& [name, view] : views[v].seen) {
-        const geometry::Pose T = T_cam_ref[name].ToPose() * T_ref_target[v].ToPose();
+        const geometry::Pose T = camera_block(v, name).ToPose() * T_ref_target[v].ToPose();
         for (size_t i = 0; i < view.object_points.size(); ++i) {
           Eigen::Vector2d q;
           const Eigen::Vector3d p = T * view.object_points[i];
-          if (!BrownConrady::Project(intr[name].data(), p.data(), q.data()))
+          if (!BrownConrady::Project(intrinsics_of(name).data(), p.data(), q.data()))
             throw NumericalError(kSource, "view '" + view.name + "': a corner is behind camera '" + name + "'");
           sq += (q - view.image_points[i]).squaredNorm();
           ++n;
@@ -109,12 +121,15 @@ RigRefinementResult RefineRigExtrinsics(const std::map<std::string, camera::Came
       for (size_t i = 0; i < view.object_points.size(); ++i)
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Res, 2, BrownConrady::kNumParams, 7, 7>(
                                      new Res{view.object_points[i], view.image_points[i]}),
-                                 nullptr, intr[name].data(), T_cam_ref[name].data(), T_ref_target[v].data());
+                                 nullptr, intrinsics_of(name).data(), camera_block(v, name).data(), T_ref_target[v].data());
     }
   for (auto& [name, p] : intr)
-    if (problem.HasParameterBlock(p.data())) problem.SetParameterBlockConstant(p.data());
+    if (problem.HasParameterBlock(p.data()) && !options.refine_intrinsics) problem.SetParameterBlockConstant(p.data());
+  PANOPTES_INPUT_CHECK(T_cam_ref.size() >= 2 && problem.HasParameterBlock(T_cam_ref[reference].data()), kSource,
+                       "no board view is seen by the reference camera '" << reference << "' and another camera together");
   for (auto& [name, b] : T_cam_ref) problem.SetManifold(b.data(), new estimation::PoseManifold());
   problem.SetParameterBlockConstant(T_cam_ref[reference].data());
+  if (problem.HasParameterBlock(identity.data())) problem.SetParameterBlockConstant(identity.data());
   for (auto& b : T_ref_target) problem.SetManifold(b.data(), new estimation::PoseManifold());
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -124,6 +139,11 @@ RigRefinementResult RefineRigExtrinsics(const std::map<std::string, camera::Came
   ceres::Solve(so, &problem, &summary);
   if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "the Ceres solve failed: " + summary.message);
   out.rms_px_after = rms();
+  for (const auto& [name, model] : intrinsics) {
+    camera::CameraModel m = model;
+    m.params = intr[name];
+    out.intrinsics[name] = m;
+  }
 
   std::vector<const double*> blocks;
   std::vector<std::string> names;

@@ -25,26 +25,32 @@ struct PoseEstimate {
 // both are.
 PoseEstimate ChainThroughAuxiliary(const CameraPairSummary& aux_1, const CameraPairSummary& aux_2);
 
-// One board pose and the cameras that saw it (two or more, or one when another view ties its
-// camera in). Camera names are the rig's; each placement of the auxiliary camera is a camera of
-// its own (e.g. "aux0@left"), since it moves between sessions.
+// One board pose and the cameras that saw it. Camera names are the rig's; each placement of the
+// auxiliary camera is a camera of its own, named "<camera>@<placement>" (e.g. "aux0@left"),
+// since it moves between sessions, with the intrinsics of <camera>. A view seen by one camera
+// (an intrinsics view) adds information on its intrinsics when they are refined.
 struct RigBoardView {
   std::vector<std::pair<std::string, CalibrationView>> seen;
 };
 
 struct RigRefinementOptions {
   double max_iterations = 200;
+  // Refine every camera's intrinsics with the poses (mrcal's joint calibration: the intrinsics
+  // views and the rig sessions in one problem, the covariance then marginal over the
+  // intrinsics too); false holds them at the given values.
+  bool refine_intrinsics = false;
   bool IsValid(std::string* why) const;
 };
 
 struct RigRefinementResult {
   std::map<std::string, PoseEstimate> T_ref_camera;  // every camera but the reference
+  std::map<std::string, camera::CameraModel> intrinsics;  // as refined (or as given)
   std::string covariance_message;                     // why the covariance failed, when it did
   double rms_px_before = 0, rms_px_after = 0;         // over every corner of every view
   int views = 0, corners = 0;
 };
 
-// `intrinsics` and `T_ref_camera_init` name every camera of the views (the reference's pose is
+// `intrinsics` names every physical camera, `T_ref_camera_init` every camera of the views (the reference's pose is
 // the identity and may be omitted from the initial poses). Throws InputError("rig extrinsics")
 // for a view with an unknown camera, a camera no view connects to the reference, or too few
 // views; NumericalError when the solve fails.

@@ -3,10 +3,12 @@
 #include <fstream>
 #include <memory>
 
+#include "core/calib/chessboard.h"
 #include "validation/cli/commands.h"
 #include "validation/cli/progress.h"
 #include "validation/imu_stage.h"
 #include "validation/intrinsics_stage.h"
+#include "validation/rig_stage.h"
 #include "validation/plots.h"
 
 namespace panoptes::cli {
@@ -44,8 +46,12 @@ void RegisterDemo(CLI::App& app) {
     io.plots = !o->no_plots;
     io.write_data = !o->no_images;
     if (o->quick) io.allan_hours = 1.0;
+    validation::RigStageOptions ro;
+    ro.out_dir = o->out;
+    ro.write_images = !o->no_images;
     RequireValid(so, "demo");
     RequireValid(io, "demo");
+    RequireValid(ro, "demo");
     const auto t0 = std::chrono::steady_clock::now();
     const auto intr = validation::RunIntrinsicsStage(scenario, so);
     bar.Finish();
@@ -53,10 +59,25 @@ void RegisterDemo(CLI::App& app) {
     std::fprintf(stderr, "demo: imu (simulate, calibrate, Allan, attitude)\n");
     const auto imu = validation::RunImuStage(io);
     const double secs_imu = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - secs;
+    validation::RigStageInputs ri;
+    ri.imu_model = imu.model;
+    ri.accel = imu.accel;
+    const auto object = calib::ChessboardObjectPoints(scenario.target.cols, scenario.target.rows, scenario.target.square_m);
+    for (const auto& c : intr.cameras) {
+      ri.intrinsics[c.name] = c.summary.camera;
+      for (size_t v = 0; v < c.corners.size(); ++v)
+        ri.intrinsics_views[c.name].push_back({c.name + "/intrinsics_" + std::to_string(v), object, c.corners[v]});
+    }
+    ProgressBar rig_bar("demo: rig");
+    ro.progress = [&rig_bar](int d, int t, const std::string& w) { rig_bar.Update(d, t, w); };
+    const auto rig = validation::RunRigStage(scenario, ri, ro);
+    rig_bar.Finish();
+    const double secs_rig = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - secs - secs_imu;
 
     nlohmann::json metrics = {{"scenario", scenario.name}, {"seed", scenario.seed}, {"quick", o->quick},
                               {"intrinsics", intr.metrics}, {"imu", imu.metrics},
-                              {"timing_s", {{"intrinsics", secs}, {"imu", secs_imu}}}};
+                              {"timing_s", {{"intrinsics", secs}, {"imu", secs_imu}, {"rig", secs_rig}}}};
+    for (const auto& [key, value] : rig.metrics.items()) metrics[key] = value;
     std::ofstream(fs::path(o->out) / "metrics.json") << metrics.dump(2) << "\n";
     std::ofstream rep(fs::path(o->out) / "report.md");
     rep << "# panoptes demo report\n\nScenario `" << scenario.name << "`, seed " << scenario.seed
@@ -64,11 +85,13 @@ void RegisterDemo(CLI::App& app) {
     for (const auto& l : intr.report_lines) rep << l << "\n";
     rep << "\n";
     for (const auto& l : imu.report_lines) rep << l << "\n";
+    rep << "\n";
+    for (const auto& l : rig.report_lines) rep << l << "\n";
     rep << "\nPlots:\n";
     for (const auto& f : intr.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : imu.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
-    rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s.\n";
-    std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs + secs_imu, o->out.c_str(),
+    rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s, rig " << secs_rig << " s.\n";
+    std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs + secs_imu + secs_rig, o->out.c_str(),
                 o->out.c_str());
   });
 }
