@@ -242,7 +242,7 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   // 5. Rangefinder to reference camera (METHOD.md 6): readings on the board at stratified ranges.
   sim::BeamViewOptions bo;
   bo.views = o.rangefinder_views;
-  bo.range_min_m = 3.5;
+  bo.range_min_m = 2.5;
   bo.range_max_m = 8.0;
   bo.max_tilt_deg = 50;  // steep planes fix the hit's position across the beam (the origin)
   bo.seed = StreamSeed(s.seed, "rig/lrf/positions");
@@ -255,9 +255,17 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
     auto seen = obs.See(ref, R.T_rig_camera.at(ref), beam_poses[k], "lrf_" + std::to_string(k));
     if (!reading.valid) ++lrf_no_return;
     if (!seen || !reading.valid) continue;
-    const geometry::Pose T_cam_target = calib::BoardPoseByPnP(result.refinement.intrinsics.at(ref), *seen);
-    const Eigen::Vector3d n = T_cam_target.linear().col(2);
-    hits.push_back({seen->name, n, n.dot(T_cam_target.translation()), reading.range_m});
+    // The plane n . p = h and its uncertainty at the hit, from the board pose's covariance:
+    // d(n . p - h) = (n x (p - t)) . w - n . tau, at p where the optical axis meets the plane
+    // (the beam runs within centimetres of it), with the rangefinder's specified noise.
+    const auto board = calib::RefineBoardPose(result.refinement.intrinsics.at(ref), *seen);
+    const Eigen::Vector3d n = board.T.linear().col(2), t = board.T.translation();
+    const double h = n.dot(t);
+    const Eigen::Vector3d p = (h / n.z()) * Eigen::Vector3d::UnitZ();
+    Eigen::Matrix<double, 1, 6> J;
+    J << n.cross(p - t).transpose(), -n.transpose();
+    const double plane_var = board.covariance_ok ? (J * board.covariance * J.transpose())(0, 0) : 0.0;
+    hits.push_back({seen->name, n, h, reading.range_m, std::sqrt(plane_var + std::pow(o.rangefinder.noise_sigma_m, 2))});
   }
   result.rangefinder = calib::CalibrateRangefinder(hits);
   const geometry::Pose T_cam_lrf_true = R.T_rig_camera.at(ref).inverse() * R.T_rig_rangefinder;

@@ -42,7 +42,7 @@ struct RigStageOptions {
   bool write_images = true;
   int cam_imu_positions = 10;  // M of METHOD.md 5
   double imu_hold_s = 5;       // the IMU's static record at each position
-  int rangefinder_views = 20;
+  int rangefinder_views = 30;
   sim::RangefinderModel rangefinder;
   std::function<void(int, int, const std::string&)> progress;
 

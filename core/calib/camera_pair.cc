@@ -41,6 +41,35 @@ geometry::Pose BoardPoseByPnP(const camera::CameraModel& cam, const CalibrationV
   return T;
 }
 
+estimation::PoseEstimate RefineBoardPose(const camera::CameraModel& cam, const CalibrationView& v) {
+  using camera::BrownConrady;
+  estimation::PoseBlock T = estimation::PoseBlock::FromPose(BoardPoseByPnP(cam, v));
+  std::array<double, BrownConrady::kNumParams> intr = cam.params;
+  ceres::Problem problem;
+  using Res = estimation::TargetPointReprojection<BrownConrady>;
+  for (size_t i = 0; i < v.object_points.size(); ++i)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Res, 2, BrownConrady::kNumParams, 7>(new Res{v.object_points[i], v.image_points[i]}),
+                             nullptr, intr.data(), T.data());
+  problem.SetParameterBlockConstant(intr.data());
+  problem.SetManifold(T.data(), new estimation::PoseManifold());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.function_tolerance = so.gradient_tolerance = so.parameter_tolerance = 1e-12;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "view '" + v.name + "': the board pose solve failed: " + summary.message);
+  estimation::PoseEstimate out;
+  out.T = T.ToPose();
+  estimation::CovarianceOptions co;
+  co.tangent_space = true;
+  const auto cov = estimation::EstimateCovariance(problem, {T.data()}, co);
+  if (cov.ok) {
+    out.covariance = estimation::PoseCovarianceFromCeresTangent(cov.matrix);
+    out.covariance_ok = true;
+  }
+  return out;
+}
+
 CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const camera::CameraModel& camera_b,
                                       const std::vector<PairView>& pairs) {
   using camera::BrownConrady;

@@ -11,6 +11,7 @@
 
 #include "core/calib/intrinsics.h"
 #include "core/camera/brown_conrady.h"
+#include "core/estimation/pose_covariance.h"
 #include "core/geometry/pose.h"
 
 namespace panoptes::calib {
@@ -36,6 +37,10 @@ struct CameraPairSummary {
 // T_cam_target of one view by PnP through the camera's full model (the initial value of every
 // board pose). Throws InputError("camera pair") naming the view when PnP fails.
 geometry::Pose BoardPoseByPnP(const camera::CameraModel& camera, const CalibrationView& view);
+
+// The same refined by Ceres over the view's corners, the intrinsics fixed, with the pose's
+// covariance ([w, tau], core/estimation/pose_covariance.h) scaled by the residual variance.
+estimation::PoseEstimate RefineBoardPose(const camera::CameraModel& camera, const CalibrationView& view);
 
 // Throws InputError("camera pair") for fewer than 2 pairs, mismatched points, or a view whose
 // board pose cannot be initialised; NumericalError when the solve fails.

@@ -16,14 +16,14 @@ namespace {
 constexpr char kSource[] = "rangefinder calibration";
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-// r = n . (o + range d) - h, metres.
+// r = (n . (o + range d) - h) / sigma.
 struct BeamOnPlane {
   Eigen::Vector3d n;
-  double h, range;
+  double h, range, sigma;
   template <typename T>
   bool operator()(const T* o, const T* d, T* r) const {
-    r[0] = T(n.x()) * (o[0] + T(range) * d[0]) + T(n.y()) * (o[1] + T(range) * d[1]) +
-           T(n.z()) * (o[2] + T(range) * d[2]) - T(h);
+    r[0] = (T(n.x()) * (o[0] + T(range) * d[0]) + T(n.y()) * (o[1] + T(range) * d[1]) +
+            T(n.z()) * (o[2] + T(range) * d[2]) - T(h)) / T(sigma);
     return true;
   }
 };
@@ -45,6 +45,7 @@ RangefinderCalibration CalibrateRangefinder(const std::vector<BeamHit>& hits, co
   double rmin = 1e300, rmax = -1e300, rsum = 0;
   for (const auto& h : hits) {
     PANOPTES_INPUT_CHECK(std::isfinite(h.range_m) && h.range_m > 0, kSource, "view '" << h.name << "': range " << h.range_m << " m is not a positive number");
+    PANOPTES_INPUT_CHECK(std::isfinite(h.sigma_m) && h.sigma_m > 0, kSource, "view '" << h.name << "': sigma " << h.sigma_m << " m is not a positive number");
     PANOPTES_INPUT_CHECK(std::abs(h.normal_cam.norm() - 1) < 1e-6 && std::isfinite(h.offset_m), kSource,
                          "view '" << h.name << "': the board plane is not a unit normal and a finite offset");
     rmin = std::min(rmin, h.range_m);
@@ -68,6 +69,8 @@ RangefinderCalibration CalibrateRangefinder(const std::vector<BeamHit>& hits, co
   for (size_t i = 0; i < hits.size(); ++i) {
     A.row(i) << hits[i].normal_cam.transpose(), hits[i].range_m * hits[i].normal_cam.transpose();
     b[i] = hits[i].offset_m;
+    A.row(i) /= hits[i].sigma_m;
+    b[i] /= hits[i].sigma_m;
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const auto& sv = svd.singularValues();
@@ -80,7 +83,7 @@ RangefinderCalibration CalibrateRangefinder(const std::vector<BeamHit>& hits, co
 
   ceres::Problem problem;
   for (const auto& h : hits)
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BeamOnPlane, 1, 3, 3>(new BeamOnPlane{h.normal_cam, h.offset_m, h.range_m}),
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BeamOnPlane, 1, 3, 3>(new BeamOnPlane{h.normal_cam, h.offset_m, h.range_m, h.sigma_m}),
                              nullptr, origin.data(), direction.data());
   problem.SetManifold(direction.data(), new ceres::SphereManifold<3>());
   ceres::Solver::Options so;

@@ -4,7 +4,8 @@
 // along its beam; the hit o + r d lies on the plane:
 //   n . (o + r d) - h = 0.
 // Solved linearly for (o, d) as six free numbers (the initial value), then by Ceres with d on
-// the unit sphere; the covariance from the fit's residual variance.
+// the unit sphere, each hit weighted by its own sigma; the covariance from the fit's residual
+// variance.
 #pragma once
 
 #include <string>
@@ -20,6 +21,10 @@ struct BeamHit {
   Eigen::Vector3d normal_cam;  // unit normal of the board plane, camera frame
   double offset_m = 0;         // h of n . p = h
   double range_m = 0;          // the rangefinder's reading
+  // Standard deviation of this hit's residual (the board plane's uncertainty at the hit and the
+  // range noise), metres: the fit weights by it. Only the ratios between hits matter, since
+  // the covariance is scaled by the residual variance.
+  double sigma_m = 1;
 };
 
 struct RangefinderCalibrationOptions {

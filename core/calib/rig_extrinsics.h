@@ -14,11 +14,7 @@
 
 namespace panoptes::calib {
 
-struct PoseEstimate {
-  geometry::Pose T = geometry::Pose::Identity();
-  estimation::Matrix6d covariance = estimation::Matrix6d::Zero();  // [w, tau], pose_covariance.h
-  bool covariance_ok = false;
-};
+using estimation::PoseEstimate;
 
 // T_1_2 = T_3_1^-1 T_3_2 from the pair solves (camera 3, camera 1) and (camera 3, camera 2) of
 // `CalibrateCameraPair` (each reports T_a_b with a = camera 3). The covariance is valid when

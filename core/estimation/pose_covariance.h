@@ -11,6 +11,13 @@ namespace panoptes::estimation {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
+// A pose with its covariance in this parametrisation.
+struct PoseEstimate {
+  geometry::Pose T = geometry::Pose::Identity();
+  Matrix6d covariance = Matrix6d::Zero();
+  bool covariance_ok = false;
+};
+
 // A PoseBlock's tangent covariance as ceres::Covariance returns it (the EigenQuaternion
 // manifold's delta is half the rotation vector) -> the [w, tau] parametrisation above.
 Matrix6d PoseCovarianceFromCeresTangent(const Matrix6d& tangent);

@@ -18,6 +18,8 @@ constexpr double kDeg = M_PI / 180;
 const Eigen::Vector3d kOrigin(0.045, 0.052, 0.012);
 const Eigen::Vector3d kDirection = Eigen::Vector3d(0.006, -0.009, 1).normalized();
 
+// Plane offsets carry noise growing as the square of the range (a board pose's depth error),
+// `offset_sigma` at 4 m, and every hit states its sigma.
 std::vector<BeamHit> Hits(int n, double range_sigma, double offset_sigma, std::mt19937_64& g, double r0 = 1.5, double r1 = 8,
                           double max_tilt_deg = 35) {
   std::normal_distribution<double> N(0, 1);
@@ -28,7 +30,10 @@ std::vector<BeamHit> Hits(int n, double range_sigma, double offset_sigma, std::m
     const Eigen::Vector3d axis = Eigen::Vector3d(U(g), U(g), 0).normalized();
     const Eigen::Vector3d normal = Eigen::AngleAxisd(max_tilt_deg * kDeg * std::abs(U(g)), axis) * Eigen::Vector3d(0, 0, -1);
     const Eigen::Vector3d hit = kOrigin + r * kDirection;
-    BeamHit h{"view" + std::to_string(i), normal, normal.dot(hit) + offset_sigma * N(g), r + range_sigma * N(g)};
+    const double plane_sigma = offset_sigma * (r / 4) * (r / 4);
+    const double sigma = std::hypot(plane_sigma, range_sigma * normal.dot(kDirection));
+    BeamHit h{"view" + std::to_string(i), normal, normal.dot(hit) + plane_sigma * N(g), r + range_sigma * N(g),
+              sigma > 0 ? sigma : 1.0};
     out.push_back(h);
   }
   return out;

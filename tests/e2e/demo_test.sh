@@ -46,6 +46,29 @@ assert abs(imu["allan_bias_instability_dps"]["rel_err"]) < 0.25, imu["allan_bias
 k = imu["allan_rrw_dps_per_sqrt_s"]
 assert k["unresolved"] if k["err_sigma"] is None else k["err_sigma"] < 3, k
 assert imu["gyro_bias_err_dps"] < 4 * imu["gyro_bias_std_dps"], imu
+# The rig stage (issue 8) against its truth.
+rig = m["rig"]
+for name in ["cam1_swir", "cam2_lwir", "cam3_vis", "cam4_vis"]:
+    r = rig[name]
+    assert r["via"] == ("direct" if name in ("cam1_swir", "cam2_lwir") else "aux0_vis@" + ("left" if name == "cam3_vis" else "right")), r
+    # The joint estimate's error within 3 of its own std on each of the six components, and
+    # the same for the pairwise chain at its (intrinsics-fixed) std where the intrinsics error
+    # does not dominate; both land within a few hundredths of a degree and a few mm.
+    assert r["err_over_std_max"] < 3, (name, r)
+    assert r["rot_err_deg"] < 0.06 and r["trans_err_mm"] < 3, (name, r)
+assert rig["refinement"]["rms_px_after"] <= rig["refinement"]["rms_px_before"], rig["refinement"]
+assert rig["refinement"]["rms_px_after"] < 0.1, rig["refinement"]
+ci = m["cam_imu"]
+assert ci["positions"] == 10, ci
+# Issue 8 acceptance: camera-IMU within 0.05 deg with the optimal estimator at M = 10.
+assert ci["optimal_rot_err_deg"] < 0.05, ci
+lrf = m["lrf_cam"]
+# Issue 8 acceptance: rangefinder direction within 0.05 deg and origin within 5 mm, and both
+# within 3 of the calibration's own std.
+assert lrf["hits"] >= 18 and lrf["rot_err_deg"] < 0.05 and lrf["trans_err_mm"] < 5, lrf
+assert lrf["rot_err_deg"] < 3 * lrf["direction_std_deg"], lrf
+assert lrf["trans_err_mm"] < 3 * (sum(s * s for s in lrf["origin_std_mm"]) ** 0.5), lrf
+assert os.path.exists(os.path.join(out, "calib", "rig.yaml"))
 report = open(os.path.join(out, "report.md")).read()
 assert "cam0_vis" in report and "Coverage study" in report
 # An unresolved Allan term reads "unresolved" in the report, never as an error of -100 %.
@@ -57,7 +80,7 @@ rows = [i for i, l in enumerate(report.splitlines()) if l.startswith("| cam") an
 assert rows == list(range(rows[0], rows[0] + len(rows))), rows
 plots = sorted(os.listdir(os.path.join(out, "plots")))
 assert len(plots) >= 15, plots
-assert sum(p.endswith("_projection_std.png") for p in plots) == 3, plots
+assert sum(p.endswith("_projection_std.png") for p in plots) == len(cams) == 6, plots
 for p in plots:
     data = open(os.path.join(out, "plots", p), "rb").read()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", p
