@@ -7,12 +7,14 @@ panoptes_add_library(core
     calib/camera_pair.cc
     calib/rig_extrinsics.cc
     calib/rangefinder_calibration.cc
+    calib/lidar_camera.cc
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc
     estimation/covariance.cc
     estimation/pose_block.cc
     estimation/pose_covariance.cc
+    estimation/solve.cc
     estimation/projection_uncertainty.cc
     imu/allan.cc
     imu/accel_calibration.cc

@@ -1,6 +1,6 @@
 # Unit tests (label "unit", seconds) mirror the source tree; end-to-end tests are labelled "e2e".
 panoptes_add_test(core_tests
-  SOURCES core/brown_conrady_test.cc core/intrinsics_test.cc core/camera_yaml_test.cc core/allan_test.cc core/accel_calibration_test.cc core/gyro_attitude_test.cc core/large_buffer_test.cc core/counter_rng_test.cc core/columns_test.cc core/board_fit_test.cc core/estimation_test.cc core/rig_test.cc core/cam_imu_rotation_test.cc core/rig_yaml_test.cc core/camera_pair_test.cc core/rig_extrinsics_test.cc core/rangefinder_calibration_test.cc
+  SOURCES core/brown_conrady_test.cc core/intrinsics_test.cc core/camera_yaml_test.cc core/allan_test.cc core/accel_calibration_test.cc core/gyro_attitude_test.cc core/large_buffer_test.cc core/counter_rng_test.cc core/columns_test.cc core/board_fit_test.cc core/estimation_test.cc core/rig_test.cc core/cam_imu_rotation_test.cc core/rig_yaml_test.cc core/camera_pair_test.cc core/rig_extrinsics_test.cc core/rangefinder_calibration_test.cc core/lidar_camera_test.cc
   LINKS panoptes::core Ceres::ceres)
 add_test(NAME e2e_cli_rig COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_rig_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_rig PROPERTIES LABELS e2e TIMEOUT 300)
@@ -12,11 +12,11 @@ panoptes_add_test(scenes_tests
   SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)
 panoptes_add_test(sim_tests
-  SOURCES sim/renderer_test.cc sim/imu_simulator_test.cc sim/rangefinder_test.cc
+  SOURCES sim/renderer_test.cc sim/imu_simulator_test.cc sim/rangefinder_test.cc sim/lidar_test.cc
   LINKS panoptes::sim)
 
 panoptes_add_test(e2e_intrinsics_acceptance
-  SOURCES e2e/intrinsics_acceptance_test.cc
+  SOURCES e2e/intrinsics_acceptance_test.cc e2e/rig_acceptance_test.cc
   LINKS panoptes::validation
   LABELS e2e TIMEOUT 1200)
 add_test(NAME e2e_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
@@ -17,6 +18,9 @@
 #include "sim/embree_scene.h"
 #include "sim/imu_trajectory.h"
 #include "sim/target_poses.h"
+#include "validation/imu_stage.h"
+#include "validation/intrinsics_stage.h"
+#include "validation/plots.h"
 
 namespace panoptes::validation {
 namespace fs = std::filesystem;
@@ -47,6 +51,7 @@ class Observer {
     const std::string name = (dir_ / (view_id + ".png")).string();
     const cv::Mat image = RenderTargetView(s_, cam, scene_, T_rig_cam.inverse() * T_rig_target, StreamSeed(s_.seed, "rig/" + view_id));
     if (o_.write_images) cv::imwrite(name, image);
+    last_image = image;
     if (o_.progress) o_.progress(++done_, total_, view_id);
     const auto det = calib::DetectBoardViews({{name, image}}, BoardDetection(s_, cam), s_.target.square_m);
     for (const auto& f : det.failures) failures.push_back(f);
@@ -54,6 +59,7 @@ class Observer {
     return det.views[0];
   }
   std::vector<std::string> failures;
+  cv::Mat last_image;  // the latest view rendered
 
  private:
   const Scenario& s_;
@@ -130,7 +136,56 @@ nlohmann::json ScorePose(const calib::PoseEstimate& e, const geometry::Pose& tru
   return j;
 }
 
+// The rig seen from above (rig frame: x right, z forward): each sensor's true position and axis
+// beside the estimate, whose errors are magnified so that they show.
+std::string PlotRigTopView(const RigStageResult& r, const Scenario& s, const std::string& dir) {
+  constexpr double kMagnify = 100, kAxis = 0.25;
+  std::vector<plots::Series> series;
+  auto axis = [&](const std::string& label, const Eigen::Vector3d& c, const Eigen::Vector3d& d, plots::Rgb color) {
+    plots::Series ser{label, {}, {}, color};
+    for (int i = 0; i <= 12; ++i) {
+      const Eigen::Vector3d p = c + (kAxis * i / 12.0) * d.normalized();
+      ser.x.push_back(p.x());
+      ser.y.push_back(p.z());
+    }
+    series.push_back(ser);
+  };
+  auto magnified = [&](const Eigen::Vector3d& truth, const Eigen::Vector3d& est) { return truth + kMagnify * (est - truth); };
+  const plots::Rgb kTrue{31, 119, 180}, kEst{214, 39, 40};
+  axis("reference " + s.rig.reference, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), {0, 0, 0});
+  for (const auto& c : r.cameras) {
+    axis(c.name + " true", c.truth.translation(), c.truth.linear().col(2), kTrue);
+    axis(c.name + " estimated (errors x100)", magnified(c.truth.translation(), c.joint.T.translation()),
+         magnified(c.truth.linear().col(2), c.joint.T.linear().col(2)), kEst);
+  }
+  const auto& lrf = s.rig.T_rig_rangefinder;
+  axis("rangefinder beam true", lrf.translation(), lrf.linear().col(2), {44, 160, 44});
+  axis("rangefinder beam estimated (x100)", magnified(lrf.translation(), r.rangefinder.origin_cam),
+       magnified(lrf.linear().col(2), r.rangefinder.direction_cam), {255, 127, 14});
+  const Eigen::Vector3d imu_forward = s.rig.T_rig_imu.linear().col(1);  // the IMU's y: forward
+  axis("IMU forward axis true", s.rig.T_rig_imu.translation(), imu_forward, {148, 103, 189});
+  axis("IMU forward axis estimated (x100)", s.rig.T_rig_imu.translation(),
+       magnified(imu_forward, r.cam_imu.optimal.q_cam_imu.toRotationMatrix().col(1)), {140, 86, 75});
+  fs::create_directories(dir);
+  const std::string png = (fs::path(dir) / "rig_top_view.png").string();
+  plots::Scatter(png, "Rig from above: true vs estimated (errors x100)", "x right (m)", "z forward (m)", series);
+  return png;
+}
+
 }  // namespace
+
+RigStageInputs RigInputsFrom(const Scenario& s, const IntrinsicsStageResult& intrinsics, const ImuStageResult& imu) {
+  RigStageInputs in;
+  in.imu_model = imu.model;
+  in.accel = imu.accel;
+  const auto object = calib::ChessboardObjectPoints(s.target.cols, s.target.rows, s.target.square_m);
+  for (const auto& c : intrinsics.cameras) {
+    in.intrinsics[c.name] = c.summary.camera;
+    for (size_t v = 0; v < c.corners.size(); ++v)
+      in.intrinsics_views[c.name].push_back({c.name + "/intrinsics_" + std::to_string(v), object, c.corners[v]});
+  }
+  return in;
+}
 
 bool RigStageOptions::IsValid(std::string* why) const {
   std::ostringstream os;
@@ -138,7 +193,8 @@ bool RigStageOptions::IsValid(std::string* why) const {
   else if (cam_imu_positions < 1 || cam_imu_positions > 100) os << "cam_imu_positions = " << cam_imu_positions << " must be in 1..100";
   else if (!(imu_hold_s > 0.1)) os << "imu_hold_s must be > 0.1 s";
   else if (rangefinder_views < 6 || rangefinder_views > 200) os << "rangefinder_views = " << rangefinder_views << " must be in 6..200";
-  else if (!rangefinder.IsValid(why)) return false;
+  else if (lidar_views < 3 || lidar_views > 200) os << "lidar_views = " << lidar_views << " must be in 3..200";
+  else if (!rangefinder.IsValid(why) || !lidar.IsValid(why)) return false;
   else return true;
   *why = os.str();
   return false;
@@ -153,7 +209,7 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   const auto& R = s.rig;
   const int per = R.views_per_session;
   Observer obs(s, scene, o, per * (1 + int(R.direct.size())) + int(R.placements.size()) * 4 * per + o.cam_imu_positions +
-                                o.rangefinder_views);
+                                o.rangefinder_views + o.lidar_views);
   RigStageResult result;
   const auto& ref = R.reference;
   std::map<std::string, camera::CameraModel> models;  // per rig entity (placements included)
@@ -272,6 +328,46 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   const double lrf_dir_err = std::acos(std::clamp(result.rangefinder.direction_cam.dot(T_cam_lrf_true.linear().col(2)), -1.0, 1.0)) / kDeg;
   const double lrf_origin_err = (result.rangefinder.origin_cam - T_cam_lrf_true.translation()).norm();
 
+  // 6. Lidar to reference camera (METHOD.md 6): boards at 3-6 m tilted about both axes; per
+  // view the camera's board plane with its covariance and the lidar's scan, segmented by the
+  // dominant plane (RANSAC), each point's noise along the normal from the sensor's model.
+  sim::SharedViewOptions lo;
+  lo.views = o.lidar_views;
+  lo.distance_min_m = 3.0;
+  lo.distance_max_m = 6.0;
+  lo.max_tilt_deg = 40;
+  lo.seed = StreamSeed(s.seed, "rig/lidar/positions");
+  const auto lidar_poses = sim::PlanSharedTargetPoses({{&s.Camera(ref).truth, R.T_rig_camera.at(ref)}}, s.target, lo);
+  std::vector<calib::LidarPlaneView> planes;
+  rig::LidarScan example_scan;
+  cv::Mat example_image;
+  for (size_t k = 0; k < lidar_poses.size(); ++k) {
+    const auto scan = sim::SimulateVlp16Scan(scene, lidar_poses[k].inverse() * R.T_rig_lidar, o.lidar,
+                                             StreamSeed(s.seed, "rig/lidar/noise"), k, 0, "lidar0");
+    auto seen = obs.See(ref, R.T_rig_camera.at(ref), lidar_poses[k], "lidar_" + std::to_string(k));
+    if (!seen) continue;
+    std::vector<Eigen::Vector3d> pts;
+    for (const auto& p : scan.points) pts.push_back(p.xyz.cast<double>());
+    auto on_board = calib::DominantPlanePoints(pts, 0.1, 30, StreamSeed(s.seed, "rig/lidar/ransac", k));
+    if (on_board.empty()) continue;
+    const auto board = calib::RefineBoardPose(result.refinement.intrinsics.at(ref), *seen);
+    if (!board.covariance_ok) continue;
+    calib::LidarPlaneView v;
+    v.name = seen->name;
+    v.normal_cam = board.T.linear().col(2);
+    v.offset_m = v.normal_cam.dot(board.T.translation());
+    v.plane_covariance = calib::PlaneCovariance(board);
+    for (const auto& p : on_board) v.point_sigma_m.push_back(o.lidar.range_sigma_m * (1 + p.norm() / o.lidar.range_max_m));
+    v.points_lidar = std::move(on_board);
+    planes.push_back(std::move(v));
+    if (example_scan.points.empty()) {
+      example_scan = scan;
+      example_image = obs.last_image.clone();
+    }
+  }
+  result.lidar = calib::CalibrateLidarCamera(planes);
+  const geometry::Pose T_cam_lidar_true = R.T_rig_camera.at(ref).inverse() * R.T_rig_lidar;
+
   // The calibrated rig.
   rig::Rig& est = result.estimated;
   for (const auto& c : s.cameras) {
@@ -290,6 +386,11 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   imu0.T_rig_sensor.linear() = result.cam_imu.optimal.q_cam_imu.toRotationMatrix();
   imu0.T_rig_sensor.translation() = R.T_rig_imu.translation();  // the mechanical design value: not calibrated
   est.sensors.push_back(imu0);
+  rig::Sensor lidar0;
+  lidar0.name = "lidar0";
+  lidar0.kind = rig::SensorKind::kLidar;
+  lidar0.T_rig_sensor = R.T_rig_camera.at(ref) * result.lidar.T_cam_lidar.T;
+  est.sensors.push_back(lidar0);
   rig::Sensor lrf;
   lrf.name = "range0";
   lrf.kind = rig::SensorKind::kRangefinder;
@@ -355,6 +456,37 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   rep.push_back("Rangefinder to reference camera from " + std::to_string(rf.hits) + " readings on the board: direction error " +
                 Fmt(lrf_dir_err) + " deg (std " + Fmt(rf.direction_std_deg) + "), origin error " + Fmt(lrf_origin_err * 1e3) +
                 " mm, plane residual RMS " + Fmt(rf.residual_rms_m * 1e3) + " mm.");
+  m["lidar_cam"] = ScorePose(result.lidar.T_cam_lidar, T_cam_lidar_true);
+  m["lidar_cam"]["views"] = result.lidar.views;
+  m["lidar_cam"]["points"] = result.lidar.points;
+  m["lidar_cam"]["residual_rms_mm"] = result.lidar.residual_rms_m * 1e3;
+  rep.push_back("");
+  rep.push_back("VLP-16 lidar to reference camera from " + std::to_string(result.lidar.views) + " board planes (" +
+                std::to_string(result.lidar.points) + " points): rotation error " + Fmt(m["lidar_cam"]["rot_err_deg"].get<double>()) +
+                " deg, translation error " + Fmt(m["lidar_cam"]["trans_err_mm"].get<double>()) + " mm, point-to-plane RMS " +
+                Fmt(result.lidar.residual_rms_m * 1e3) + " mm.");
+  if (o.plots && !example_image.empty()) {
+    // The first lidar view's scan over the reference camera's image, through the estimated
+    // extrinsics and intrinsics, coloured by range.
+    cv::Mat img;
+    cv::Mat img8 = example_image;
+    if (img8.depth() != CV_8U) cv::normalize(example_image, img8, 0, 255, cv::NORM_MINMAX, CV_8U);
+    cv::cvtColor(img8, img, cv::COLOR_GRAY2BGR);
+    const auto& cam = result.refinement.intrinsics.at(ref);
+    for (const auto& p : example_scan.points) {
+      Eigen::Vector2d uv;
+      const Eigen::Vector3d pc = result.lidar.T_cam_lidar.T * p.xyz.cast<double>();
+      if (!cam.Project(pc, &uv)) continue;
+      const double a = std::clamp((pc.norm() - 3.0) / 4.0, 0.0, 1.0);
+      cv::circle(img, cv::Point(int(std::lround(uv.x())), int(std::lround(uv.y()))), 2,
+                 cv::Scalar(255 * (1 - a), 80, 255 * a), cv::FILLED);
+    }
+    fs::create_directories(fs::path(o.out_dir) / "plots");
+    const std::string png = (fs::path(o.out_dir) / "plots" / "lidar_over_camera.png").string();
+    cv::imwrite(png, img);
+    result.plot_files.push_back(png);
+  }
+  if (o.plots) result.plot_files.push_back(PlotRigTopView(result, s, (fs::path(o.out_dir) / "plots").string()));
   return result;
 }
 

@@ -6,6 +6,7 @@
 //    intrinsics views included);
 //  - camera-IMU rotation from M known target positions (eq. 5-9: paper, sign-aligned, optimal);
 //  - rangefinder to reference camera from readings on the board;
+//  - VLP-16 lidar to reference camera from board planes (camera pose vs lidar points);
 // every image rendered, every board detected, every estimate scored against the truth.
 #pragma once
 
@@ -17,11 +18,13 @@
 #include <nlohmann/json.hpp>
 
 #include "core/calib/cam_imu_rotation.h"
+#include "core/calib/lidar_camera.h"
 #include "core/calib/rangefinder_calibration.h"
 #include "core/calib/rig_extrinsics.h"
 #include "core/imu/accel_calibration.h"
 #include "core/rig/rig.h"
 #include "sim/imu_simulator.h"
+#include "sim/lidar.h"
 #include "sim/rangefinder.h"
 #include "validation/scenario.h"
 
@@ -37,13 +40,22 @@ struct RigStageInputs {
   imu::AccelCalibration accel;                            // its calibration (units of g0)
 };
 
+// The inputs from the intrinsics and IMU stages' results (every camera's estimate and used
+// views; the IMU device and its accelerometer calibration).
+struct IntrinsicsStageResult;
+struct ImuStageResult;
+RigStageInputs RigInputsFrom(const Scenario& scenario, const IntrinsicsStageResult& intrinsics, const ImuStageResult& imu);
+
 struct RigStageOptions {
   std::string out_dir;       // calib/rig.yaml, images/rig/ and plots/ below it
   bool write_images = true;
+  bool plots = true;           // the VTK rig picture (needs a display: xvfb-run)
   int cam_imu_positions = 10;  // M of METHOD.md 5
   double imu_hold_s = 5;       // the IMU's static record at each position
   int rangefinder_views = 30;
   sim::RangefinderModel rangefinder;
+  int lidar_views = 12;
+  sim::Vlp16Model lidar;
   std::function<void(int, int, const std::string&)> progress;
 
   bool IsValid(std::string* why) const;
@@ -60,9 +72,10 @@ struct RigStageResult {
   calib::RigRefinementResult refinement;
   calib::CamImuRotationSummary cam_imu;
   calib::RangefinderCalibration rangefinder;
+  calib::LidarCameraCalibration lidar;
   rig::Rig estimated;       // the calibrated rig (written to calib/rig.yaml)
-  nlohmann::json metrics;   // metrics.json "rig", "cam_imu", "lrf_cam"
-  std::vector<std::string> report_lines;
+  nlohmann::json metrics;   // metrics.json "rig", "cam_imu", "lrf_cam", "lidar_cam"
+  std::vector<std::string> report_lines, plot_files;
 };
 
 RigStageResult RunRigStage(const Scenario& scenario, const RigStageInputs& inputs, const RigStageOptions& options);

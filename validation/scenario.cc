@@ -104,8 +104,8 @@ Scenario DefaultScenario(const std::string& scenes_dir, bool quick) {
   right.truth = camera::CameraModel::FromPinhole(1280, 1024, 1403.5, 1403.9, 644.0, 507.1,
                                                  {-0.29, 0.12, 2e-4, 4e-4, -0.025});
   SimCamera aux{"aux0_vis", sim::SensorPreset("vis_1280"), {}};
-  aux.truth = camera::CameraModel::FromPinhole(1280, 1024, 760.0, 760.3, 639.2, 512.6,
-                                               {-0.25, 0.07, 1e-4, -2e-4, -0.01});
+  aux.truth = camera::CameraModel::FromPinhole(1280, 1024, 820.0, 820.3, 639.2, 512.6,
+                                               {-0.17, 0.03, 1e-4, -2e-4, 0.0});
   s.cameras = {vis, swir, lwir, left, right, aux};
   s.poses.views = quick ? 9 : 15;
   s.render.spp = 4;

@@ -12,6 +12,7 @@
 #include "core/estimation/pose_block.h"
 #include "core/estimation/pose_covariance.h"
 #include "core/estimation/residuals.h"
+#include "core/estimation/solve.h"
 
 namespace panoptes::calib {
 namespace {
@@ -52,12 +53,7 @@ estimation::PoseEstimate RefineBoardPose(const camera::CameraModel& cam, const C
                              nullptr, intr.data(), T.data());
   problem.SetParameterBlockConstant(intr.data());
   problem.SetManifold(T.data(), new estimation::PoseManifold());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.function_tolerance = so.gradient_tolerance = so.parameter_tolerance = 1e-12;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "view '" + v.name + "': the board pose solve failed: " + summary.message);
+  estimation::SolveOrThrow(problem, ceres::DENSE_QR, kSource + std::string(": view '") + v.name + "'");
   estimation::PoseEstimate out;
   out.T = T.ToPose();
   estimation::CovarianceOptions co;
@@ -113,13 +109,7 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
   problem.SetParameterBlockConstant(intr_b.data());
   problem.SetManifold(T_b_a.data(), new estimation::PoseManifold());
   for (auto& p : T_a_target) problem.SetManifold(p.data(), new estimation::PoseManifold());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.max_num_iterations = 100;
-  so.function_tolerance = so.gradient_tolerance = so.parameter_tolerance = 1e-12;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "the Ceres solve failed: " + summary.message);
+  estimation::SolveOrThrow(problem, ceres::DENSE_SCHUR, kSource);
 
   CameraPairSummary out;
   out.pairs_used = int(pairs.size());

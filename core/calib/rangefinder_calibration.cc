@@ -9,6 +9,7 @@
 
 #include "core/common/error.h"
 #include "core/estimation/covariance.h"
+#include "core/estimation/solve.h"
 
 namespace panoptes::calib {
 namespace {
@@ -86,13 +87,7 @@ RangefinderCalibration CalibrateRangefinder(const std::vector<BeamHit>& hits, co
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BeamOnPlane, 1, 3, 3>(new BeamOnPlane{h.normal_cam, h.offset_m, h.range_m, h.sigma_m}),
                              nullptr, origin.data(), direction.data());
   problem.SetManifold(direction.data(), new ceres::SphereManifold<3>());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 100;
-  so.function_tolerance = so.gradient_tolerance = so.parameter_tolerance = 1e-14;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "the Ceres solve failed: " + summary.message);
+  estimation::SolveOrThrow(problem, ceres::DENSE_QR, kSource, 100, 1e-14);
 
   RangefinderCalibration out;
   out.hits = int(hits.size());

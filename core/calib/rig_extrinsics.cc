@@ -9,6 +9,7 @@
 #include "core/estimation/covariance.h"
 #include "core/estimation/pose_block.h"
 #include "core/estimation/residuals.h"
+#include "core/estimation/solve.h"
 
 namespace panoptes::calib {
 namespace {
@@ -131,13 +132,7 @@ RigRefinementResult RefineRigExtrinsics(const std::map<std::string, camera::Came
   problem.SetParameterBlockConstant(T_cam_ref[reference].data());
   if (problem.HasParameterBlock(identity.data())) problem.SetParameterBlockConstant(identity.data());
   for (auto& b : T_ref_target) problem.SetManifold(b.data(), new estimation::PoseManifold());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.max_num_iterations = int(options.max_iterations);
-  so.function_tolerance = so.gradient_tolerance = so.parameter_tolerance = 1e-12;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) throw NumericalError(kSource, "the Ceres solve failed: " + summary.message);
+  estimation::SolveOrThrow(problem, ceres::DENSE_SCHUR, kSource, int(options.max_iterations));
   out.rms_px_after = rms();
   for (const auto& [name, model] : intrinsics) {
     camera::CameraModel m = model;

@@ -30,7 +30,7 @@ struct RigBoardView {
 };
 
 struct RigRefinementOptions {
-  double max_iterations = 200;
+  int max_iterations = 200;
   // Refine every camera's intrinsics with the poses (mrcal's joint calibration: the intrinsics
   // views and the rig sessions in one problem, the covariance then marginal over the
   // intrinsics too); false holds them at the given values.

@@ -81,6 +81,7 @@ assert rows == list(range(rows[0], rows[0] + len(rows))), rows
 plots = sorted(os.listdir(os.path.join(out, "plots")))
 assert len(plots) >= 15, plots
 assert sum(p.endswith("_projection_std.png") for p in plots) == len(cams) == 6, plots
+assert "rig_top_view.png" in plots, plots
 for p in plots:
     data = open(os.path.join(out, "plots", p), "rb").read()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", p

@@ -5,29 +5,22 @@
 
 #include <gtest/gtest.h>
 
-#include "validation/intrinsics_stage.h"
+#include "tests/e2e/default_scenario_runs.h"
 
 namespace panoptes::validation {
 namespace {
 
 class DefaultScenarioIntrinsics : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    IntrinsicsStageOptions o;
-    o.out_dir = (std::filesystem::temp_directory_path() / "panoptes_e2e_intrinsics").string();
-    o.write_images = false;
-    o.plots = false;
-    result_ = new IntrinsicsStageResult(RunIntrinsicsStage(DefaultScenario(PANOPTES_SCENES_DIR), o));
-  }
-  static void TearDownTestSuite() { delete result_; }
+  static void SetUpTestSuite() { result_ = &DefaultIntrinsicsRun(); }
   static const CameraRun& Camera(const std::string& band) {
     for (const auto& c : result_->cameras)
       if (c.band == band) return c;
     throw std::runtime_error("no " + band + " camera");
   }
-  static IntrinsicsStageResult* result_;
+  static const IntrinsicsStageResult* result_;
 };
-IntrinsicsStageResult* DefaultScenarioIntrinsics::result_ = nullptr;
+const IntrinsicsStageResult* DefaultScenarioIntrinsics::result_ = nullptr;
 
 // The README's "15 of 15 views": every planned view is detected and used in every band.
 TEST_F(DefaultScenarioIntrinsics, EveryCameraUsesEveryView) {

@@ -3,7 +3,6 @@
 #include <fstream>
 #include <memory>
 
-#include "core/calib/chessboard.h"
 #include "validation/cli/commands.h"
 #include "validation/cli/progress.h"
 #include "validation/imu_stage.h"
@@ -25,7 +24,7 @@ void RegisterDemo(CLI::App& app) {
                                          "testbed, scored against ground truth. Writes DIR/metrics.json, "
                                          "DIR/report.md, DIR/plots/*.png, DIR/calib/*.yaml and DIR/images/.");
   cmd->add_option("--out", o->out, "output directory (created)")->capture_default_str();
-  cmd->add_flag("--quick", o->quick, "fewer views per camera (9 instead of 15), same physics: for smoke tests");
+  cmd->add_flag("--quick", o->quick, "fewer views per camera (9 instead of 15) and per rig session (6 instead of 10), same physics: for smoke tests");
   cmd->add_flag("--no-plots", o->no_plots, "skip the VTK plots (they need an X display; use xvfb-run -a)");
   cmd->add_flag("--no-images", o->no_images, "do not keep the rendered PNG views");
   cmd->add_option("--seed", o->seed, "master seed of renders and sensor noise")->capture_default_str();
@@ -49,6 +48,7 @@ void RegisterDemo(CLI::App& app) {
     validation::RigStageOptions ro;
     ro.out_dir = o->out;
     ro.write_images = !o->no_images;
+    ro.plots = !o->no_plots;
     RequireValid(so, "demo");
     RequireValid(io, "demo");
     RequireValid(ro, "demo");
@@ -59,15 +59,7 @@ void RegisterDemo(CLI::App& app) {
     std::fprintf(stderr, "demo: imu (simulate, calibrate, Allan, attitude)\n");
     const auto imu = validation::RunImuStage(io);
     const double secs_imu = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - secs;
-    validation::RigStageInputs ri;
-    ri.imu_model = imu.model;
-    ri.accel = imu.accel;
-    const auto object = calib::ChessboardObjectPoints(scenario.target.cols, scenario.target.rows, scenario.target.square_m);
-    for (const auto& c : intr.cameras) {
-      ri.intrinsics[c.name] = c.summary.camera;
-      for (size_t v = 0; v < c.corners.size(); ++v)
-        ri.intrinsics_views[c.name].push_back({c.name + "/intrinsics_" + std::to_string(v), object, c.corners[v]});
-    }
+    const auto ri = validation::RigInputsFrom(scenario, intr, imu);
     ProgressBar rig_bar("demo: rig");
     ro.progress = [&rig_bar](int d, int t, const std::string& w) { rig_bar.Update(d, t, w); };
     const auto rig = validation::RunRigStage(scenario, ri, ro);
@@ -90,6 +82,7 @@ void RegisterDemo(CLI::App& app) {
     rep << "\nPlots:\n";
     for (const auto& f : intr.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : imu.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
+    for (const auto& f : rig.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s, rig " << secs_rig << " s.\n";
     std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs + secs_imu + secs_rig, o->out.c_str(),
                 o->out.c_str());

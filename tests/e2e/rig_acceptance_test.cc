@@ -1,0 +1,85 @@
+// Acceptance of the rig stage on the default rig at preset noise (issue 8): the intrinsics and
+// IMU stages' estimates feed the extrinsics, camera-IMU and rangefinder calibrations, every one
+// scored against the truth with the issue's bounds and against its own reported std.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/io/rig_yaml.h"
+#include "tests/e2e/default_scenario_runs.h"
+#include "validation/rig_stage.h"
+
+namespace panoptes::validation {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+class DefaultRig : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const auto& s = DefaultScenarioForTests();
+    RigStageOptions o;
+    o.out_dir = TestOutDir("rig");
+    o.write_images = false;
+    o.plots = false;
+    result_ = new RigStageResult(RunRigStage(s, RigInputsFrom(s, DefaultIntrinsicsRun(), DefaultImuRun()), o));
+  }
+  static void TearDownTestSuite() { delete result_; }
+  static RigStageResult* result_;
+};
+RigStageResult* DefaultRig::result_ = nullptr;
+
+// Camera extrinsics within 0.02 deg and 2 mm after the joint refinement, each of the six
+// components within 3 of the refinement's std (which, with the intrinsics refined too, carries
+// their uncertainty).
+TEST_F(DefaultRig, ExtrinsicsAfterTheJointRefinement) {
+  ASSERT_EQ(result_->cameras.size(), 4u);
+  for (const auto& c : result_->cameras) {
+    const auto e = estimation::PoseError(c.joint.T, c.truth);
+    EXPECT_LT(e.head<3>().norm() / kDeg, 0.02) << c.name;
+    EXPECT_LT(e.tail<3>().norm() * 1e3, 2.0) << c.name;
+    ASSERT_TRUE(c.joint.covariance_ok) << c.name << ": " << result_->refinement.covariance_message;
+    for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e[i]), 3 * std::sqrt(c.joint.covariance(i, i))) << c.name << " component " << i;
+  }
+  EXPECT_LE(result_->refinement.rms_px_after, result_->refinement.rms_px_before);
+}
+
+// Camera-IMU within 0.05 deg with the optimal estimator at M = 10 positions; the signs of
+// these quaternions agree, so the paper's plain average matches the others here (its failure
+// on mixed signs is tests/core/cam_imu_rotation_test.cc's).
+TEST_F(DefaultRig, CameraImuRotation) {
+  const auto& ci = result_->cam_imu;
+  EXPECT_EQ(ci.positions, 10);
+  const Eigen::Matrix3d truth = DefaultScenarioForTests().rig.T_rig_imu.linear();
+  const double err = geometry::RotationAngleBetween(ci.optimal.q_cam_imu.toRotationMatrix(), truth) / kDeg;
+  EXPECT_LT(err, 0.05);
+}
+
+// Rangefinder direction within 0.05 deg and origin within 5 mm; the direction within 3 of its
+// std, the origin's Mahalanobis distance under its covariance within chi2(3)'s 99.9 % point.
+TEST_F(DefaultRig, RangefinderToCamera) {
+  const auto& rf = result_->rangefinder;
+  const auto& T = DefaultScenarioForTests().rig.T_rig_rangefinder;
+  ASSERT_TRUE(rf.covariance_ok) << rf.covariance_message;
+  const double dir_err = std::acos(std::min(1.0, rf.direction_cam.dot(T.linear().col(2)))) / kDeg;
+  EXPECT_LT(dir_err, 0.05);
+  EXPECT_LT(dir_err, 3 * rf.direction_std_deg);
+  const Eigen::Vector3d o_err = rf.origin_cam - T.translation();
+  EXPECT_LT(o_err.norm() * 1e3, 5.0);
+  const Eigen::Matrix3d C = rf.covariance.topLeftCorner<3, 3>();
+  EXPECT_LT(o_err.dot(C.ldlt().solve(o_err)), 16.27) << "origin error " << o_err.transpose() * 1e3 << " mm";
+}
+
+// The calibrated rig file reads back as written.
+TEST_F(DefaultRig, RigFileRoundTrip) {
+  const auto back = io::ReadRigYaml(TestOutDir("rig") + "/calib/rig.yaml");
+  ASSERT_EQ(back.sensors.size(), result_->estimated.sensors.size());
+  for (const auto& s : result_->estimated.sensors) {
+    const auto* b = back.Find(s.name);
+    ASSERT_NE(b, nullptr) << s.name;
+    EXPECT_LT((b->T_rig_sensor.matrix() - s.T_rig_sensor.matrix()).norm(), 1e-9) << s.name;
+  }
+}
+
+}  // namespace
+}  // namespace panoptes::validation
