@@ -24,6 +24,8 @@ panoptes_add_library(core
     io/camera_yaml.cc
     io/columns.cc
     io/images.cc
+    io/pcd.cc
+    io/vlp16_pcap.cc
     io/results_json.cc
     io/rig_yaml.cc
     rig/rig.cc

@@ -34,11 +34,6 @@ bool Vlp16Model::IsValid(std::string* why) const {
   return false;
 }
 
-int Vlp16Ring(int laser_id) {
-  // Elevations -15, -13, ..., 15 bottom to top: ids 0, 2, 4, ..., 14 hold -15..-1, ids 1..15 odd 1..15.
-  return laser_id % 2 == 0 ? laser_id / 2 : 8 + laser_id / 2;
-}
-
 rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const geometry::Pose& T_world_lidar, const Vlp16Model& m,
                                  uint64_t seed, uint64_t scan_index, int64_t t0_ns, const std::string& sensor) {
   std::string why;

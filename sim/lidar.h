@@ -16,11 +16,12 @@
 
 #include "core/geometry/pose.h"
 #include "core/rig/measurements.h"
+#include "core/rig/vlp16.h"
 #include "sim/embree_scene.h"
 
 namespace panoptes::sim {
 
-enum class ReturnMode { kStrongest, kLast, kDual };
+using ReturnMode = rig::LidarReturnMode;
 
 struct Vlp16Model {
   double rotation_hz = 10;              // 5..20 (datasheet)
@@ -36,11 +37,10 @@ struct Vlp16Model {
   bool IsValid(std::string* why) const;
 };
 
-// The datasheet's timing and the lasers' elevations in firing order (laser id 0..15).
-constexpr double kVlp16FiringPeriodUs = 2.304, kVlp16CyclePeriodUs = 55.296;
-constexpr std::array<double, 16> kVlp16ElevationDeg = {-15, 1, -13, 3, -11, 5, -9, 7, -7, 9, -5, 11, -3, 13, -1, 15};
-// Ring (bottom to top) of laser id k.
-int Vlp16Ring(int laser_id);
+using rig::kVlp16CyclePeriodUs;
+using rig::kVlp16ElevationDeg;
+using rig::kVlp16FiringPeriodUs;
+using rig::Vlp16Ring;
 
 // One revolution starting at t0_ns with the lidar at T_world_lidar (a still rig). `seed` and
 // `scan_index` key the noise (counter-based).

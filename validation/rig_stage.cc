@@ -13,7 +13,9 @@
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
 #include "core/imu/gyro_attitude.h"
+#include "core/io/pcd.h"
 #include "core/io/rig_yaml.h"
+#include "core/io/vlp16_pcap.h"
 #include "scenes/gltf_loader.h"
 #include "sim/embree_scene.h"
 #include "sim/imu_trajectory.h"
@@ -342,8 +344,21 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   rig::LidarScan example_scan;
   cv::Mat example_image;
   for (size_t k = 0; k < lidar_poses.size(); ++k) {
-    const auto scan = sim::SimulateVlp16Scan(scene, lidar_poses[k].inverse() * R.T_rig_lidar, o.lidar,
-                                             StreamSeed(s.seed, "rig/lidar/noise"), k, 0, "lidar0");
+    // The simulated revolution goes through the VLP-16's UDP packets and the decoder a real
+    // capture takes (2 mm ranges, 0.01 deg azimuths); kept as PCAP and PCD beside the images.
+    const auto simulated = sim::SimulateVlp16Scan(scene, lidar_poses[k].inverse() * R.T_rig_lidar, o.lidar,
+                                                  StreamSeed(s.seed, "rig/lidar/noise"), k, 0, "lidar0");
+    rig::LidarScan scan{simulated.t_ns, simulated.sensor, {}};
+    const auto packets = io::EncodeVlp16Packets(simulated, o.lidar.rotation_hz, o.lidar.mode);
+    for (size_t i = 0; i < packets.size(); ++i) {
+      const auto pts = io::DecodeVlp16Packet(packets[i].data(), packets[i].size(), 0, "lidar packet " + std::to_string(i));
+      scan.points.insert(scan.points.end(), pts.begin(), pts.end());
+    }
+    if (o.write_images) {
+      const fs::path stem = fs::path(o.out_dir) / "images" / "rig" / ("lidar_" + std::to_string(k));
+      io::WriteVlp16Pcap(stem.string() + ".pcap", {simulated}, o.lidar.rotation_hz, o.lidar.mode);
+      io::WritePcd(stem.string() + ".pcd", scan);
+    }
     auto seen = obs.See(ref, R.T_rig_camera.at(ref), lidar_poses[k], "lidar_" + std::to_string(k));
     if (!seen) continue;
     std::vector<Eigen::Vector3d> pts;
@@ -403,7 +418,7 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   // Metrics and report.
   auto& m = result.metrics;
   auto& rep = result.report_lines;
-  rep.push_back("## Rig (extrinsics, camera-IMU, rangefinder)");
+  rep.push_back("## Rig (extrinsics, camera-IMU, rangefinder, lidar)");
   rep.push_back("");
   rep.push_back("| camera | via | pairwise rot / trans err | joint rot / trans err | joint std (rot, trans) | joint err / std max |");
   rep.push_back("|---|---|---|---|---|---|");

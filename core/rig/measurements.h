@@ -35,6 +35,9 @@ struct LidarPoint {
   int64_t t_ns = 0;
 };
 
+// Which returns a lidar reports per firing (the VLP-16's modes).
+enum class LidarReturnMode { kStrongest, kLast, kDual };
+
 struct LidarScan {
   int64_t t_ns = 0;  // start of the revolution
   std::string sensor;

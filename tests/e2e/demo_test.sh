@@ -68,6 +68,9 @@ lrf = m["lrf_cam"]
 assert lrf["hits"] >= 18 and lrf["rot_err_deg"] < 0.05 and lrf["trans_err_mm"] < 5, lrf
 assert lrf["rot_err_deg"] < 3 * lrf["direction_std_deg"], lrf
 assert lrf["trans_err_mm"] < 3 * (sum(s * s for s in lrf["origin_std_mm"]) ** 0.5), lrf
+# Issue 8 acceptance: lidar-camera within 0.1 deg and 5 mm, within 3 of its own std.
+lc = m["lidar_cam"]
+assert lc["views"] >= 10 and lc["rot_err_deg"] < 0.1 and lc["trans_err_mm"] < 5 and lc["err_over_std_max"] < 3, lc
 assert os.path.exists(os.path.join(out, "calib", "rig.yaml"))
 report = open(os.path.join(out, "report.md")).read()
 assert "cam0_vis" in report and "Coverage study" in report
@@ -76,12 +79,16 @@ assert "-100 %" not in report, "unresolved term reported as -100 %"
 if k["err_sigma"] is None:
     assert "/ unresolved |" in report, [l for l in report.splitlines() if "Allan" in l]
 # The intrinsics table is one block: no list line between its rows.
-rows = [i for i, l in enumerate(report.splitlines()) if l.startswith("| cam") and not l.startswith("| camera")]
-assert rows == list(range(rows[0], rows[0] + len(rows))), rows
+# Each camera table (intrinsics, then the rig's) is one block: no list line between its rows.
+lines = report.splitlines()
+rig_at = lines.index("## Rig (extrinsics, camera-IMU, rangefinder, lidar)")
+for lo, hi in ((0, rig_at), (rig_at, len(lines))):
+    rows = [i for i in range(lo, hi) if lines[i].startswith("| cam") and not lines[i].startswith("| camera")]
+    assert rows and rows == list(range(rows[0], rows[0] + len(rows))), rows
 plots = sorted(os.listdir(os.path.join(out, "plots")))
 assert len(plots) >= 15, plots
 assert sum(p.endswith("_projection_std.png") for p in plots) == len(cams) == 6, plots
-assert "rig_top_view.png" in plots, plots
+assert "rig_top_view.png" in plots and "lidar_over_camera.png" in plots, plots
 for p in plots:
     data = open(os.path.join(out, "plots", p), "rb").read()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", p

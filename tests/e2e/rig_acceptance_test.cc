@@ -70,6 +70,19 @@ TEST_F(DefaultRig, RangefinderToCamera) {
   EXPECT_LT(o_err.dot(C.ldlt().solve(o_err)), 16.27) << "origin error " << o_err.transpose() * 1e3 << " mm";
 }
 
+// Lidar-camera within 0.1 deg and 5 mm, each component within 3 of its std (the camera's plane
+// uncertainty included through its prior).
+TEST_F(DefaultRig, LidarToCamera) {
+  const auto& l = result_->lidar;
+  ASSERT_TRUE(l.T_cam_lidar.covariance_ok) << l.covariance_message;
+  EXPECT_GE(l.views, 10);
+  const auto& R = DefaultScenarioForTests().rig;
+  const auto e = estimation::PoseError(l.T_cam_lidar.T, R.T_rig_camera.at(R.reference).inverse() * R.T_rig_lidar);
+  EXPECT_LT(e.head<3>().norm() / kDeg, 0.1);
+  EXPECT_LT(e.tail<3>().norm() * 1e3, 5.0);
+  for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e[i]), 3 * std::sqrt(l.T_cam_lidar.covariance(i, i))) << "component " << i;
+}
+
 // The calibrated rig file reads back as written.
 TEST_F(DefaultRig, RigFileRoundTrip) {
   const auto back = io::ReadRigYaml(TestOutDir("rig") + "/calib/rig.yaml");
