@@ -214,7 +214,7 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
                                 o.rangefinder_views + o.lidar_views);
   RigStageResult result;
   const auto& ref = R.reference;
-  std::map<std::string, camera::CameraModel> models;  // per rig entity (placements included)
+  const auto& K = in.intrinsics;  // the earlier stages' estimates, per physical camera
   std::map<std::string, geometry::Pose> init;
   std::vector<calib::RigBoardView> all_views;
 
@@ -223,9 +223,8 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
   for (const auto& d : R.direct) front.push_back({d, d, R.T_rig_camera.at(d)});
   const auto front_views = RunSession(s, obs, "front", front, Eigen::Vector3d::UnitZ());
   all_views.insert(all_views.end(), front_views.begin(), front_views.end());
-  for (const auto& c : front) models[c.entity] = in.intrinsics.at(c.camera);
   for (const auto& d : R.direct) {
-    const auto pair = calib::CalibrateCameraPair(models[ref], models[d], PairsOf(front_views, ref, d));
+    const auto pair = calib::CalibrateCameraPair(K.at(ref), K.at(d), PairsOf(front_views, ref, d));
     result.cameras.push_back({d, "direct", FromPair(pair), {}, R.T_rig_camera.at(d)});
     init[d] = pair.T_a_b;
   }
@@ -236,10 +235,8 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
                                    p.look_reference);
     const auto to_cam = RunSession(s, obs, side + "_cam", {{p.name, R.auxiliary, p.T_rig_aux}, {p.camera, p.camera, R.T_rig_camera.at(p.camera)}},
                                    p.look_camera);
-    models[p.name] = in.intrinsics.at(R.auxiliary);
-    models[p.camera] = in.intrinsics.at(p.camera);
-    const auto aux_ref = calib::CalibrateCameraPair(models[p.name], models[ref], PairsOf(to_ref, p.name, ref));
-    const auto aux_cam = calib::CalibrateCameraPair(models[p.name], models[p.camera], PairsOf(to_cam, p.name, p.camera));
+    const auto aux_ref = calib::CalibrateCameraPair(K.at(R.auxiliary), K.at(ref), PairsOf(to_ref, p.name, ref));
+    const auto aux_cam = calib::CalibrateCameraPair(K.at(R.auxiliary), K.at(p.camera), PairsOf(to_cam, p.name, p.camera));
     const auto chained = calib::ChainThroughAuxiliary(aux_ref, aux_cam);
     result.cameras.push_back({p.camera, p.name, chained, {}, R.T_rig_camera.at(p.camera)});
     init[p.name] = aux_ref.T_a_b.inverse();
@@ -248,13 +245,11 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
     all_views.insert(all_views.end(), to_cam.begin(), to_cam.end());
   }
   // 3. One joint refinement of every pose and every camera's intrinsics over all views.
-  std::map<std::string, camera::CameraModel> physical;
-  for (const auto& c : s.cameras) physical[c.name] = in.intrinsics.at(c.name);
   for (const auto& [camera, views] : in.intrinsics_views)
     for (const auto& v : views) all_views.push_back({{{camera, v}}});
   calib::RigRefinementOptions rro;
   rro.refine_intrinsics = true;
-  result.refinement = calib::RefineRigExtrinsics(physical, ref, init, all_views, rro);
+  result.refinement = calib::RefineRigExtrinsics(K, ref, init, all_views, rro);
   for (auto& c : result.cameras) c.joint = result.refinement.T_ref_camera.at(c.name);
 
   // 4. Camera-IMU rotation (METHOD.md 5). The rig stands still, tilted; the target is set to M
@@ -313,16 +308,17 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
     auto seen = obs.See(ref, R.T_rig_camera.at(ref), beam_poses[k], "lrf_" + std::to_string(k));
     if (!reading.valid) ++lrf_no_return;
     if (!seen || !reading.valid) continue;
-    // The plane n . p = h and its uncertainty at the hit, from the board pose's covariance:
-    // d(n . p - h) = (n x (p - t)) . w - n . tau, at p where the optical axis meets the plane
-    // (the beam runs within centimetres of it), with the rangefinder's specified noise.
+    // The plane n . p = h and its uncertainty at the hit, from the board pose's covariance
+    // (calib::PlaneCovariance, over [b1 . dn, b2 . dn, dh]): d(n . p - h) = g . [..] with
+    // g = [b1 . p, b2 . p, -1], at p where the optical axis meets the plane (the beam runs
+    // within centimetres of it); with the rangefinder's specified noise.
     const auto board = calib::RefineBoardPose(result.refinement.intrinsics.at(ref), *seen);
-    const Eigen::Vector3d n = board.T.linear().col(2), t = board.T.translation();
-    const double h = n.dot(t);
+    const Eigen::Vector3d n = board.T.linear().col(2);
+    const double h = n.dot(board.T.translation());
     const Eigen::Vector3d p = (h / n.z()) * Eigen::Vector3d::UnitZ();
-    Eigen::Matrix<double, 1, 6> J;
-    J << n.cross(p - t).transpose(), -n.transpose();
-    const double plane_var = board.covariance_ok ? (J * board.covariance * J.transpose())(0, 0) : 0.0;
+    const auto [b1, b2] = calib::PlaneTangentBasis(n);
+    const Eigen::Vector3d g(b1.dot(p), b2.dot(p), -1);
+    const double plane_var = board.covariance_ok ? g.dot(calib::PlaneCovariance(board) * g) : 0.0;
     hits.push_back({seen->name, n, h, reading.range_m, std::sqrt(plane_var + std::pow(o.rangefinder.noise_sigma_m, 2))});
   }
   result.rangefinder = calib::CalibrateRangefinder(hits);
