@@ -6,6 +6,7 @@ panoptes_add_library(core
     calib/cam_imu_rotation.cc
     calib/camera_pair.cc
     calib/rig_extrinsics.cc
+    calib/rig_calibration.cc
     calib/rangefinder_calibration.cc
     calib/lidar_camera.cc
     calib/chessboard.cc
@@ -28,6 +29,8 @@ panoptes_add_library(core
     io/vlp16_pcap.cc
     io/results_json.cc
     io/rig_yaml.cc
+    io/yaml_strict.cc
+    io/dataset.cc
     rig/rig.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
   PRIVATE_LINKS TBB::tbb yaml-cpp)

@@ -7,6 +7,7 @@
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
 #include "core/imu/gyro_attitude.h"
+#include "core/io/dataset.h"
 
 namespace panoptes::sim {
 namespace {
@@ -167,23 +168,18 @@ ImuRecord SimulateImu(const ImuTrajectory& traj, const ImuModel& m, uint64_t see
 
 void WriteEurocImu(const std::string& dir, const ImuRecord& r) {
   std::filesystem::create_directories(dir);
-  const std::string data = dir + "/data.csv", truth = dir + "/truth.csv";
-  std::ofstream f(data), g(truth);
-  PANOPTES_INPUT_CHECK(f.good() && g.good(), dir, "cannot write IMU files");
-  f << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-       "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  io::WriteEurocImuCsv(dir + "/data.csv", r.samples);
+  const std::string truth = dir + "/truth.csv";
+  std::ofstream g(truth);
+  PANOPTES_INPUT_CHECK(g.good(), truth, "cannot write file");
   g << "#timestamp [ns],w_true_x [rad s^-1],w_true_y [rad s^-1],w_true_z [rad s^-1],"
        "f_true_x [m s^-2],f_true_y [m s^-2],f_true_z [m s^-2],roll_true [rad],pitch_true [rad]\n";
-  f.precision(17);
   g.precision(17);
   for (size_t k = 0; k < r.samples.size(); ++k) {
-    const auto& s = r.samples[k];
-    f << s.t_ns << "," << s.gyro.x() << "," << s.gyro.y() << "," << s.gyro.z() << "," << s.accel.x() << ","
-      << s.accel.y() << "," << s.accel.z() << "\n";
     const auto& t = r.truth[k];
     const Eigen::Vector3d up = t.R_world_imu.transpose().col(2);  // world z in the IMU frame
     const Eigen::Vector2d level = imu::LevelFromGravity(up);  // eq. (4), core's one implementation
-    g << s.t_ns << "," << t.omega_imu.x() << "," << t.omega_imu.y() << "," << t.omega_imu.z() << "," << t.f_imu.x()
+    g << r.samples[k].t_ns << "," << t.omega_imu.x() << "," << t.omega_imu.y() << "," << t.omega_imu.z() << "," << t.f_imu.x()
       << "," << t.f_imu.y() << "," << t.f_imu.z() << "," << level.x() << "," << level.y() << "\n";
   }
 }

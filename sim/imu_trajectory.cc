@@ -48,6 +48,17 @@ std::unique_ptr<SegmentTrajectory> MakeStatic(const Eigen::Matrix3d& R, double d
                                              gravity);
 }
 
+std::unique_ptr<SegmentTrajectory> MakeTumble(int rotations, double hold_s, double move_s, uint64_t seed, double gravity) {
+  const CounterRng rng(seed, CounterRng::StreamId("tumble"));
+  std::vector<SegmentTrajectory::Segment> seg{{hold_s, Eigen::Vector3d::UnitZ(), 0}};
+  for (int k = 0; k < rotations; ++k) {
+    const Eigen::Vector3d axis(rng.Normal(k, 0), rng.Normal(k, 1), rng.Normal(k, 2));
+    seg.push_back({move_s, axis.normalized(), (60 + 90 * rng.Uniform(k, 3)) * kPi / 180});
+    seg.push_back({hold_s, Eigen::Vector3d::UnitZ(), 0});
+  }
+  return std::make_unique<SegmentTrajectory>(Eigen::Matrix3d::Identity(), seg, gravity);
+}
+
 std::unique_ptr<SegmentTrajectory> MakeJig6(double hold_s, double move_s, double jig_error_rad, uint64_t seed, double gravity) {
   // Face sequence reached by quarter/half turns about body axes: +z up, -z up, +x up, -x up,
   // +y up, -y up. Each move is followed by a hold; the jig error is a small extra rotation.

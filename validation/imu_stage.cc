@@ -123,15 +123,8 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
 
   // 1. Accelerometer: 20 random static positions joined by rotations (arbitrary-positions fit,
   //    full model), and a 6-position jig with 0.2 deg face errors (eq. 1-2).
-  const CounterRng rng(o.seed, CounterRng::StreamId("imu_stage/tumble"));
-  std::vector<sim::SegmentTrajectory::Segment> tumble{{8.0, Eigen::Vector3d::UnitZ(), 0}};
-  for (int k = 0; k < 30; ++k) {
-    const Eigen::Vector3d axis(rng.Normal(k, 0), rng.Normal(k, 1), rng.Normal(k, 2));
-    tumble.push_back({2.0, axis.normalized(), (60 + 90 * rng.Uniform(k, 3)) * kDeg});
-    tumble.push_back({8.0, Eigen::Vector3d::UnitZ(), 0});
-  }
-  const sim::SegmentTrajectory tumble_traj(Eigen::Matrix3d::Identity(), tumble, g0);
-  const auto tumble_rec = sim::SimulateImu(tumble_traj, model, StreamSeed(o.seed, "imu/tumble"));
+  const auto tumble_traj = sim::MakeTumble(30, 8.0, 2.0, o.seed, g0);
+  const auto tumble_rec = sim::SimulateImu(*tumble_traj, model, StreamSeed(o.seed, "imu/tumble"));
   const auto tumble_cal = CalibrateAccelRecord(tumble_rec, imu::AccelMethod::kArbitrary, imu::AccelModel::kFull, g0);
   const auto& positions = tumble_cal.positions;
   const auto& accel = tumble_cal.calibration;

@@ -76,6 +76,17 @@ void CompareCorners(const std::vector<Eigen::Vector2d>& detected, const std::vec
   }
 }
 
+std::vector<geometry::Pose> IntrinsicsViewPoses(const Scenario& s, const SimCamera& cam, sim::PosePlan plan) {
+  sim::PosePlanOptions po = s.poses;
+  po.plan = plan;
+  po.seed = StreamSeed(s.seed, "intrinsics/pose_plan/" + cam.name);
+  return sim::PlanTargetPoses(cam.truth, s.target, po);
+}
+
+uint64_t IntrinsicsViewFrame(int cam_index, sim::PosePlan plan, int k) {
+  return uint64_t(cam_index) * 100000 + (plan == sim::PosePlan::kOneSided ? 50000 : 0) + uint64_t(k);
+}
+
 namespace {
 
 std::string Fmt(double v, int prec = 4) {
@@ -92,10 +103,7 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   run.name = cam.name;
   run.band = sim::BandName(cam.sensor.band);
   run.truth = cam.truth;
-  sim::PosePlanOptions po = s.poses;
-  po.plan = plan;
-  po.seed = StreamSeed(s.seed, "intrinsics/pose_plan/" + cam.name);
-  const auto poses = sim::PlanTargetPoses(cam.truth, s.target, po);
+  const auto poses = IntrinsicsViewPoses(s, cam, plan);
   const auto object = calib::ChessboardObjectPoints(s.target.cols, s.target.rows, s.target.square_m);
   const std::string plan_name = plan == sim::PosePlan::kCoverFrame ? "cover" : "one_sided";
   const fs::path image_dir = fs::path(o.out_dir) / "images" / (cam.name + "_" + plan_name);
@@ -104,7 +112,7 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   std::vector<calib::NamedImage> images;
   std::vector<std::vector<Eigen::Vector2d>> truth_corners;
   for (size_t k = 0; k < poses.size(); ++k) {
-    const uint64_t frame = uint64_t(cam_index) * 100000 + (plan == sim::PosePlan::kOneSided ? 50000 : 0) + k;
+    const uint64_t frame = IntrinsicsViewFrame(cam_index, plan, int(k));
     std::ostringstream name;
     name << "view_" << std::setw(2) << std::setfill('0') << k << ".png";
     images.push_back({(image_dir / name.str()).string(), RenderTargetView(s, cam, scene, poses[k], frame)});

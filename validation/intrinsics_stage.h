@@ -65,6 +65,11 @@ std::vector<FieldSample> DistortionFieldError(const camera::CameraModel& truth, 
 void CompareCorners(const std::vector<Eigen::Vector2d>& detected, const std::vector<Eigen::Vector2d>& truth,
                     std::vector<double>* err_px, Eigen::Vector2d* sum);
 
+// The board poses T_cam_target of a camera's intrinsics views in a plan, and each view's render
+// key (the frame of RenderTargetView): one definition for the stage and the dataset simulator.
+std::vector<geometry::Pose> IntrinsicsViewPoses(const Scenario& scenario, const SimCamera& camera, sim::PosePlan plan);
+uint64_t IntrinsicsViewFrame(int camera_index, sim::PosePlan plan, int view);
+
 struct CameraRun {
   std::string name, band;
   camera::CameraModel truth;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/geometry/pose.h"
+
 namespace panoptes::io {
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
@@ -50,6 +52,71 @@ nlohmann::json ToJson(const calib::IntrinsicsSummary& s) {
   j["k3_fixed_by_selection"] = s.k3_fixed_by_selection;
   j["solver_iterations"] = s.solver_iterations;
   j["initial_rms_px"] = s.initial_rms_px;
+  j["warnings"] = s.warnings;
+  return j;
+}
+
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+std::vector<double> Vec(const Eigen::Vector3d& v, double scale = 1) { return {v.x() * scale, v.y() * scale, v.z() * scale}; }
+std::vector<double> Quat(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
+}  // namespace
+
+nlohmann::json ToJson(const estimation::PoseEstimate& e) {
+  nlohmann::json j = {{"T", geometry::PoseToRowMajor(e.T)},
+                      {"rot_deg", Eigen::AngleAxisd(e.T.linear()).angle() / kDeg},
+                      {"t_m", Vec(e.T.translation())}};
+  if (e.covariance_ok) {
+    const Eigen::Matrix<double, 6, 1> sd = e.covariance.diagonal().cwiseSqrt();
+    j["std"] = {{"rot_deg", Vec(sd.head<3>(), 1 / kDeg)}, {"t_mm", Vec(sd.tail<3>(), 1e3)}};
+  } else {
+    j["std"] = nullptr;
+  }
+  return j;
+}
+
+nlohmann::json ToJson(const calib::RigCalibrationSummary& s) {
+  nlohmann::json j;
+  j["intrinsics"] = nlohmann::json::object();
+  for (const auto& [name, summary] : s.intrinsics) j["intrinsics"][name] = ToJson(summary);
+  j["cameras"] = nlohmann::json::object();
+  for (const auto& c : s.cameras)
+    j["cameras"][c.name] = {{"via", c.via}, {"joint", ToJson(c.joint)}, {"pairwise", ToJson(c.pairwise)}};
+  const auto& r = s.refinement;
+  j["refinement"] = {{"rms_px_before", r.rms_px_before}, {"rms_px_after", r.rms_px_after}, {"views", r.views},
+                     {"corners", r.corners}, {"covariance_message", r.covariance_message}};
+  j["accel"] = nullptr;
+  if (s.accel) j["accel"] = {{"scale", Vec(s.accel->scale)}, {"bias", Vec(s.accel->bias)}};
+  j["cam_imu"] = nullptr;
+  if (s.cam_imu) {
+    const auto& ci = *s.cam_imu;
+    j["cam_imu"] = {{"positions", ci.positions},
+                    {"paper_q_cam_imu", Quat(ci.paper.q_cam_imu)},
+                    {"aligned_q_cam_imu", Quat(ci.sign_aligned.q_cam_imu)},
+                    {"optimal_q_cam_imu", Quat(ci.optimal.q_cam_imu)},
+                    {"optimal_std_deg", Vec(ci.optimal.std_deg)},
+                    {"residual_rms_deg", ci.optimal.residual_rms_deg},
+                    {"message", ci.message}};
+  }
+  j["lrf_cam"] = nullptr;
+  if (s.rangefinder) {
+    const auto& rf = *s.rangefinder;
+    j["lrf_cam"] = {{"hits", rf.hits},
+                    {"no_return", s.rangefinder_no_return},
+                    {"origin_m", Vec(rf.origin_cam)},
+                    {"direction", Vec(rf.direction_cam)},
+                    {"origin_std_mm", rf.covariance_ok ? nlohmann::json(Vec(rf.origin_std_m, 1e3)) : nlohmann::json(nullptr)},
+                    {"direction_std_deg", rf.covariance_ok ? nlohmann::json(rf.direction_std_deg) : nlohmann::json(nullptr)},
+                    {"residual_rms_mm", rf.residual_rms_m * 1e3}};
+  }
+  j["lidar_cam"] = nullptr;
+  if (s.lidar) {
+    j["lidar_cam"] = ToJson(s.lidar->T_cam_lidar);
+    j["lidar_cam"]["views"] = s.lidar->views;
+    j["lidar_cam"]["points"] = s.lidar->points;
+    j["lidar_cam"]["residual_rms_mm"] = s.lidar->residual_rms_m * 1e3;
+  }
+  j["detection_failures"] = s.detection_failures;
   j["warnings"] = s.warnings;
   return j;
 }

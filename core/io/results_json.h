@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/calib/intrinsics.h"
+#include "core/calib/rig_calibration.h"
 
 namespace panoptes::io {
 
@@ -14,6 +15,16 @@ namespace panoptes::io {
 // calibration absorbs), views_used / _rejected, coverage, k3_fixed,
 // warnings.
 nlohmann::json ToJson(const calib::IntrinsicsSummary& s);
+
+// A pose estimate: T (16 numbers row-major, p_a = T p_b, metres), rot_deg and t_m (its
+// rotation angle and translation), std {rot_deg: [3] rotation vector, t_mm: [3]} (null without
+// a covariance).
+nlohmann::json ToJson(const estimation::PoseEstimate& e);
+
+// `calibrate rig`'s result (docs/formats.md): intrinsics per calibrated camera, cameras
+// {name: {via, joint, pairwise}}, refinement, accel, cam_imu, lrf_cam, lidar_cam (null when
+// the dataset has no such sequence), detection_failures, warnings.
+nlohmann::json ToJson(const calib::RigCalibrationSummary& s);
 
 // A finite number, or null.
 nlohmann::json NumberOrNull(double v);

@@ -38,17 +38,18 @@ TEST_F(DefaultRig, ExtrinsicsAfterTheJointRefinement) {
     const auto e = estimation::PoseError(c.joint.T, c.truth);
     EXPECT_LT(e.head<3>().norm() / kDeg, 0.02) << c.name;
     EXPECT_LT(e.tail<3>().norm() * 1e3, 2.0) << c.name;
-    ASSERT_TRUE(c.joint.covariance_ok) << c.name << ": " << result_->refinement.covariance_message;
+    ASSERT_TRUE(c.joint.covariance_ok) << c.name << ": " << result_->calibration.refinement.covariance_message;
     for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e[i]), 3 * std::sqrt(c.joint.covariance(i, i))) << c.name << " component " << i;
   }
-  EXPECT_LE(result_->refinement.rms_px_after, result_->refinement.rms_px_before);
+  EXPECT_LE(result_->calibration.refinement.rms_px_after, result_->calibration.refinement.rms_px_before);
 }
 
 // Camera-IMU within 0.05 deg with the optimal estimator at M = 10 positions; the signs of
 // these quaternions agree, so the paper's plain average matches the others here (its failure
 // on mixed signs is tests/core/cam_imu_rotation_test.cc's).
 TEST_F(DefaultRig, CameraImuRotation) {
-  const auto& ci = result_->cam_imu;
+  ASSERT_TRUE(result_->calibration.cam_imu);
+  const auto& ci = *result_->calibration.cam_imu;
   EXPECT_EQ(ci.positions, 10);
   const Eigen::Matrix3d truth = DefaultScenarioForTests().rig.T_rig_imu.linear();
   const double err = geometry::RotationAngleBetween(ci.optimal.q_cam_imu.toRotationMatrix(), truth) / kDeg;
@@ -58,7 +59,8 @@ TEST_F(DefaultRig, CameraImuRotation) {
 // Rangefinder direction within 0.05 deg and origin within 5 mm; the direction within 3 of its
 // std, the origin's Mahalanobis distance under its covariance within chi2(3)'s 99.9 % point.
 TEST_F(DefaultRig, RangefinderToCamera) {
-  const auto& rf = result_->rangefinder;
+  ASSERT_TRUE(result_->calibration.rangefinder);
+  const auto& rf = *result_->calibration.rangefinder;
   const auto& T = DefaultScenarioForTests().rig.T_rig_rangefinder;
   ASSERT_TRUE(rf.covariance_ok) << rf.covariance_message;
   const double dir_err = std::acos(std::min(1.0, rf.direction_cam.dot(T.linear().col(2)))) / kDeg;
@@ -73,7 +75,8 @@ TEST_F(DefaultRig, RangefinderToCamera) {
 // Lidar-camera within 0.1 deg and 5 mm, each component within 3 of its std (the camera's plane
 // uncertainty included through its prior).
 TEST_F(DefaultRig, LidarToCamera) {
-  const auto& l = result_->lidar;
+  ASSERT_TRUE(result_->calibration.lidar);
+  const auto& l = *result_->calibration.lidar;
   ASSERT_TRUE(l.T_cam_lidar.covariance_ok) << l.covariance_message;
   EXPECT_GE(l.views, 10);
   const auto& R = DefaultScenarioForTests().rig;
@@ -86,8 +89,8 @@ TEST_F(DefaultRig, LidarToCamera) {
 // The calibrated rig file reads back as written.
 TEST_F(DefaultRig, RigFileRoundTrip) {
   const auto back = io::ReadRigYaml(TestOutDir("rig") + "/calib/rig.yaml");
-  ASSERT_EQ(back.sensors.size(), result_->estimated.sensors.size());
-  for (const auto& s : result_->estimated.sensors) {
+  ASSERT_EQ(back.sensors.size(), result_->calibration.rig.sensors.size());
+  for (const auto& s : result_->calibration.rig.sensors) {
     const auto* b = back.Find(s.name);
     ASSERT_NE(b, nullptr) << s.name;
     EXPECT_LT((b->T_rig_sensor.matrix() - s.T_rig_sensor.matrix()).norm(), 1e-9) << s.name;

@@ -10,6 +10,7 @@
 #include "core/calib/camera_pair.h"
 #include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
+#include "core/calib/rig_calibration.h"
 #include "core/common/error.h"
 #include "core/imu/accel_calibration.h"
 #include "core/imu/gyro_attitude.h"
@@ -21,6 +22,7 @@
 #include "core/io/images.h"
 #include "core/io/rig_yaml.h"
 #include "validation/cli/commands.h"
+#include "validation/cli/progress.h"
 
 namespace panoptes::cli {
 namespace {
@@ -295,12 +297,52 @@ void RegisterCalibratePair(CLI::App* cal) {
   });
 }
 
+void RegisterCalibrateRig(CLI::App* cal) {
+  struct Opts {
+    std::string dataset, out, json;
+    double sync_ms = 5;
+    bool fixed_intrinsics = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = cal->add_subcommand("rig", "Every calibration of a rig from one dataset (docs/formats.md): intrinsics, "
+                                         "extrinsics (direct or through the auxiliary camera) with one joint refinement, "
+                                         "accelerometer, camera-IMU rotation, rangefinder and lidar to the reference camera.");
+  cmd->add_option("--dataset", o->dataset, "dataset directory (dataset.yaml, <sequence>/mav0/<sensor>/...)")->required();
+  cmd->add_option("--out", o->out, "rig file to write (docs/formats.md)")->required();
+  cmd->add_option("--json", o->json, "results JSON to write (estimates with their std, docs/formats.md)");
+  cmd->add_option("--sync-ms", o->sync_ms, "frames at most this far apart show one board pose, milliseconds")
+      ->capture_default_str()->check(NonNegative());
+  cmd->add_flag("--fixed-intrinsics", o->fixed_intrinsics, "hold each camera's intrinsics in the joint refinement");
+  cmd->callback([o] {
+    calib::RigCalibrationOptions co;
+    co.sync_tolerance_ns = int64_t(o->sync_ms * 1e6);
+    co.refine_intrinsics = !o->fixed_intrinsics;
+    RequireValid(co, "calibrate rig");
+    const io::DatasetReader dataset(o->dataset);
+    ProgressBar bar("calibrate rig: detect");
+    co.progress = [&bar](int d, int t, const std::string& w) { bar.Update(d, t, w); };
+    const auto s = calib::CalibrateRigDataset(dataset, co);
+    bar.Finish();
+    for (const auto& w : s.warnings) std::fprintf(stderr, "panoptes: warning: %s\n", w.c_str());
+    for (const auto& f : s.detection_failures) std::fprintf(stderr, "panoptes: board not found: %s\n", f.c_str());
+    io::WriteRigYaml(o->out, s.rig);
+    if (!o->json.empty()) {
+      std::ofstream f(o->json);
+      PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
+      f << io::ToJson(s).dump(2) << "\n";
+    }
+    std::printf("%zu sensors calibrated into %s; joint refinement RMS %.3f -> %.3f px over %d views\n", s.rig.sensors.size(),
+                o->out.c_str(), s.refinement.rms_px_before, s.refinement.rms_px_after, s.refinement.views);
+  });
+}
+
 void RegisterCalibrate(CLI::App& app) {
   auto* cal = app.add_subcommand("calibrate", "Calibrations of the paper (METHOD.md).");
   cal->require_subcommand(1);
   RegisterCalibrateAccel(cal);
   RegisterCalibrateGyro(cal);
   RegisterCalibratePair(cal);
+  RegisterCalibrateRig(cal);
   struct Opts {
     std::vector<std::string> images;
     std::string board, band, out, json;

@@ -9,6 +9,9 @@
 #include "core/common/error.h"
 #include "sim/imu_simulator.h"
 #include "validation/cli/commands.h"
+#include "validation/cli/progress.h"
+#include "validation/rig_dataset.h"
+#include "validation/scenario.h"
 
 namespace panoptes::cli {
 
@@ -77,6 +80,33 @@ void RegisterSimulate(CLI::App& app) {
     const std::string dir = o->out + "/mav0/imu0";
     sim::WriteEurocImu(dir, sim::SimulateImu(*traj, m, StreamSeed(o->seed, "imu/" + o->profile)));
     WriteDeviceTruth(dir + "/device_truth.json", m, o->seed);
+  });
+
+  struct RigOpts {
+    std::string out;
+    uint64_t seed = 2019;
+    bool quick = false;
+  };
+  auto r = std::make_shared<RigOpts>();
+  auto* rig = simc->add_subcommand("rig", "The default rig's calibration dataset (every sequence `calibrate rig` needs: "
+                                          "intrinsics, extrinsics, accel, cam_imu, lrf, lidar) in the ASL/EuRoC layout, "
+                                          "with the truth in DIR/truth/ (docs/formats.md).");
+  rig->add_option("--out", r->out, "dataset directory to create")->required();
+  rig->add_option("--seed", r->seed, "master seed (renders, noise, device errors; the demo's default)")->capture_default_str();
+  rig->add_flag("--quick", r->quick, "fewer views per sequence (tests)");
+  rig->callback([r] {
+    auto scenario = validation::DefaultScenario(validation::DefaultScenesDir(), r->quick);
+    scenario.seed = r->seed;
+    const sim::ImuModel imu = sim::ImuPreset("mpu9150", StreamSeed(r->seed, "imu/device"));  // the demo's IMU stage's device
+    validation::RigDatasetOptions o;
+    o.dir = r->out;
+    ProgressBar bar("simulate rig");
+    o.progress = [&bar](int d, int t, const std::string& w) { bar.Update(d, t, w); };
+    RequireValid(o, "simulate rig");
+    const int frames = validation::SimulateRigDataset(scenario, imu, o);
+    bar.Finish();
+    WriteDeviceTruth(r->out + "/truth/imu_device.json", imu, r->seed);
+    std::printf("%d frames rendered into %s\n", frames, r->out.c_str());
   });
 }
 

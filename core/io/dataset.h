@@ -1,0 +1,146 @@
+// A calibration dataset in the ASL/EuRoC layout (docs/formats.md), the one reader and writer of
+// it: the simulator writes through it, a recording rig writes through it, every command that
+// takes `--dataset` reads through it.
+//
+//   DIR/dataset.yaml                                  the board, the reference camera, the sequences
+//   DIR/<sequence>/mav0/<sensor>/sensor.yaml          EuRoC's keys: sensor_type, comment, T_BS, rate_hz, ...
+//   DIR/<sequence>/mav0/<sensor>/data.csv             one row per measurement, t_ns first
+//   DIR/<sequence>/mav0/<camera>/data/<t_ns>.png      8- or 16-bit, as the camera delivers
+//   DIR/<sequence>/mav0/<lidar>/data/<t_ns>.pcd       core/io/pcd.h
+//   DIR/truth/                                        simulated datasets only (never read by a calibration)
+//
+// Each sequence is one recording session: the rig and (except for the auxiliary camera between
+// placements) its sensors stay put while the board moves; frames of different cameras within
+// the sync tolerance of each other show the same board pose.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "core/geometry/pose.h"
+#include "core/rig/measurements.h"
+
+namespace panoptes::io {
+
+// What a sequence is recorded for (METHOD.md sections):
+//  intrinsics  each camera alone, the board over its whole frame (1);
+//  extrinsics  cameras that see the board together; with `placement`, the auxiliary camera
+//              stands at that placement for the whole sequence (1 step 3);
+//  accel       the IMU alone, still at many orientations joined by rotations (2);
+//  camera_imu  the rig still, the board at M known attitudes, target0/data.csv (5);
+//  rangefinder the board at many ranges and tilts, the reference camera and the rangefinder (6);
+//  lidar       the board at a few poses, the reference camera and the lidar (6).
+enum class SequenceKind { kIntrinsics, kExtrinsics, kAccel, kCameraImu, kRangefinder, kLidar };
+const char* SequenceKindName(SequenceKind kind);
+
+struct DatasetSequence {
+  std::string name;  // its directory under DIR
+  SequenceKind kind = SequenceKind::kIntrinsics;
+  std::string placement;  // extrinsics only, optional
+};
+
+struct DatasetDescription {
+  int cols = 9, rows = 6;   // the chessboard's inner corners
+  double square_m = 0.1;
+  std::string reference;    // the rig frame's camera
+  std::string auxiliary;    // the auxiliary camera (METHOD.md 1 step 3), "" when none
+  double gravity_mps2 = 9.80665;  // local gravity (the accelerometer's scale reference)
+  std::vector<DatasetSequence> sequences;
+
+  const DatasetSequence* Find(const std::string& name) const;
+};
+
+// EuRoC's sensor.yaml plus our keys; what a sensor is, not what it measured.
+enum class SensorType { kCamera, kImu, kLidar, kRangefinder, kTarget };
+const char* SensorTypeName(SensorType type);
+
+struct SensorYaml {
+  SensorType type = SensorType::kCamera;
+  std::string comment;
+  // The sensor in the body (rig) frame as designed: nominal in a calibration dataset.
+  geometry::Pose T_BS = geometry::Pose::Identity();
+  double rate_hz = 0;
+  int width = 0, height = 0;  // cameras: resolution
+  std::string band;           // cameras: vis | swir | lwir
+  // imu: EuRoC's noise keys (continuous-time densities; 0 when unknown)
+  double gyroscope_noise_density = 0, gyroscope_random_walk = 0;
+  double accelerometer_noise_density = 0, accelerometer_random_walk = 0;
+  // lidar: "VLP-16"; rangefinder: its model name
+  std::string model;
+  // lidar and rangefinder: 1-sigma range noise at normal incidence (m); lidar: the range at
+  // which its noise has doubled (m, 0 = constant)
+  double range_sigma_m = 0, range_noise_doubling_m = 0;
+};
+
+// A known attitude of the board during a camera_imu sequence: between t0 and t1 the board is
+// held still at q_W_target, W the level frame with the IMU's heading (docs/conventions.md).
+struct TargetHold {
+  int64_t t0_ns = 0, t1_ns = 0;
+  Eigen::Quaterniond q_W_target = Eigen::Quaterniond::Identity();
+};
+
+// One frame or scan file listed by a data.csv.
+struct StreamFile {
+  int64_t t_ns = 0;
+  std::string path;  // absolute or relative to the working directory, as opened
+};
+
+DatasetDescription ReadDatasetYaml(const std::string& path);
+void WriteDatasetYaml(const std::string& path, const DatasetDescription& d);
+SensorYaml ReadSensorYaml(const std::string& path);
+void WriteSensorYaml(const std::string& path, const SensorYaml& s);
+
+// A dataset directory opened for reading. Every reader throws InputError naming the file (and
+// the line) of a missing, malformed or inconsistent file.
+class DatasetReader {
+ public:
+  explicit DatasetReader(std::string dir);
+  const DatasetDescription& description() const { return description_; }
+  const std::string& dir() const { return dir_; }
+
+  // The sensors recorded in a sequence: every mav0/<name>/ with a sensor.yaml.
+  std::map<std::string, SensorYaml> Sensors(const std::string& sequence) const;
+  // Camera frames / lidar scans listed in data.csv (t_ns strictly increasing, files present).
+  std::vector<StreamFile> Frames(const std::string& sequence, const std::string& sensor) const;
+  std::vector<rig::ImuSample> Imu(const std::string& sequence, const std::string& sensor) const;
+  std::vector<rig::RangeReading> Ranges(const std::string& sequence, const std::string& sensor) const;
+  std::vector<TargetHold> TargetHolds(const std::string& sequence, const std::string& sensor) const;
+  std::string SensorDir(const std::string& sequence, const std::string& sensor) const;
+
+ private:
+  std::string dir_;
+  DatasetDescription description_;
+};
+
+// Writes a dataset: dataset.yaml on Finish(), each sensor's sensor.yaml on AddSensor, each
+// measurement appended to its data.csv as it comes (a recording can stop at any time and keep
+// what it wrote).
+class DatasetWriter {
+ public:
+  // Creates `dir`; refuses (InputError) a directory that already holds a dataset.yaml.
+  DatasetWriter(std::string dir, DatasetDescription description);
+  void AddSequence(const DatasetSequence& sequence);
+  void AddSensor(const std::string& sequence, const std::string& sensor, const SensorYaml& info);
+  void Write(const std::string& sequence, const rig::ImageFrame& frame);
+  void Write(const std::string& sequence, const rig::LidarScan& scan);
+  void Write(const std::string& sequence, const rig::RangeReading& reading);
+  void Write(const std::string& sequence, const std::string& sensor, const std::vector<rig::ImuSample>& samples);
+  void Write(const std::string& sequence, const std::string& sensor, const TargetHold& hold);
+  std::string SensorDir(const std::string& sequence, const std::string& sensor) const;
+  // Writes dataset.yaml (the description with every sequence added).
+  void Finish();
+
+ private:
+  std::string dir_;
+  DatasetDescription description_;
+};
+
+// EuRoC's imu0/data.csv: t [ns], w_xyz [rad/s], a_xyz [m/s^2], header first (appending to an
+// existing file adds rows only).
+void WriteEurocImuCsv(const std::string& path, const std::vector<rig::ImuSample>& samples, bool append = false);
+
+}  // namespace panoptes::io

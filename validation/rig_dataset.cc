@@ -1,0 +1,286 @@
+#include "validation/rig_dataset.h"
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "core/common/counter_rng.h"
+#include "core/common/error.h"
+#include "core/imu/gyro_attitude.h"
+#include "core/io/dataset.h"
+#include "core/io/rig_yaml.h"
+#include "core/io/vlp16_pcap.h"
+#include "scenes/gltf_loader.h"
+#include "sim/embree_scene.h"
+#include "sim/imu_trajectory.h"
+#include "sim/target_poses.h"
+#include "validation/intrinsics_stage.h"
+
+namespace panoptes::validation {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr int64_t kSecond = 1'000'000'000;
+constexpr int64_t kEpochNs = 1'700'000'000 * kSecond;  // the recording's clock: Unix time, 2023-11-14
+constexpr int64_t kTriggerJitterNs = 500'000;
+
+// Renders the scenario's target in the rig's cameras and writes each frame into the dataset.
+class Recorder {
+ public:
+  Recorder(const Scenario& s, const sim::EmbreeScene& scene, io::DatasetWriter& w, const RigDatasetOptions& o, int total)
+      : s_(s), scene_(scene), w_(w), o_(o), total_(total) {}
+
+  void AddCamera(const std::string& seq, const std::string& camera) {
+    const SimCamera& c = s_.Camera(camera);
+    io::SensorYaml info;
+    info.type = io::SensorType::kCamera;
+    info.comment = camera + " (" + sim::BandName(c.sensor.band) + "); T_BS not known before calibration";
+    info.rate_hz = 1;
+    info.width = c.truth.width;
+    info.height = c.truth.height;
+    info.band = sim::BandName(c.sensor.band);
+    w_.AddSensor(seq, camera, info);
+  }
+  // The frame `camera` (at T_rig_cam) takes of the board at T_rig_target at time t_ns (its
+  // trigger jittered); `key` names the render's noise stream.
+  void Shoot(const std::string& seq, const std::string& camera, const geometry::Pose& T_rig_cam,
+             const geometry::Pose& T_rig_target, int64_t t_ns, const std::string& key, uint64_t frame = 0) {
+    const SimCamera& c = s_.Camera(camera);
+    const uint64_t f = frame ? frame : StreamSeed(s_.seed, "rig/" + key);
+    const CounterRng jitter(s_.seed, CounterRng::StreamId("rig/trigger/" + camera));
+    const int64_t dt = int64_t(std::lround((2 * jitter.Uniform(uint64_t(t_ns)) - 1) * kTriggerJitterNs));
+    w_.Write(seq, rig::ImageFrame{t_ns + dt, camera, RenderTargetView(s_, c, scene_, T_rig_cam.inverse() * T_rig_target, f)});
+    ++rendered;
+    if (o_.progress) o_.progress(rendered, total_, seq + " " + camera);
+  }
+  int rendered = 0;
+
+ private:
+  const Scenario& s_;
+  const sim::EmbreeScene& scene_;
+  io::DatasetWriter& w_;
+  const RigDatasetOptions& o_;
+  int total_;
+};
+
+// A sequence of board views shared by cameras (the rig's name of each: a placement of the
+// auxiliary camera is "<aux>@<placement>"), planned so that all of them see the board.
+struct SessionCamera {
+  std::string entity, camera;
+  geometry::Pose T_rig_cam;
+};
+void RecordSession(const Scenario& s, Recorder& rec, const std::string& seq, int64_t t0, const std::vector<SessionCamera>& cams,
+                   const Eigen::Vector3d& look) {
+  sim::SharedViewOptions so;
+  so.views = s.rig.views_per_session;
+  so.look_rig = look.normalized();
+  so.distance_min_m = s.rig.board_distance_m - 0.75;
+  so.distance_max_m = s.rig.board_distance_m + 0.75;
+  so.seed = StreamSeed(s.seed, "rig/plan/" + seq);
+  std::vector<sim::RigCameraView> rc;
+  for (const auto& c : cams) rc.push_back({&s.Camera(c.camera).truth, c.T_rig_cam});
+  const auto poses = sim::PlanSharedTargetPoses(rc, s.target, so);
+  for (const auto& c : cams) rec.AddCamera(seq, c.camera);
+  for (size_t k = 0; k < poses.size(); ++k)
+    for (const auto& c : cams)
+      rec.Shoot(seq, c.camera, c.T_rig_cam, poses[k], t0 + int64_t(k) * kSecond, seq + "_" + std::to_string(k) + "_" + c.camera);
+}
+
+io::SensorYaml ImuSensorYaml(const Scenario& s, const sim::ImuModel& m) {
+  io::SensorYaml info;
+  info.type = io::SensorType::kImu;
+  info.comment = "IMU (" + m.preset + "); T_BS: the mechanical design's lever arm, mounting rotation not known";
+  info.T_BS.translation() = s.rig.T_rig_imu.translation();
+  info.rate_hz = m.rate_hz;
+  info.gyroscope_noise_density = m.gyro.white_density;
+  info.accelerometer_noise_density = m.accel.white_density;
+  info.gyroscope_random_walk = m.gyro.rrw;
+  info.accelerometer_random_walk = m.accel.rrw;
+  return info;
+}
+
+std::vector<rig::ImuSample> Shifted(std::vector<rig::ImuSample> samples, int64_t t0) {
+  for (auto& smp : samples) smp.t_ns += t0;
+  return samples;
+}
+
+}  // namespace
+
+bool RigDatasetOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (dir.empty()) os << "dir is empty";
+  else if (cam_imu_positions < 1 || cam_imu_positions > 100) os << "cam_imu_positions = " << cam_imu_positions << " must be in 1..100";
+  else if (!(imu_hold_s > 0.1 && imu_hold_s < 600)) os << "imu_hold_s must be in (0.1, 600) s";
+  else if (rangefinder_views < 6 || rangefinder_views > 200) os << "rangefinder_views = " << rangefinder_views << " must be in 6..200";
+  else if (lidar_views < 3 || lidar_views > 200) os << "lidar_views = " << lidar_views << " must be in 3..200";
+  else if (!rangefinder.IsValid(why) || !lidar.IsValid(why)) return false;
+  else return true;
+  *why = os.str();
+  return false;
+}
+
+int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDatasetOptions& o) {
+  std::string why;
+  PANOPTES_INPUT_CHECK(o.IsValid(&why), "rig dataset", why);
+  const auto& R = s.rig;
+  const std::string& ref = R.reference;
+  const sim::EmbreeScene scene(scenes::LoadGltf(s.target_gltf).scene);
+  io::DatasetDescription desc;
+  desc.cols = s.target.cols;
+  desc.rows = s.target.rows;
+  desc.square_m = s.target.square_m;
+  desc.reference = ref;
+  desc.auxiliary = R.auxiliary;
+  desc.gravity_mps2 = imu.gravity;
+  io::DatasetWriter w(o.dir, desc);
+  const int per = R.views_per_session;
+  int intrinsics_views = 0;
+  if (o.intrinsics_sequence)
+    for (const auto& c : s.cameras) intrinsics_views += int(IntrinsicsViewPoses(s, c, sim::PosePlan::kCoverFrame).size());
+  Recorder rec(s, scene, w, o,
+               intrinsics_views + per * (1 + int(R.direct.size())) + int(R.placements.size()) * 4 * per + o.cam_imu_positions +
+                   o.rangefinder_views + o.lidar_views);
+  int64_t t0 = kEpochNs;
+  auto next_sequence = [&](const std::string& name, io::SequenceKind kind, const std::string& placement = "") {
+    w.AddSequence({name, kind, placement});
+    t0 += 3600 * kSecond;  // an hour apart
+  };
+
+  // Intrinsics: the intrinsics stage's views of each camera (the same renders).
+  if (o.intrinsics_sequence) {
+    next_sequence("intrinsics", io::SequenceKind::kIntrinsics);
+    int64_t t = t0;
+    for (size_t ci = 0; ci < s.cameras.size(); ++ci) {
+      const auto& c = s.cameras[ci];
+      rec.AddCamera("intrinsics", c.name);
+      const auto poses = IntrinsicsViewPoses(s, c, sim::PosePlan::kCoverFrame);
+      for (size_t k = 0; k < poses.size(); ++k, t += kSecond)
+        rec.Shoot("intrinsics", c.name, geometry::Pose::Identity(), poses[k], t, "",
+                  IntrinsicsViewFrame(int(ci), sim::PosePlan::kCoverFrame, int(k)));
+    }
+  }
+  // Extrinsics: the reference with the cameras sharing its field, then each placement of the
+  // auxiliary camera with the reference and with its camera.
+  next_sequence("front", io::SequenceKind::kExtrinsics);
+  std::vector<SessionCamera> front{{ref, ref, R.T_rig_camera.at(ref)}};
+  for (const auto& d : R.direct) front.push_back({d, d, R.T_rig_camera.at(d)});
+  RecordSession(s, rec, "front", t0, front, Eigen::Vector3d::UnitZ());
+  for (const auto& p : R.placements) {
+    const std::string side = p.name.substr(p.name.find('@') + 1);
+    next_sequence(side + "_ref", io::SequenceKind::kExtrinsics, side);
+    RecordSession(s, rec, side + "_ref", t0, {{p.name, R.auxiliary, p.T_rig_aux}, {ref, ref, R.T_rig_camera.at(ref)}}, p.look_reference);
+    next_sequence(side + "_cam", io::SequenceKind::kExtrinsics, side);
+    RecordSession(s, rec, side + "_cam", t0, {{p.name, R.auxiliary, p.T_rig_aux}, {p.camera, p.camera, R.T_rig_camera.at(p.camera)}},
+                  p.look_camera);
+  }
+
+  // Accelerometer: the IMU stage's tumble (the same device, the same record).
+  next_sequence("accel", io::SequenceKind::kAccel);
+  w.AddSensor("accel", "imu0", ImuSensorYaml(s, imu));
+  const auto tumble = sim::MakeTumble(30, 8.0, 2.0, s.seed, imu.gravity);
+  w.Write("accel", "imu0", Shifted(sim::SimulateImu(*tumble, imu, StreamSeed(s.seed, "imu/tumble")).samples, t0));
+
+  // Camera-IMU (METHOD.md 5): the rig still, tilted; the board set to M known attitudes in front
+  // of the reference. Their world frame W is the level frame with the IMU's heading: the IMU
+  // levels itself (eq. 4, heading 0), so W is what its attitudes are in.
+  next_sequence("cam_imu", io::SequenceKind::kCameraImu);
+  rec.AddCamera("cam_imu", ref);
+  w.AddSensor("cam_imu", "imu0", ImuSensorYaml(s, imu));
+  io::SensorYaml target;
+  target.type = io::SensorType::kTarget;
+  target.comment = "the board's known attitudes q_W_target (W: level, the IMU's heading)";
+  w.AddSensor("cam_imu", "target0", target);
+  const Eigen::Matrix3d R_world_rig = (Eigen::AngleAxisd(-1.5 * kDeg, Eigen::Vector3d::UnitX()) *
+                                       Eigen::AngleAxisd(2.5 * kDeg, Eigen::Vector3d::UnitY())).toRotationMatrix() *
+                                      (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();
+  const Eigen::Matrix3d R_world_imu = R_world_rig * R.T_rig_imu.linear();
+  imu::MahonyFilter level;
+  level.Initialise(R_world_imu.transpose() * Eigen::Vector3d::UnitZ());  // the true specific force, up
+  const Eigen::Matrix3d R_W_world = level.q_world_imu().toRotationMatrix() * R_world_imu.transpose();
+  PANOPTES_CHECK((R_W_world * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ()).norm() < 1e-9);  // a heading turn
+  sim::PosePlanOptions po = s.poses;
+  po.views = o.cam_imu_positions;
+  po.seed = StreamSeed(s.seed, "rig/cam_imu/positions");
+  const auto positions = sim::PlanTargetPoses(s.Camera(ref).truth, s.target, po);
+  const int64_t hold = int64_t(o.imu_hold_s * kSecond), gap = 2 * kSecond;
+  const auto still = sim::MakeStatic(R_world_imu, rig::NsToSeconds((hold + gap) * int64_t(positions.size())), imu.gravity);
+  w.Write("cam_imu", "imu0", Shifted(sim::SimulateImu(*still, imu, StreamSeed(s.seed, "rig/cam_imu/imu")).samples, t0));
+  for (size_t n = 0; n < positions.size(); ++n) {
+    const int64_t start = t0 + int64_t(n) * (hold + gap);
+    const geometry::Pose T_rig_target = R.T_rig_camera.at(ref) * positions[n];
+    rec.Shoot("cam_imu", ref, R.T_rig_camera.at(ref), T_rig_target, start + hold / 2, "cam_imu_" + std::to_string(n));
+    w.Write("cam_imu", "target0",
+            io::TargetHold{start, start + hold, Eigen::Quaterniond(R_W_world * R_world_rig * T_rig_target.linear())});
+  }
+
+  // Rangefinder (METHOD.md 6): the board at stratified ranges, tilted up to 50 deg (steep planes
+  // fix the hit's position across the beam, the origin).
+  next_sequence("lrf", io::SequenceKind::kRangefinder);
+  rec.AddCamera("lrf", ref);
+  io::SensorYaml lrf;
+  lrf.type = io::SensorType::kRangefinder;
+  lrf.comment = "laser rangefinder; T_BS not known before calibration";
+  lrf.model = "Disto D2 class";
+  lrf.range_sigma_m = o.rangefinder.noise_sigma_m;
+  w.AddSensor("lrf", "range0", lrf);
+  sim::BeamViewOptions bo;
+  bo.views = o.rangefinder_views;
+  bo.range_min_m = 2.5;
+  bo.range_max_m = 8.0;
+  bo.max_tilt_deg = 50;
+  bo.seed = StreamSeed(s.seed, "rig/lrf/positions");
+  const auto beam_poses = sim::PlanBeamTargetPoses({&s.Camera(ref).truth, R.T_rig_camera.at(ref)}, R.T_rig_rangefinder, s.target, bo);
+  for (size_t k = 0; k < beam_poses.size(); ++k) {
+    const int64_t t = t0 + int64_t(k) * kSecond;
+    w.Write("lrf", sim::MeasureRange(scene, beam_poses[k].inverse() * R.T_rig_rangefinder, o.rangefinder,
+                                     StreamSeed(s.seed, "rig/lrf/noise"), k, t, "range0"));
+    rec.Shoot("lrf", ref, R.T_rig_camera.at(ref), beam_poses[k], t, "lrf_" + std::to_string(k));
+  }
+
+  // Lidar (METHOD.md 6): boards at 3-6 m tilted about both axes. Each revolution goes through
+  // the VLP-16's UDP packets and the decoder a real capture takes (2 mm ranges, 0.01 deg
+  // azimuths); the packets are kept as the sequence's capture.pcap, the decoded scans as PCD.
+  next_sequence("lidar", io::SequenceKind::kLidar);
+  rec.AddCamera("lidar", ref);
+  io::SensorYaml lidar;
+  lidar.type = io::SensorType::kLidar;
+  lidar.comment = "Velodyne VLP-16; T_BS not known before calibration";
+  lidar.model = "VLP-16";
+  lidar.rate_hz = o.lidar.rotation_hz;
+  lidar.range_sigma_m = o.lidar.range_sigma_m;
+  lidar.range_noise_doubling_m = o.lidar.range_max_m;  // sigma0 (1 + r / range_max), sim/lidar.h
+  w.AddSensor("lidar", "lidar0", lidar);
+  sim::SharedViewOptions lo;
+  lo.views = o.lidar_views;
+  lo.distance_min_m = 3.0;
+  lo.distance_max_m = 6.0;
+  lo.max_tilt_deg = 40;
+  lo.seed = StreamSeed(s.seed, "rig/lidar/positions");
+  const auto lidar_poses = sim::PlanSharedTargetPoses({{&s.Camera(ref).truth, R.T_rig_camera.at(ref)}}, s.target, lo);
+  std::vector<rig::LidarScan> revolutions;
+  for (size_t k = 0; k < lidar_poses.size(); ++k) {
+    const int64_t t = t0 + int64_t(k) * kSecond;
+    auto simulated = sim::SimulateVlp16Scan(scene, lidar_poses[k].inverse() * R.T_rig_lidar, o.lidar,
+                                            StreamSeed(s.seed, "rig/lidar/noise"), k, t, "lidar0");
+    rig::LidarScan scan{simulated.t_ns, simulated.sensor, {}};
+    const auto packets = io::EncodeVlp16Packets(simulated, o.lidar.rotation_hz, o.lidar.mode);
+    for (size_t i = 0; i < packets.size(); ++i) {
+      const auto pts = io::DecodeVlp16Packet(packets[i].data(), packets[i].size(), t - t % (3600 * kSecond),
+                                             "lidar packet " + std::to_string(i));
+      scan.points.insert(scan.points.end(), pts.begin(), pts.end());
+    }
+    w.Write("lidar", scan);
+    revolutions.push_back(std::move(simulated));
+    // The camera's frame half a revolution in.
+    rec.Shoot("lidar", ref, R.T_rig_camera.at(ref), lidar_poses[k], t + int64_t(0.5e9 / o.lidar.rotation_hz), "lidar_" + std::to_string(k));
+  }
+  io::WriteVlp16Pcap((fs::path(w.SensorDir("lidar", "lidar0")) / "capture.pcap").string(), revolutions, o.lidar.rotation_hz, o.lidar.mode);
+
+  fs::create_directories(fs::path(o.dir) / "truth");
+  io::WriteRigYaml((fs::path(o.dir) / "truth" / "rig.yaml").string(), s.TruthRig());
+  w.Finish();
+  return rec.rendered;
+}
+
+}  // namespace panoptes::validation
