@@ -90,8 +90,13 @@ rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const geometry::Pose&
       if (m.mode == ReturnMode::kStrongest) keep = {&*strongest};
       else if (m.mode == ReturnMode::kLast) keep = {&returns.back()};
       else {
-        keep = {&*strongest};
-        if (&returns.back() != &*strongest) keep.push_back(&returns.back());
+        // Dual (the VLP-16 manual): the last return and the strongest, or the second strongest
+        // where the last is the strongest.
+        keep = {&returns.back()};
+        const Return* other = &*strongest;
+        if (other == &returns.back() && returns.size() > 1)
+          other = &*std::max_element(returns.begin(), returns.end() - 1, [](const Return& a, const Return& b) { return a.energy < b.energy; });
+        if (other != &returns.back()) keep.push_back(other);
       }
       for (size_t i = 0; i < keep.size(); ++i) {
         const Return& r = *keep[i];

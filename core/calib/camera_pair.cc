@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include <ceres/ceres.h>
 #include <opencv2/calib3d.hpp>
@@ -67,25 +68,53 @@ estimation::PoseEstimate RefineBoardPose(const camera::CameraModel& cam, const C
 }
 
 CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const camera::CameraModel& camera_b,
-                                      const std::vector<PairView>& pairs) {
+                                      const std::vector<PairView>& all_pairs) {
   using camera::BrownConrady;
-  PANOPTES_INPUT_CHECK(pairs.size() >= 2, kSource, "needs >= 2 views of the board seen by both cameras, got " << pairs.size());
-  for (const auto& pv : pairs)
+  PANOPTES_INPUT_CHECK(all_pairs.size() >= 2, kSource, "needs >= 2 views of the board seen by both cameras, got " << all_pairs.size());
+  for (const auto& pv : all_pairs)
     PANOPTES_INPUT_CHECK(pv.a.object_points.size() == pv.a.image_points.size() && pv.b.object_points.size() == pv.b.image_points.size() &&
                              pv.a.object_points.size() >= 4 && pv.b.object_points.size() >= 4,
                          kSource, "view '" << pv.a.name << "': mismatched or too few points");
-  // Initial values: per-view PnP in both cameras; T_b_a from the rotation average of the
-  // per-view estimates (Markley) and the mean translation.
+  // Initial values: per-view PnP in both cameras. A view whose own relative rotation T_b_a
+  // disagrees with the largest consistent group by more than 5 deg (a detection numbered from
+  // the other end of the board, frames that do not show one board pose) is left out and listed.
+  // T_b_a from the rotation average of the rest (Markley) and their mean translation.
+  std::vector<geometry::Pose> Ta_view, Tba_view;
+  for (const auto& pv : all_pairs) {
+    const geometry::Pose Ta = BoardPoseByPnP(camera_a, pv.a), Tb = BoardPoseByPnP(camera_b, pv.b);
+    Ta_view.push_back(Ta);
+    Tba_view.push_back(Tb * Ta.inverse());
+  }
+  constexpr double kConsistentRad = 5.0 / kRadToDeg;
+  size_t best = 0, best_count = 0;
+  for (size_t i = 0; i < all_pairs.size(); ++i) {
+    size_t count = 0;
+    for (size_t j = 0; j < all_pairs.size(); ++j)
+      count += geometry::RotationAngleBetween(Tba_view[i].linear(), Tba_view[j].linear()) < kConsistentRad;
+    if (count > best_count) best = i, best_count = count;
+  }
+  CameraPairSummary out;
+  std::vector<PairView> pairs;
   std::vector<estimation::PoseBlock> T_a_target;
   std::vector<Eigen::Quaterniond> rotations;
   Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
-  for (const auto& pv : pairs) {
-    const geometry::Pose Ta = BoardPoseByPnP(camera_a, pv.a), Tb = BoardPoseByPnP(camera_b, pv.b);
-    T_a_target.push_back(estimation::PoseBlock::FromPose(Ta));
-    const geometry::Pose T_b_a_view = Tb * Ta.inverse();
-    rotations.emplace_back(T_b_a_view.linear());
-    t_sum += T_b_a_view.translation();
+  for (size_t v = 0; v < all_pairs.size(); ++v) {
+    const double off = geometry::RotationAngleBetween(Tba_view[best].linear(), Tba_view[v].linear());
+    if (off >= kConsistentRad) {
+      std::ostringstream os;
+      os << all_pairs[v].a.name << " / " << all_pairs[v].b.name << ": the relative pose of this view is " << off * kRadToDeg
+         << " deg off the other views'";
+      out.views_rejected.push_back(os.str());
+      out.rejected_index.push_back(v);
+      continue;
+    }
+    pairs.push_back(all_pairs[v]);
+    T_a_target.push_back(estimation::PoseBlock::FromPose(Ta_view[v]));
+    rotations.emplace_back(Tba_view[v].linear());
+    t_sum += Tba_view[v].translation();
   }
+  PANOPTES_INPUT_CHECK(pairs.size() >= 2, kSource, "only " << pairs.size() << " of " << all_pairs.size()
+                                                           << " views agree on the relative pose (within 5 deg)");
   geometry::Pose T_b_a0 = geometry::Pose::Identity();
   T_b_a0.linear() = geometry::AverageRotation(rotations).toRotationMatrix();
   T_b_a0.translation() = t_sum / double(pairs.size());
@@ -111,7 +140,6 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
   for (auto& p : T_a_target) problem.SetManifold(p.data(), new estimation::PoseManifold());
   estimation::SolveOrThrow(problem, ceres::DENSE_SCHUR, kSource);
 
-  CameraPairSummary out;
   out.pairs_used = int(pairs.size());
   const geometry::Pose Tba = T_b_a.ToPose();
   out.T_a_b = Tba.inverse();

@@ -32,6 +32,10 @@ struct CameraPairSummary {
   double rms_px = 0;                 // over both cameras' corners
   std::vector<double> view_rms_px;   // per pair
   int pairs_used = 0;
+  // Views left out because their own relative pose disagrees with the others': their indices in
+  // the input, and "<a> / <b>: why" for each.
+  std::vector<size_t> rejected_index;
+  std::vector<std::string> views_rejected;
 };
 
 // T_cam_target of one view by PnP through the camera's full model (the initial value of every

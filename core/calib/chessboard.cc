@@ -139,6 +139,10 @@ ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptio
     for (const cv::Mat* g : std::initializer_list<const cv::Mat*>{&gray, &flipped}) {
       std::vector<cv::Point2f> corners;
       if (!cv::findChessboardCornersSB(*g, pattern, corners, flags)) continue;
+      // The detector numbers the corners from the board's colour: on the opposite polarity it
+      // starts from the other end (a 9x6 board inverted is the board turned 180 deg). Keep the
+      // requested polarity's numbering, so that every camera of a rig numbers alike.
+      if (g == &flipped) std::reverse(corners.begin(), corners.end());
       std::vector<Eigen::Vector2d> pts;
       for (const auto& p : corners) pts.emplace_back(p.x, p.y);
       RefineCornersByEdgeLines(raw, options.cols, options.rows, &pts, options.refine);

@@ -157,23 +157,35 @@ class Pipeline {
     return out;
   }
 
-  std::vector<PairView> Shared(const std::string& a, const std::string& b) const {
+  // The board views both saw; `where` (optional) their indices in board_views_.
+  std::vector<PairView> Shared(const std::string& a, const std::string& b, std::vector<size_t>* where = nullptr) const {
     std::vector<PairView> out;
-    for (const auto& v : board_views_) {
+    for (size_t k = 0; k < board_views_.size(); ++k) {
       const CalibrationView *va = nullptr, *vb = nullptr;
-      for (const auto& [name, view] : v.seen) {
+      for (const auto& [name, view] : board_views_[k].seen) {
         if (name == a) va = &view;
         if (name == b) vb = &view;
       }
-      if (va && vb) out.push_back({*va, *vb});
+      if (!va || !vb) continue;
+      out.push_back({*va, *vb});
+      if (where) where->push_back(k);
     }
     return out;
   }
 
+  // The pair solve of a and b; a view it finds inconsistent (see CalibrateCameraPair) leaves
+  // the joint problem for both cameras, with a warning.
   const CameraPairSummary& Pair(const std::string& a, const std::string& b) {
     auto it = pairs_.find({a, b});
-    if (it == pairs_.end())
-      it = pairs_.emplace(std::make_pair(a, b), CalibrateCameraPair(K_.at(entity_camera_.at(a)), K_.at(entity_camera_.at(b)), Shared(a, b))).first;
+    if (it != pairs_.end()) return it->second;
+    std::vector<size_t> where;
+    const auto shared = Shared(a, b, &where);
+    it = pairs_.emplace(std::make_pair(a, b), CalibrateCameraPair(K_.at(entity_camera_.at(a)), K_.at(entity_camera_.at(b)), shared)).first;
+    for (size_t i = 0; i < it->second.rejected_index.size(); ++i) {
+      r_.warnings.push_back("pair " + a + " / " + b + ": view left out: " + it->second.views_rejected[i]);
+      dropped_.insert({where[it->second.rejected_index[i]], a});
+      dropped_.insert({where[it->second.rejected_index[i]], b});
+    }
     return it->second;
   }
 
@@ -223,10 +235,10 @@ class Pipeline {
     }
     // Views of cameras not tied to the reference stay out of the joint problem.
     std::vector<RigBoardView> views;
-    for (const auto& v : board_views_) {
+    for (size_t k = 0; k < board_views_.size(); ++k) {
       RigBoardView kept;
-      for (const auto& s : v.seen)
-        if (used.count(s.first)) kept.seen.push_back(s);
+      for (const auto& s : board_views_[k].seen)
+        if (used.count(s.first) && !dropped_.count({k, s.first})) kept.seen.push_back(s);
       if (kept.seen.size() >= 2) views.push_back(std::move(kept));
     }
     for (const auto& [camera, vs] : intrinsics_views_)
@@ -450,6 +462,7 @@ class Pipeline {
   std::map<std::string, std::string> entity_camera_;  // "aux0@left" -> "aux0", "cam1" -> "cam1"
   std::vector<RigBoardView> board_views_;
   std::map<std::pair<std::string, std::string>, CameraPairSummary> pairs_;
+  std::set<std::pair<size_t, std::string>> dropped_;  // (board view, camera) observations left out
   std::string lrf_name_, lidar_name_;
   RigCalibrationSummary r_;
   int total_ = 0, done_ = 0;

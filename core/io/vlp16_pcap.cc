@@ -33,25 +33,43 @@ int64_t FiringOffsetNs(int seq, int k) {
 
 std::vector<Vlp16Packet> EncodeVlp16Packets(const rig::LidarScan& scan, double rotation_hz, rig::LidarReturnMode mode) {
   constexpr char kSource[] = "vlp16 encoder";
-  PANOPTES_INPUT_CHECK(mode != rig::LidarReturnMode::kDual, kSource, "dual-return packets are not encoded yet (strongest or last)");
   PANOPTES_INPUT_CHECK(rotation_hz >= 5 && rotation_hz <= 20, kSource, "rotation " << rotation_hz << " Hz is outside 5..20");
+  // Single return: 12 blocks of two firing sequences each. Dual (the manual's 9.3.2): the blocks
+  // come in pairs of one azimuth, the last return first, then the strongest (the second
+  // strongest where the last is the strongest; the same return twice where there is one).
+  const bool dual = mode == rig::LidarReturnMode::kDual;
+  const int seqs_per_packet = dual ? kBlocks : 2 * kBlocks;
   const int sequences = int(std::floor(1e6 / (rotation_hz * rig::kVlp16CyclePeriodUs)));
-  const int packets = (sequences + 2 * kBlocks - 1) / (2 * kBlocks);
-  // Each point into its firing slot (sequence, laser).
-  std::vector<int> slot_distance(size_t(packets) * 2 * kBlocks * 16, 0), slot_refl(slot_distance.size(), 0);
+  const int packets = (sequences + seqs_per_packet - 1) / seqs_per_packet;
+  // Each point into its firing slot (sequence, laser): [0] the last (farthest) return, [1] the
+  // other one of a dual firing.
+  struct Slot {
+    int distance[2] = {0, 0}, refl[2] = {0, 0}, n = 0;
+  };
+  std::vector<Slot> slots(size_t(packets) * seqs_per_packet * 16);
   for (const auto& p : scan.points) {
     const double dt_us = double(p.t_ns - scan.t_ns) * 1e-3;
     const int seq = int(std::floor(dt_us / rig::kVlp16CyclePeriodUs + 1e-6));
     const int k = int(std::lround((dt_us - seq * rig::kVlp16CyclePeriodUs) / rig::kVlp16FiringPeriodUs));
-    PANOPTES_INPUT_CHECK(seq >= 0 && seq < packets * 2 * kBlocks && k >= 0 && k < 16 &&
+    PANOPTES_INPUT_CHECK(seq >= 0 && seq < packets * seqs_per_packet && k >= 0 && k < 16 &&
                              std::abs(dt_us - seq * rig::kVlp16CyclePeriodUs - k * rig::kVlp16FiringPeriodUs) < 0.01,
                          kSource, "a point at " << dt_us << " us is not on the VLP-16 firing grid");
     const double range = p.xyz.cast<double>().norm();
     const long d = std::lround(range / 0.002);
     PANOPTES_INPUT_CHECK(d > 0 && d < 65536, kSource, "range " << range << " m does not fit the 2 mm / 16-bit field");
-    slot_distance[size_t(seq) * 16 + k] = int(d);
-    slot_refl[size_t(seq) * 16 + k] = int(std::clamp(std::lround(p.intensity), 0L, 255L));
+    Slot& slot = slots[size_t(seq) * 16 + k];
+    PANOPTES_INPUT_CHECK(slot.n < (dual ? 2 : 1), kSource, "more than " << (dual ? 2 : 1) << " returns of one firing at " << dt_us << " us");
+    const int refl = int(std::clamp(std::lround(p.intensity), 0L, 255L));
+    if (slot.n == 1 && int(d) > slot.distance[0]) {  // the farther one is the last return
+      slot.distance[1] = slot.distance[0], slot.refl[1] = slot.refl[0];
+      slot.distance[0] = int(d), slot.refl[0] = refl;
+    } else {
+      slot.distance[slot.n] = int(d), slot.refl[slot.n] = refl;
+    }
+    ++slot.n;
   }
+  for (auto& slot : slots)
+    if (slot.n == 1) slot.distance[1] = slot.distance[0], slot.refl[1] = slot.refl[0];
   const double deg_per_us = 360.0 * rotation_hz * 1e-6;
   std::vector<Vlp16Packet> out(packets);
   for (int pk = 0; pk < packets; ++pk) {
@@ -59,17 +77,18 @@ std::vector<Vlp16Packet> EncodeVlp16Packets(const rig::LidarScan& scan, double r
     b.fill(0);
     for (int blk = 0; blk < kBlocks; ++blk) {
       uint8_t* q = b.data() + blk * kBlockBytes;
-      const int seq0 = (pk * kBlocks + blk) * 2;
+      const int seq0 = pk * seqs_per_packet + (dual ? blk / 2 : blk) * 2;
+      const int which = dual ? blk % 2 : 0;
       q[0] = 0xFF, q[1] = 0xEE;
       const double az = std::fmod(seq0 * rig::kVlp16CyclePeriodUs * deg_per_us, 360.0);
       Put16(q + 2, uint16_t(std::lround(az * 100) % 36000));
       for (int c = 0; c < 32; ++c) {
-        const size_t s = size_t(seq0 + c / 16) * 16 + c % 16;
-        Put16(q + 4 + 3 * c, uint16_t(slot_distance[s]));
-        q[4 + 3 * c + 2] = uint8_t(slot_refl[s]);
+        const Slot& slot = slots[size_t(seq0 + c / 16) * 16 + c % 16];
+        Put16(q + 4 + 3 * c, uint16_t(slot.distance[which]));
+        q[4 + 3 * c + 2] = uint8_t(slot.refl[which]);
       }
     }
-    const int64_t t = scan.t_ns + FiringOffsetNs(pk * 2 * kBlocks, 0);
+    const int64_t t = scan.t_ns + FiringOffsetNs(pk * seqs_per_packet, 0);
     const int64_t past_hour_us = (((t % kHourNs) + kHourNs) % kHourNs) / 1000;
     Put32(b.data() + kBlocks * kBlockBytes, uint32_t(past_hour_us));
     b[1204] = ModeByte(mode);
@@ -108,6 +127,9 @@ std::vector<rig::LidarPoint> DecodeVlp16Packet(const uint8_t* d, size_t size, in
     for (int c = 0; c < 32; ++c) {
       const uint16_t dist = Get16(q + 4 + 3 * c);
       if (dist == 0) continue;  // no return
+      // Dual: a strongest block's channel repeating its last block's is one return, not two.
+      if (dual && blk % 2 == 1 && dist == Get16(q - kBlockBytes + 4 + 3 * c) && q[4 + 3 * c + 2] == q[-kBlockBytes + 4 + 3 * c + 2])
+        continue;
       const int seq = c / 16, k = c % 16;
       const double frac = (seq * rig::kVlp16CyclePeriodUs + k * rig::kVlp16FiringPeriodUs) / (2 * rig::kVlp16CyclePeriodUs);
       const double a = (az[blk] + delta * frac) * kDeg, el = rig::kVlp16ElevationDeg[k] * kDeg, r = dist * 0.002;

@@ -26,8 +26,8 @@ using Vlp16Packet = std::array<uint8_t, kVlp16PayloadBytes>;
 // The scan's points in packets. The points must come from one revolution in firing order with
 // their firing times (t_ns) on the VLP-16's 55.296 / 2.304 us grid from scan.t_ns, as the
 // simulator and the decoder produce them; rotation_hz gives each block's azimuth. Throws
-// InputError("vlp16 encoder") for a point off the grid or a range beyond 131 m; dual mode is
-// not encoded yet (refused).
+// InputError("vlp16 encoder") for a point off the grid, a range beyond 131 m, or more returns
+// of one firing than the mode holds (dual: two, the farther taken as the last).
 std::vector<Vlp16Packet> EncodeVlp16Packets(const rig::LidarScan& scan, double rotation_hz, rig::LidarReturnMode mode);
 
 // The points of one packet. `hour_start_ns`: the top of the hour (rig clock) its timestamp

@@ -3,6 +3,7 @@
 // Carlo spread within +-25 % (the bound).
 #include "core/calib/camera_pair.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -88,6 +89,23 @@ TEST(CameraPair, ReportedStdMatchesTheSpread) {
     EXPECT_GT(spread / sd, 0.75) << "component " << i;
     EXPECT_LT(spread / sd, 1.25) << "component " << i;
   }
+}
+
+// A view whose detection in camera b is numbered from the other end of the board (the 180 deg
+// ambiguity of a chessboard) is left out, named, and the others still give the truth; when no
+// two views agree the pair is refused.
+TEST(CameraPair, AnInconsistentlyNumberedViewIsLeftOut) {
+  PairScene s(0.0, 2);
+  std::reverse(s.pairs[4].b.image_points.begin(), s.pairs[4].b.image_points.end());
+  const auto r = CalibrateCameraPair(s.a, s.b, s.pairs);
+  ASSERT_EQ(r.views_rejected.size(), 1u);
+  EXPECT_EQ(r.rejected_index, std::vector<size_t>{4});
+  EXPECT_NE(r.views_rejected[0].find("a4 / b4"), std::string::npos) << r.views_rejected[0];
+  EXPECT_EQ(r.pairs_used, 11);
+  EXPECT_LT(PoseError(r.T_a_b, s.T_a_b).head<3>().norm(), 1e-7);
+  PairScene t(0.0, 3);
+  std::reverse(t.pairs[1].b.image_points.begin(), t.pairs[1].b.image_points.end());
+  EXPECT_THROW(CalibrateCameraPair(t.a, t.b, {t.pairs[0], t.pairs[1]}), InputError);
 }
 
 TEST(CameraPair, TooFewPairsIsAnError) {

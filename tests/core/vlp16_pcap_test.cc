@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -131,11 +132,48 @@ TEST(Vlp16Pcap, FuzzedCapturesNeverCrash) {
   EXPECT_GT(refused, 0);
 }
 
-TEST(Vlp16Pcap, OffGridPointsAndDualEncodingAreRefused) {
+TEST(Vlp16Pcap, OffGridPointsAndExtraReturnsAreRefused) {
   auto s = Revolution(kHour);
-  EXPECT_THROW(EncodeVlp16Packets(s, 10, rig::LidarReturnMode::kDual), InputError);
+  auto twice = s;
+  twice.points.push_back(twice.points[9]);
+  EXPECT_THROW(EncodeVlp16Packets(twice, 10, rig::LidarReturnMode::kStrongest), InputError);  // two returns, single mode
+  twice.points.push_back(twice.points[9]);
+  EXPECT_THROW(EncodeVlp16Packets(twice, 10, rig::LidarReturnMode::kDual), InputError);  // three
   s.points[5].t_ns += 700;  // between two firings
   EXPECT_THROW(EncodeVlp16Packets(s, 10, rig::LidarReturnMode::kStrongest), InputError);
+}
+
+// Dual returns (the manual's 9.3.2): 6 firing blocks per packet in (last, strongest) pairs of
+// one azimuth; a firing with two returns gives both back, one with a single return gives it
+// once (the repeated strongest block is not a second point).
+TEST(Vlp16Pcap, DualReturnsRoundTrip) {
+  auto in = Revolution(3 * kHour + 5'000'000);
+  const size_t singles = in.points.size();
+  for (size_t i = 0; i < singles; i += 11) {  // a nearer, weaker second return on some firings
+    rig::LidarPoint p = in.points[i];
+    p.xyz *= 0.5f;
+    p.intensity = 7;
+    in.points.push_back(p);
+  }
+  const auto packets = EncodeVlp16Packets(in, 10, rig::LidarReturnMode::kDual);
+  ASSERT_EQ(packets.size(), 151u);  // 1808 sequences, 12 per packet
+  EXPECT_EQ(packets[0][1204], 0x39);
+  EXPECT_EQ(packets[0][2] | (packets[0][3] << 8), packets[0][102] | (packets[0][103] << 8));  // a pair shares its azimuth
+  std::vector<rig::LidarPoint> out;
+  for (size_t i = 0; i < packets.size(); ++i) {
+    const auto pts = DecodeVlp16Packet(packets[i].data(), packets[i].size(), 3 * kHour, "packet");
+    out.insert(out.end(), pts.begin(), pts.end());
+  }
+  ASSERT_EQ(out.size(), in.points.size());
+  // Every input point comes back once, at its firing time, within the format's resolution.
+  std::multimap<int64_t, const rig::LidarPoint*> by_time;
+  for (const auto& q : out) by_time.emplace(q.t_ns, &q);
+  for (const auto& p : in.points) {
+    bool found = false;  // the packet's timestamp is in whole microseconds
+    for (auto it = by_time.lower_bound(p.t_ns - 1000); it != by_time.end() && it->first <= p.t_ns + 1000 && !found; ++it)
+      found = (it->second->xyz - p.xyz).norm() < 0.0011 + p.xyz.norm() * 0.0101 * M_PI / 180 && it->second->intensity == p.intensity;
+    ASSERT_TRUE(found) << "point at " << p.t_ns << " ns, range " << p.xyz.norm();
+  }
 }
 
 }  // namespace

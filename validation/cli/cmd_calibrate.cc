@@ -260,6 +260,10 @@ void RegisterCalibratePair(CLI::App* cal) {
     }
     for (const auto& r : rejected) std::fprintf(stderr, "panoptes: warning: %s\n", r.get<std::string>().c_str());
     const auto s = calib::CalibrateCameraPair(fa.camera, fb.camera, pairs);
+    for (const auto& r : s.views_rejected) {
+      std::fprintf(stderr, "panoptes: warning: %s\n", r.c_str());
+      rejected.push_back(r);
+    }
     if (!s.covariance_ok) std::fprintf(stderr, "panoptes: warning: no uncertainty: %s\n", s.covariance_message.c_str());
     const Eigen::AngleAxisd aa(s.T_a_b.linear());
     nlohmann::json j = {{"T_a_b", geometry::PoseToRowMajor(s.T_a_b)},

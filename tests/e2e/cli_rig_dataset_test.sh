@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# `simulate rig` writes the default rig's calibration dataset, `calibrate rig` calibrates it from
+# the data alone (intrinsics included), `rig compare` scores the result against the dataset's
+# truth: every estimate within 4 of its own reported std (rotation and translation, each as the
+# norm over its components), the camera-IMU rotation within the issue's 0.05 deg. Then bad
+# datasets: clear one-line errors naming the file and line.
+source "$(dirname "$0")/cli_common.sh" "$@"
+ds=$tmp/ds
+
+"$bin" simulate rig --quick --out "$ds" >"$tmp/sim.log" 2>&1 || { cat "$tmp/sim.log"; exit 1; }
+check "simulate rig: the dataset's files" test -f "$ds/dataset.yaml" -a -f "$ds/truth/rig.yaml" -a -f "$ds/lidar/mav0/lidar0/capture.pcap" \
+  -a -f "$ds/cam_imu/mav0/target0/data.csv" -a -f "$ds/accel/mav0/imu0/data.csv" -a -f "$ds/intrinsics/mav0/aux0_vis/sensor.yaml"
+"$bin" calibrate rig --dataset "$ds" --out "$tmp/rig.yaml" --json "$tmp/rig.json" >"$tmp/cal.log" 2>&1 || { cat "$tmp/cal.log"; exit 1; }
+"$bin" rig compare --rig "$tmp/rig.yaml" --reference "$ds/truth/rig.yaml" --json "$tmp/cmp.json" >"$tmp/cmp.log" 2>&1 || { cat "$tmp/cmp.log"; exit 1; }
+cat "$tmp/cmp.log"
+check "calibrate rig from the data alone: every estimate within 4 sd of the truth" python3 - "$tmp/rig.json" "$tmp/cmp.json" <<'PY'
+import json, math, sys
+est, cmp = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+norm = lambda v: math.sqrt(sum(x * x for x in v))
+ok = True
+def within(name, err, sd, unit):
+    global ok
+    good = err < 4 * sd
+    print(f"  {name}: error {err:.4f} {unit}, 4 sd {4 * sd:.4f} {unit}: {'ok' if good else 'FAIL'}")
+    ok &= good
+assert set(est["intrinsics"]) == {"cam0_vis", "cam1_swir", "cam2_lwir", "cam3_vis", "cam4_vis", "aux0_vis"}, est["intrinsics"].keys()
+for cam, c in est["cameras"].items():
+    within(cam + " rotation", cmp[cam]["rot_deg"], norm(c["joint"]["std"]["rot_deg"]), "deg")
+    within(cam + " translation", cmp[cam]["trans_mm"], norm(c["joint"]["std"]["t_mm"]), "mm")
+within("lidar0 rotation", cmp["lidar0"]["rot_deg"], norm(est["lidar_cam"]["std"]["rot_deg"]), "deg")
+within("lidar0 translation", cmp["lidar0"]["trans_mm"], norm(est["lidar_cam"]["std"]["t_mm"]), "mm")
+within("range0 direction", cmp["range0"]["rot_deg"], est["lrf_cam"]["direction_std_deg"], "deg")
+within("range0 origin", cmp["range0"]["trans_mm"], norm(est["lrf_cam"]["origin_std_mm"]), "mm")
+print(f"  imu0 rotation {cmp['imu0']['rot_deg']:.4f} deg (bound 0.05)")
+ok &= cmp["imu0"]["rot_deg"] < 0.05 and est["cam_imu"]["positions"] == 10
+ok &= est["refinement"]["rms_px_after"] <= est["refinement"]["rms_px_before"] and est["warnings"] == []
+sys.exit(0 if ok else 1)
+PY
+
+# Bad datasets: one line naming the file (and line).
+cp -r "$ds" "$tmp/bad"
+expect_error "none: is not a directory" "$bin" calibrate rig --dataset "$tmp/none" --out "$tmp/x.yaml"
+sed -i 's/kind: lidar}/kind: sonar}/' "$tmp/bad/dataset.yaml"
+expect_error "dataset.yaml: sequences\[9\]: kind: 'sonar' is not one of" "$bin" calibrate rig --dataset "$tmp/bad" --out "$tmp/x.yaml"
+sed -i 's/kind: sonar}/kind: lidar}/' "$tmp/bad/dataset.yaml"
+first=$(sed -n 2p "$tmp/bad/lrf/mav0/cam0_vis/data.csv" | cut -d, -f2)
+rm "$tmp/bad/lrf/mav0/cam0_vis/data/$first"
+expect_error "lrf/mav0/cam0_vis/data.csv:2: file .* is missing" "$bin" calibrate rig --dataset "$tmp/bad" --out "$tmp/x.yaml"
+exit $fail
