@@ -32,7 +32,8 @@ panoptes_add_library(core
     io/yaml_strict.cc
     io/dataset.cc
     rig/rig.cc
-  PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
+    pano/roi.cc
+  PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_flann
   PRIVATE_LINKS TBB::tbb yaml-cpp)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

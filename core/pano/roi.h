@@ -1,0 +1,93 @@
+// The paper's region of interest (METHOD.md 7): a horizon-stabilised virtual pinhole camera at
+// the viewer's eye, each ROI pixel's ray given a depth from the range points, projected into
+// every rig camera through its full model (eq. 10-11) and the viewer offset (eq. 12), sampled
+// bilinearly into one layer per camera.
+//
+// Frames (docs/conventions.md): H, the horizon frame, has camera-like axes (x right, y down,
+// z forward) with z level along the reference camera's heading and y along gravity. The ROI
+// frame is H turned to the line of sight (azimuth right, elevation up). The rig frame is the
+// reference camera's.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "core/camera/brown_conrady.h"
+#include "core/geometry/pose.h"
+
+namespace panoptes::pano {
+
+struct RoiSpec {
+  int width = 1024, height = 768;       // pixels
+  double fov_w_deg = 40, fov_h_deg = 30;  // full angles (the paper's dphi_w x dphi_h)
+  double look_az_deg = 0, look_el_deg = 0;  // the ROI centre's line of sight in H (q_vis)
+  // The viewer's eye in H, metres. The paper's t_head of eq. 12 is -eye (t_head = [0, 2, 2],
+  // "2 m up and 2 m back", is eye = [0, -2, -2]).
+  Eigen::Vector3d eye_H = Eigen::Vector3d::Zero();
+
+  bool IsValid(std::string* why) const;
+  // The equivalent pinhole (pixel centres at integers): fx = W / (2 tan(fov_w / 2)), cx = W/2 - 1/2.
+  double fx() const;
+  double fy() const;
+};
+
+// The ray of ROI pixel (u, v) in the ROI frame, unnormalised: (x_uv, -y_uv, 1) with METHOD.md
+// 7's x_uv = (2u'/W - 1) tan(fov_w/2), y_uv = -(2v'/H - 1) tan(fov_h/2) at the pixel centre
+// u' = u + 1/2, v' = v + 1/2.
+Eigen::Vector3d RoiPixelRay(const RoiSpec& roi, double u, double v);
+// The ROI frame in H (the line of sight q_vis: azimuth about -y, then elevation).
+Eigen::Matrix3d RoiOrientation(const RoiSpec& roi);
+
+// Horizon stabilisation (METHOD.md 7 main loop step 1): the rotation R_ref_H taking H vectors
+// into the reference camera's frame, from the IMU's attitude R_world_imu (world z up, from the
+// attitude filter) and the camera-IMU rotation R_ref_imu (eq. 5-9).
+Eigen::Matrix3d HorizonToReference(const Eigen::Matrix3d& R_world_imu, const Eigen::Matrix3d& R_ref_imu);
+
+// Depth of each ROI pixel: the distance from the eye along its ray.
+enum class DepthMethod {
+  // The paper's: the plane through the three range points nearest in angle to the ray, where
+  // the ray meets it inside their triangle (barycentric test); else the fallback. A k-d tree
+  // over the points' directions: O(log N) per pixel.
+  kPaper,
+  // Continuous: a Delaunay triangulation of the range points' directions (in the ROI's image
+  // plane), each pixel's ray cut with its triangle's plane; the depth is continuous across
+  // triangles. Outside their hull, or behind the eye: the fallback. O(1) per pixel.
+  kContinuous,
+};
+constexpr double kNoRangeDepthM = 10000;  // the paper's |M3D| for pixels without a range
+
+// CV_64F, height x width. `points_H`: the range sensor's points in H (metres).
+cv::Mat RoiDepth(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method,
+                 double fallback_m = kNoRangeDepthM);
+
+struct RoiSource {
+  std::string name;
+  camera::CameraModel model;
+  geometry::Pose T_cam_ref;  // the reference camera's frame into this camera's
+  cv::Mat image;             // as the camera delivered it: 8/16-bit or float, 1 or 3 channels
+};
+
+struct RoiLayer {
+  std::string name;
+  cv::Mat image;         // CV_32FC(channels of the source), the source sampled bilinearly
+  cv::Mat valid;         // CV_8U: 255 where the ray projects inside the source image
+  cv::Mat map_u, map_v;  // CV_32F: the source pixel each ROI pixel samples (-1 where invalid)
+  cv::Mat weight;        // CV_32F: feather weight, the distance to the source frame's border
+};
+
+// Eq. 10-12: for each ROI pixel, the point eye + D d of its ray in H, R_ref_H into the
+// reference frame, into each camera, projected through its model (nothing outside the model's
+// domain or the image), sampled bilinearly.
+std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
+                                      const std::vector<RoiSource>& sources);
+
+// Feather blend of same-band layers (METHOD.md 7 step 4) with gain compensation: each layer's
+// gain equalises its mean against its neighbours' in the overlaps (least squares, held near 1).
+// CV_32FC(channels); pixels no layer covers are 0 in the image and in `coverage` (CV_8U).
+cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverage = nullptr,
+                    std::vector<double>* gains = nullptr);
+
+}  // namespace panoptes::pano

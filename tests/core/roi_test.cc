@@ -1,0 +1,228 @@
+// The ROI renderer (METHOD.md 7, issue 9): pixel rays of the paper's virtual camera, horizon
+// stabilisation, depth from range points by the paper's method and the continuous one against
+// analytic geometry, and the layers of eq. 10-12 against OpenCV's own undistortion map and
+// against a textured plane seen by two offset cameras.
+#include "core/pano/roi.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace panoptes::pano {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+TEST(Roi, PixelRaysFollowThePapersAngles) {
+  RoiSpec roi;
+  roi.width = 1024, roi.height = 768, roi.fov_w_deg = 40, roi.fov_h_deg = 30;
+  // The left edge of the frame (u' = 0) is at -fov_w / 2 in azimuth; the top edge at +fov_h / 2
+  // in elevation (the paper's beta_v on the centre column).
+  const Eigen::Vector3d left = RoiPixelRay(roi, -0.5, 383.5), top = RoiPixelRay(roi, 511.5, -0.5);
+  EXPECT_NEAR(std::atan2(left.x(), left.z()), -20 * kDeg, 1e-12);
+  EXPECT_NEAR(std::asin(-top.y() / top.norm()), 15 * kDeg, 1e-12);
+  // The centre of the frame looks along the line of sight: azimuth right, elevation up in H.
+  roi.look_az_deg = 30, roi.look_el_deg = 10;
+  const Eigen::Vector3d c = (RoiOrientation(roi) * RoiPixelRay(roi, 511.5, 383.5)).normalized();
+  EXPECT_NEAR(std::atan2(c.x(), c.z()), 30 * kDeg, 1e-12);
+  EXPECT_NEAR(std::asin(-c.y()), 10 * kDeg, 1e-12);
+}
+
+// A rig rolled and pitched: H keeps the reference camera's heading, level, y down.
+TEST(Roi, HorizonStabilisation) {
+  const Eigen::Matrix3d R_ref_imu = Eigen::AngleAxisd(3 * kDeg, Eigen::Vector3d(1, 2, -1).normalized()).toRotationMatrix() *
+                                    (Eigen::Matrix3d() << 1, 0, 0, 0, 0, -1, 0, 1, 0).finished();
+  // The reference camera: heading 40 deg (east of north), pitched up 7 deg, rolled 12 deg.
+  const Eigen::Matrix3d R_world_ref = Eigen::AngleAxisd(-40 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                                      Eigen::AngleAxisd(7 * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                                      (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished() *
+                                      Eigen::AngleAxisd(12 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d R_ref_H = HorizonToReference(R_world_ref * R_ref_imu, R_ref_imu);
+  const Eigen::Matrix3d R_world_H = R_world_ref * R_ref_H;
+  EXPECT_LT((R_world_H.col(1) - Eigen::Vector3d(0, 0, -1)).norm(), 1e-12);  // y down
+  EXPECT_NEAR(R_world_H.col(2).z(), 0, 1e-12);                              // z level
+  const Eigen::Vector3d heading = R_world_ref.col(2);
+  EXPECT_NEAR(std::atan2(R_world_H.col(2).x(), R_world_H.col(2).y()), std::atan2(heading.x(), heading.y()), 1e-12);
+  EXPECT_NEAR(std::atan2(heading.x(), heading.y()), 40 * kDeg, 1e-9);
+}
+
+// Eq. 10-11 with identity attitude and zero offset, the ROI pinhole over a distorted camera:
+// the layer's source pixels are OpenCV's undistortion map to that pinhole (the issue's 0.05 px).
+TEST(Roi, CoincidentVirtualCameraReproducesTheUndistortedImage) {
+  const auto cam = camera::CameraModel::FromPinhole(1280, 1024, 1400, 1399.2, 641.3, 509.8, {-0.28, 0.11, 4e-4, -3e-4, -0.02});
+  RoiSpec roi;
+  roi.width = 1024, roi.height = 768, roi.fov_w_deg = 40, roi.fov_h_deg = 30;
+  cv::Mat image(1024, 1280, CV_8U);
+  cv::randu(image, 0, 255);
+  const cv::Mat depth(roi.height, roi.width, CV_64F, cv::Scalar(kNoRangeDepthM));
+  const auto layers = RenderRoiLayers(roi, Eigen::Matrix3d::Identity(), depth, {{"cam0", cam, geometry::Pose::Identity(), image}});
+  const cv::Matx33d K(cam.fx(), 0, cam.cx(), 0, cam.fy(), cam.cy(), 0, 0, 1);
+  const cv::Matx33d Kroi(roi.fx(), 0, roi.width / 2.0 - 0.5, 0, roi.fy(), roi.height / 2.0 - 0.5, 0, 0, 1);
+  const auto d = cam.distortion();
+  cv::Mat mx, my;
+  cv::initUndistortRectifyMap(K, std::vector<double>(d.begin(), d.end()), cv::Matx33d::eye(), Kroi, cv::Size(roi.width, roi.height),
+                              CV_32FC1, mx, my);
+  double worst = 0;
+  int compared = 0;
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
+      if (!layers[0].valid.at<uint8_t>(v, u)) continue;
+      worst = std::max(worst, std::hypot(double(layers[0].map_u.at<float>(v, u) - mx.at<float>(v, u)), double(layers[0].map_v.at<float>(v, u) - my.at<float>(v, u))));
+      ++compared;
+    }
+  EXPECT_GT(compared, roi.width * roi.height * 9 / 10);
+  EXPECT_LT(worst, 0.05);
+  cv::Mat undistorted;
+  cv::remap(image, undistorted, mx, my, cv::INTER_LINEAR);
+  cv::Mat ours;
+  layers[0].image.convertTo(ours, CV_8U);
+  cv::Mat diff;
+  cv::absdiff(ours, undistorted, diff);
+  diff.setTo(0, ~layers[0].valid);
+  double max_diff = 0;
+  cv::minMaxLoc(diff, nullptr, &max_diff);
+  EXPECT_LE(max_diff, 2);  // bilinear sampling at the same source points, rounded
+}
+
+// Range points on a wall: where a method gives a depth it is the exact distance along the ray
+// (planar triangles of a plane), elsewhere the fallback. The continuous method covers the
+// points' hull; the paper's leaves every ray whose three nearest points' triangle misses it.
+TEST(Roi, DepthOnAPlaneIsExact) {
+  RoiSpec roi;
+  roi.width = 200, roi.height = 150, roi.fov_w_deg = 60, roi.fov_h_deg = 45;
+  roi.eye_H = Eigen::Vector3d(0.3, -2, -2);
+  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.1, 1).normalized();
+  const double h = 30;  // plane n . p = h
+  std::mt19937 g(3);
+  std::uniform_real_distribution<double> U(-40, 40);  // beyond the frame (+-18 m by +-13 m at 32 m)
+  std::vector<Eigen::Vector3d> pts;
+  const auto [b1, b2] = std::pair{n.unitOrthogonal(), n.cross(n.unitOrthogonal())};
+  for (int i = 0; i < 600; ++i) pts.push_back(h * n + U(g) * b1 + U(g) * b2);
+  double coverage[2] = {0, 0};
+  for (auto method : {DepthMethod::kPaper, DepthMethod::kContinuous}) {
+    const cv::Mat depth = RoiDepth(roi, pts, method);
+    int ranged = 0;
+    for (int v = 0; v < roi.height; ++v)
+      for (int u = 0; u < roi.width; ++u) {
+        const double D = depth.at<double>(v, u);
+        if (D == kNoRangeDepthM) continue;
+        ++ranged;
+        const Eigen::Vector3d d = (RoiOrientation(roi) * RoiPixelRay(roi, u, v)).normalized();
+        const double truth = (h - n.dot(roi.eye_H)) / n.dot(d);
+        ASSERT_NEAR(D, truth, 1e-9 * truth) << "pixel " << u << "," << v << " method " << int(method);
+      }
+    coverage[int(method)] = double(ranged) / (roi.width * roi.height);
+  }
+  EXPECT_GT(coverage[int(DepthMethod::kContinuous)], 0.99);  // the hull spans the frame
+  EXPECT_GT(coverage[int(DepthMethod::kPaper)], 0.1);
+  EXPECT_LT(coverage[int(DepthMethod::kPaper)], coverage[int(DepthMethod::kContinuous)]);
+  EXPECT_EQ(RoiDepth(roi, {}, DepthMethod::kPaper).at<double>(10, 10), kNoRangeDepthM);
+}
+
+// Points on a sphere about the eye: the continuous depth is continuous (neighbouring pixels
+// differ by no more than the sphere's slope allows), lies between the sphere and its chords,
+// and the paper's method agrees where its triangle holds the ray.
+TEST(Roi, ContinuousDepthOnASphere) {
+  RoiSpec roi;
+  roi.width = 160, roi.height = 120, roi.fov_w_deg = 50, roi.fov_h_deg = 40;
+  std::mt19937 g(5);
+  std::normal_distribution<double> N(0, 1);
+  std::vector<Eigen::Vector3d> pts;
+  while (pts.size() < 400) {
+    Eigen::Vector3d d(N(g), N(g), N(g));
+    if (d.z() < 0.3 * d.norm()) continue;
+    pts.push_back(80 * d.normalized());
+  }
+  const cv::Mat cont = RoiDepth(roi, pts, DepthMethod::kContinuous);
+  double jump = 0, lo = 1e9, hi = 0;
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
+      const double D = cont.at<double>(v, u);
+      ASSERT_NE(D, kNoRangeDepthM) << u << "," << v;
+      lo = std::min(lo, D), hi = std::max(hi, D);
+      if (u > 0) jump = std::max(jump, std::abs(D - cont.at<double>(v, u - 1)));
+      if (v > 0) jump = std::max(jump, std::abs(D - cont.at<double>(v - 1, u)));
+    }
+  EXPECT_LE(hi, 80 * (1 + 1e-12));
+  EXPECT_GT(lo, 80 * std::cos(12 * kDeg));  // facets of 400 random points: circumradii up to ~10 deg
+  EXPECT_LT(jump, 0.2);  // a pixel is ~0.3 deg: the facets' slope, never a step
+}
+
+// A textured wall at 25 m seen by the reference and by a camera 0.4 m to the side and turned
+// 15 deg: with the wall's range points, both layers show at each ROI pixel the wall point of its
+// ray from the eye (2 m up and back), so they register; without range (10 km) they do not.
+TEST(Roi, TwoCamerasRegisterWithRangeAndNotWithout) {
+  const auto cam = camera::CameraModel::FromPinhole(640, 512, 700, 700, 319.5, 255.5, {-0.2, 0.05, 0, 0, 0});
+  geometry::Pose T_ref_cam1 = geometry::Pose::Identity();
+  T_ref_cam1.linear() = Eigen::AngleAxisd(15 * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  T_ref_cam1.translation() = Eigen::Vector3d(0.4, 0.05, -0.1);
+  const double wall = 25;  // z = wall in the reference frame (= H: level rig)
+  auto texture = [](double x, double y) { return 128 + 60 * std::sin(x * 1.3) * std::cos(y * 0.9) + 40 * std::sin(0.37 * x + 0.2 * y); };
+  auto render = [&](const geometry::Pose& T_ref_cam) {
+    cv::Mat img(cam.height, cam.width, CV_32F);
+    for (int v = 0; v < cam.height; ++v)
+      for (int u = 0; u < cam.width; ++u) {
+        Eigen::Vector3d ray;
+        EXPECT_TRUE(cam.Unproject(Eigen::Vector2d(u, v), &ray));
+        const Eigen::Vector3d o = T_ref_cam.translation(), d = T_ref_cam.linear() * ray;
+        const Eigen::Vector3d p = o + (wall - o.z()) / d.z() * d;
+        img.at<float>(v, u) = float(texture(p.x(), p.y()));
+      }
+    return img;
+  };
+  const std::vector<RoiSource> sources = {{"cam0", cam, geometry::Pose::Identity(), render(geometry::Pose::Identity())},
+                                          {"cam1", cam, T_ref_cam1.inverse(), render(T_ref_cam1)}};
+  RoiSpec roi;
+  roi.width = 240, roi.height = 160, roi.fov_w_deg = 60, roi.fov_h_deg = 40, roi.look_az_deg = 20;
+  roi.eye_H = Eigen::Vector3d(0, -2, -2);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = -20; i <= 40; i += 4)
+    for (int j = -15; j <= 15; j += 4) pts.push_back({double(i), double(j), wall});
+  auto misregistration = [&](const cv::Mat& depth) {
+    const auto layers = RenderRoiLayers(roi, Eigen::Matrix3d::Identity(), depth, sources);
+    double worst = 0, worst_truth = 0;
+    int both = 0;
+    for (int v = 0; v < roi.height; ++v)
+      for (int u = 0; u < roi.width; ++u) {
+        if (!layers[0].valid.at<uint8_t>(v, u) || !layers[1].valid.at<uint8_t>(v, u)) continue;
+        ++both;
+        const Eigen::Vector3d d = (RoiOrientation(roi) * RoiPixelRay(roi, u, v)).normalized();
+        const Eigen::Vector3d p = roi.eye_H + (wall - roi.eye_H.z()) / d.z() * d;
+        worst = std::max(worst, double(std::abs(layers[0].image.at<float>(v, u) - layers[1].image.at<float>(v, u))));
+        worst_truth = std::max(worst_truth, std::abs(layers[1].image.at<float>(v, u) - texture(p.x(), p.y())));
+      }
+    EXPECT_GT(both, 2000);
+    return std::pair{worst, worst_truth};
+  };
+  const auto [with_range, with_range_truth] = misregistration(RoiDepth(roi, pts, DepthMethod::kContinuous));
+  EXPECT_LT(with_range, 3.0);        // grey levels: bilinear sampling of a smooth texture
+  EXPECT_LT(with_range_truth, 3.0);  // and it is the wall point seen from the eye
+  const auto [no_range, no_range_truth] = misregistration(cv::Mat(roi.height, roi.width, CV_64F, cv::Scalar(kNoRangeDepthM)));
+  EXPECT_GT(no_range, 30.0);  // 0.4 m baseline at 25 m: ~0.9 deg, several texture periods' worth
+  (void)no_range_truth;
+}
+
+// Feather blending with gain compensation: a layer 20 % brighter is brought to its neighbour.
+TEST(Roi, BlendEqualisesGain) {
+  RoiLayer a, b;
+  for (auto* L : {&a, &b}) {
+    L->valid = cv::Mat::zeros(50, 100, CV_8U);
+    L->weight = cv::Mat::ones(50, 100, CV_32F);
+  }
+  a.image = cv::Mat(50, 100, CV_32F, cv::Scalar(100));
+  b.image = cv::Mat(50, 100, CV_32F, cv::Scalar(120));
+  a.valid(cv::Rect(0, 0, 60, 50)) = 255;
+  b.valid(cv::Rect(40, 0, 60, 50)) = 255;
+  std::vector<double> gains;
+  cv::Mat coverage;
+  const cv::Mat out = BlendLayers({&a, &b}, &coverage, &gains);
+  EXPECT_NEAR(gains[0] * 100, gains[1] * 120, 20 * 0.05);  // (s_n / s_g)^2 / 2 of the 20 grey levels left
+  EXPECT_EQ(cv::countNonZero(coverage), 50 * 100);
+  EXPECT_NEAR(out.at<float>(10, 5), out.at<float>(10, 95), 1.0);
+}
+
+}  // namespace
+}  // namespace panoptes::pano
