@@ -9,7 +9,7 @@ if(NOT PANOPTES_WITH_SIM)
 endif()
 
 panoptes_add_test(scenes_tests
-  SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/gltf_fuzz_test.cc
+  SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/city_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)
 panoptes_add_test(sim_tests
   SOURCES sim/renderer_test.cc sim/imu_simulator_test.cc sim/rangefinder_test.cc sim/lidar_test.cc

@@ -1,6 +1,7 @@
 #include <memory>
 
 #include "core/common/error.h"
+#include "scenes/city_generator.h"
 #include "scenes/gltf_writer.h"
 #include "scenes/target_generator.h"
 #include "validation/cli/commands.h"
@@ -28,6 +29,23 @@ void RegisterGenerate(CLI::App& app) {
     std::string why;
     PANOPTES_INPUT_CHECK(t->IsValid(&why), "generate target", why);
     scenes::WriteGltf(scenes::MakeChessboardTarget(*t), *out);
+  });
+  auto c = std::make_shared<scenes::CityOptions>();
+  auto city_out = std::make_shared<std::string>();
+  auto* city = gen->add_subcommand("city", "Procedural urban scene for the panorama: a street along the flight line, "
+                                           "buildings with window grids (warm glass in LWIR), flat and gabled roofs "
+                                           "(sun-heated), poles and trees; glTF's frame: x along the line, y up.");
+  city->add_option("--out", *city_out, "output .gltf (buffer embedded) or .glb")->required();
+  city->add_option("--seed", c->seed, "seed of the layout")->capture_default_str();
+  city->add_option("--length", c->length_m, "length along the flight line, metres")->capture_default_str();
+  city->add_option("--near", c->near_m, "nearest building front from the line, metres")->capture_default_str();
+  city->add_option("--far", c->far_m, "farthest building front, metres")->capture_default_str();
+  city->add_option("--buildings", c->buildings, "number of buildings")->capture_default_str();
+  city->add_option("--ambient", c->ambient_temperature_K, "ambient temperature, kelvin")->capture_default_str();
+  city->callback([c, city_out] {
+    std::string why;
+    PANOPTES_INPUT_CHECK(c->IsValid(&why), "generate city", why);
+    scenes::WriteGltf(scenes::MakeCity(*c), *city_out);
   });
 }
 
