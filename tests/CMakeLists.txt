@@ -40,3 +40,7 @@ panoptes_add_test(e2e_allan_monte_carlo
   SOURCES e2e/allan_monte_carlo_test.cc
   LINKS panoptes::sim
   LABELS e2e TIMEOUT 600)
+panoptes_add_test(e2e_pano_stage
+  SOURCES e2e/pano_stage_test.cc
+  LINKS panoptes::validation
+  LABELS e2e TIMEOUT 600)

@@ -73,7 +73,7 @@ void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, 
 }
 
 void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& rays,
-                     cv::Mat* depth) {
+                     double max_edge_rad, cv::Mat* depth) {
   // The points' directions in the ROI's image plane (pixels); those behind the eye or nearly
   // sideways drop out.
   const Eigen::Matrix3d R_roi_H = RoiOrientation(roi).transpose();
@@ -107,6 +107,21 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
       q[k] = {tri[2 * k], tri[2 * k + 1]};
     }
     if (!known) continue;
+    // A triangle whose corners' distances differ by more than `kStep` spans a depth step (an
+    // edge of a building against what lies behind it): no surface is interpolated across it;
+    // each pixel takes its nearest corner's distance (the step falls between the points).
+    std::array<double, 3> dist;
+    for (int k = 0; k < 3; ++k) dist[size_t(k)] = (pts[id[size_t(k)]] - roi.eye_H).norm();
+    constexpr double kStep = 1.25;
+    const bool step = *std::max_element(dist.begin(), dist.end()) > kStep * *std::min_element(dist.begin(), dist.end());
+    // A triangle wider than `max_edge_rad` bridges a gap in the points (sky between roofs, the
+    // field above the lidar's): nothing is known there, the fallback stays.
+    bool wide = false;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d a = pts[id[size_t(k)]] - roi.eye_H, b = pts[id[size_t((k + 1) % 3)]] - roi.eye_H;
+      wide |= a.normalized().dot(b.normalized()) < std::cos(max_edge_rad);
+    }
+    if (wide) continue;
     // Scanline over the rows the triangle spans: every pixel centre inside it, once.
     const double ylo = std::min({q[0].y, q[1].y, q[2].y}), yhi = std::max({q[0].y, q[1].y, q[2].y});
     for (int v = std::max(0, int(std::ceil(ylo - 1e-9))); v <= std::min(roi.height - 1, int(std::floor(yhi + 1e-9))); ++v) {
@@ -118,6 +133,16 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
         xl = std::min(xl, x), xr = std::max(xr, x);
       }
       for (int u = std::max(0, int(std::ceil(xl - 1e-9))); u <= std::min(roi.width - 1, int(std::floor(xr + 1e-9))); ++u) {
+        if (step) {  // across a depth step: the distance of the nearest vertex in the image
+          size_t best = 0;
+          double best_d2 = 1e300;
+          for (int k = 0; k < 3; ++k) {
+            const double d2 = (q[k].x - u) * (q[k].x - u) + (q[k].y - v) * (q[k].y - v);
+            if (d2 < best_d2) best = size_t(k), best_d2 = d2;
+          }
+          depth->at<double>(v, u) = dist[best];
+          continue;
+        }
         bool inside = false;
         const double t = RayTriangle(roi.eye_H, rays[size_t(v) * roi.width + u], pts[id[0]], pts[id[1]], pts[id[2]], &inside);
         if (t > 0) depth->at<double>(v, u) = t;  // the scanline decided "inside"; the plane gives the depth
@@ -167,13 +192,14 @@ Eigen::Matrix3d HorizonToReference(const Eigen::Matrix3d& R_world_imu, const Eig
   return R_world_ref.transpose() * R_world_H;
 }
 
-cv::Mat RoiDepth(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method, double fallback_m) {
+cv::Mat RoiDepth(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method, double fallback_m,
+                 double max_edge_deg) {
   std::string why;
   PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
   cv::Mat depth(roi.height, roi.width, CV_64F, cv::Scalar(fallback_m));
   const auto rays = RaysH(roi);
   if (method == DepthMethod::kPaper) DepthPaper(roi, points_H, rays, &depth);
-  else DepthContinuous(roi, points_H, rays, &depth);
+  else DepthContinuous(roi, points_H, rays, max_edge_deg * kDeg, &depth);
   return depth;
 }
 

@@ -54,14 +54,17 @@ enum class DepthMethod {
   kPaper,
   // Continuous: a Delaunay triangulation of the range points' directions (in the ROI's image
   // plane), each pixel's ray cut with its triangle's plane; the depth is continuous across
-  // triangles. Outside their hull, or behind the eye: the fallback. O(1) per pixel.
+  // triangles. A triangle across a depth step (corner distances differing by more than 25 %)
+  // gives each pixel its nearest corner's distance instead; one with an edge wider than
+  // max_edge_deg bridges a gap in the points and gives nothing. Outside the triangles, or
+  // behind the eye: the fallback. O(1) per pixel.
   kContinuous,
 };
 constexpr double kNoRangeDepthM = 10000;  // the paper's |M3D| for pixels without a range
 
 // CV_64F, height x width. `points_H`: the range sensor's points in H (metres).
 cv::Mat RoiDepth(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method,
-                 double fallback_m = kNoRangeDepthM);
+                 double fallback_m = kNoRangeDepthM, double max_edge_deg = 180);
 
 struct RoiSource {
   std::string name;

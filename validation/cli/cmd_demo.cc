@@ -7,6 +7,7 @@
 #include "validation/cli/progress.h"
 #include "validation/imu_stage.h"
 #include "validation/intrinsics_stage.h"
+#include "validation/pano_stage.h"
 #include "validation/rig_stage.h"
 #include "validation/plots.h"
 
@@ -65,11 +66,21 @@ void RegisterDemo(CLI::App& app) {
     const auto rig = validation::RunRigStage(scenario, ri, ro);
     rig_bar.Finish();
     const double secs_rig = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - secs - secs_imu;
+    std::fprintf(stderr, "demo: pano (city, rig frames, ROI with and without range, registration error)\n");
+    validation::PanoStageOptions po;
+    po.out_dir = o->out;
+    po.write_images = !o->no_images;
+    if (o->quick) po.roi.width = 512, po.roi.height = 384;
+    RequireValid(po, "demo");
+    const auto pano = validation::RunPanoStage(scenario, rig.calibration.rig, po);
+    const double secs_pano =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - secs - secs_imu - secs_rig;
 
     nlohmann::json metrics = {{"scenario", scenario.name}, {"seed", scenario.seed}, {"quick", o->quick},
                               {"intrinsics", intr.metrics}, {"imu", imu.metrics},
-                              {"timing_s", {{"intrinsics", secs}, {"imu", secs_imu}, {"rig", secs_rig}}}};
+                              {"timing_s", {{"intrinsics", secs}, {"imu", secs_imu}, {"rig", secs_rig}, {"pano", secs_pano}}}};
     for (const auto& [key, value] : rig.metrics.items()) metrics[key] = value;
+    metrics["pano"] = pano.metrics;
     std::ofstream(fs::path(o->out) / "metrics.json") << metrics.dump(2) << "\n";
     std::ofstream rep(fs::path(o->out) / "report.md");
     rep << "# panoptes demo report\n\nScenario `" << scenario.name << "`, seed " << scenario.seed
@@ -79,12 +90,16 @@ void RegisterDemo(CLI::App& app) {
     for (const auto& l : imu.report_lines) rep << l << "\n";
     rep << "\n";
     for (const auto& l : rig.report_lines) rep << l << "\n";
+    rep << "\n";
+    for (const auto& l : pano.report_lines) rep << l << "\n";
     rep << "\nPlots:\n";
     for (const auto& f : intr.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : imu.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : rig.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
-    rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s, rig " << secs_rig << " s.\n";
-    std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs + secs_imu + secs_rig, o->out.c_str(),
+    for (const auto& f : pano.image_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
+    rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s, rig " << secs_rig << " s, pano " << secs_pano
+        << " s.\n";
+    std::printf("demo finished in %.1f s: %s/metrics.json, %s/report.md\n", secs + secs_imu + secs_rig + secs_pano, o->out.c_str(),
                 o->out.c_str());
   });
 }

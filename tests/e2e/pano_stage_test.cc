@@ -1,0 +1,31 @@
+// The pano stage (issue 9) on the default rig with its *true* calibration: what remains is the
+// depth's error alone. With the lidar's points the ROI registers within the bound the issue sets
+// for estimated calibrations; without range the near zone misregisters by the parallax of the
+// cameras' baselines (METHOD.md 8: 20-25 arcmin in the paper), at least 5 times more.
+#include <gtest/gtest.h>
+
+#include "tests/e2e/default_scenario_runs.h"
+#include "validation/pano_stage.h"
+
+namespace panoptes::validation {
+namespace {
+
+TEST(PanoStage, TrueCalibrationRegistersWithRangeAndNotWithout) {
+  const auto& s = DefaultScenarioForTests();
+  PanoStageOptions o;
+  o.out_dir = TestOutDir("pano");
+  o.roi.width = 512, o.roi.height = 384;
+  const auto r = RunPanoStage(s, s.TruthRig(), o);
+  const auto& m = r.metrics;
+  ASSERT_FALSE(m["with_range"]["err_arcmin_median"].is_null());
+  EXPECT_LT(m["with_range"]["err_arcmin_median"].get<double>(), 1.0);
+  EXPECT_LT(m["with_range"]["err_arcmin_p95"].get<double>(), 3.0);
+  EXPECT_LT(m["with_range"]["vis_vis_arcmin"]["p95"].get<double>(), 3.0);
+  EXPECT_LT(m["with_range"]["vis_lwir_arcmin"]["p95"].get<double>(), 3.0);
+  EXPECT_GT(m["with_range"]["vis_vis_arcmin"]["samples"].get<int>(), 1000);  // the ROI spans a VIS seam
+  ASSERT_FALSE(m["no_range"]["near_err_arcmin_median"].is_null());
+  EXPECT_GT(m["no_range"]["near_err_arcmin_median"].get<double>(), 5 * m["with_range"]["near_err_arcmin_median"].get<double>());
+}
+
+}  // namespace
+}  // namespace panoptes::validation
