@@ -161,17 +161,21 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     std::string key;
     const std::vector<Eigen::Vector3d>* points;
     pano::DepthMethod method;
+    double max_edge_deg;
   };
-  const std::vector<Variant> variants = {{"with_range", &lidar_H, pano::DepthMethod::kContinuous},
-                                         {"lidar_paper", &lidar_H, pano::DepthMethod::kPaper},
-                                         {"lrf", &lrf_H, pano::DepthMethod::kPaper},
-                                         {"no_range", nullptr, pano::DepthMethod::kPaper}};
+  // The rangefinder's grid is ~2.5 deg; with readings missing, its continuous surface bridges
+  // up to 8 deg.
+  const std::vector<Variant> variants = {{"with_range", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg},
+                                         {"lidar_paper", &lidar_H, pano::DepthMethod::kPaper, 180},
+                                         {"lrf", &lrf_H, pano::DepthMethod::kPaper, 180},
+                                         {"lrf_continuous", &lrf_H, pano::DepthMethod::kContinuous, 8},
+                                         {"no_range", nullptr, pano::DepthMethod::kPaper, 180}};
   const fs::path img_dir = fs::path(o.out_dir) / "images" / "pano";
   if (o.write_images) fs::create_directories(img_dir);
   for (const auto& var : variants) {
     const auto t0 = std::chrono::steady_clock::now();
     const cv::Mat depth = pano::RoiDepth(roi, var.points ? *var.points : std::vector<Eigen::Vector3d>{}, var.method,
-                                         pano::kNoRangeDepthM, o.max_edge_deg);
+                                         pano::kNoRangeDepthM, var.max_edge_deg);
     const auto layers = pano::RenderRoiLayers(roi, R_ref_H, depth, sources);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // What each layer shows at each pixel: the true camera's ray through the sampled pixel.

@@ -72,6 +72,13 @@ assert lrf["trans_err_mm"] < 3 * (sum(s * s for s in lrf["origin_std_mm"]) ** 0.
 lc = m["lidar_cam"]
 assert lc["views"] >= 10 and lc["rot_err_deg"] < 0.1 and lc["trans_err_mm"] < 5 and lc["err_over_std_max"] < 3, lc
 assert os.path.exists(os.path.join(out, "calib", "rig.yaml"))
+# The pano stage (issue 9): the acceptance bounds on the quick run's estimated calibration.
+pano = m["pano"]
+w = pano["with_range"]
+assert w["err_arcmin_median"] <= 1.0 and w["err_arcmin_p95"] <= 3.0, w
+assert w["vis_vis_arcmin"]["p95"] <= 3.0 and w["vis_lwir_arcmin"]["p95"] <= 3.0, w
+assert pano["no_range"]["near_err_arcmin_median"] >= 5 * w["near_err_arcmin_median"], pano["no_range"]
+assert pano["lrf"]["near_err_arcmin_median"] is not None and pano["fps"] > 0, pano["lrf"]
 report = open(os.path.join(out, "report.md")).read()
 assert "cam0_vis" in report and "Coverage study" in report
 # An unresolved Allan term reads "unresolved" in the report, never as an error of -100 %.

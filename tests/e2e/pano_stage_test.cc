@@ -2,6 +2,8 @@
 // depth's error alone. With the lidar's points the ROI registers within the bound the issue sets
 // for estimated calibrations; without range the near zone misregisters by the parallax of the
 // cameras' baselines (METHOD.md 8: 20-25 arcmin in the paper), at least 5 times more.
+#include <iostream>
+
 #include <gtest/gtest.h>
 
 #include "tests/e2e/default_scenario_runs.h"
@@ -17,6 +19,9 @@ TEST(PanoStage, TrueCalibrationRegistersWithRangeAndNotWithout) {
   o.roi.width = 512, o.roi.height = 384;
   const auto r = RunPanoStage(s, s.TruthRig(), o);
   const auto& m = r.metrics;
+  for (const auto& key : {"with_range", "lidar_paper", "lrf", "lrf_continuous", "no_range"})
+    std::cout << key << ": median " << m[key]["err_arcmin_median"] << ", p95 " << m[key]["err_arcmin_p95"] << ", near median "
+              << m[key]["near_err_arcmin_median"] << " arcmin, " << m[key]["range_points"] << " points\n";
   ASSERT_FALSE(m["with_range"]["err_arcmin_median"].is_null());
   EXPECT_LT(m["with_range"]["err_arcmin_median"].get<double>(), 1.0);
   EXPECT_LT(m["with_range"]["err_arcmin_p95"].get<double>(), 3.0);

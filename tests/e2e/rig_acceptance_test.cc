@@ -7,6 +7,7 @@
 
 #include "core/io/rig_yaml.h"
 #include "tests/e2e/default_scenario_runs.h"
+#include "validation/pano_stage.h"
 #include "validation/rig_stage.h"
 
 namespace panoptes::validation {
@@ -84,6 +85,23 @@ TEST_F(DefaultRig, LidarToCamera) {
   EXPECT_LT(e.head<3>().norm() / kDeg, 0.1);
   EXPECT_LT(e.tail<3>().norm() * 1e3, 5.0);
   for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e[i]), 3 * std::sqrt(l.T_cam_lidar.covariance(i, i))) << "component " << i;
+}
+
+// Issue 9's acceptance on this rig's estimated calibration: the ROI (1024 x 768 at 40 x 30
+// deg, across the reference / right-camera seam) with the lidar's range data registers with a
+// median of at most 1 arcmin and a p95 of at most 3 against the truth, VIS-VIS and VIS-LWIR too;
+// without range the near zone is at least 5 times worse.
+TEST_F(DefaultRig, PanoramaRegistersWithTheEstimatedCalibration) {
+  PanoStageOptions o;
+  o.out_dir = TestOutDir("rig");
+  o.write_images = false;
+  const auto m = RunPanoStage(DefaultScenarioForTests(), result_->calibration.rig, o).metrics;
+  const auto& w = m["with_range"];
+  EXPECT_LE(w["err_arcmin_median"].get<double>(), 1.0) << w.dump();
+  EXPECT_LE(w["err_arcmin_p95"].get<double>(), 3.0) << w.dump();
+  EXPECT_LE(w["vis_vis_arcmin"]["p95"].get<double>(), 3.0) << w.dump();
+  EXPECT_LE(w["vis_lwir_arcmin"]["p95"].get<double>(), 3.0) << w.dump();
+  EXPECT_GE(m["no_range"]["near_err_arcmin_median"].get<double>(), 5 * w["near_err_arcmin_median"].get<double>());
 }
 
 // The calibrated rig file reads back as written.
