@@ -128,20 +128,33 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
   const auto scan = sim::SimulateVlp16Scan(scene, T_world_rig * R.T_rig_lidar, o.lidar, StreamSeed(s.seed, "pano/lidar"), 0, 0, "lidar0");
   const geometry::Pose T_rig_lidar_est = est.Get("lidar0", "pano stage").T_rig_sensor;
   for (const auto& p : scan.points) lidar_H.push_back(R_ref_H.transpose() * (T_rig_lidar_est * p.xyz.cast<double>()));
-  // Candidate directions on a grid over the ROI; the readings that return (within the
-  // rangefinder's reach, on a surface) are the points, as the paper aimed at nearby buildings.
-  const int gw = int(std::ceil(std::sqrt(o.rangefinder_points * double(roi.width) / roi.height)));
-  const int gh = (o.rangefinder_points + gw - 1) / gw;
-  for (int j = 0; j < gh; ++j)
-    for (int i = 0; i < gw && j * gw + i < o.rangefinder_points; ++i) {
-      const Eigen::Vector3d d_H = (pano::RoiOrientation(roi) * pano::RoiPixelRay(roi, (i + 0.5) * roi.width / gw - 0.5,
-                                                                                  (j + 0.5) * roi.height / gh - 0.5)).normalized();
+  // The rangefinder aimed as the paper's operator aimed it, at surfaces within its reach: of a
+  // 64 x 48 grid of candidate directions over the ROI, those that return a reading, thinned to
+  // `rangefinder_points` spread over the ROI (farthest-point sampling in the image).
+  struct Reading {
+    Eigen::Vector2d px;
+    Eigen::Vector3d p_H;
+  };
+  std::vector<Reading> readings;
+  for (int j = 0; j < 48; ++j)
+    for (int i = 0; i < 64; ++i) {
+      const Eigen::Vector2d px((i + 0.5) * roi.width / 64 - 0.5, (j + 0.5) * roi.height / 48 - 0.5);
+      const Eigen::Vector3d d_H = (pano::RoiOrientation(roi) * pano::RoiPixelRay(roi, px.x(), px.y())).normalized();
       geometry::Pose T_world_lrf = geometry::Pose::Identity();
       T_world_lrf.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), R_world_H * d_H).toRotationMatrix();
       T_world_lrf.translation() = T_world_rig.translation();
-      const auto r = sim::MeasureRange(scene, T_world_lrf, o.rangefinder, StreamSeed(s.seed, "pano/lrf"), uint64_t(j * gw + i), 0, "range0");
-      if (r.valid) lrf_H.push_back(r.range_m * d_H);
+      const auto r = sim::MeasureRange(scene, T_world_lrf, o.rangefinder, StreamSeed(s.seed, "pano/lrf"), uint64_t(j * 64 + i), 0, "range0");
+      if (r.valid) readings.push_back({px, r.range_m * d_H});
     }
+  if (!readings.empty()) {
+    std::vector<double> gap(readings.size(), 1e300);
+    size_t next = 0;
+    for (int k = 0; k < o.rangefinder_points && k < int(readings.size()); ++k) {
+      lrf_H.push_back(readings[next].p_H);
+      for (size_t i = 0; i < readings.size(); ++i) gap[i] = std::min(gap[i], (readings[i].px - readings[next].px).norm());
+      next = size_t(std::max_element(gap.begin(), gap.end()) - gap.begin());
+    }
+  }
 
   // The truth of each ROI pixel: where its ray from the eye meets the scene.
   const size_t N = size_t(roi.width) * roi.height;

@@ -38,9 +38,9 @@ struct PanoStageOptions {
   double along_m = 150, altitude_m = 12, pitch_deg = -6, roll_deg = 4;
   sim::Vlp16Model lidar;
   sim::RangefinderModel rangefinder;
-  // The paper's sparse points: readings along a grid of this many directions over the ROI (those
-  // that return are kept).
-  int rangefinder_points = 192;
+  // The paper's sparse points: this many readings aimed at surfaces within the rangefinder's
+  // reach, spread over the ROI.
+  int rangefinder_points = 40;
   // Continuous depth: triangles wider than this bridge a gap (the VLP-16's rings are 2 deg apart).
   double max_edge_deg = 3;
   double near_zone_m = 100;     // METHOD.md 8: the near zone
