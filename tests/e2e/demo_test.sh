@@ -78,7 +78,10 @@ w = pano["with_range"]
 assert w["err_arcmin_median"] <= 1.0 and w["err_arcmin_p95"] <= 3.0, w
 assert w["vis_vis_arcmin"]["p95"] <= 3.0 and w["vis_lwir_arcmin"]["p95"] <= 3.0, w
 assert pano["no_range"]["near_err_arcmin_median"] >= 5 * w["near_err_arcmin_median"], pano["no_range"]
-assert pano["lrf"]["near_err_arcmin_median"] is not None and pano["fps"] > 0, pano["lrf"]
+# The rangefinder's 40 points improve the near zone (the 5 times is not reached: README).
+assert pano["lrf"]["near_err_arcmin_median"] < pano["no_range"]["near_err_arcmin_median"], pano["lrf"]
+assert pano["lrf_continuous"]["near_err_arcmin_median"] < pano["no_range"]["near_err_arcmin_median"], pano["lrf_continuous"]
+assert pano["fps"] > 0, pano
 report = open(os.path.join(out, "report.md")).read()
 assert "cam0_vis" in report and "Coverage study" in report
 # An unresolved Allan term reads "unresolved" in the report, never as an error of -100 %.
