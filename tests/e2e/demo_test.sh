@@ -81,6 +81,9 @@ assert pano["no_range"]["near_err_arcmin_median"] >= 5 * w["near_err_arcmin_medi
 # The rangefinder's 40 points improve the near zone (the issue's 5 times is not reached: README).
 assert pano["lrf"]["near_err_arcmin_median"] < pano["no_range"]["near_err_arcmin_median"], pano["lrf"]
 assert pano["lrf_continuous"]["near_err_arcmin_median"] < pano["no_range"]["near_err_arcmin_median"], pano["lrf_continuous"]
+# The paper's three-nearest method on the lidar's points does no better than no range (its
+# triangles along one scan line rarely hold a ray: README).
+assert pano["lidar_paper"]["near_err_arcmin_median"] > 0.8 * pano["no_range"]["near_err_arcmin_median"], pano["lidar_paper"]
 assert pano["fps"] > 0, pano
 report = open(os.path.join(out, "report.md")).read()
 assert "cam0_vis" in report and "Coverage study" in report
