@@ -241,11 +241,17 @@ class Pipeline {
         if (used.count(s.first) && !dropped_.count({k, s.first})) kept.seen.push_back(s);
       if (kept.seen.size() >= 2) views.push_back(std::move(kept));
     }
-    for (const auto& [camera, vs] : intrinsics_views_)
-      if (used.count(camera) || camera == desc_.auxiliary)
-        for (const auto& v : vs) views.push_back({{{camera, v}}});
+    // The physical cameras of the problem (a placement "aux@left" is camera "aux"), each with its
+    // intrinsics views.
     std::map<std::string, camera::CameraModel> K;
-    for (const auto& e : used) K[entity_camera_.count(e) ? entity_camera_.at(e) : e] = K_.at(entity_camera_.count(e) ? entity_camera_.at(e) : e);
+    for (const auto& e : used) {
+      const auto it = entity_camera_.find(e);
+      const std::string& camera = it != entity_camera_.end() ? it->second : e;
+      K[camera] = K_.at(camera);
+    }
+    for (const auto& [camera, vs] : intrinsics_views_)
+      if (K.count(camera))
+        for (const auto& v : vs) views.push_back({{{camera, v}}});
     RigRefinementOptions rro;
     rro.refine_intrinsics = o_.refine_intrinsics;
     r_.refinement = RefineRigExtrinsics(K, ref, init, views, rro);
