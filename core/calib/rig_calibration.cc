@@ -104,7 +104,7 @@ class Pipeline {
     return found;
   }
 
-  // The reference camera's detection nearest to t within `slack`, or null.
+  // The reference camera's detection nearest to [t0, t1] within the sync tolerance, or null.
   const CalibrationView* ReferenceViewNear(const std::string& seq, int64_t t0, int64_t t1) {
     const auto& views = Detect(seq, desc_.reference);
     const CalibrationView* best = nullptr;
