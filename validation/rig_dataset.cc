@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include "core/common/counter_rng.h"
@@ -43,11 +44,13 @@ class Recorder {
     w_.AddSensor(seq, camera, info);
   }
   // The frame `camera` (at T_rig_cam) takes of the board at T_rig_target at time t_ns (its
-  // trigger jittered); `key` names the render's noise stream.
+  // trigger jittered); `key` names the render's noise stream, unless `frame` gives its key (the
+  // intrinsics stage's, so that the same views render alike).
   void Shoot(const std::string& seq, const std::string& camera, const geometry::Pose& T_rig_cam,
-             const geometry::Pose& T_rig_target, int64_t t_ns, const std::string& key, uint64_t frame = 0) {
+             const geometry::Pose& T_rig_target, int64_t t_ns, const std::string& key,
+             std::optional<uint64_t> frame = std::nullopt) {
     const SimCamera& c = s_.Camera(camera);
-    const uint64_t f = frame ? frame : StreamSeed(s_.seed, "rig/" + key);
+    const uint64_t f = frame ? *frame : StreamSeed(s_.seed, "rig/" + key);
     const CounterRng jitter(s_.seed, CounterRng::StreamId("rig/trigger/" + camera));
     const int64_t dt = int64_t(std::lround((2 * jitter.Uniform(uint64_t(t_ns)) - 1) * kTriggerJitterNs));
     w_.Write(seq, rig::ImageFrame{t_ns + dt, camera, RenderTargetView(s_, c, scene_, T_rig_cam.inverse() * T_rig_target, f)});
