@@ -32,8 +32,11 @@ panoptes_add_library(core
     io/yaml_strict.cc
     io/dataset.cc
     rig/rig.cc
+    pano/fusion.cc
+    pano/registration.cc
+    pano/replay.cc
     pano/roi.cc
-  PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_flann
+  PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_flann opencv_video
   PRIVATE_LINKS TBB::tbb yaml-cpp)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

@@ -133,6 +133,7 @@ ImuTruth FlightTrajectory::Weave(double t) const {
   // Lateral weave y = A sin(w t): acceleration -A w^2 sin(w t); altitude bob z = B sin(w' t).
   const double A = 10.0, B = 3.0, wl = 2 * kPi / 20, wz = 2 * kPi / 17;
   const Eigen::Vector3d a_world(0, -A * wl * wl * std::sin(wl * t), -B * wz * wz * std::sin(wz * t));
+  out.p_world = Eigen::Vector3d(speed_ * t, A * std::sin(wl * t), B * std::sin(wz * t));
   out.f_imu = out.R_world_imu.transpose() * (a_world + Eigen::Vector3d(0, 0, g_));
   return out;
 }

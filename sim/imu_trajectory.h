@@ -15,6 +15,7 @@ struct ImuTruth {
   Eigen::Matrix3d R_world_imu = Eigen::Matrix3d::Identity();
   Eigen::Vector3d omega_imu = Eigen::Vector3d::Zero();  // rad/s, IMU frame
   Eigen::Vector3d f_imu = Eigen::Vector3d::Zero();      // specific force, m/s^2, IMU frame
+  Eigen::Vector3d p_world = Eigen::Vector3d::Zero();    // position, m (0 for the trajectories that do not translate)
 };
 
 class ImuTrajectory {
@@ -60,21 +61,24 @@ std::unique_ptr<SegmentTrajectory> MakeTumble(int rotations, double hold_s, doub
 // rate_rad_s clockwise, hold, turn back, hold.
 std::unique_ptr<SegmentTrajectory> MakeTurntable(double rate_rad_s, double turn_rad, double hold_s, double gravity);
 
-// Low flight: forward at speed, weaving laterally, with roll and pitch oscillations (ZYX Euler
-// yaw/pitch/roll; analytic rates), specific force including the lateral acceleration.
+// Low flight: forward along world x at speed_mps, weaving laterally (10 m, 20 s period) and in
+// height (3 m, 17 s), with roll and pitch oscillations (ZYX Euler yaw/pitch/roll; analytic
+// rates), specific force including the weave's accelerations. Body (the "IMU" of At) frame:
+// x forward, y left, z up.
 class FlightTrajectory : public ImuTrajectory {
  public:
   // The first ground_s seconds the aircraft stands still at the weave's initial attitude (a
-  // pre-flight rest: where a MEMS gyro's bias of this power-on is measured); the weave follows.
-  FlightTrajectory(double duration_s, double gravity, double ground_s = 0)
-      : duration_(duration_s), g_(gravity), ground_(ground_s) {}
+  // pre-flight rest: where a MEMS gyro's bias of this power-on is measured); the weave follows
+  // (starting at its speed: the step in velocity is not in the specific force).
+  FlightTrajectory(double duration_s, double gravity, double ground_s = 0, double speed_mps = 0)
+      : duration_(duration_s), g_(gravity), ground_(ground_s), speed_(speed_mps) {}
   ImuTruth At(double t_s) const override;
   double Duration() const override { return duration_; }
   double ground_s() const { return ground_; }
 
  private:
   ImuTruth Weave(double t_s) const;
-  double duration_, g_, ground_;
+  double duration_, g_, ground_, speed_;
 };
 
 }  // namespace panoptes::sim

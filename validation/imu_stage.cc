@@ -204,21 +204,16 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   //    differs between power-ons by ~2 B: the slow part of its flicker).
   const sim::FlightTrajectory flight(200.0, g0, 20.0);
   const auto fl = sim::SimulateImu(flight, model, StreamSeed(o.seed, "imu/flight"));
-  std::vector<double> fl_t;
-  std::vector<Eigen::Vector3d> fl_w;
-  Readings(fl, false, &fl_t, &fl_w);
-  const Eigen::Vector3d flight_bias = imu::StatisticsAtRest(fl_t, fl_w, flight.ground_s() - 1.0).mean;
-  imu::MahonyFilter filter;
+  std::vector<rig::ImuSample> corrected = fl.samples;
+  for (auto& smp : corrected) smp.gyro = smp.gyro.cwiseQuotient(gyro_scale), smp.accel = accel.Apply(smp.accel);
+  const auto track = imu::TrackAttitude(corrected, flight.ground_s() - 1.0, g0, "imu stage flight");
   double sq_roll = 0, sq_pitch = 0;
   int nf = 0;
   for (size_t k = 0; k < fl.samples.size(); ++k) {
-    const Eigen::Vector3d f = accel.Apply(fl.samples[k].accel) * g0;
-    const Eigen::Vector3d wc = (fl.samples[k].gyro - flight_bias).cwiseQuotient(gyro_scale);
-    if (k == 0) filter.Initialise(f);
-    else filter.Update(wc, f, g0, 1.0 / model.rate_hz);
     if (fl.truth[k].t_s < flight.ground_s()) continue;  // scored in flight
     const Eigen::Vector3d up = fl.truth[k].R_world_imu.transpose().col(2);
-    const Eigen::Vector2d truth = imu::LevelFromGravity(up), est = filter.RollPitch();
+    const Eigen::Vector2d truth = imu::LevelFromGravity(up);
+    const Eigen::Vector2d est = imu::LevelFromGravity(track[k].q_world_imu.conjugate() * Eigen::Vector3d::UnitZ());
     sq_roll += std::pow((est.x() - truth.x()) / kDeg, 2);
     sq_pitch += std::pow((est.y() - truth.y()) / kDeg, 2);
     ++nf;

@@ -1,5 +1,7 @@
 #include "validation/pano_stage.h"
 
+#include "validation/city_views.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -84,7 +86,7 @@ bool PanoStageOptions::IsValid(std::string* why) const {
 PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoStageOptions& o) {
   std::string why;
   PANOPTES_INPUT_CHECK(o.IsValid(&why), "pano stage", why);
-  const std::string city = o.city_gltf.empty() ? (fs::path(DefaultScenesDir()) / "city" / "default_city.glb").string() : o.city_gltf;
+  const std::string city = o.city_gltf.empty() ? DefaultCityGltf() : o.city_gltf;
   const sim::EmbreeScene scene(scenes::LoadGltf(city).scene);
   const auto& R = s.rig;
   const auto& roi = o.roi;
@@ -93,31 +95,24 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
   // camera's, x right, y down, z forward), and the horizon frame H the system computes from the
   // IMU's attitude (here the true one) and its *estimated* camera-IMU rotation.
   geometry::Pose T_world_rig = geometry::Pose::Identity();
-  T_world_rig.linear() = (Eigen::Matrix3d() << 0, 0, 1, 0, -1, 0, 1, 0, 0).finished() *
+  T_world_rig.linear() = ZupFromCity().transpose() * BodyFromLevelRig() *
                          Eigen::AngleAxisd(o.pitch_deg * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
                          Eigen::AngleAxisd(o.roll_deg * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   T_world_rig.translation() = Eigen::Vector3d(o.along_m, o.altitude_m, 0);
-  const Eigen::Matrix3d C_zup_world = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, -1, 0, 1, 0).finished();
-  const Eigen::Matrix3d R_ref_H = pano::HorizonToReference(C_zup_world * T_world_rig.linear() * R.T_rig_imu.linear(),
+  const Eigen::Matrix3d R_ref_H = pano::HorizonToReference(ZupFromCity() * T_world_rig.linear() * R.T_rig_imu.linear(),
                                                            est.Get("imu0", "pano stage").T_rig_sensor.linear());
   const Eigen::Matrix3d R_world_H = T_world_rig.linear() * R_ref_H;
   const Eigen::Vector3d eye_world = T_world_rig * (R_ref_H * roi.eye_H);
 
   // Every rig camera's frame from its true pose, through its sensor; the ROI's sources carry the
   // estimated model and pose.
-  sim::RenderOptions ro = s.render;
-  ro.lighting.sun_direction_world = Eigen::Vector3d(0.35, 0.8, -0.45);  // y up: the sun high, to the left
-  ro.cast_shadows = true;
   std::vector<pano::RoiSource> sources;
   std::vector<const SimCamera*> cams;
   for (const auto& c : s.cameras) {
     const rig::Sensor* e = est.Find(c.name);
     if (!e || !e->intrinsics || !R.T_rig_camera.count(c.name)) continue;
-    ro.frame = StreamSeed(s.seed, "pano/frame/" + c.name);
-    const geometry::Pose T_world_cam = T_world_rig * R.T_rig_camera.at(c.name);
-    const cv::Mat radiance = sim::RenderRadiance(scene, c.truth, T_world_cam, c.sensor.band, ro);
     sources.push_back({c.name, *e->intrinsics, e->T_rig_sensor.inverse(),
-                       sim::ApplySensor(radiance, c.sensor, sim::NoiseKey{s.seed, ro.frame, c.name, true})});
+                       RenderCityFrame(s, c, scene, T_world_rig * R.T_rig_camera.at(c.name), "pano/frame/" + c.name)});
     cams.push_back(&c);
   }
 

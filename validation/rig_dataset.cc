@@ -23,7 +23,6 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int64_t kSecond = 1'000'000'000;
-constexpr int64_t kEpochNs = 1'700'000'000 * kSecond;  // the recording's clock: Unix time, 2023-11-14
 constexpr int64_t kTriggerJitterNs = 500'000;
 
 // Renders the scenario's target in the rig's cameras and writes each frame into the dataset.
@@ -32,17 +31,7 @@ class Recorder {
   Recorder(const Scenario& s, const sim::EmbreeScene& scene, io::DatasetWriter& w, const RigDatasetOptions& o, int total)
       : s_(s), scene_(scene), w_(w), o_(o), total_(total) {}
 
-  void AddCamera(const std::string& seq, const std::string& camera) {
-    const SimCamera& c = s_.Camera(camera);
-    io::SensorYaml info;
-    info.type = io::SensorType::kCamera;
-    info.comment = camera + " (" + sim::BandName(c.sensor.band) + "); T_BS not known before calibration";
-    info.rate_hz = 1;
-    info.width = c.truth.width;
-    info.height = c.truth.height;
-    info.band = sim::BandName(c.sensor.band);
-    w_.AddSensor(seq, camera, info);
-  }
+  void AddCamera(const std::string& seq, const std::string& camera) { w_.AddSensor(seq, camera, CameraSensorYaml(s_.Camera(camera), 1)); }
   // The frame `camera` (at T_rig_cam) takes of the board at T_rig_target at time t_ns (its
   // trigger jittered); `key` names the render's noise stream, unless `frame` gives its key (the
   // intrinsics stage's, so that the same views render alike).
@@ -90,6 +79,8 @@ void RecordSession(const Scenario& s, Recorder& rec, const std::string& seq, int
       rec.Shoot(seq, c.camera, c.T_rig_cam, poses[k], t0 + int64_t(k) * kSecond, seq + "_" + std::to_string(k) + "_" + c.camera);
 }
 
+}  // namespace
+
 io::SensorYaml ImuSensorYaml(const Scenario& s, const sim::ImuModel& m) {
   io::SensorYaml info;
   info.type = io::SensorType::kImu;
@@ -103,12 +94,45 @@ io::SensorYaml ImuSensorYaml(const Scenario& s, const sim::ImuModel& m) {
   return info;
 }
 
+io::SensorYaml CameraSensorYaml(const SimCamera& c, double rate_hz) {
+  io::SensorYaml info;
+  info.type = io::SensorType::kCamera;
+  info.comment = c.name + " (" + sim::BandName(c.sensor.band) + "); T_BS not known before calibration";
+  info.rate_hz = rate_hz;
+  info.width = c.truth.width;
+  info.height = c.truth.height;
+  info.band = sim::BandName(c.sensor.band);
+  return info;
+}
+
+io::SensorYaml LidarSensorYaml(const sim::Vlp16Model& m) {
+  io::SensorYaml lidar;
+  lidar.type = io::SensorType::kLidar;
+  lidar.comment = "Velodyne VLP-16; T_BS not known before calibration";
+  lidar.model = "VLP-16";
+  lidar.rate_hz = m.rotation_hz;
+  lidar.range_sigma_m = m.range_sigma_m;
+  lidar.range_noise_doubling_m = m.range_max_m;  // sigma0 (1 + r / range_max), sim/lidar.h
+  return lidar;
+}
+
 std::vector<rig::ImuSample> Shifted(std::vector<rig::ImuSample> samples, int64_t t0) {
   for (auto& smp : samples) smp.t_ns += t0;
   return samples;
 }
 
-}  // namespace
+rig::LidarScan ThroughVlp16Packets(const rig::LidarScan& simulated, const sim::Vlp16Model& m) {
+  rig::LidarScan scan{simulated.t_ns, simulated.sensor, {}};
+  const auto packets = io::EncodeVlp16Packets(simulated, m.rotation_hz, m.mode);
+  const int64_t hour = 3600 * kSecond;
+  for (size_t i = 0; i < packets.size(); ++i) {
+    const auto pts = io::DecodeVlp16Packet(packets[i].data(), packets[i].size(), simulated.t_ns - simulated.t_ns % hour,
+                                           "lidar packet " + std::to_string(i));
+    scan.points.insert(scan.points.end(), pts.begin(), pts.end());
+  }
+  return scan;
+}
+
 
 bool RigDatasetOptions::IsValid(std::string* why) const {
   std::ostringstream os;
@@ -144,7 +168,7 @@ int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDat
   Recorder rec(s, scene, w, o,
                intrinsics_views + per * (1 + int(R.direct.size())) + int(R.placements.size()) * 4 * per + o.cam_imu_positions +
                    o.rangefinder_views + o.lidar_views);
-  int64_t t0 = kEpochNs;
+  int64_t t0 = kDatasetEpochNs;
   auto next_sequence = [&](const std::string& name, io::SequenceKind kind, const std::string& placement = "") {
     w.AddSequence({name, kind, placement});
     t0 += 3600 * kSecond;  // an hour apart
@@ -246,14 +270,7 @@ int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDat
   // azimuths); the packets are kept as the sequence's capture.pcap, the decoded scans as PCD.
   next_sequence("lidar", io::SequenceKind::kLidar);
   rec.AddCamera("lidar", ref);
-  io::SensorYaml lidar;
-  lidar.type = io::SensorType::kLidar;
-  lidar.comment = "Velodyne VLP-16; T_BS not known before calibration";
-  lidar.model = "VLP-16";
-  lidar.rate_hz = o.lidar.rotation_hz;
-  lidar.range_sigma_m = o.lidar.range_sigma_m;
-  lidar.range_noise_doubling_m = o.lidar.range_max_m;  // sigma0 (1 + r / range_max), sim/lidar.h
-  w.AddSensor("lidar", "lidar0", lidar);
+  w.AddSensor("lidar", "lidar0", LidarSensorYaml(o.lidar));
   sim::SharedViewOptions lo;
   lo.views = o.lidar_views;
   lo.distance_min_m = 3.0;
@@ -266,14 +283,7 @@ int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDat
     const int64_t t = t0 + int64_t(k) * kSecond;
     auto simulated = sim::SimulateVlp16Scan(scene, lidar_poses[k].inverse() * R.T_rig_lidar, o.lidar,
                                             StreamSeed(s.seed, "rig/lidar/noise"), k, t, "lidar0");
-    rig::LidarScan scan{simulated.t_ns, simulated.sensor, {}};
-    const auto packets = io::EncodeVlp16Packets(simulated, o.lidar.rotation_hz, o.lidar.mode);
-    for (size_t i = 0; i < packets.size(); ++i) {
-      const auto pts = io::DecodeVlp16Packet(packets[i].data(), packets[i].size(), t - t % (3600 * kSecond),
-                                             "lidar packet " + std::to_string(i));
-      scan.points.insert(scan.points.end(), pts.begin(), pts.end());
-    }
-    w.Write("lidar", scan);
+    w.Write("lidar", ThroughVlp16Packets(simulated, o.lidar));
     revolutions.push_back(std::move(simulated));
     // The camera's frame half a revolution in.
     rec.Shoot("lidar", ref, R.T_rig_camera.at(ref), lidar_poses[k], t + int64_t(0.5e9 / o.lidar.rotation_hz), "lidar_" + std::to_string(k));

@@ -13,6 +13,7 @@
 #include <functional>
 #include <string>
 
+#include "core/io/dataset.h"
 #include "sim/imu_simulator.h"
 #include "sim/lidar.h"
 #include "sim/rangefinder.h"
@@ -36,5 +37,15 @@ struct RigDatasetOptions {
 
 // Writes the dataset; `imu` is the simulated device. Returns the number of frames rendered.
 int SimulateRigDataset(const Scenario& scenario, const sim::ImuModel& imu, const RigDatasetOptions& options);
+
+// What the simulated datasets share (the flight's too, validation/flight_dataset.h).
+constexpr int64_t kDatasetEpochNs = 1'700'000'000'000'000'000;  // the recording's clock: Unix time, 2023-11-14
+io::SensorYaml CameraSensorYaml(const SimCamera& camera, double rate_hz);
+io::SensorYaml ImuSensorYaml(const Scenario& scenario, const sim::ImuModel& imu);
+io::SensorYaml LidarSensorYaml(const sim::Vlp16Model& lidar);
+std::vector<rig::ImuSample> Shifted(std::vector<rig::ImuSample> samples, int64_t t0_ns);
+// A simulated revolution as a capture gives it: through the VLP-16's UDP packets and the decoder
+// (2 mm ranges, 0.01 deg azimuths).
+rig::LidarScan ThroughVlp16Packets(const rig::LidarScan& simulated, const sim::Vlp16Model& lidar);
 
 }  // namespace panoptes::validation

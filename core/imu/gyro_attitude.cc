@@ -1,5 +1,6 @@
 #include "core/imu/gyro_attitude.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -103,6 +104,49 @@ void MahonyFilter::Update(const Eigen::Vector3d& gyro, const Eigen::Vector3d& f,
 
 Eigen::Vector2d MahonyFilter::RollPitch() const {
   return LevelFromGravity(q_.conjugate() * Eigen::Vector3d::UnitZ());
+}
+
+std::vector<AttitudeSample> TrackAttitude(const std::vector<rig::ImuSample>& samples, double rest_s, double g0,
+                                          const std::string& source, const MahonyOptions& options) {
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> w, f;
+  for (const auto& s : samples) t.push_back(rig::NsToSeconds(s.t_ns - samples.front().t_ns)), w.push_back(s.gyro), f.push_back(s.accel);
+  try {
+    CheckRecord(t, w);
+    CheckRecord(t, f);
+  } catch (const InputError& e) {
+    throw InputError(source, e.what());
+  }
+  PANOPTES_INPUT_CHECK(g0 > 0 && rest_s > 0, source, "gravity and the rest must be > 0");
+  RestStatistics gyro, force;
+  try {
+    gyro = StatisticsAtRest(t, w, rest_s);
+    force = StatisticsAtRest(t, f, rest_s);
+  } catch (const InputError& e) {
+    throw InputError(source, std::string("the first ") + std::to_string(rest_s) + " s (the rest): " + e.what());
+  }
+  // A still sensor's specific force is g0 with no more than noise about it; 0.05 g0 of spread
+  // or of departure (a MEMS accelerometer's bias is ~0.01 g0) is motion.
+  PANOPTES_INPUT_CHECK(std::abs(force.mean.norm() / g0 - 1) < 0.05 && force.sigma.maxCoeff() < 0.05 * g0 &&
+                           gyro.sigma.maxCoeff() < 0.02,
+                       source, "the IMU is not at rest in the first " << rest_s << " s (specific force " << force.mean.norm()
+                                   << " m/s^2 against " << g0 << ", spread " << force.sigma.maxCoeff() << " m/s^2, gyro spread "
+                                   << gyro.sigma.maxCoeff() << " rad/s)");
+  MahonyFilter filter(options);
+  filter.Initialise(force.mean);
+  std::vector<AttitudeSample> out(samples.size());
+  for (size_t k = 0; k < samples.size(); ++k) {
+    if (k) filter.Update(samples[k].gyro - gyro.mean, samples[k].accel, g0, t[k] - t[k - 1]);
+    out[k] = {samples[k].t_ns, filter.q_world_imu()};
+  }
+  return out;
+}
+
+const AttitudeSample* AttitudeAt(const std::vector<AttitudeSample>& track, int64_t t_ns, int64_t max_gap_ns) {
+  auto it = std::upper_bound(track.begin(), track.end(), t_ns, [](int64_t t, const AttitudeSample& a) { return t < a.t_ns; });
+  if (it == track.begin()) return nullptr;
+  --it;
+  return t_ns - it->t_ns <= max_gap_ns ? &*it : nullptr;
 }
 
 }  // namespace panoptes::imu

@@ -13,6 +13,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "core/rig/measurements.h"
+
 namespace panoptes::imu {
 
 struct RotationSegment {
@@ -46,8 +48,12 @@ Eigen::Vector3d GyroScaleFromTurntable(const std::vector<double>& t_s, const std
 Eigen::Vector2d LevelFromGravity(const Eigen::Vector3d& g);
 
 struct MahonyOptions {
-  double kp = 0.5;   // proportional gain, rad/s per unit of attitude error: time constant ~1/kp s
-  double ki = 0.01;  // integral gain (gyro-bias tracking), rad/s^2
+  // Gains for flight: a 50 s time constant (1 / kp) averages out the uncoordinated lateral
+  // accelerations of a weaving flight (0.1 g at a 20 s period tilts the apparent vertical by up
+  // to 5.7 deg; at kp = 0.5 the filter followed it to 3.5 deg RMS of roll), and the gyro,
+  // bias-corrected at rest, carries the attitude in between.
+  double kp = 0.02;   // proportional gain, rad/s per unit of attitude error: time constant ~1/kp s
+  double ki = 2e-4;   // integral gain (gyro-bias tracking), rad/s^2
   // Accelerometer corrections are skipped when | |f| / g0 - 1 | exceeds this (manoeuvres).
   double accel_gate = 0.1;
 
@@ -68,5 +74,21 @@ class MahonyFilter {
   Eigen::Quaterniond q_ = Eigen::Quaterniond::Identity();
   Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();
 };
+
+// The attitude along a record that starts at rest (METHOD.md 7 main loop step 1, the attitude
+// the ROI is stabilised with): the gyro bias is the mean over the first `rest_s` seconds, the
+// filter starts level from the mean specific force there and runs over every sample after.
+// World frame: level (z up), heading that of the IMU at the start. The samples as the device
+// gave them, or already corrected by a calibration. Throws InputError(source) on a record too
+// short or disordered, or one that moves during its rest (the rest's gyro spread or the
+// specific force's departure from g0 out of what a still sensor gives).
+struct AttitudeSample {
+  int64_t t_ns = 0;
+  Eigen::Quaterniond q_world_imu = Eigen::Quaterniond::Identity();
+};
+std::vector<AttitudeSample> TrackAttitude(const std::vector<rig::ImuSample>& samples, double rest_s, double g0,
+                                          const std::string& source, const MahonyOptions& options = {});
+// The attitude at t_ns: the sample at or before it, if within `max_gap_ns`; null beyond.
+const AttitudeSample* AttitudeAt(const std::vector<AttitudeSample>& track, int64_t t_ns, int64_t max_gap_ns);
 
 }  // namespace panoptes::imu

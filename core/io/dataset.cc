@@ -19,7 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr SequenceKind kKinds[] = {SequenceKind::kIntrinsics, SequenceKind::kExtrinsics, SequenceKind::kAccel,
-                                   SequenceKind::kCameraImu, SequenceKind::kRangefinder, SequenceKind::kLidar};
+                                   SequenceKind::kCameraImu, SequenceKind::kRangefinder, SequenceKind::kLidar,
+                                   SequenceKind::kFlight};
 constexpr SensorType kTypes[] = {SensorType::kCamera, SensorType::kImu, SensorType::kLidar, SensorType::kRangefinder,
                                  SensorType::kTarget};
 
@@ -100,6 +101,7 @@ const char* SequenceKindName(SequenceKind k) {
     case SequenceKind::kCameraImu: return "camera_imu";
     case SequenceKind::kRangefinder: return "rangefinder";
     case SequenceKind::kLidar: return "lidar";
+    case SequenceKind::kFlight: return "flight";
   }
   return "?";
 }

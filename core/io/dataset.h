@@ -33,8 +33,10 @@ namespace panoptes::io {
 //  accel       the IMU alone, still at many orientations joined by rotations (2);
 //  camera_imu  the rig still, the board at M known attitudes, target0/data.csv (5);
 //  rangefinder the board at many ranges and tilts, the reference camera and the rangefinder (6);
-//  lidar       the board at a few poses, the reference camera and the lidar (6).
-enum class SequenceKind { kIntrinsics, kExtrinsics, kAccel, kCameraImu, kRangefinder, kLidar };
+//  lidar       the board at a few poses, the reference camera and the lidar (6);
+//  flight      the rig in motion, every sensor recording (the panorama's input, 7); no
+//              calibration reads it. Its IMU record starts at rest (the attitude filter's start).
+enum class SequenceKind { kIntrinsics, kExtrinsics, kAccel, kCameraImu, kRangefinder, kLidar, kFlight };
 const char* SequenceKindName(SequenceKind kind);
 
 struct DatasetSequence {

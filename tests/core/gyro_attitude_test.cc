@@ -103,9 +103,12 @@ TEST(Attitude, LevellingAndMahonyRecoverRollAndPitch) {
       const Eigen::Vector2d rp = LevelFromGravity(f);
       EXPECT_NEAR(rp.x(), roll, 1e-12);
       EXPECT_NEAR(rp.y(), pitch, 1e-12);
-      // Start level: the filter must converge. Its slow mode is ki / kp = 0.02 /s (the
-      // integrator first learns a spurious bias from the transient), so run 1000 s.
-      MahonyFilter m;
+      // Start level: the filter must converge. With gains of 0.5 and 0.01 its slow mode is
+      // ki / kp = 0.02 /s (the integrator first learns a spurious bias from the transient), so
+      // run 1000 s.
+      MahonyOptions fast;
+      fast.kp = 0.5, fast.ki = 0.01;
+      MahonyFilter m(fast);
       m.Initialise(Eigen::Vector3d(0, 0, 9.81));
       for (int k = 0; k < 200000; ++k) m.Update(Eigen::Vector3d::Zero(), f, 9.81, 0.005);
       EXPECT_NEAR(m.RollPitch().x(), roll, 1e-6);

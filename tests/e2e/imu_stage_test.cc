@@ -44,7 +44,7 @@ TEST(ImuStage, Mpu9150CalibrationsAndAllanRecoverTruth) {
   EXPECT_LT(m["gyro_bias_err_dps"].get<double>(), 4 * m["gyro_bias_std_dps"].get<double>());
   // Mahony roll and pitch on the weaving flight against the true attitude: within 1 deg RMS
   // (its 0.1 g uncoordinated lateral accelerations tilt the accelerometer's vertical by up to
-  // 5.7 deg; the filter's gain leaves a fraction of that).
+  // 5.7 deg at a 20 s period; the filter's 50 s time constant attenuates that swing ~16-fold).
   EXPECT_LT(m["roll_rms_err_deg"].get<double>(), 1.0);
   EXPECT_LT(m["pitch_rms_err_deg"].get<double>(), 1.0);
   // Gyro scale from the turntable: the bias cancels between + and - turns; what is left is

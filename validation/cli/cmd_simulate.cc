@@ -10,6 +10,7 @@
 #include "sim/imu_simulator.h"
 #include "validation/cli/commands.h"
 #include "validation/cli/progress.h"
+#include "validation/flight_dataset.h"
 #include "validation/rig_dataset.h"
 #include "validation/scenario.h"
 
@@ -107,6 +108,43 @@ void RegisterSimulate(CLI::App& app) {
     bar.Finish();
     WriteDeviceTruth(r->out + "/truth/imu_device.json", imu, r->seed);
     std::printf("%d frames rendered into %s\n", frames, r->out.c_str());
+  });
+
+  struct FlightOpts {
+    std::string out;
+    uint64_t seed = 2019;
+    double seconds = 2, rate = 5, speed = 15, altitude = 12;
+    bool quick = false;
+  };
+  auto f = std::make_shared<FlightOpts>();
+  auto* flight = simc->add_subcommand("flight", "The default rig on a low weaving flight over the procedural city: every "
+                                                "camera's frames, the IMU from a rest on the ground, a VLP-16 revolution per "
+                                                "frame, as sequence 'flight' of a dataset (`panoptes pano` replays it), the "
+                                                "truth in DIR/truth/ (docs/formats.md).");
+  flight->add_option("--out", f->out, "dataset directory to create")->required();
+  flight->add_option("--seed", f->seed, "master seed (renders, noise, the IMU device; the demo's default)")->capture_default_str();
+  flight->add_option("--seconds", f->seconds, "seconds of flight with frames")->capture_default_str()->check(Positive());
+  flight->add_option("--rate", f->rate, "camera frame rate, Hz")->capture_default_str()->check(Positive());
+  flight->add_option("--speed", f->speed, "ground speed, m/s")->capture_default_str()->check(NonNegative());
+  flight->add_option("--altitude", f->altitude, "mean height above the street, m")->capture_default_str()->check(Positive());
+  flight->add_flag("--quick", f->quick, "the scenario's quick settings (tests)");
+  flight->callback([f] {
+    auto scenario = validation::DefaultScenario(validation::DefaultScenesDir(), f->quick);
+    scenario.seed = f->seed;
+    const sim::ImuModel imu = sim::ImuPreset("mpu9150", StreamSeed(f->seed, "imu/device"));
+    validation::FlightDatasetOptions o;
+    o.dir = f->out;
+    o.flight_s = f->seconds;
+    o.camera_rate_hz = f->rate;
+    o.speed_mps = f->speed;
+    o.altitude_m = f->altitude;
+    ProgressBar bar("simulate flight");
+    o.progress = [&bar](int d, int t, const std::string& w) { bar.Update(d, t, w); };
+    RequireValid(o, "simulate flight");
+    const int frames = validation::SimulateFlightDataset(scenario, imu, o);
+    bar.Finish();
+    WriteDeviceTruth(f->out + "/truth/imu_device.json", imu, f->seed);
+    std::printf("%d frames rendered into %s\n", frames, f->out.c_str());
   });
 }
 

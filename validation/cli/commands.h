@@ -45,5 +45,6 @@ void RegisterGenerate(CLI::App& app);
 void RegisterAllan(CLI::App& app);
 void RegisterSimulate(CLI::App& app);
 void RegisterRig(CLI::App& app);
+void RegisterPano(CLI::App& app);
 
 }  // namespace panoptes::cli

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
 #endif
   panoptes::cli::RegisterAllan(app);
   panoptes::cli::RegisterRig(app);
+  panoptes::cli::RegisterPano(app);
 #ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterSimulate(app);
 #endif

@@ -1,0 +1,169 @@
+// Fusion of the ROI's layers (issue 9's modes) and the image-based registration estimate
+// (phase correlation per tile) against known shifts.
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "core/common/error.h"
+#include "core/pano/fusion.h"
+#include "core/pano/registration.h"
+
+namespace panoptes::pano {
+namespace {
+
+constexpr double kArcmin = M_PI / 180 / 60;
+
+// A scene-like texture: blobs and edges at several scales, smooth enough to resample.
+cv::Mat Texture(int w, int h, uint32_t seed) {
+  cv::Mat img(h, w, CV_32F, cv::Scalar(100));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int i = 0; i < 400; ++i) {
+    const cv::Point c(int(U(rng) * w), int(U(rng) * h));
+    const cv::Size s(int(4 + 30 * U(rng)), int(4 + 30 * U(rng)));
+    cv::rectangle(img, cv::Rect(c, s), cv::Scalar(40 + 180 * U(rng)), cv::FILLED);
+  }
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
+  return img;
+}
+
+RoiLayer Layer(const std::string& name, const cv::Mat& image) {
+  RoiLayer L;
+  L.name = name;
+  L.image = image;
+  L.valid = cv::Mat(image.size(), CV_8U, cv::Scalar(255));
+  return L;
+}
+
+cv::Mat Shifted(const cv::Mat& image, double dx, double dy) {
+  const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, dy);
+  cv::Mat out;
+  cv::warpAffine(image, out, M, image.size(), cv::INTER_CUBIC, cv::BORDER_REFLECT);
+  return out;
+}
+
+TEST(ImageRegistration, RecoversAKnownShiftPerTile) {
+  RoiSpec roi;
+  roi.width = 512, roi.height = 384;
+  const cv::Mat a = Texture(roi.width, roi.height, 3);
+  for (const auto& [dx, dy] : std::vector<std::pair<double, double>>{{0.0, 0.0}, {0.4, -0.25}, {1.7, 0.9}, {-3.2, 2.1}}) {
+    const auto reg = EstimatePairRegistration(roi, Layer("a", a), Layer("b", Shifted(a, dx, dy)));
+    ASSERT_GT(reg.tiles.size(), 20u);
+    // A tile whose structure is mostly one straight edge cannot fix the shift along it (the
+    // aperture problem); ECC resamples bilinearly, which leaves ~0.05 px: nine tiles in ten
+    // within 0.15 px, the median within 0.08 px (the header's "about 0.1 px").
+    std::vector<double> err;
+    for (const auto& t : reg.tiles) err.push_back(std::hypot(t.shift_px.x - dx, t.shift_px.y - dy));
+    std::sort(err.begin(), err.end());
+    EXPECT_LT(err[err.size() / 2], 0.08) << dx << "," << dy;
+    EXPECT_LT(err[err.size() * 9 / 10], 0.15) << dx << "," << dy;
+    // The angle: the shift over the ROI's focal length (near the centre).
+    ASSERT_TRUE(reg.median_arcmin);
+    EXPECT_NEAR(*reg.median_arcmin, std::hypot(dx, dy) / roi.fx() / kArcmin, 0.1 / roi.fx() / kArcmin + 0.02 * std::hypot(dx, dy) / roi.fx() / kArcmin);
+  }
+}
+
+// Another band: the same edges with other brightness (inverted, a gamma): the gradients agree.
+TEST(ImageRegistration, WorksAcrossBands) {
+  RoiSpec roi;
+  roi.width = 512, roi.height = 384;
+  const cv::Mat a = Texture(roi.width, roi.height, 5);
+  cv::Mat other;
+  cv::pow(255.0 - a, 1.6, other);
+  const auto reg = EstimatePairRegistration(roi, Layer("vis", a), Layer("lwir", Shifted(other, 1.3, -0.6)));
+  ASSERT_GT(reg.tiles.size(), 15u);
+  std::vector<double> ex, ey;
+  for (const auto& t : reg.tiles) ex.push_back(t.shift_px.x), ey.push_back(t.shift_px.y);
+  std::nth_element(ex.begin(), ex.begin() + ex.size() / 2, ex.end());
+  std::nth_element(ey.begin(), ey.begin() + ey.size() / 2, ey.end());
+  EXPECT_NEAR(ex[ex.size() / 2], 1.3, 0.1);
+  EXPECT_NEAR(ey[ey.size() / 2], -0.6, 0.1);
+}
+
+TEST(ImageRegistration, FlatOverlapIsNullWithAReason) {
+  RoiSpec roi;
+  roi.width = 256, roi.height = 192;
+  const cv::Mat flat(roi.height, roi.width, CV_32F, cv::Scalar(80));
+  cv::Mat noise(flat.size(), CV_32F);
+  cv::randn(noise, 0, 0.5);
+  const auto reg = EstimatePairRegistration(roi, Layer("a", flat + noise), Layer("b", flat));
+  EXPECT_FALSE(reg.median_arcmin);
+  EXPECT_NE(reg.why_null.find("correlates"), std::string::npos);
+  RoiLayer half = Layer("c", flat);
+  half.valid(cv::Rect(0, 0, roi.width, roi.height / 2)).setTo(0);
+  half.valid(cv::Rect(0, roi.height / 2, roi.width / 2, roi.height / 2)).setTo(0);
+  RoiLayer other = Layer("d", flat);
+  other.valid(cv::Rect(roi.width / 2, 0, roi.width / 2, roi.height)).setTo(0);
+  const auto none = EstimatePairRegistration(roi, half, other);
+  EXPECT_EQ(none.tiles_in_overlap, 0);
+  EXPECT_NE(none.why_null.find("share no"), std::string::npos);
+}
+
+TEST(Fusion, ModesByName) {
+  for (const char* name : {"vis", "thermal-priority", "alpha", "colormap"}) {
+    FusionMode m;
+    ASSERT_TRUE(ParseFusionMode(name, &m)) << name;
+    EXPECT_STREQ(FusionModeName(m), name);
+  }
+  FusionMode m;
+  EXPECT_FALSE(ParseFusionMode("thermal", &m));
+}
+
+// A visible gradient and an LWIR image with a hot square: thermal priority shows the colour-
+// mapped LWIR on its hottest pixels (all in the square), the visible elsewhere; alpha mixes
+// where both exist; where only one band sees, that band.
+TEST(Fusion, ThermalPriorityOverlaysTheHottestPixels) {
+  const cv::Size size(200, 100);
+  cv::Mat vis(size, CV_32F), lwir(size, CV_32F, cv::Scalar(1000));
+  for (int r = 0; r < size.height; ++r)
+    for (int c = 0; c < size.width; ++c) vis.at<float>(r, c) = float(c);
+  const cv::Rect hot(20, 20, 30, 30);  // 4.5 % of the frame
+  lwir(hot).setTo(5000);
+  cv::Mat noise(size, CV_32F);
+  cv::randn(noise, 0, 5);
+  lwir += noise;
+  cv::Mat vis_cov(size, CV_8U, cv::Scalar(255)), lwir_valid(size, CV_8U, cv::Scalar(255));
+  vis_cov(cv::Rect(150, 0, 50, 100)).setTo(0);  // only LWIR sees the right edge
+  FusionOptions o;
+  o.clip = 0;
+  o.hot_fraction = 0.02;
+  const cv::Mat visible = Fuse(vis, vis_cov, lwir, lwir_valid, FusionMode::kVisible, o);
+  const cv::Mat fused = Fuse(vis, vis_cov, lwir, lwir_valid, FusionMode::kThermalPriority, o);
+  const cv::Mat thermal = Fuse(vis, vis_cov, lwir, lwir_valid, FusionMode::kColormap, o);
+  ASSERT_EQ(fused.type(), CV_8UC3);
+  int overlaid = 0;
+  for (int r = 0; r < size.height; ++r)
+    for (int c = 0; c < 150; ++c) {
+      if (fused.at<cv::Vec3b>(r, c) == visible.at<cv::Vec3b>(r, c)) continue;
+      EXPECT_EQ(fused.at<cv::Vec3b>(r, c), thermal.at<cv::Vec3b>(r, c));
+      EXPECT_TRUE(hot.contains({c, r})) << r << "," << c;
+      ++overlaid;
+    }
+  EXPECT_NEAR(overlaid, 0.02 * size.area(), 2);
+  EXPECT_EQ(visible.at<cv::Vec3b>(70, 100)[0], visible.at<cv::Vec3b>(70, 100)[2]);  // grey
+  EXPECT_EQ(visible.at<cv::Vec3b>(70, 175), cv::Vec3b(0, 0, 0));  // no visible there
+  EXPECT_NE(fused.at<cv::Vec3b>(70, 175), cv::Vec3b(0, 0, 0));     // the LWIR instead
+  o.alpha = 0.25;
+  const cv::Mat alpha = Fuse(vis, vis_cov, lwir, lwir_valid, FusionMode::kAlpha, o);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(alpha.at<cv::Vec3b>(70, 100)[k], 0.25 * visible.at<cv::Vec3b>(70, 100)[k] + 0.75 * thermal.at<cv::Vec3b>(70, 100)[k], 1);
+  EXPECT_THROW(Fuse(vis, vis_cov, cv::Mat(), cv::Mat(), FusionMode::kAlpha, o), InputError);
+}
+
+TEST(Fusion, StretchIgnoresWhatTheMaskLeavesOut) {
+  cv::Mat img(10, 10, CV_32F, cv::Scalar(50));
+  img(cv::Rect(0, 0, 5, 10)).setTo(60);
+  img.at<float>(9, 9) = 1e6;  // outside the mask: must not set the scale
+  cv::Mat mask(img.size(), CV_8U, cv::Scalar(255));
+  mask.at<uint8_t>(9, 9) = 0;
+  const cv::Mat s = StretchTo8Bit(img, mask, 0);
+  EXPECT_EQ(s.at<uint8_t>(0, 0), 255);
+  EXPECT_EQ(s.at<uint8_t>(0, 8), 0);
+  EXPECT_EQ(s.at<uint8_t>(9, 9), 0);
+}
+
+}  // namespace
+}  // namespace panoptes::pano
