@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -14,6 +15,8 @@
 
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
+#include "core/pano/fusion.h"
+#include "core/pano/registration.h"
 #include "scenes/gltf_loader.h"
 #include "sim/embree_scene.h"
 #include "sim/renderer.h"
@@ -58,16 +61,6 @@ std::string Fmt(const nlohmann::json& v) {
   return os.str();
 }
 
-cv::Mat To8Bit(const cv::Mat& image, const cv::Mat& mask) {
-  cv::Mat one = image;
-  if (image.channels() == 3) cv::cvtColor(image, one, cv::COLOR_BGR2GRAY);
-  double lo = 0, hi = 1;
-  cv::minMaxLoc(one, &lo, &hi, nullptr, nullptr, mask);
-  cv::Mat out;
-  image.convertTo(out, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0.0);
-  return out;
-}
-
 }  // namespace
 
 bool PanoStageOptions::IsValid(std::string* why) const {
@@ -102,7 +95,6 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
   const Eigen::Matrix3d R_ref_H = pano::HorizonToReference(ZupFromCity() * T_world_rig.linear() * R.T_rig_imu.linear(),
                                                            est.Get("imu0", "pano stage").T_rig_sensor.linear());
   const Eigen::Matrix3d R_world_H = T_world_rig.linear() * R_ref_H;
-  const Eigen::Vector3d eye_world = T_world_rig * (R_ref_H * roi.eye_H);
 
   // Every rig camera's frame from its true pose, through its sensor; the ROI's sources carry the
   // estimated model and pose.
@@ -152,16 +144,29 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
   }
 
   // The truth of each ROI pixel: where its ray from the eye meets the scene.
-  const size_t N = size_t(roi.width) * roi.height;
-  Seen truth{std::vector<Eigen::Vector3d>(N), std::vector<double>(N)};
-  cv::parallel_for_(cv::Range(0, roi.height), [&](const cv::Range& rows) {
-    for (int v = rows.start; v < rows.end; ++v)
-      for (int u = 0; u < roi.width; ++u) {
-        const size_t i = size_t(v) * roi.width + u;
-        const Eigen::Vector3d p = Cast(scene, eye_world, R_world_H * (pano::RoiOrientation(roi) * pano::RoiPixelRay(roi, u, v)), &truth.dist[i]);
-        truth.dir[i] = (p - eye_world).normalized();
-      }
-  });
+  auto truth_of = [&](const pano::RoiSpec& spec) {
+    const size_t n = size_t(spec.width) * spec.height;
+    const Eigen::Vector3d eye = T_world_rig * (R_ref_H * spec.eye_H);
+    Seen t{std::vector<Eigen::Vector3d>(n), std::vector<double>(n)};
+    cv::parallel_for_(cv::Range(0, spec.height), [&](const cv::Range& rows) {
+      for (int v = rows.start; v < rows.end; ++v)
+        for (int u = 0; u < spec.width; ++u) {
+          const size_t i = size_t(v) * spec.width + u;
+          const Eigen::Vector3d p = Cast(scene, eye, R_world_H * (pano::RoiOrientation(spec) * pano::RoiPixelRay(spec, u, v)), &t.dist[i]);
+          t.dir[i] = (p - eye).normalized();
+        }
+    });
+    return t;
+  };
+  // The viewer-offset experiment (METHOD.md 8): the paper's t_head = [0, 2, 2] (2 m up and 2 m
+  // back) at 60 x 45 deg, rendered with eq. 12 (the virtual camera at the eye) and with eq. 11
+  // (the eye ignored), both against what the eye sees.
+  pano::RoiSpec offset = roi;
+  offset.fov_w_deg = 60, offset.fov_h_deg = 45;
+  offset.eye_H = Eigen::Vector3d(0, -2, -2);
+  pano::RoiSpec offset_ignored = offset;
+  offset_ignored.eye_H.setZero();
+  const std::vector<Seen> truths = {truth_of(roi), truth_of(offset)};
 
   PanoStageResult result;
   auto& m = result.metrics;
@@ -170,31 +175,40 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     const std::vector<Eigen::Vector3d>* points;
     pano::DepthMethod method;
     double max_edge_deg;
+    const pano::RoiSpec* render;  // the ROI rendered
+    size_t truth;                 // the eye it is judged from: truths[truth]
   };
   // The rangefinder's grid is ~2.5 deg; with readings missing, its continuous surface bridges
   // up to 8 deg.
-  const std::vector<Variant> variants = {{"with_range", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg},
-                                         {"lidar_paper", &lidar_H, pano::DepthMethod::kPaper, 180},
-                                         {"lrf", &lrf_H, pano::DepthMethod::kPaper, 180},
-                                         {"lrf_continuous", &lrf_H, pano::DepthMethod::kContinuous, 8},
-                                         {"no_range", nullptr, pano::DepthMethod::kPaper, 180}};
+  const std::vector<Variant> variants = {{"with_range", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &roi, 0},
+                                         {"lidar_paper", &lidar_H, pano::DepthMethod::kPaper, 180, &roi, 0},
+                                         {"lrf", &lrf_H, pano::DepthMethod::kPaper, 180, &roi, 0},
+                                         {"lrf_continuous", &lrf_H, pano::DepthMethod::kContinuous, 8, &roi, 0},
+                                         {"no_range", nullptr, pano::DepthMethod::kPaper, 180, &roi, 0},
+                                         {"viewer_offset", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset, 1},
+                                         {"viewer_offset_ignored", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset_ignored, 1}};
   const fs::path img_dir = fs::path(o.out_dir) / "images" / "pano";
   if (o.write_images) fs::create_directories(img_dir);
+  std::map<std::string, cv::Mat> fused_vis;  // per variant, for the difference images
   for (const auto& var : variants) {
+    const pano::RoiSpec& spec = *var.render;
+    const Seen& truth = truths[var.truth];
+    const Eigen::Vector3d eye_world = T_world_rig * (R_ref_H * (var.truth ? offset.eye_H : roi.eye_H));
+    const size_t N = size_t(spec.width) * spec.height;
     const auto t0 = std::chrono::steady_clock::now();
-    const cv::Mat depth = pano::RoiDepth(roi, var.points ? *var.points : std::vector<Eigen::Vector3d>{}, var.method,
+    const cv::Mat depth = pano::RoiDepth(spec, var.points ? *var.points : std::vector<Eigen::Vector3d>{}, var.method,
                                          pano::kNoRangeDepthM, var.max_edge_deg);
-    const auto layers = pano::RenderRoiLayers(roi, R_ref_H, depth, sources);
+    const auto layers = pano::RenderRoiLayers(spec, R_ref_H, depth, sources);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // What each layer shows at each pixel: the true camera's ray through the sampled pixel.
     std::vector<Seen> shown(layers.size(), Seen{std::vector<Eigen::Vector3d>(N), std::vector<double>(N)});
     for (size_t l = 0; l < layers.size(); ++l) {
       const geometry::Pose T_world_cam = T_world_rig * R.T_rig_camera.at(cams[l]->name);
-      cv::parallel_for_(cv::Range(0, roi.height), [&](const cv::Range& rows) {
+      cv::parallel_for_(cv::Range(0, spec.height), [&](const cv::Range& rows) {
         for (int v = rows.start; v < rows.end; ++v)
-          for (int u = 0; u < roi.width; ++u) {
+          for (int u = 0; u < spec.width; ++u) {
             if (!layers[l].valid.at<uint8_t>(v, u)) continue;
-            const size_t i = size_t(v) * roi.width + u;
+            const size_t i = size_t(v) * spec.width + u;
             Eigen::Vector3d ray;
             if (!cams[l]->truth.Unproject(Eigen::Vector2d(layers[l].map_u.at<float>(v, u), layers[l].map_v.at<float>(v, u)), &ray)) continue;
             const Eigen::Vector3d p = Cast(scene, T_world_cam.translation(), T_world_cam.linear() * ray, &shown[l].dist[i]);
@@ -204,9 +218,20 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     }
     std::vector<double> all, near, far;
     std::vector<double> vis_vis, vis_lwir;
-    cv::Mat err_map(roi.height, roi.width, CV_32F, cv::Scalar(0));
+    cv::Mat err_map(spec.height, spec.width, CV_32F, cv::Scalar(0));
+    // Per pair of layers (a, b), at each pixel: how far b's content lies from a's, in ROI pixels
+    // (NaN where not both): the ROI pixel where the eye sees a's point, less b's.
+    const Eigen::Matrix3d R_roi_world = (R_world_H * pano::RoiOrientation(spec)).transpose();
+    auto roi_pixel = [&](const Eigen::Vector3d& d_world) {
+      const Eigen::Vector3d q = R_roi_world * d_world;
+      return Eigen::Vector2d(spec.fx() * q.x() / q.z() + spec.width / 2.0 - 0.5, spec.fy() * q.y() / q.z() + spec.height / 2.0 - 0.5);
+    };
+    std::map<std::pair<size_t, size_t>, cv::Mat> pair_shift;
+    for (size_t l = 0; l < layers.size(); ++l)
+      for (size_t k = l + 1; k < layers.size(); ++k)
+        pair_shift[{l, k}] = cv::Mat(spec.height, spec.width, CV_32FC2, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
     for (size_t i = 0; i < N; ++i) {
-      const int v = int(i / size_t(roi.width)), u = int(i % size_t(roi.width));
+      const int v = int(i / size_t(spec.width)), u = int(i % size_t(spec.width));
       for (size_t l = 0; l < layers.size(); ++l) {
         if (!layers[l].valid.at<uint8_t>(v, u) || shown[l].dir[i].isZero()) continue;
         const double e = std::acos(std::clamp(truth.dir[i].dot(shown[l].dir[i]), -1.0, 1.0)) / kArcmin;
@@ -216,6 +241,8 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
         for (size_t k = l + 1; k < layers.size(); ++k) {
           if (!layers[k].valid.at<uint8_t>(v, u) || shown[k].dir[i].isZero()) continue;
           const double pair = std::acos(std::clamp(shown[k].dir[i].dot(shown[l].dir[i]), -1.0, 1.0)) / kArcmin;
+          const Eigen::Vector2d shift = roi_pixel(shown[l].dir[i]) - roi_pixel(shown[k].dir[i]);
+          pair_shift[{l, k}].at<cv::Vec2f>(v, u) = cv::Vec2f(float(shift.x()), float(shift.y()));
           const bool lwir = cams[l]->sensor.band == sim::Band::kLwir || cams[k]->sensor.band == sim::Band::kLwir;
           const bool vis = cams[l]->sensor.band == sim::Band::kVis || cams[k]->sensor.band == sim::Band::kVis;
           if (cams[l]->sensor.band == sim::Band::kVis && cams[k]->sensor.band == sim::Band::kVis) vis_vis.push_back(pair);
@@ -227,35 +254,106 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     const auto st = Stats(all), sn = Stats(near), sf = Stats(far);
     j = {{"range_points", var.points ? var.points->size() : 0},
          {"depth", var.method == pano::DepthMethod::kPaper ? "paper" : "continuous"},
+         {"roi", {{"width", spec.width}, {"height", spec.height}, {"fov_deg", {spec.fov_w_deg, spec.fov_h_deg}},
+                  {"eye_m", {spec.eye_H.x(), spec.eye_H.y(), spec.eye_H.z()}}}},
          {"err_arcmin_median", st["median"]}, {"err_arcmin_p95", st["p95"]}, {"err_arcmin_max", st["max"]},
          {"near_err_arcmin_median", sn["median"]}, {"near_err_arcmin_p95", sn["p95"]}, {"near_samples", sn["samples"]},
          {"far_err_arcmin_median", sf["median"]}, {"far_err_arcmin_p95", sf["p95"]},
          {"vis_vis_arcmin", Stats(vis_vis)}, {"vis_lwir_arcmin", Stats(vis_lwir)},
          {"roi_seconds", secs}};
     if (var.key == "with_range") m["fps"] = 1.0 / secs;
+
+    // The image-based estimate (core/pano/registration.h) against the truth, pair by pair: each
+    // kept tile's shift beside the true shift of its structure, and the consistent
+    // (median) shift beside the median of the tiles' true shifts, with the estimate's own std.
+    if (var.key == "with_range" || var.key == "no_range") {
+      nlohmann::json pairs = nlohmann::json::array();
+      const double arcmin_per_px = 1 / spec.fx() / kArcmin;  // at the ROI centre
+      for (const auto& [lk, shift] : pair_shift) {
+        if (cv::countNonZero(layers[lk.first].valid & layers[lk.second].valid) == 0) continue;
+        const auto reg = pano::EstimatePairRegistration(spec, layers[lk.first], layers[lk.second]);
+        // The true shift of a tile's structure: the per-pixel shifts weighted as the estimate
+        // weighs them, by the product of the two layers' features (edges).
+        const cv::Mat weight = pano::RegistrationFeature(layers[lk.first].image).mul(pano::RegistrationFeature(layers[lk.second].image));
+        std::vector<double> tile_err, tx, ty, ex, ey;
+        for (const auto& t : reg.tiles) {
+          double sw = 0, swx = 0, swy = 0, covered = 0;
+          for (int v = t.tile.y; v < t.tile.y + t.tile.height; ++v)
+            for (int u = t.tile.x; u < t.tile.x + t.tile.width; ++u) {
+              const cv::Vec2f sh = shift.at<cv::Vec2f>(v, u);
+              if (!std::isfinite(sh[0])) continue;
+              const double w = weight.at<float>(v, u);
+              sw += w, swx += w * sh[0], swy += w * sh[1], ++covered;
+            }
+          if (covered < t.tile.area() / 2.0 || !(sw > 0)) continue;  // the truth covers too little of it
+          const cv::Point2d truth_shift(swx / sw, swy / sw);
+          tile_err.push_back(std::hypot(t.shift_px.x - truth_shift.x, t.shift_px.y - truth_shift.y) * arcmin_per_px);
+          tx.push_back(truth_shift.x), ty.push_back(truth_shift.y), ex.push_back(t.shift_px.x), ey.push_back(t.shift_px.y);
+        }
+        nlohmann::json pj = {{"a", reg.a}, {"b", reg.b}, {"tiles", tile_err.size()}, {"tiles_in_overlap", reg.tiles_in_overlap}};
+        if (tile_err.empty()) {
+          pj["why_null"] = reg.why_null.empty() ? "no kept tile has the truth over half of it" : reg.why_null;
+          pj["tile_err_arcmin_median"] = pj["consistent_err_arcmin"] = pj["consistent_err_sigma"] = nullptr;
+        } else {
+          auto med = [](std::vector<double> v) { return Stats(std::move(v))["median"].get<double>(); };
+          const cv::Point2d est(med(ex), med(ey)), tru(med(tx), med(ty));
+          pj["tile_err_arcmin_median"] = med(tile_err);
+          pj["estimate_shift_px"] = {est.x, est.y};
+          pj["truth_shift_px"] = {tru.x, tru.y};
+          pj["estimate_std_px"] = {reg.consistent_shift_std_px->x, reg.consistent_shift_std_px->y};
+          pj["consistent_err_arcmin"] = std::hypot(est.x - tru.x, est.y - tru.y) * arcmin_per_px;
+          pj["truth_arcmin"] = std::hypot(tru.x, tru.y) * arcmin_per_px;
+          // The error over its reported std, the larger axis (a std of 0 from one tile: null).
+          const double sx = reg.consistent_shift_std_px->x, sy = reg.consistent_shift_std_px->y;
+          pj["consistent_err_sigma"] = tile_err.size() >= 3 && sx > 0 && sy > 0
+                                           ? nlohmann::json(std::max(std::abs(est.x - tru.x) / sx, std::abs(est.y - tru.y) / sy))
+                                           : nlohmann::json(nullptr);
+        }
+        pairs.push_back(pj);
+      }
+      m["image_registration"][var.key] = pairs;
+    }
+
+    std::vector<const pano::RoiLayer*> vis_layers;
+    const pano::RoiLayer* lwir_layer = nullptr;
+    for (size_t l = 0; l < layers.size(); ++l) {
+      if (cams[l]->sensor.band == sim::Band::kVis) vis_layers.push_back(&layers[l]);
+      if (cams[l]->sensor.band == sim::Band::kLwir && !lwir_layer) lwir_layer = &layers[l];
+    }
+    cv::Mat coverage;
+    const cv::Mat vis = pano::BlendLayers(vis_layers, &coverage);
+    fused_vis[var.key] = pano::Fuse(vis, coverage, cv::Mat(), cv::Mat(), pano::FusionMode::kVisible);
     if (o.write_images) {
-      std::vector<const pano::RoiLayer*> vis_layers;
-      for (size_t l = 0; l < layers.size(); ++l)
-        if (cams[l]->sensor.band == sim::Band::kVis) vis_layers.push_back(&layers[l]);
-      cv::Mat coverage;
-      const cv::Mat vis = pano::BlendLayers(vis_layers, &coverage);
-      const std::string vis_png = (img_dir / ("roi_vis_" + var.key + ".png")).string();
-      cv::imwrite(vis_png, To8Bit(vis, coverage));
-      result.image_files.push_back(vis_png);
+      auto write = [&](const std::string& name, const cv::Mat& img) {
+        const std::string png = (img_dir / (name + "_" + var.key + ".png")).string();
+        cv::imwrite(png, img);
+        result.image_files.push_back(png);
+      };
+      write("roi_vis", fused_vis[var.key]);
       cv::Mat em;
       err_map.convertTo(em, CV_8U, 255.0 / 30.0);  // 0..30 arcmin
       cv::Mat colour;
       cv::applyColorMap(em, colour, cv::COLORMAP_JET);
-      const std::string err_png = (img_dir / ("err_arcmin_" + var.key + ".png")).string();
-      cv::imwrite(err_png, colour);
-      result.image_files.push_back(err_png);
-      for (size_t l = 0; l < layers.size(); ++l)
-        if (cams[l]->sensor.band == sim::Band::kLwir) {
-          const std::string lwir_png = (img_dir / ("roi_lwir_" + var.key + ".png")).string();
-          cv::imwrite(lwir_png, To8Bit(layers[l].image, layers[l].valid));
-          result.image_files.push_back(lwir_png);
-        }
+      write("err_arcmin", colour);
+      if (lwir_layer && (var.key == "with_range" || var.key == "no_range")) {
+        write("roi_lwir", pano::StretchTo8Bit(lwir_layer->image, lwir_layer->valid, 0.01));
+        write("fused_thermal_priority", pano::Fuse(vis, coverage, lwir_layer->image, lwir_layer->valid, pano::FusionMode::kThermalPriority));
+        write("fused_alpha", pano::Fuse(vis, coverage, lwir_layer->image, lwir_layer->valid, pano::FusionMode::kAlpha));
+      }
     }
+  }
+  // The difference images of the viewer-offset experiment: eq. 12 against eq. 11, and with range
+  // against without.
+  if (o.write_images) {
+    auto diff = [&](const std::string& a, const std::string& b, const std::string& name) {
+      cv::Mat d;
+      cv::absdiff(fused_vis[a], fused_vis[b], d);
+      const std::string png = (img_dir / (name + ".png")).string();
+      cv::imwrite(png, d);
+      result.image_files.push_back(png);
+    };
+    diff("viewer_offset", "viewer_offset_ignored", "diff_viewer_offset_eq12_vs_eq11");
+    diff("with_range", "no_range", "diff_with_range_vs_no_range");
   }
   for (size_t l = 0; l < sources.size() && o.write_images; ++l) {
     const std::string png = (img_dir / ("frame_" + sources[l].name + ".png")).string();
@@ -275,6 +373,18 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
                   Fmt(j["err_arcmin_median"]) + " | " + Fmt(j["err_arcmin_p95"]) + " | " + Fmt(j["near_err_arcmin_median"]) + " | " +
                   Fmt(j["vis_vis_arcmin"]["p95"]) + " | " + Fmt(j["vis_lwir_arcmin"]["p95"]) + " |");
   }
+  rep.push_back("");
+  rep.push_back("viewer_offset*: the eye 2 m up and 2 m back at 60x45 deg, rendered with eq. 12 and with the eye ignored (eq. 11).");
+  rep.push_back("");
+  rep.push_back("Image-based registration estimate (phase correlation + ECC per 64 px tile) against the truth, arcmin:");
+  rep.push_back("");
+  rep.push_back("| variant | pair | tiles | per-tile error | true shift | consistent-shift error | error / own std |");
+  rep.push_back("|---|---|---|---|---|---|---|");
+  for (const auto& [key, pairs] : m["image_registration"].items())
+    for (const auto& p : pairs)
+      rep.push_back("| " + key + " | " + p["a"].get<std::string>() + "-" + p["b"].get<std::string>() + " | " + std::to_string(p["tiles"].get<size_t>()) +
+                    " | " + Fmt(p["tile_err_arcmin_median"]) + " | " + Fmt(p.value("truth_arcmin", nlohmann::json())) + " | " +
+                    Fmt(p["consistent_err_arcmin"]) + " | " + Fmt(p["consistent_err_sigma"]) + " |");
   return result;
 }
 

@@ -14,7 +14,9 @@ namespace {
 
 constexpr double kArcmin = 3.14159265358979323846 / 180.0 / 60.0;
 
-cv::Mat GradientMagnitude(const cv::Mat& image) {
+}  // namespace
+
+cv::Mat RegistrationFeature(const cv::Mat& image) {
   cv::Mat g = image;
   if (image.channels() == 3) cv::cvtColor(image, g, cv::COLOR_BGR2GRAY);
   cv::Mat f, gx, gy, mag;
@@ -27,6 +29,8 @@ cv::Mat GradientMagnitude(const cv::Mat& image) {
   cv::GaussianBlur(mag, mag, cv::Size(0, 0), 1.5);
   return mag;
 }
+
+namespace {
 
 double Quantile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
@@ -51,7 +55,7 @@ PairRegistration EstimatePairRegistration(const RoiSpec& roi, const RoiLayer& a,
   PairRegistration out;
   out.a = a.name, out.b = b.name;
   const cv::Mat both = a.valid & b.valid;
-  const cv::Mat ga = GradientMagnitude(a.image), gb = GradientMagnitude(b.image);
+  const cv::Mat ga = RegistrationFeature(a.image), gb = RegistrationFeature(b.image);
   cv::Mat window;
   cv::createHanningWindow(window, cv::Size(o.tile, o.tile), CV_32F);
   std::vector<double> kept;
@@ -87,8 +91,19 @@ PairRegistration EstimatePairRegistration(const RoiSpec& roi, const RoiLayer& a,
                                         : "the layers share no whole tile of " + std::to_string(o.tile) + " px";
     return out;
   }
-  out.median_arcmin = Quantile(kept, 0.5);
-  out.p95_arcmin = Quantile(kept, 0.95);
+  out.tile_arcmin_median = Quantile(kept, 0.5);
+  out.tile_arcmin_p95 = Quantile(kept, 0.95);
+  std::vector<double> sx, sy;
+  for (const auto& t : out.tiles) sx.push_back(t.shift_px.x), sy.push_back(t.shift_px.y);
+  const cv::Point2d med(Quantile(sx, 0.5), Quantile(sy, 0.5));
+  std::vector<double> dx, dy;
+  for (const auto& t : out.tiles) dx.push_back(std::abs(t.shift_px.x - med.x)), dy.push_back(std::abs(t.shift_px.y - med.y));
+  const double k = 1.2533 * 1.4826 / std::sqrt(double(out.tiles.size()));
+  out.consistent_shift_px = med;
+  out.consistent_shift_std_px = cv::Point2d(k * Quantile(dx, 0.5), k * Quantile(dy, 0.5));
+  const double cx = roi.width / 2.0 - 0.5, cy = roi.height / 2.0 - 0.5;
+  const Eigen::Vector3d d0 = RoiPixelRay(roi, cx, cy).normalized(), d1 = RoiPixelRay(roi, cx + med.x, cy + med.y).normalized();
+  out.consistent_arcmin = std::acos(std::clamp(d0.dot(d1), -1.0, 1.0)) / kArcmin;
   return out;
 }
 

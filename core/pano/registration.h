@@ -35,10 +35,20 @@ struct PairRegistration {
   std::string a, b;
   int tiles_in_overlap = 0;
   std::vector<TileShift> tiles;  // those kept
-  // Over the kept tiles; null (with `why_null`) when none was kept.
-  std::optional<double> median_arcmin, p95_arcmin;
+  // Over the kept tiles; null (with `why_null`) when none was kept:
+  //  - each tile's shift angle: its median and p95. A tile's noise (different bands see
+  //    different edges; resampling) adds to its magnitude and does not cancel;
+  //  - the consistent shift: the per-axis median of the tiles' shift vectors, where the noise
+  //    cancels, with its standard deviation (1.2533 x 1.4826 MAD / sqrt(n) per axis, the
+  //    median's under Gaussian scatter) and its angle at the ROI centre.
+  std::optional<double> tile_arcmin_median, tile_arcmin_p95;
+  std::optional<cv::Point2d> consistent_shift_px, consistent_shift_std_px;
+  std::optional<double> consistent_arcmin;
   std::string why_null;
 };
+
+// What the tiles correlate: the image's smoothed gradient magnitude (CV_32F).
+cv::Mat RegistrationFeature(const cv::Mat& image);
 
 // Per tile: phase correlation (Hann window) of the two layers' gradient magnitudes (the same
 // edges show in every band, their brightness does not), refined by ECC to about 0.1 px.

@@ -175,9 +175,14 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
       if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) == 0) continue;
       const auto reg = EstimatePairRegistration(o_.roi, out.layers[i], out.layers[k], o_.registration);
       nlohmann::json j = {{"a", reg.a}, {"b", reg.b}, {"tiles_in_overlap", reg.tiles_in_overlap}, {"tiles", reg.tiles.size()}};
-      j["median_arcmin"] = reg.median_arcmin ? nlohmann::json(*reg.median_arcmin) : nlohmann::json(nullptr);
-      j["p95_arcmin"] = reg.p95_arcmin ? nlohmann::json(*reg.p95_arcmin) : nlohmann::json(nullptr);
-      if (!reg.median_arcmin) j["why_null"] = reg.why_null;
+      auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+      auto vec = [](const std::optional<cv::Point2d>& v) { return v ? nlohmann::json({v->x, v->y}) : nlohmann::json(nullptr); };
+      j["tile_arcmin_median"] = opt(reg.tile_arcmin_median);
+      j["tile_arcmin_p95"] = opt(reg.tile_arcmin_p95);
+      j["consistent_shift_px"] = vec(reg.consistent_shift_px);
+      j["consistent_shift_std_px"] = vec(reg.consistent_shift_std_px);
+      j["consistent_arcmin"] = opt(reg.consistent_arcmin);
+      if (!reg.consistent_arcmin) j["why_null"] = reg.why_null;
       pairs.push_back(j);
     }
   info["image_registration"] = pairs;

@@ -61,8 +61,11 @@ TEST(ImageRegistration, RecoversAKnownShiftPerTile) {
     EXPECT_LT(err[err.size() / 2], 0.08) << dx << "," << dy;
     EXPECT_LT(err[err.size() * 9 / 10], 0.15) << dx << "," << dy;
     // The angle: the shift over the ROI's focal length (near the centre).
-    ASSERT_TRUE(reg.median_arcmin);
-    EXPECT_NEAR(*reg.median_arcmin, std::hypot(dx, dy) / roi.fx() / kArcmin, 0.1 / roi.fx() / kArcmin + 0.02 * std::hypot(dx, dy) / roi.fx() / kArcmin);
+    ASSERT_TRUE(reg.tile_arcmin_median && reg.consistent_shift_px && reg.consistent_arcmin);
+    EXPECT_NEAR(reg.consistent_shift_px->x, dx, 0.05);
+    EXPECT_NEAR(reg.consistent_shift_px->y, dy, 0.05);
+    EXPECT_NEAR(*reg.consistent_arcmin, std::hypot(dx, dy) / roi.fx() / kArcmin, 0.05 / roi.fx() / kArcmin + 0.02 * std::hypot(dx, dy) / roi.fx() / kArcmin);
+    EXPECT_NEAR(*reg.tile_arcmin_median, std::hypot(dx, dy) / roi.fx() / kArcmin, 0.1 / roi.fx() / kArcmin + 0.02 * std::hypot(dx, dy) / roi.fx() / kArcmin);
   }
 }
 
@@ -90,7 +93,7 @@ TEST(ImageRegistration, FlatOverlapIsNullWithAReason) {
   cv::Mat noise(flat.size(), CV_32F);
   cv::randn(noise, 0, 0.5);
   const auto reg = EstimatePairRegistration(roi, Layer("a", flat + noise), Layer("b", flat));
-  EXPECT_FALSE(reg.median_arcmin);
+  EXPECT_FALSE(reg.tile_arcmin_median || reg.consistent_shift_px);
   EXPECT_NE(reg.why_null.find("correlates"), std::string::npos);
   RoiLayer half = Layer("c", flat);
   half.valid(cv::Rect(0, 0, roi.width, roi.height / 2)).setTo(0);

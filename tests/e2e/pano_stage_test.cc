@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/e2e/default_scenario_runs.h"
+#include "tests/e2e/pano_expectations.h"
 #include "validation/pano_stage.h"
 
 namespace panoptes::validation {
@@ -19,7 +20,7 @@ TEST(PanoStage, TrueCalibrationRegistersWithRangeAndNotWithout) {
   o.roi.width = 512, o.roi.height = 384;
   const auto r = RunPanoStage(s, s.TruthRig(), o);
   const auto& m = r.metrics;
-  for (const auto& key : {"with_range", "lidar_paper", "lrf", "lrf_continuous", "no_range"})
+  for (const auto& key : {"with_range", "lidar_paper", "lrf", "lrf_continuous", "no_range", "viewer_offset", "viewer_offset_ignored"})
     std::cout << key << ": median " << m[key]["err_arcmin_median"] << ", p95 " << m[key]["err_arcmin_p95"] << ", near median "
               << m[key]["near_err_arcmin_median"] << " arcmin, " << m[key]["range_points"] << " points\n";
   ASSERT_FALSE(m["with_range"]["err_arcmin_median"].is_null());
@@ -30,6 +31,10 @@ TEST(PanoStage, TrueCalibrationRegistersWithRangeAndNotWithout) {
   EXPECT_GT(m["with_range"]["vis_vis_arcmin"]["samples"].get<int>(), 1000);  // the ROI spans a VIS seam
   ASSERT_FALSE(m["no_range"]["near_err_arcmin_median"].is_null());
   EXPECT_GT(m["no_range"]["near_err_arcmin_median"].get<double>(), 5 * m["with_range"]["near_err_arcmin_median"].get<double>());
+  ExpectPanoExperiments(m);
+  for (const auto& [key, pairs] : m["image_registration"].items())
+    for (const auto& p : pairs)
+      std::cout << key << " " << p.dump() << "\n";
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include "core/io/rig_yaml.h"
 #include "tests/e2e/default_scenario_runs.h"
+#include "tests/e2e/pano_expectations.h"
 #include "validation/pano_stage.h"
 #include "validation/rig_stage.h"
 
@@ -102,6 +103,7 @@ TEST_F(DefaultRig, PanoramaRegistersWithTheEstimatedCalibration) {
   EXPECT_LE(w["vis_vis_arcmin"]["p95"].get<double>(), 3.0) << w.dump();
   EXPECT_LE(w["vis_lwir_arcmin"]["p95"].get<double>(), 3.0) << w.dump();
   EXPECT_GE(m["no_range"]["near_err_arcmin_median"].get<double>(), 5 * w["near_err_arcmin_median"].get<double>());
+  ExpectPanoExperiments(m);
 }
 
 // The calibrated rig file reads back as written.
