@@ -23,6 +23,8 @@ add_test(NAME e2e_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_test.sh $<TARG
 set_tests_properties(e2e_cli PROPERTIES LABELS e2e TIMEOUT 600)
 add_test(NAME e2e_cli_rig_dataset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_rig_dataset_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_rig_dataset PROPERTIES LABELS e2e TIMEOUT 900)
+add_test(NAME e2e_cli_pano COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_pano_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
+set_tests_properties(e2e_cli_pano PROPERTIES LABELS e2e TIMEOUT 600)
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
   add_test(NAME e2e_demo_quick COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/demo_test.sh $<TARGET_FILE:panoptes>)

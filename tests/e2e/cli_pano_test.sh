@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# `simulate flight` writes a flight over the city as a dataset; `pano` replays it with a rig
+# file: every frame as PNGs and an MP4, each option's path, and the image-based registration
+# estimate checked against a known misregistration: a rig file whose SWIR principal point is
+# off by 4 px moves the SWIR layer against the VIS one by 4 px x f_roi / f_swir (the local
+# scale of its distortion near the image centre adds < 5 %), and the estimate's change must
+# match within 3 of its own reported std (plus that 5 %). Then bad input: one line each.
+source "$(dirname "$0")/cli_common.sh" "$@"
+ds=$tmp/flight
+
+"$bin" simulate flight --quick --seconds 1 --rate 5 --out "$ds" >"$tmp/sim.log" 2>&1 || { cat "$tmp/sim.log"; exit 1; }
+check "simulate flight: the dataset's files" test -f "$ds/dataset.yaml" -a -f "$ds/truth/rig.yaml" -a -f "$ds/truth/flight.csv" \
+  -a -f "$ds/flight/mav0/imu0/data.csv" -a -f "$ds/flight/mav0/lidar0/data.csv" -a -f "$ds/flight/mav0/cam2_lwir/sensor.yaml"
+check "simulate flight: 5 frames per camera" test "$(ls "$ds/flight/mav0/cam0_vis/data" | wc -l)" -eq 5
+
+"$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frames all --size 512x384 --look 22,0 --out "$tmp/all" >"$tmp/all.log" 2>&1 || { cat "$tmp/all.log"; exit 1; }
+check "pano --frames all: 5 numbered PNGs" test "$(ls "$tmp/all/frames" | grep -c '^00000[0-4].png$')" -eq 5
+check "pano --frames all: an MP4" sh -c "head -c 12 '$tmp/all/roi.mp4' | grep -q ftyp"
+check "pano --frames all: pano.json lists the frames with the lidar's revolution" python3 - "$tmp/all/pano.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+f = j["frames"]
+ok = len(f) == 5 and j["video"] == "roi.mp4" and all(x["range_points"] > 1000 and x["lidar_scan_t_ns"] is not None for x in f)
+ok &= all(x["cameras_missing"] == [] and x["fusion"] == "thermal-priority" for x in f)
+sys.exit(0 if ok else 1)
+PY
+# Each option reaches the replay: pano.json says what was done.
+option() {  # option <python condition on j (pano.json) and f (its first frame)> <pano options...>
+  local cond=$1; shift
+  rm -rf "$tmp/opt"
+  if "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --size 256x192 "$@" --out "$tmp/opt" >"$tmp/opt.log" 2>&1 &&
+     python3 -c "import json,sys; j=json.load(open('$tmp/opt/pano.json')); f=j['frames'][0]; sys.exit(0 if ($cond) else 1)" &&
+     test -s "$tmp/opt/$(python3 -c "import json; print(json.load(open('$tmp/opt/pano.json'))['frames'][0]['png'])")"; then
+    echo "ok   pano $*"
+  else
+    echo "FAIL pano $*: $(cat "$tmp/opt.log")"; fail=1
+  fi
+}
+option "f['range_points'] == 0 and j['range'] == 'none'" --range none
+option "j['depth'] == 'paper' and f['range_points'] > 1000" --depth paper
+option "f['fusion'] == 'alpha'" --fusion alpha
+option "f['fusion'] == 'colormap'" --fusion colormap
+option "f['fusion'] == 'vis' and j['roi']['eye_m'] == [0, -2, -2] and j['roi']['fov_deg'] == [60, 45]" --fusion vis --eye 0,-2,-2 --fov 60x45
+option "f['t_ns'] == $(sed -n 3p "$ds/flight/mav0/cam0_vis/data.csv" | cut -d, -f1)" --frame "$(sed -n 3p "$ds/flight/mav0/cam0_vis/data.csv" | cut -d, -f1)"
+
+# A known misregistration: the SWIR principal point 4 px to the right in the rig file.
+sed '/name: cam1_swir/,/T_rig_cam1_swir/ s/intrinsics: \[850, 850.60000000000002, 322.39999999999998,/intrinsics: [850, 850.60000000000002, 326.39999999999998,/' \
+  "$ds/truth/rig.yaml" >"$tmp/off.yaml"
+check "the perturbed rig differs" sh -c "! cmp -s '$ds/truth/rig.yaml' '$tmp/off.yaml'"
+"$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --look 22,0 --out "$tmp/true" >/dev/null 2>&1 || exit 1
+"$bin" pano --dataset "$ds" --rig "$tmp/off.yaml" --look 22,0 --out "$tmp/off" >/dev/null 2>&1 || exit 1
+check "the estimate sees the SWIR layer move by 4 px x f_roi / f_swir" python3 - "$tmp/true/pano.json" "$tmp/off/pano.json" <<'PY'
+import json, math, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+def pair(j):
+    return next(p for p in j["frames"][0]["image_registration"] if p["a"] == "cam0_vis" and p["b"] == "cam1_swir")
+pa, pb = pair(a), pair(b)
+w, fov = a["roi"]["width"], a["roi"]["fov_deg"][0]
+f_roi = w / (2 * math.tan(math.radians(fov) / 2))
+expected = -4 * f_roi / 850  # the layer samples 4 px right of the truth: its content moves left
+dx = pb["consistent_shift_px"][0] - pa["consistent_shift_px"][0]
+dy = pb["consistent_shift_px"][1] - pa["consistent_shift_px"][1]
+sx = math.hypot(pa["consistent_shift_std_px"][0], pb["consistent_shift_std_px"][0])
+sy = math.hypot(pa["consistent_shift_std_px"][1], pb["consistent_shift_std_px"][1])
+print(f"  shift change ({dx:.3f}, {dy:.3f}) px, expected ({expected:.3f}, 0), std ({sx:.3f}, {sy:.3f}), tiles {pa['tiles']}/{pb['tiles']}")
+ok = pa["tiles"] >= 5 and pb["tiles"] >= 5
+ok &= abs(dx - expected) <= 3 * sx + 0.05 * abs(expected) and abs(dy) <= 3 * sy + 0.05 * abs(expected)
+sys.exit(0 if ok else 1)
+PY
+
+# Bad input: one line naming what was wrong.
+expect_error "--frame: 123 is not a frame of the reference camera" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frame 123 --out "$tmp/e"
+expect_error "--frame: 'abc' is not a t_ns" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frame abc --out "$tmp/e"
+expect_error "size 8x8 must be within 16..16384" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --size 8x8 --out "$tmp/e"
+expect_error "--look: 'left' is not AZ,EL" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --look left --out "$tmp/e"
+expect_error "has no sequence 'front'" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --sequence front --out "$tmp/e"
+expect_error "has no readings of the rangefinder range0" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --range lrf --out "$tmp/e"
+expect_error "the IMU is not at rest in the first 3 s" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --rest-s 3 --out "$tmp/e"
+awk '/^  - name: /{skip = ($3 == "lidar0")} !skip' "$ds/truth/rig.yaml" >"$tmp/nolidar.yaml"
+expect_error "rig: has no lidar (--range lidar)" "$bin" pano --dataset "$ds" --rig "$tmp/nolidar.yaml" --out "$tmp/e"
+cp -r "$ds" "$tmp/bad"
+rm "$tmp/bad/flight/mav0/cam1_swir/data/$(sed -n 2p "$ds/flight/mav0/cam1_swir/data.csv" | cut -d, -f2)"
+expect_error "cam1_swir/data.csv:2: file .* is missing" "$bin" pano --dataset "$tmp/bad" --rig "$ds/truth/rig.yaml" --out "$tmp/e"
+exit $fail
