@@ -70,6 +70,8 @@ bool PanoStageOptions::IsValid(std::string* why) const {
   else if (!(altitude_m > 1 && altitude_m < 2000)) os << "altitude must be within 1..2000 m";
   else if (!(std::abs(pitch_deg) < 60 && std::abs(roll_deg) < 60)) os << "pitch and roll must be within +-60 deg";
   else if (rangefinder_points < 3 || rangefinder_points > 10000) os << "rangefinder_points must be within 3..10000";
+  else if (std::any_of(rangefinder_sweep.begin(), rangefinder_sweep.end(), [](int n) { return n < 3 || n > 10000; }))
+    os << "rangefinder_sweep entries must be within 3..10000";
   else if (!lidar.IsValid(why) || !rangefinder.IsValid(why)) return false;
   else return true;
   *why = os.str();
@@ -133,15 +135,23 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
       const auto r = sim::MeasureRange(scene, T_world_lrf, o.rangefinder, StreamSeed(s.seed, "pano/lrf"), uint64_t(j * 64 + i), 0, "range0");
       if (r.valid) readings.push_back({px, r.range_m * d_H});
     }
+  // Farthest-point order: every prefix is spread over the ROI.
+  std::vector<Eigen::Vector3d> lrf_order;
+  const int max_points = std::max(o.rangefinder_points, o.rangefinder_sweep.empty() ? 0 :
+                                  *std::max_element(o.rangefinder_sweep.begin(), o.rangefinder_sweep.end()));
   if (!readings.empty()) {
     std::vector<double> gap(readings.size(), 1e300);
     size_t next = 0;
-    for (int k = 0; k < o.rangefinder_points && k < int(readings.size()); ++k) {
-      lrf_H.push_back(readings[next].p_H);
+    for (int k = 0; k < max_points && k < int(readings.size()); ++k) {
+      lrf_order.push_back(readings[next].p_H);
       for (size_t i = 0; i < readings.size(); ++i) gap[i] = std::min(gap[i], (readings[i].px - readings[next].px).norm());
       next = size_t(std::max_element(gap.begin(), gap.end()) - gap.begin());
     }
   }
+  auto first = [&](int n) { return std::vector<Eigen::Vector3d>(lrf_order.begin(), lrf_order.begin() + std::min<size_t>(size_t(n), lrf_order.size())); };
+  lrf_H = first(o.rangefinder_points);
+  std::vector<std::vector<Eigen::Vector3d>> sweep_points;
+  for (int n : o.rangefinder_sweep) sweep_points.push_back(first(n));
 
   // The truth of each ROI pixel: where its ray from the eye meets the scene.
   auto truth_of = [&](const pano::RoiSpec& spec) {
@@ -187,10 +197,13 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
                                          {"no_range", nullptr, pano::DepthMethod::kPaper, 180, &roi, 0},
                                          {"viewer_offset", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset, 1},
                                          {"viewer_offset_ignored", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset_ignored, 1}};
+  std::vector<Variant> all_variants = variants;
+  for (size_t i = 0; i < sweep_points.size(); ++i)
+    all_variants.push_back({"lrf_" + std::to_string(o.rangefinder_sweep[i]), &sweep_points[i], pano::DepthMethod::kPaper, 180, &roi, 0});
   const fs::path img_dir = fs::path(o.out_dir) / "images" / "pano";
   if (o.write_images) fs::create_directories(img_dir);
   std::map<std::string, cv::Mat> fused_vis;  // per variant, for the difference images
-  for (const auto& var : variants) {
+  for (const auto& var : all_variants) {
     const pano::RoiSpec& spec = *var.render;
     const Seen& truth = truths[var.truth];
     const Eigen::Vector3d eye_world = T_world_rig * (R_ref_H * (var.truth ? offset.eye_H : roi.eye_H));
@@ -342,6 +355,17 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
       }
     }
   }
+  // The near zone against the number of rangefinder readings (the paper's method).
+  m["lrf_sweep"] = nlohmann::json::array();
+  for (size_t i = 0; i < sweep_points.size(); ++i) {
+    const auto& j = m["lrf_" + std::to_string(o.rangefinder_sweep[i])];
+    const auto& none = m["no_range"]["near_err_arcmin_median"];
+    m["lrf_sweep"].push_back({{"points", j["range_points"]}, {"near_err_arcmin_median", j["near_err_arcmin_median"]},
+                              {"err_arcmin_p95", j["err_arcmin_p95"]},
+                              {"no_range_over_near", none.is_null() || j["near_err_arcmin_median"].is_null() || j["near_err_arcmin_median"].get<double>() <= 0
+                                                         ? nlohmann::json(nullptr)
+                                                         : nlohmann::json(none.get<double>() / j["near_err_arcmin_median"].get<double>())}});
+  }
   // The difference images of the viewer-offset experiment: eq. 12 against eq. 11, and with range
   // against without.
   if (o.write_images) {
@@ -375,6 +399,11 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
   }
   rep.push_back("");
   rep.push_back("viewer_offset*: the eye 2 m up and 2 m back at 60x45 deg, rendered with eq. 12 and with the eye ignored (eq. 11).");
+  rep.push_back("");
+  rep.push_back("The paper's method against the number of rangefinder readings: near-zone median (no range / it)");
+  for (const auto& e : m["lrf_sweep"])
+    rep.push_back("- " + std::to_string(e["points"].get<size_t>()) + " readings: " + Fmt(e["near_err_arcmin_median"]) + " arcmin (" +
+                  Fmt(e["no_range_over_near"]) + "x)");
   rep.push_back("");
   rep.push_back("Image-based registration estimate (phase correlation + ECC per 64 px tile) against the truth, arcmin:");
   rep.push_back("");

@@ -32,6 +32,7 @@ TEST(PanoStage, TrueCalibrationRegistersWithRangeAndNotWithout) {
   ASSERT_FALSE(m["no_range"]["near_err_arcmin_median"].is_null());
   EXPECT_GT(m["no_range"]["near_err_arcmin_median"].get<double>(), 5 * m["with_range"]["near_err_arcmin_median"].get<double>());
   ExpectPanoExperiments(m);
+  std::cout << "lrf_sweep " << m["lrf_sweep"].dump() << "\n";
   for (const auto& [key, pairs] : m["image_registration"].items())
     for (const auto& p : pairs)
       std::cout << key << " " << p.dump() << "\n";
