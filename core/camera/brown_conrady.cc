@@ -154,6 +154,18 @@ bool BrownConrady::RadialMonotoneUpTo(const double* params, double r2) {
   return !inside((-b - sq) / (2 * a)) && !inside((-b + sq) / (2 * a));
 }
 
+double BrownConrady::MonotoneRadius2(const double* params) {
+  double hi = 1;
+  while (RadialMonotoneUpTo(params, hi))
+    if ((hi *= 4) > 1e12) return std::numeric_limits<double>::infinity();
+  double lo = 0;  // monotone at 0 (g(0) = 1)
+  while (hi - lo > 1e-12 * hi) {
+    const double mid = 0.5 * (lo + hi);
+    (RadialMonotoneUpTo(params, mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
 size_t CameraModel::ProjectMany(std::span<const Eigen::Vector3d> p_cam, std::span<Eigen::Vector2d> uv,
                                 std::span<std::uint8_t> valid) const {
   PANOPTES_CHECK(uv.size() >= p_cam.size() && valid.size() >= p_cam.size());

@@ -81,6 +81,9 @@ struct BrownConrady {
   // back and sends points from far outside the field of view into the image). Exact: the
   // derivative is a cubic in r^2, checked at r^2 and at its interior extrema.
   static bool RadialMonotoneUpTo(const double* params, double r2);
+  // The largest r2 for which RadialMonotoneUpTo holds (to 1e-12 relative; +inf when it holds
+  // for every r2), for callers that test many points against the domain.
+  static double MonotoneRadius2(const double* params);
 
   static constexpr double kMinDepth = 1e-12;
 };

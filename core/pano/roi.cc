@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -16,14 +17,14 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-// Every ROI pixel's unit ray in H, row-major.
-std::vector<Eigen::Vector3d> RaysH(const RoiSpec& roi) {
-  const Eigen::Matrix3d R = RoiOrientation(roi);
-  std::vector<Eigen::Vector3d> rays(size_t(roi.width) * roi.height);
-  for (int v = 0; v < roi.height; ++v)
-    for (int u = 0; u < roi.width; ++u) rays[size_t(v) * roi.width + u] = (R * RoiPixelRay(roi, u, v)).normalized();
-  return rays;
-}
+// ROI pixel (u, v)'s unit ray in H, from the ROI's orientation and pinhole.
+struct RayMaker {
+  explicit RayMaker(const RoiSpec& roi)
+      : R(RoiOrientation(roi)), fx(roi.fx()), fy(roi.fy()), cx(roi.width / 2.0 - 0.5), cy(roi.height / 2.0 - 0.5) {}
+  Eigen::Vector3d operator()(int u, int v) const { return (R * Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1)).normalized(); }
+  Eigen::Matrix3d R;
+  double fx, fy, cx, cy;
+};
 
 // Distance along the unit ray d from e to the plane of triangle (a, b, c); `inside`: whether
 // the ray meets it inside the triangle (barycentric test). Non-positive when it does not meet
@@ -44,8 +45,7 @@ double RayTriangle(const Eigen::Vector3d& e, const Eigen::Vector3d& d, const Eig
   return t;
 }
 
-void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& rays,
-                cv::Mat* depth) {
+void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, cv::Mat* depth) {
   // The three points nearest in angle to a ray are its three nearest neighbours among the unit
   // directions (the chord grows with the angle): an exact k-d tree query.
   std::vector<Eigen::Vector3d> pts;
@@ -59,21 +59,24 @@ void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, 
   }
   if (pts.size() < 3) return;
   cv::flann::Index index(features, cv::flann::KDTreeIndexParams(1), cvflann::FLANN_DIST_L2);
-  cv::Mat queries(int(rays.size()), 3, CV_32F);
-  for (size_t i = 0; i < rays.size(); ++i)
-    for (int k = 0; k < 3; ++k) queries.at<float>(int(i), k) = float(rays[i][k]);
+  const RayMaker ray(roi);
+  const int n = roi.width * roi.height;
+  cv::Mat queries(n, 3, CV_32F);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d r = ray(i % roi.width, i / roi.width);
+    for (int k = 0; k < 3; ++k) queries.at<float>(i, k) = float(r[k]);
+  }
   cv::Mat indices, dists;
   index.knnSearch(queries, indices, dists, 3, cv::flann::SearchParams(-1));  // unlimited checks: exact
-  for (size_t i = 0; i < rays.size(); ++i) {
-    const int* nn = indices.ptr<int>(int(i));
+  for (int i = 0; i < n; ++i) {
+    const int* nn = indices.ptr<int>(i);
     bool inside = false;
-    const double t = RayTriangle(roi.eye_H, rays[i], pts[size_t(nn[0])], pts[size_t(nn[1])], pts[size_t(nn[2])], &inside);
-    if (inside && t > 0) depth->at<double>(int(i / size_t(roi.width)), int(i % size_t(roi.width))) = t;
+    const double t = RayTriangle(roi.eye_H, ray(i % roi.width, i / roi.width), pts[size_t(nn[0])], pts[size_t(nn[1])], pts[size_t(nn[2])], &inside);
+    if (inside && t > 0) depth->at<double>(i / roi.width, i % roi.width) = t;
   }
 }
 
-void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& rays,
-                     double max_edge_rad, cv::Mat* depth) {
+void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, double max_edge_rad, cv::Mat* depth) {
   // The points' directions in the ROI's image plane (pixels); those behind the eye or nearly
   // sideways drop out.
   const Eigen::Matrix3d R_roi_H = RoiOrientation(roi).transpose();
@@ -95,8 +98,19 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
     if (vertex.emplace(std::make_pair(img[i].x, img[i].y), i).second) subdiv.insert(img[i]);
   std::vector<cv::Vec6f> triangles;
   subdiv.getTriangleList(triangles);
-  for (const auto& tri : triangles) {
+  // Each triangle once: its corners, whether it spans a depth step, its plane.
+  struct Facet {
     std::array<cv::Point2d, 3> q;
+    std::array<double, 3> dist;
+    bool step;
+    Eigen::Vector3d n;  // the plane n . (X - eye) = c in the ROI frame
+    double c;
+    int v0, v1;         // the rows it spans
+  };
+  std::vector<Facet> facets;
+  facets.reserve(triangles.size());
+  for (const auto& tri : triangles) {
+    Facet f;
     std::array<size_t, 3> id;
     bool known = true;
     for (int k = 0; k < 3; ++k) {
@@ -104,16 +118,15 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
       known &= it != vertex.end();
       if (!known) break;
       id[k] = it->second;
-      q[k] = {tri[2 * k], tri[2 * k + 1]};
+      f.q[k] = {tri[2 * k], tri[2 * k + 1]};
     }
     if (!known) continue;
     // A triangle whose corners' distances differ by more than `kStep` spans a depth step (an
     // edge of a building against what lies behind it): no surface is interpolated across it;
     // each pixel takes its nearest corner's distance (the step falls between the points).
-    std::array<double, 3> dist;
-    for (int k = 0; k < 3; ++k) dist[size_t(k)] = (pts[id[size_t(k)]] - roi.eye_H).norm();
+    for (int k = 0; k < 3; ++k) f.dist[size_t(k)] = (pts[id[size_t(k)]] - roi.eye_H).norm();
     constexpr double kStep = 1.25;
-    const bool step = *std::max_element(dist.begin(), dist.end()) > kStep * *std::min_element(dist.begin(), dist.end());
+    f.step = *std::max_element(f.dist.begin(), f.dist.end()) > kStep * *std::min_element(f.dist.begin(), f.dist.end());
     // A triangle wider than `max_edge_rad` bridges a gap in the points (sky between roofs, the
     // field above the lidar's): nothing is known there, the fallback stays.
     bool wide = false;
@@ -122,33 +135,49 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
       wide |= a.normalized().dot(b.normalized()) < std::cos(max_edge_rad);
     }
     if (wide) continue;
-    // Scanline over the rows the triangle spans: every pixel centre inside it, once.
-    const double ylo = std::min({q[0].y, q[1].y, q[2].y}), yhi = std::max({q[0].y, q[1].y, q[2].y});
-    for (int v = std::max(0, int(std::ceil(ylo - 1e-9))); v <= std::min(roi.height - 1, int(std::floor(yhi + 1e-9))); ++v) {
-      double xl = 1e300, xr = -1e300;
-      for (int k = 0; k < 3; ++k) {
-        const cv::Point2d &a = q[k], &b = q[(k + 1) % 3];
-        if ((v - a.y) * (v - b.y) > 0 || a.y == b.y) continue;
-        const double x = a.x + (v - a.y) / (b.y - a.y) * (b.x - a.x);
-        xl = std::min(xl, x), xr = std::max(xr, x);
-      }
-      for (int u = std::max(0, int(std::ceil(xl - 1e-9))); u <= std::min(roi.width - 1, int(std::floor(xr + 1e-9))); ++u) {
-        if (step) {  // across a depth step: the distance of the nearest vertex in the image
-          size_t best = 0;
-          double best_d2 = 1e300;
-          for (int k = 0; k < 3; ++k) {
-            const double d2 = (q[k].x - u) * (q[k].x - u) + (q[k].y - v) * (q[k].y - v);
-            if (d2 < best_d2) best = size_t(k), best_d2 = d2;
-          }
-          depth->at<double>(v, u) = dist[best];
-          continue;
+    // Along the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1) the distance is c |r| / (n . r).
+    const Eigen::Vector3d n_H = (pts[id[1]] - pts[id[0]]).cross(pts[id[2]] - pts[id[0]]);
+    f.n = R_roi_H * n_H;
+    f.c = n_H.dot(pts[id[0]] - roi.eye_H);
+    const double ylo = std::min({f.q[0].y, f.q[1].y, f.q[2].y}), yhi = std::max({f.q[0].y, f.q[1].y, f.q[2].y});
+    f.v0 = std::max(0, int(std::ceil(ylo - 1e-9)));
+    f.v1 = std::min(roi.height - 1, int(std::floor(yhi + 1e-9)));
+    if (f.v0 <= f.v1) facets.push_back(f);
+  }
+  // Scanline, in bands of rows in parallel: every pixel centre inside a facet, once.
+  constexpr int kBand = 16;
+  cv::parallel_for_(cv::Range(0, (roi.height + kBand - 1) / kBand), [&](const cv::Range& bands) {
+    const int band_v0 = bands.start * kBand, band_v1 = std::min(roi.height, bands.end * kBand) - 1;
+    for (const Facet& f : facets) {
+      const auto& q = f.q;
+      for (int v = std::max(f.v0, band_v0); v <= std::min(f.v1, band_v1); ++v) {
+        double xl = 1e300, xr = -1e300;
+        for (int k = 0; k < 3; ++k) {
+          const cv::Point2d &p0 = q[k], &p1 = q[(k + 1) % 3];
+          if ((v - p0.y) * (v - p1.y) > 0 || p0.y == p1.y) continue;
+          const double x = p0.x + (v - p0.y) / (p1.y - p0.y) * (p1.x - p0.x);
+          xl = std::min(xl, x), xr = std::max(xr, x);
         }
-        bool inside = false;
-        const double t = RayTriangle(roi.eye_H, rays[size_t(v) * roi.width + u], pts[id[0]], pts[id[1]], pts[id[2]], &inside);
-        if (t > 0) depth->at<double>(v, u) = t;  // the scanline decided "inside"; the plane gives the depth
+        double* row = depth->ptr<double>(v);
+        const double y = (v - cy) / fy, ny = f.n.y() * y + f.n.z();
+        for (int u = std::max(0, int(std::ceil(xl - 1e-9))); u <= std::min(roi.width - 1, int(std::floor(xr + 1e-9))); ++u) {
+          if (f.step) {  // across a depth step: the distance of the nearest vertex in the image
+            size_t best = 0;
+            double best_d2 = 1e300;
+            for (int k = 0; k < 3; ++k) {
+              const double d2 = (q[k].x - u) * (q[k].x - u) + (q[k].y - v) * (q[k].y - v);
+              if (d2 < best_d2) best = size_t(k), best_d2 = d2;
+            }
+            row[u] = f.dist[best];
+            continue;
+          }
+          const double x = (u - cx) / fx, den = f.n.x() * x + ny;
+          const double t = f.c * std::sqrt(1 + x * x + y * y) / den;
+          if (t > 0 && std::isfinite(t)) row[u] = t;  // the scanline decided "inside"; the plane gives the depth
+        }
       }
     }
-  }
+  });
 }
 
 }  // namespace
@@ -194,80 +223,235 @@ Eigen::Matrix3d HorizonToReference(const Eigen::Matrix3d& R_world_imu, const Eig
 
 cv::Mat RoiDepth(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method, double fallback_m,
                  double max_edge_deg) {
-  std::string why;
-  PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
-  cv::Mat depth(roi.height, roi.width, CV_64F, cv::Scalar(fallback_m));
-  const auto rays = RaysH(roi);
-  if (method == DepthMethod::kPaper) DepthPaper(roi, points_H, rays, &depth);
-  else DepthContinuous(roi, points_H, rays, max_edge_deg * kDeg, &depth);
+  cv::Mat depth;
+  RoiDepthInto(roi, points_H, method, fallback_m, max_edge_deg, &depth);
   return depth;
 }
 
-std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
-                                      const std::vector<RoiSource>& sources) {
+void RoiDepthInto(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method, double fallback_m,
+                  double max_edge_deg, cv::Mat* depth) {
   std::string why;
   PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
-  PANOPTES_CHECK(depth.type() == CV_64F && depth.rows == roi.height && depth.cols == roi.width);
-  const auto rays = RaysH(roi);
-  std::vector<Eigen::Vector3d> X_ref(rays.size());
-  for (size_t i = 0; i < rays.size(); ++i)
-    X_ref[i] = R_ref_H * (roi.eye_H + depth.at<double>(int(i / size_t(roi.width)), int(i % size_t(roi.width))) * rays[i]);
+  depth->create(roi.height, roi.width, CV_64F);
+  depth->setTo(fallback_m);
+  if (method == DepthMethod::kPaper) DepthPaper(roi, points_H, depth);
+  else DepthContinuous(roi, points_H, max_edge_deg * kDeg, depth);
+}
+
+bool LayerOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (grid < 1 || grid > 64) os << "grid must be within 1..64 px";
+  else if (!(tolerance_px > 0 && tolerance_px < 10)) os << "tolerance must be within (0, 10) px";
+  else return true;
+  *why = os.str();
+  return false;
+}
+
+std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
+                                      const std::vector<RoiSource>& sources, const LayerOptions& o) {
   std::vector<RoiLayer> layers;
-  for (const auto& s : sources) {
-    PANOPTES_INPUT_CHECK(!s.image.empty() && s.image.cols == s.model.width && s.image.rows == s.model.height, s.name,
-                         "image is " << s.image.cols << "x" << s.image.rows << ", its camera model " << s.model.width << "x" << s.model.height);
-    RoiLayer L;
-    L.name = s.name;
-    L.map_u.create(roi.height, roi.width, CV_32F);
-    L.map_v.create(roi.height, roi.width, CV_32F);
-    L.valid = cv::Mat::zeros(roi.height, roi.width, CV_8U);
-    L.weight = cv::Mat::zeros(roi.height, roi.width, CV_32F);
-    const double feather = 0.1 * std::min(s.model.width, s.model.height);
-    cv::parallel_for_(cv::Range(0, roi.height), [&](const cv::Range& rows) {
-      for (int v = rows.start; v < rows.end; ++v)
-        for (int u = 0; u < roi.width; ++u) {
-          Eigen::Vector2d uv;
-          const bool ok = s.model.Project(s.T_cam_ref * X_ref[size_t(v) * roi.width + u], &uv) && uv.x() >= 0 && uv.y() >= 0 &&
-                          uv.x() <= s.model.width - 1 && uv.y() <= s.model.height - 1;
-          L.map_u.at<float>(v, u) = ok ? float(uv.x()) : -1.f;
-          L.map_v.at<float>(v, u) = ok ? float(uv.y()) : -1.f;
-          if (!ok) continue;
-          L.valid.at<uint8_t>(v, u) = 255;
-          const double border = std::min({uv.x(), uv.y(), s.model.width - 1 - uv.x(), s.model.height - 1 - uv.y()});
-          L.weight.at<float>(v, u) = float(std::min(1.0, (border + 0.5) / feather));
-        }
-    });
-    cv::Mat src;
-    s.image.convertTo(src, CV_MAKETYPE(CV_32F, s.image.channels()));
-    cv::remap(src, L.image, L.map_u, L.map_v, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-    layers.push_back(std::move(L));
-  }
+  RenderRoiLayersInto(roi, R_ref_H, depth, sources, o, &layers);
   return layers;
 }
 
+void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
+                         const std::vector<RoiSource>& sources, const LayerOptions& o, std::vector<RoiLayer>* layers) {
+  std::string why;
+  PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
+  PANOPTES_INPUT_CHECK(o.IsValid(&why), "layer options", why);
+  PANOPTES_CHECK(depth.type() == CV_64F && depth.rows == roi.height && depth.cols == roi.width);
+  const int W = roi.width, H = roi.height, g = o.grid;
+  const double fx = roi.fx(), fy = roi.fy(), cx = W / 2.0 - 0.5, cy = H / 2.0 - 0.5;
+  // Eq. 10-12 for one pixel: its point in the reference frame.
+  const Eigen::Matrix3d R_ref_roi = R_ref_H * RoiOrientation(roi);
+  const Eigen::Vector3d eye_ref = R_ref_H * roi.eye_H;
+  auto point = [&](int u, int v) {
+    const Eigen::Vector3d r((u - cx) / fx, (v - cy) / fy, 1);
+    return Eigen::Vector3d(eye_ref + (depth.at<double>(v, u) / r.norm()) * (R_ref_roi * r));
+  };
+  // Cells of g x g pixels (the last ones smaller) with nodes at their corners.
+  const int nx = (W - 1 + g - 1) / g + 1, ny = (H - 1 + g - 1) / g + 1;
+  auto node_u = [&](int i) { return std::min(i * g, W - 1); };
+  auto node_v = [&](int j) { return std::min(j * g, H - 1); };
+  // A cell is smooth where the surface it shows is planar enough: 1/z (z along the ROI's axis)
+  // is affine in the image for a plane, so its departure from the corners' bilinear
+  // interpolation, times the farthest camera's distance from the eye (the parallax base) and
+  // the largest focal length, bounds how far any camera's image moves.
+  double base_px = 0;
+  for (const auto& s : sources)
+    base_px = std::max(base_px, (s.T_cam_ref.inverse().translation() - eye_ref).norm() * std::max(s.model.fx(), s.model.fy()));
+  std::vector<uint8_t> smooth(g > 1 ? size_t(nx - 1) * size_t(ny - 1) : 0, 0);
+  if (g > 1) {
+    std::vector<double> a2(size_t(W), 0.0), b2(size_t(H), 0.0);
+    for (int u = 0; u < W; ++u) a2[size_t(u)] = std::pow((u - cx) / fx, 2);
+    for (int v = 0; v < H; ++v) b2[size_t(v)] = std::pow((v - cy) / fy, 2);
+    cv::Mat inv_z(H, W, CV_32F);
+    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+      for (int v = rows.start; v < rows.end; ++v) {
+        const double* d = depth.ptr<double>(v);
+        float* w = inv_z.ptr<float>(v);
+        for (int u = 0; u < W; ++u) w[u] = float(std::sqrt(1 + a2[size_t(u)] + b2[size_t(v)]) / d[u]);
+      }
+    });
+    const double tol = o.tolerance_px / std::max(base_px, 1e-300);  // in 1/z
+    cv::parallel_for_(cv::Range(0, ny - 1), [&](const cv::Range& rows) {
+      for (int j = rows.start; j < rows.end; ++j)
+        for (int i = 0; i + 1 < nx; ++i) {
+          const int u0 = node_u(i), u1 = node_u(i + 1), v0 = node_v(j), v1 = node_v(j + 1);
+          const double w00 = inv_z.at<float>(v0, u0), w10 = inv_z.at<float>(v0, u1), w01 = inv_z.at<float>(v1, u0),
+                       w11 = inv_z.at<float>(v1, u1);
+          bool ok = true;
+          for (int v = v0; v <= v1 && ok; ++v) {
+            const double b = double(v - v0) / (v1 - v0), left = (1 - b) * w00 + b * w01, right = (1 - b) * w10 + b * w11;
+            const double step = (right - left) / (u1 - u0);
+            const float* w = inv_z.ptr<float>(v);
+            for (int u = u0; u <= u1; ++u) ok &= std::abs(w[u] - (left + (u - u0) * step)) <= tol;
+          }
+          smooth[size_t(j) * (nx - 1) + i] = ok;
+        }
+    });
+  }
+
+  layers->resize(sources.size());
+  for (size_t si = 0; si < sources.size(); ++si) {
+    const RoiSource& s = sources[si];
+    PANOPTES_INPUT_CHECK(!s.image.empty() && s.image.cols == s.model.width && s.image.rows == s.model.height, s.name,
+                         "image is " << s.image.cols << "x" << s.image.rows << ", its camera model " << s.model.width << "x" << s.model.height);
+    RoiLayer& L = (*layers)[si];
+    L.name = s.name;
+    L.map_u.create(H, W, CV_32F);
+    L.map_v.create(H, W, CV_32F);
+    L.valid.create(H, W, CV_8U);
+    L.weight.create(H, W, CV_32F);
+    const double feather = 0.1 * std::min(s.model.width, s.model.height);
+    // The exact projection of one pixel (eq. 10-11), inside the model's domain and the image.
+    // (The model's domain as its monotone radius, found once: CameraModel::InDomain per pixel.)
+    const double r2_domain = camera::BrownConrady::MonotoneRadius2(s.model.params.data());
+    const Eigen::Matrix3d R_cam_ref = s.T_cam_ref.linear();
+    const Eigen::Vector3d t_cam_ref = s.T_cam_ref.translation();
+    // Inside the image, a 32nd of a pixel short of the last column and row: remap samples at
+    // fixed-point 1/32 px, and a pixel rounded onto the last one has no right neighbour.
+    const double last_u = s.model.width - 1 - 1.0 / 32, last_v = s.model.height - 1 - 1.0 / 32;
+    auto in_image = [&](const Eigen::Vector2d& uv) { return uv.x() >= 0 && uv.y() >= 0 && uv.x() <= last_u && uv.y() <= last_v; };
+    // Into the model's domain (its pixel may lie outside the image).
+    auto project_domain = [&](int u, int v, Eigen::Vector2d* uv) {
+      const Eigen::Vector3d p = R_cam_ref * point(u, v) + t_cam_ref;
+      if (!(p.z() > camera::BrownConrady::kMinDepth) || !(p.head<2>().squaredNorm() < r2_domain * p.z() * p.z())) return false;
+      camera::BrownConrady::Project(s.model.params.data(), p.data(), uv->data());
+      return true;
+    };
+    auto project = [&](int u, int v, Eigen::Vector2d* uv) { return project_domain(u, v, uv) && in_image(*uv); };
+    const double wmax = s.model.width - 1, hmax = s.model.height - 1;
+    auto store = [&](int u, int v, bool ok, const Eigen::Vector2d& uv) {
+      L.map_u.ptr<float>(v)[u] = ok ? float(uv.x()) : -1.f;
+      L.map_v.ptr<float>(v)[u] = ok ? float(uv.y()) : -1.f;
+      L.valid.ptr<uint8_t>(v)[u] = ok ? 255 : 0;
+      const double border = std::min(std::min(uv.x(), uv.y()), std::min(wmax - uv.x(), hmax - uv.y()));
+      L.weight.ptr<float>(v)[u] = ok ? float(std::min(1.0, (border + 0.5) / feather)) : 0.f;
+    };
+    if (g == 1) {
+      cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+        for (int v = rows.start; v < rows.end; ++v)
+          for (int u = 0; u < W; ++u) {
+            Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+            store(u, v, project(u, v, &uv), uv);
+          }
+      });
+    } else {
+      // The nodes exactly; a smooth cell whose four corners lie in the model's domain by
+      // bilinear interpolation (each pixel then inside the image or not); any other cell pixel
+      // by pixel.
+      std::vector<Eigen::Vector2d> node(size_t(nx) * ny);
+      std::vector<uint8_t> node_ok(size_t(nx) * ny);
+      cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& rows) {
+        for (int j = rows.start; j < rows.end; ++j)
+          for (int i = 0; i < nx; ++i) node_ok[size_t(j) * nx + i] = project_domain(node_u(i), node_v(j), &node[size_t(j) * nx + i]);
+      });
+      cv::parallel_for_(cv::Range(0, ny - 1), [&](const cv::Range& rows) {
+        for (int j = rows.start; j < rows.end; ++j)
+          for (int i = 0; i + 1 < nx; ++i) {
+            const int u0 = node_u(i), u1 = node_u(i + 1), v0 = node_v(j), v1 = node_v(j + 1);
+            const size_t n00 = size_t(j) * nx + i, n10 = n00 + 1, n01 = n00 + nx, n11 = n01 + 1;
+            const bool interpolate = smooth[size_t(j) * (nx - 1) + i] && node_ok[n00] && node_ok[n10] && node_ok[n01] && node_ok[n11];
+            // Each cell writes its pixels up to, not including, its right and lower edges; the
+            // last column and row of cells include theirs.
+            const int ue = i + 2 == nx ? u1 : u1 - 1, ve = j + 2 == ny ? v1 : v1 - 1;
+            for (int v = v0; v <= ve; ++v) {
+              if (!interpolate) {
+                for (int u = u0; u <= ue; ++u) {
+                  Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+                  store(u, v, project(u, v, &uv), uv);
+                }
+                continue;
+              }
+              const double b = double(v - v0) / (v1 - v0);
+              const Eigen::Vector2d left = (1 - b) * node[n00] + b * node[n01], right = (1 - b) * node[n10] + b * node[n11];
+              const Eigen::Vector2d step = (right - left) / double(u1 - u0);
+              for (int u = u0; u <= ue; ++u) {
+                const Eigen::Vector2d uv = left + double(u - u0) * step;
+                store(u, v, in_image(uv), uv);
+              }
+            }
+          }
+      });
+    }
+    // Sampled in the source's own type (OpenCV's fixed-point bilinear path), then float.
+    // (Transparent borders: OpenCV's constant-border path is slow on the many pixels a camera
+    // does not see; those stay at the zero they are set to.)
+    L.native.create(H, W, s.image.type());
+    L.native.setTo(cv::Scalar::all(0));
+    cv::remap(s.image, L.native, L.map_u, L.map_v, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+    L.native.convertTo(L.image, CV_MAKETYPE(CV_32F, s.image.channels()));
+  }
+}
+
 cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverage, std::vector<double>* gains_out) {
+  cv::Mat out;
+  BlendLayersInto(layers, &out, coverage, gains_out);
+  return out;
+}
+
+void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, cv::Mat* coverage, std::vector<double>* gains_out) {
   PANOPTES_CHECK(!layers.empty());
   const int n = int(layers.size());
   const cv::Size size = layers[0]->image.size();
   const int channels = layers[0]->image.channels();
+  for (const auto* L : layers)
+    PANOPTES_CHECK(L->image.size() == size && L->image.type() == CV_MAKETYPE(CV_32F, channels) && L->valid.size() == size &&
+                   L->weight.size() == size);
+  // One pass over every 4th pixel of every 4th row (the means are statistics of the overlaps):
+  // for each ordered pair (i, j) of layers both valid at a pixel, the count and the sum of
+  // layer i's (channel-mean) value there.
+  constexpr int kStride = 4;
+  std::vector<double> sum(size_t(n) * n, 0.0), count(size_t(n) * n, 0.0);
+  std::mutex merge;
+  cv::parallel_for_(cv::Range(0, (size.height + kStride - 1) / kStride), [&](const cv::Range& rows) {
+    std::vector<double> s(size_t(n) * n, 0.0), c(size_t(n) * n, 0.0);
+    std::vector<double> value(static_cast<size_t>(n));
+    std::vector<int> here(static_cast<size_t>(n));
+    for (int v = rows.start * kStride; v < std::min(size.height, rows.end * kStride); v += kStride)
+      for (int u = 0; u < size.width; u += kStride) {
+        int k = 0;
+        for (int i = 0; i < n; ++i) {
+          if (!layers[i]->valid.at<uint8_t>(v, u)) continue;
+          const float* p = layers[i]->image.ptr<float>(v) + size_t(u) * channels;
+          double m = 0;
+          for (int ch = 0; ch < channels; ++ch) m += p[ch];
+          value[size_t(k)] = m / channels, here[size_t(k)] = i, ++k;
+        }
+        for (int a = 0; a < k; ++a)
+          for (int b = 0; b < k; ++b)
+            if (a != b) s[size_t(here[a]) * n + here[b]] += value[size_t(a)], c[size_t(here[a]) * n + here[b]] += 1;
+      }
+    std::lock_guard<std::mutex> lock(merge);
+    for (size_t q = 0; q < s.size(); ++q) sum[q] += s[q], count[q] += c[q];
+  });
   // Gain compensation (Brown & Lowe 2007): minimise 1/2 sum over ordered overlaps N_ij [(g_i m_ij -
   // g_j m_ji)^2 / s_n^2 + (1 - g_i)^2 / s_g^2], the means normalised by their overall level.
   std::vector<double> mean(size_t(n) * n, 0.0);
-  std::vector<double> count(size_t(n) * n, 0.0);
   double level = 0, level_n = 0;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      if (i == j) continue;
-      cv::Mat both = layers[i]->valid & layers[j]->valid;
-      const double c = cv::countNonZero(both);
-      if (c == 0) continue;
-      const cv::Scalar m = cv::mean(layers[i]->image, both);
-      double s = 0;
-      for (int k = 0; k < channels; ++k) s += m[k];
-      mean[size_t(i) * n + j] = s / channels;
-      count[size_t(i) * n + j] = c;
-      level += c * s / channels, level_n += c;
-    }
+  for (size_t q = 0; q < sum.size(); ++q)
+    if (count[q] > 0) mean[q] = sum[q] / count[q], level += sum[q], level_n += count[q];
   std::vector<double> gains(size_t(n), 1.0);
   if (level_n > 0 && level > 0) {
     level /= level_n;
@@ -293,25 +477,34 @@ cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverag
     const Eigen::VectorXd g = A.ldlt().solve(b);
     for (int i = 0; i < n; ++i) gains[size_t(i)] = std::isfinite(g(i)) && g(i) > 0 ? g(i) : 1.0;
   }
-  cv::Mat sum = cv::Mat::zeros(size, CV_MAKETYPE(CV_32F, channels)), wsum = cv::Mat::zeros(size, CV_32F);
-  for (int i = 0; i < n; ++i) {
-    cv::Mat w;
-    layers[i]->weight.copyTo(w);
-    w.setTo(0, ~layers[i]->valid);
-    cv::Mat wc;
-    cv::merge(std::vector<cv::Mat>(size_t(channels), w), wc);
-    sum += layers[i]->image.mul(wc, gains[size_t(i)]);
-    wsum += w;
-  }
-  cv::Mat out;
-  cv::Mat inv;
-  cv::max(wsum, 1e-12f, inv);
-  cv::Mat invc;
-  cv::merge(std::vector<cv::Mat>(size_t(channels), 1 / inv), invc);
-  out = sum.mul(invc);
-  if (coverage) *coverage = wsum > 0;
+  // The feather blend: sum_i g_i w_i x_i / sum_i w_i where any layer is valid.
+  out->create(size, CV_MAKETYPE(CV_32F, channels));
+  if (coverage) coverage->create(size, CV_8U);
+  PANOPTES_CHECK(channels <= 4);
+  cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
+    std::vector<const float*> img(static_cast<size_t>(n)), wt(static_cast<size_t>(n));
+    std::vector<const uint8_t*> ok(static_cast<size_t>(n));
+    for (int v = rows.start; v < rows.end; ++v) {
+      for (int i = 0; i < n; ++i)
+        img[size_t(i)] = layers[i]->image.ptr<float>(v), wt[size_t(i)] = layers[i]->weight.ptr<float>(v), ok[size_t(i)] = layers[i]->valid.ptr<uint8_t>(v);
+      float* o = out->ptr<float>(v);
+      uint8_t* cov = coverage ? coverage->ptr<uint8_t>(v) : nullptr;
+      for (int u = 0; u < size.width; ++u) {
+        float acc[4] = {0, 0, 0, 0}, wsum = 0;
+        for (int i = 0; i < n; ++i) {
+          if (!ok[size_t(i)][u]) continue;
+          const float w = wt[size_t(i)][u], gw = float(gains[size_t(i)]) * w;
+          const float* p = img[size_t(i)] + size_t(u) * channels;
+          for (int ch = 0; ch < channels; ++ch) acc[ch] += gw * p[ch];
+          wsum += w;
+        }
+        const float inv = wsum > 0 ? 1.f / wsum : 0.f;
+        for (int ch = 0; ch < channels; ++ch) o[size_t(u) * channels + ch] = acc[ch] * inv;
+        if (cov) cov[u] = wsum > 0 ? 255 : 0;
+      }
+    }
+  });
   if (gains_out) *gains_out = gains;
-  return out;
 }
 
 }  // namespace panoptes::pano

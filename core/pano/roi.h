@@ -65,6 +65,9 @@ constexpr double kNoRangeDepthM = 10000;  // the paper's |M3D| for pixels withou
 // CV_64F, height x width. `points_H`: the range sensor's points in H (metres).
 cv::Mat RoiDepth(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method,
                  double fallback_m = kNoRangeDepthM, double max_edge_deg = 180);
+// The same into `depth`, whose buffer is reused when its size holds (a live view's frames).
+void RoiDepthInto(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method, double fallback_m,
+                  double max_edge_deg, cv::Mat* depth);
 
 struct RoiSource {
   std::string name;
@@ -76,21 +79,41 @@ struct RoiSource {
 struct RoiLayer {
   std::string name;
   cv::Mat image;         // CV_32FC(channels of the source), the source sampled bilinearly
+  cv::Mat native;        // the same in the source's own type
   cv::Mat valid;         // CV_8U: 255 where the ray projects inside the source image
   cv::Mat map_u, map_v;  // CV_32F: the source pixel each ROI pixel samples (-1 where invalid)
   cv::Mat weight;        // CV_32F: feather weight, the distance to the source frame's border
 };
 
+// How the layers' maps are computed: exactly at the nodes of a grid of `grid` px, and inside
+// each cell by bilinear interpolation of its corners where that is exact to `tolerance_px`:
+// the cell's four corners project into the image and the surface it shows is planar enough
+// that no camera's image moves by more than the tolerance (1/z's departure from the corners'
+// interpolation times the parallax base); every other cell pixel by pixel. grid = 1: every
+// pixel exactly. tests/core/roi_test.cc bounds the default against the exact path.
+struct LayerOptions {
+  int grid = 8;
+  double tolerance_px = 0.02;
+
+  bool IsValid(std::string* why) const;
+};
+
 // Eq. 10-12: for each ROI pixel, the point eye + D d of its ray in H, R_ref_H into the
 // reference frame, into each camera, projected through its model (nothing outside the model's
-// domain or the image), sampled bilinearly.
+// domain or the image), sampled bilinearly (in the source's type; the layer is float).
 std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
-                                      const std::vector<RoiSource>& sources);
+                                      const std::vector<RoiSource>& sources, const LayerOptions& options = {});
+// The same into `layers` (one per source), reusing their buffers when the sizes hold.
+void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
+                         const std::vector<RoiSource>& sources, const LayerOptions& options, std::vector<RoiLayer>* layers);
 
 // Feather blend of same-band layers (METHOD.md 7 step 4) with gain compensation: each layer's
 // gain equalises its mean against its neighbours' in the overlaps (least squares, held near 1).
 // CV_32FC(channels); pixels no layer covers are 0 in the image and in `coverage` (CV_8U).
 cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverage = nullptr,
                     std::vector<double>* gains = nullptr);
+// The same into `out` (and `coverage` when not null), reusing their buffers.
+void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, cv::Mat* coverage = nullptr,
+                     std::vector<double>* gains = nullptr);
 
 }  // namespace panoptes::pano

@@ -174,3 +174,22 @@ TEST(BrownConrady, UndistortReportsFoldedLensMap) {
 
 }  // namespace
 }  // namespace panoptes::camera
+
+namespace panoptes::camera {
+namespace {
+
+// The domain's radius found once agrees with the per-point test on either side of it.
+TEST(BrownConrady, MonotoneRadiusBoundsTheDomain) {
+  for (const std::array<double, 3> k : {std::array<double, 3>{-0.28, 0.11, -0.02}, {-0.42, 0.2, -0.05}, {-0.3, 0, 0}, {0.1, -0.05, 0.001}}) {
+    const auto m = CameraModel::FromPinhole(1280, 1024, 1400, 1400, 640, 512, {k[0], k[1], 0, 0, k[2]});
+    const double r2 = BrownConrady::MonotoneRadius2(m.params.data());
+    ASSERT_TRUE(std::isfinite(r2)) << k[0];
+    EXPECT_TRUE(BrownConrady::RadialMonotoneUpTo(m.params.data(), r2 * (1 - 1e-9))) << k[0];
+    EXPECT_FALSE(BrownConrady::RadialMonotoneUpTo(m.params.data(), r2 * (1 + 1e-9))) << k[0];
+  }
+  const auto pinhole = CameraModel::FromPinhole(640, 480, 500, 500, 320, 240);
+  EXPECT_TRUE(std::isinf(BrownConrady::MonotoneRadius2(pinhole.params.data())));
+}
+
+}  // namespace
+}  // namespace panoptes::camera

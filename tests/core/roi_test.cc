@@ -4,7 +4,9 @@
 // against a textured plane seen by two offset cameras.
 #include "core/pano/roi.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -58,7 +60,10 @@ TEST(Roi, CoincidentVirtualCameraReproducesTheUndistortedImage) {
   cv::Mat image(1024, 1280, CV_8U);
   cv::randu(image, 0, 255);
   const cv::Mat depth(roi.height, roi.width, CV_64F, cv::Scalar(kNoRangeDepthM));
-  const auto layers = RenderRoiLayers(roi, Eigen::Matrix3d::Identity(), depth, {{"cam0", cam, geometry::Pose::Identity(), image}});
+  // The exact path (eq. 10-11 per pixel); the default grid is bounded against it below.
+  LayerOptions exact;
+  exact.grid = 1;
+  const auto layers = RenderRoiLayers(roi, Eigen::Matrix3d::Identity(), depth, {{"cam0", cam, geometry::Pose::Identity(), image}}, exact);
   const cv::Matx33d K(cam.fx(), 0, cam.cx(), 0, cam.fy(), cam.cy(), 0, 0, 1);
   const cv::Matx33d Kroi(roi.fx(), 0, roi.width / 2.0 - 0.5, 0, roi.fy(), roi.height / 2.0 - 0.5, 0, 0, 1);
   const auto d = cam.distortion();
@@ -203,6 +208,68 @@ TEST(Roi, TwoCamerasRegisterWithRangeAndNotWithout) {
   const auto [no_range, no_range_truth] = misregistration(cv::Mat(roi.height, roi.width, CV_64F, cv::Scalar(kNoRangeDepthM)));
   EXPECT_GT(no_range, 30.0);  // 0.4 m baseline at 25 m: ~0.9 deg, several texture periods' worth
   (void)no_range_truth;
+}
+
+// The coarse-grid maps (LayerOptions' default) against the exact per-pixel path, on a scene of
+// depth steps: boxes at 12-60 m in front of a far field, seen by four distorted cameras up to
+// 0.3 m from the eye (a rig the size of ours, and the viewer offset). The bound for any
+// approximation: mean <= 0.05 px, p99 <= 0.5 px; and where the two disagree on validity, a
+// few pixels along the image borders only.
+TEST(Roi, GridMapsMatchTheExactPathWithinTheBound) {
+  const auto vis = camera::CameraModel::FromPinhole(1280, 1024, 1400, 1399, 641, 510, {-0.28, 0.11, 4e-4, -3e-4, -0.02});
+  const auto lwir = camera::CameraModel::FromPinhole(640, 512, 780, 779, 318, 259, {-0.22, 0.09, 3e-4, 1e-4, -0.01});
+  std::vector<RoiSource> sources;
+  const std::array<double, 4> yaw = {-40, 0, 40, 5};
+  for (int i = 0; i < 4; ++i) {
+    geometry::Pose T_ref_cam = geometry::Pose::Identity();
+    T_ref_cam.linear() = Eigen::AngleAxisd(yaw[size_t(i)] * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    T_ref_cam.translation() = Eigen::Vector3d(0.1 * (i - 1), 0.08 * (i % 2), 0.05);
+    const auto& m = i == 3 ? lwir : vis;
+    sources.push_back({"cam" + std::to_string(i), m, T_ref_cam.inverse(), cv::Mat(m.height, m.width, CV_8U, cv::Scalar(0))});
+  }
+  RoiSpec roi;
+  roi.width = 512, roi.height = 384, roi.fov_w_deg = 60, roi.fov_h_deg = 45, roi.look_az_deg = 15, roi.look_el_deg = -5;
+  roi.eye_H = Eigen::Vector3d(0, -0.2, -0.1);
+  // Range points: boxes' faces and a far field, so the depth has steps and slopes.
+  std::vector<Eigen::Vector3d> pts;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int i = 0; i < 3000; ++i) {
+    const double az = 0.7 * U(rng), el = 0.45 * U(rng);
+    const Eigen::Vector3d d(std::sin(az) * std::cos(el), -std::sin(el), std::cos(az) * std::cos(el));
+    double r = 200 + 20 * U(rng);
+    if (std::abs(az - 0.2) < 0.15 && el < 0.2) r = 12 / d.z();       // a near box face
+    else if (std::abs(az + 0.3) < 0.2 && el < 0.1) r = 35 + 10 * d.x();  // a slanted facade
+    else if (az > 0.45 && el < 0.3) r = 60;
+    pts.push_back(r * d);
+  }
+  const cv::Mat depth = RoiDepth(roi, pts, DepthMethod::kContinuous, kNoRangeDepthM, 8);
+  const Eigen::Matrix3d R_ref_H = Eigen::AngleAxisd(4 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  LayerOptions exact;
+  exact.grid = 1;
+  const auto E = RenderRoiLayers(roi, R_ref_H, depth, sources, exact);
+  const auto G = RenderRoiLayers(roi, R_ref_H, depth, sources);
+  std::vector<double> err;
+  int disagree = 0;
+  for (size_t l = 0; l < E.size(); ++l)
+    for (int v = 0; v < roi.height; ++v)
+      for (int u = 0; u < roi.width; ++u) {
+        const bool a = E[l].valid.at<uint8_t>(v, u), b = G[l].valid.at<uint8_t>(v, u);
+        if (a != b) {
+          ++disagree;
+          continue;
+        }
+        if (a) err.push_back(std::hypot(E[l].map_u.at<float>(v, u) - G[l].map_u.at<float>(v, u), E[l].map_v.at<float>(v, u) - G[l].map_v.at<float>(v, u)));
+      }
+  ASSERT_GT(err.size(), 100000u);
+  std::sort(err.begin(), err.end());
+  double mean = 0;
+  for (double e : err) mean += e / double(err.size());
+  EXPECT_LE(mean, 0.05);
+  EXPECT_LE(err[err.size() * 99 / 100], 0.5);
+  EXPECT_LT(disagree, int(err.size() / 1000)) << "pixels valid in one path only";
+  std::cout << "grid maps against exact: mean " << mean << " px, p99 " << err[err.size() * 99 / 100] << " px, max " << err.back()
+            << " px, validity differs at " << disagree << " of " << err.size() << "\n";
 }
 
 // Feather blending with gain compensation: a layer 20 % brighter is brought to its neighbour.

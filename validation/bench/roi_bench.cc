@@ -1,10 +1,18 @@
-// The ROI's depth from range points (issue 9): the paper's three-nearest-points method (k-d
-// tree) and the continuous Delaunay one, at 1024 x 768 for 100 to 10 000 range points; the
-// per-pixel cost must not grow with the number of points. The baseline in the same run: the
-// pixel rays alone (what every method pays), and the layers of three cameras (eq. 10-12).
+// The panorama ROI per frame (issue 9's benchmark): a 1024 x 768 ROI from four cameras (3 VIS
+// 1280 x 1024 8UC3, 1 LWIR 640 x 512 16-bit) with 512 range points, a new attitude and line of
+// sight every frame, beside the strongest baseline in the same run: one cv::remap of a
+// 1024 x 768 8UC3 image with precomputed maps (fixed-point maps from cv::convertMaps, OpenCV's
+// fastest path; the float-map remap too). And the depth step alone against the number of range
+// points (the per-pixel cost must not grow with N: the issue's N = 512 at most 1.3 x N = 8).
+//   BM_Remap*           the baseline
+//   BM_RoiFrame/grid    depth + four layers + the VIS blend; grid 1 = every pixel exact,
+//                       8 = LayerOptions' default (bounded against exact in tests/core/roi_test.cc)
+//   BM_Depth*/N         the depth alone
 #include <random>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/pano/roi.h"
 
@@ -12,6 +20,7 @@ namespace {
 
 using panoptes::pano::DepthMethod;
 using panoptes::pano::RoiSpec;
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 RoiSpec Roi() {
   RoiSpec roi;
@@ -19,48 +28,115 @@ RoiSpec Roi() {
   return roi;
 }
 
-// Range points on a terrain-like surface ahead, spread beyond the ROI.
+// Range points of a street scene (H: x right, y down, z forward): the ground 12 m below the
+// eye and building facades at 30-250 m, in directions spread beyond the ROI; sky returns none.
 std::vector<Eigen::Vector3d> Points(int n) {
   std::mt19937 g(1);
-  std::uniform_real_distribution<double> az(-0.6, 0.6), el(-0.45, 0.45), r(20, 400);
+  std::uniform_real_distribution<double> az(-0.8, 0.8), el(-0.5, 0.3);
   std::vector<Eigen::Vector3d> p;
-  for (int i = 0; i < n; ++i) {
-    const double a = az(g), e = el(g), d = r(g);
-    p.emplace_back(d * std::sin(a) * std::cos(e), -d * std::sin(e), d * std::cos(a) * std::cos(e));
+  while (int(p.size()) < n) {
+    const double a = az(g), e = el(g);
+    const Eigen::Vector3d d(std::sin(a) * std::cos(e), -std::sin(e), std::cos(a) * std::cos(e));
+    double t = d.y() > 0 ? 12 / d.y() : 1e9;  // the ground
+    for (int k = 0; k < 8; ++k) {               // facades facing the eye, 20 m wide, 25 m high
+      const double z = 30 + 30 * k, x = (k % 2 ? 1 : -1) * (10 + 7 * k);
+      const double tz = z / d.z(), px = tz * d.x(), py = tz * d.y();
+      if (tz > 0 && tz < t && std::abs(px - x) < 10 && py > -13 && py < 12) t = tz;
+    }
+    if (t < 1e8) p.push_back(t * d);
   }
   return p;
 }
 
-void BM_DepthNoRange(benchmark::State& state) {  // the rays and the fill: every method's floor
-  const auto roi = Roi();
-  for (auto _ : state) benchmark::DoNotOptimize(panoptes::pano::RoiDepth(roi, {}, DepthMethod::kContinuous));
-  state.counters["Mpix_per_s"] = benchmark::Counter(double(state.iterations()) * roi.width * roi.height * 1e-6, benchmark::Counter::kIsRate);
+const panoptes::camera::CameraModel& Vis() {
+  static const auto m = panoptes::camera::CameraModel::FromPinhole(1280, 1024, 1400, 1400, 639.5, 511.5, {-0.28, 0.11, 0, 0, -0.02});
+  return m;
 }
-BENCHMARK(BM_DepthNoRange)->Unit(benchmark::kMillisecond);
 
-void BM_Depth(benchmark::State& state) {
-  const auto roi = Roi();
-  const auto pts = Points(int(state.range(1)));
-  const auto method = state.range(0) == 0 ? DepthMethod::kPaper : DepthMethod::kContinuous;
-  for (auto _ : state) benchmark::DoNotOptimize(panoptes::pano::RoiDepth(roi, pts, method));
-  state.SetLabel(state.range(0) == 0 ? "paper" : "continuous");
-  state.counters["Mpix_per_s"] = benchmark::Counter(double(state.iterations()) * roi.width * roi.height * 1e-6, benchmark::Counter::kIsRate);
+cv::Mat Noise(int w, int h, int type) {
+  cv::Mat m(h, w, type);
+  cv::randu(m, 0, type == CV_16U ? 16383 : 255);
+  return m;
 }
-BENCHMARK(BM_Depth)->ArgsProduct({{0, 1}, {100, 1000, 10000}})->Unit(benchmark::kMillisecond);
 
-void BM_Layers3Cameras(benchmark::State& state) {
+// The baseline: one remap of a 1024 x 768 8UC3 image (a VIS camera's undistortion to the ROI).
+void Remap(benchmark::State& state, bool fixed) {
   const auto roi = Roi();
-  const auto cam = panoptes::camera::CameraModel::FromPinhole(1280, 1024, 1400, 1400, 639.5, 511.5, {-0.28, 0.11, 0, 0, -0.02});
+  const auto& c = Vis();
+  const cv::Matx33d K(c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1), Kroi(roi.fx(), 0, 511.5, 0, roi.fy(), 383.5, 0, 0, 1);
+  const auto d = c.distortion();
+  cv::Mat mx, my;
+  cv::initUndistortRectifyMap(K, std::vector<double>(d.begin(), d.end()), cv::Matx33d::eye(), Kroi, cv::Size(roi.width, roi.height),
+                              CV_32FC1, mx, my);
+  if (fixed) cv::convertMaps(cv::Mat(mx), cv::Mat(my), mx, my, CV_16SC2);
+  const cv::Mat src = Noise(1280, 1024, CV_8UC3);
+  cv::Mat dst;
+  for (auto _ : state) {
+    cv::remap(src, dst, mx, my, cv::INTER_LINEAR);
+    benchmark::DoNotOptimize(dst.data);
+  }
+}
+void BM_RemapFixedMaps(benchmark::State& state) { Remap(state, true); }
+void BM_RemapFloatMaps(benchmark::State& state) { Remap(state, false); }
+BENCHMARK(BM_RemapFixedMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RemapFloatMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_RoiFrame(benchmark::State& state) {
+  RoiSpec roi = Roi();
+  panoptes::pano::LayerOptions lo;
+  lo.grid = int(state.range(0));
+  const auto lwir = panoptes::camera::CameraModel::FromPinhole(640, 512, 780, 780, 319.5, 255.5, {-0.22, 0.09, 0, 0, -0.01});
   std::vector<panoptes::pano::RoiSource> sources;
   for (int i = -1; i <= 1; ++i) {
     panoptes::geometry::Pose T = panoptes::geometry::Pose::Identity();
-    T.linear() = Eigen::AngleAxisd(0.87 * i, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    sources.push_back({"cam" + std::to_string(i + 1), cam, T, cv::Mat(1024, 1280, CV_8U, cv::Scalar(100))});
+    T.linear() = Eigen::AngleAxisd(0.7 * i, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(0.08 * i, 0, 0);
+    sources.push_back({"vis" + std::to_string(i + 1), Vis(), T, Noise(1280, 1024, CV_8UC3)});
   }
-  const cv::Mat depth = panoptes::pano::RoiDepth(roi, Points(1000), DepthMethod::kContinuous);
-  for (auto _ : state) benchmark::DoNotOptimize(panoptes::pano::RenderRoiLayers(roi, Eigen::Matrix3d::Identity(), depth, sources));
+  panoptes::geometry::Pose T_lwir = panoptes::geometry::Pose::Identity();
+  T_lwir.translation() = Eigen::Vector3d(0, 0.08, 0);
+  sources.push_back({"lwir", lwir, T_lwir, Noise(640, 512, CV_16U)});
+  const auto pts = Points(512);
+  std::mt19937 g(3);
+  std::uniform_real_distribution<double> U(-1, 1);
+  cv::Mat depth, vis;
+  std::vector<panoptes::pano::RoiLayer> layers;
+  for (auto _ : state) {
+    // A new attitude (the horizon) and line of sight every frame; the buffers of the last.
+    const Eigen::Matrix3d R_ref_H = (Eigen::AngleAxisd(5 * kDeg * U(g), Eigen::Vector3d::UnitZ()) *
+                                     Eigen::AngleAxisd(3 * kDeg * U(g), Eigen::Vector3d::UnitX())).toRotationMatrix();
+    roi.look_az_deg = 20 * U(g), roi.look_el_deg = 5 * U(g);
+    panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth);
+    panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, sources, lo, &layers);
+    panoptes::pano::BlendLayersInto({&layers[0], &layers[1], &layers[2]}, &vis);
+    benchmark::DoNotOptimize(vis.data);
+  }
+  state.SetLabel(lo.grid == 1 ? "exact" : "grid " + std::to_string(lo.grid));
 }
-BENCHMARK(BM_Layers3Cameras)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RoiFrame)->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_DepthNoRange(benchmark::State& state) {  // the fill: every method's floor
+  const auto roi = Roi();
+  for (auto _ : state) benchmark::DoNotOptimize(panoptes::pano::RoiDepth(roi, {}, DepthMethod::kContinuous));
+}
+BENCHMARK(BM_DepthNoRange)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void Depth(benchmark::State& state, DepthMethod method) {
+  const auto roi = Roi();
+  const auto pts = Points(int(state.range(0)));
+  cv::Mat depth;
+  for (auto _ : state) {
+    panoptes::pano::RoiDepthInto(roi, pts, method, panoptes::pano::kNoRangeDepthM, 180, &depth);
+    benchmark::DoNotOptimize(depth.data);
+  }
+  // The share of the ROI the points' surface covers (the rest keeps the fallback): the time
+  // per covered pixel is what must not grow with N.
+  state.counters["covered"] = double(cv::countNonZero(depth != panoptes::pano::kNoRangeDepthM)) / double(depth.total());
+}
+void BM_DepthContinuous(benchmark::State& state) { Depth(state, DepthMethod::kContinuous); }
+void BM_DepthPaper(benchmark::State& state) { Depth(state, DepthMethod::kPaper); }
+BENCHMARK(BM_DepthContinuous)->Arg(8)->Arg(64)->Arg(512)->Arg(4096)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DepthPaper)->Arg(8)->Arg(512)->Arg(4096)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
