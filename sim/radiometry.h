@@ -38,6 +38,9 @@ struct Lighting {
   double ambient_temperature_K = 293.15;  // surroundings reflected by the surfaces in LWIR
   double sky_temperature_K = 253.15;      // LWIR brightness temperature of rays that miss
   double sky_radiance_vis = 25.0;         // radiance of rays that miss, visible
+  // The colour of the sky's radiance and of its diffuse light for a colour camera (linear RGB,
+  // scaled to unit luminance so that the mono figures above hold): clear-sky blue.
+  Eigen::Vector3d sky_rgb{0.62, 0.80, 1.0};
   double sky_radiance_swir = 8.0;         // radiance of rays that miss, SWIR
 };
 

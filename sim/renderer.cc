@@ -37,7 +37,13 @@ class Integrator {
       lwir_[i] = float(m.lwir_emissivity * LwirBlackbodyRadiance(T) + (1 - m.lwir_emissivity) * L_amb);
     }
     switch (band) {
-      case Band::kVis: sun_E_ = L.sun_irradiance_vis; sky_E_ = L.sky_irradiance_vis; miss_ = L.sky_radiance_vis; break;
+      case Band::kVis: {
+        // A colour channel: the sky's light in its colour (unit luminance), the sun white.
+        const Eigen::Vector3f sky = L.sky_rgb.cast<float>() / Luminance(L.sky_rgb.cast<float>());
+        const float tint = o.vis_channel < 0 ? 1.0f : sky[o.vis_channel];
+        sun_E_ = L.sun_irradiance_vis, sky_E_ = L.sky_irradiance_vis * tint, miss_ = float(L.sky_radiance_vis * tint);
+        break;
+      }
       case Band::kSwir: sun_E_ = L.sun_irradiance_swir; sky_E_ = L.sky_irradiance_swir; miss_ = L.sky_radiance_swir; break;
       case Band::kLwir: miss_ = float(LwirBlackbodyRadiance(L.sky_temperature_K)); break;
     }
@@ -60,7 +66,7 @@ class Integrator {
                                    hit.v * mesh.texcoords[tri[2]];
         albedo = albedo.cwiseProduct(sc.textures[m.vis_texture].SampleBilinear(uv.x(), uv.y()));
       }
-      rho = Luminance(albedo);
+      rho = options_.vis_channel < 0 ? Luminance(albedo) : albedo[options_.vis_channel];
     } else {
       rho = m.swir_reflectance;
     }
@@ -89,6 +95,8 @@ bool RenderOptions::IsValid(std::string* why) const {
   else if (adaptive_spp < 0 || adaptive_spp > 4096) os << "adaptive_spp = " << adaptive_spp << " must be in 0..4096";
   else if (!(adaptive_threshold >= 0)) os << "adaptive_threshold = " << adaptive_threshold << " must be >= 0";
   else if (threads < 0) os << "threads = " << threads << " must be >= 0";
+  else if (vis_channel < -1 || vis_channel > 2) os << "vis_channel = " << vis_channel << " must be -1 (luminance) or 0..2";
+  else if (!(lighting.sky_rgb.minCoeff() > 0)) os << "sky_rgb must be positive";
   else if (!(lighting.ambient_temperature_K > 0 && lighting.sky_temperature_K > 0)) os << "temperatures must be > 0 K";
   else if (!(lighting.sun_direction_world.norm() > 0)) os << "sun_direction_world must be non-zero";
   else return true;
@@ -216,6 +224,21 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     stats->refined_pixels += refined;
     stats->failed_unprojections += failed;
   }
+  return out;
+}
+
+cv::Mat RenderRadianceRgb(const EmbreeScene& scene, const camera::CameraModel& camera, const geometry::Pose& T_world_cam,
+                          const RenderOptions& options, RenderStats* stats) {
+  std::vector<cv::Mat> bgr(3);
+  RenderOptions o = options;
+  for (int c = 0; c < 3; ++c) {
+    o.vis_channel = c;  // red, green, blue
+    RenderStats st;
+    bgr[size_t(2 - c)] = RenderRadiance(scene, camera, T_world_cam, Band::kVis, o, &st);
+    if (stats) stats->primary_rays += st.primary_rays, stats->refined_pixels += st.refined_pixels, stats->failed_unprojections += st.failed_unprojections;
+  }
+  cv::Mat out;
+  cv::merge(bgr, out);
   return out;
 }
 

@@ -31,6 +31,9 @@ struct RenderOptions {
   uint64_t frame = 0;  // frame counter (decorrelates jitter between views)
   bool cast_shadows = false;  // sun shadow rays (off: open-field targets do not self-shadow)
   int threads = 0;            // 0 = all cores; results are identical for any value
+  // VIS only: -1 the albedo's luminance (a mono camera); 0, 1, 2 its red, green or blue (one
+  // channel of a white-balanced colour camera; RenderRadianceRgb renders all three).
+  int vis_channel = -1;
   Lighting lighting;
 
   bool IsValid(std::string* why) const;
@@ -47,5 +50,10 @@ struct RenderStats {
 cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& camera,
                        const geometry::Pose& T_world_cam, Band band, const RenderOptions& options,
                        RenderStats* stats = nullptr);
+// VIS radiance per colour channel (CV_32FC3, OpenCV's B, G, R order) from the materials' linear
+// RGB albedo and textures, the same samples in every channel (no colour fringes from jitter).
+// A Bayer mosaic and its demosaicing are not modelled.
+cv::Mat RenderRadianceRgb(const EmbreeScene& scene, const camera::CameraModel& camera, const geometry::Pose& T_world_cam,
+                          const RenderOptions& options, RenderStats* stats = nullptr);
 
 }  // namespace panoptes::sim

@@ -25,6 +25,9 @@ bool SensorModel::IsValid(std::string* why) const {
   else if (band != Band::kLwir && !(exposure_s > 0 && full_well_e > 0 && gain_dn_per_e > 0 && read_noise_e >= 0))
     os << "exposure_s, full_well_e, gain_dn_per_e must be > 0 and read_noise_e >= 0";
   else if (band == Band::kLwir && !(netd_K >= 0 && counts_per_K > 0)) os << "netd_K >= 0 and counts_per_K > 0 required";
+  else if (auto_exposure && !(auto_exposure_quantile > 0 && auto_exposure_quantile <= 1 && auto_exposure_level > 0 &&
+                              auto_exposure_level <= 1 && exposure_max_s > 0))
+    os << "auto exposure: quantile and level must be within (0, 1], exposure_max_s > 0";
   else return true;
   if (why) *why = os.str();
   return false;
@@ -86,7 +89,40 @@ SensorModel DefaultSensorFor(Band band) {
 
 std::vector<std::string> SensorPresetNames() { return {"vis_1280", "swir_640", "lwir_640"}; }
 
-cv::Mat ApplySensor(const cv::Mat& radiance, const SensorModel& s, const NoiseKey& key) {
+double AutoExposure(const cv::Mat& radiance, const SensorModel& s) {
+  PANOPTES_CHECK(radiance.depth() == CV_32F);
+  std::vector<float> v;
+  v.reserve(radiance.total() * size_t(radiance.channels()) / 16 + 16);
+  for (int y = 0; y < radiance.rows; y += 4) {  // every 16th pixel: a statistic of the frame
+    const float* p = radiance.ptr<float>(y);
+    for (int x = 0; x < radiance.cols * radiance.channels(); x += 4 * radiance.channels())
+      for (int c = 0; c < radiance.channels(); ++c) v.push_back(p[x + c]);
+  }
+  if (v.empty()) return s.exposure_s;
+  const size_t k = std::min(v.size() - 1, size_t(s.auto_exposure_quantile * double(v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+  const double saturation_e = std::min(s.full_well_e, (std::ldexp(1.0, s.bits) - 1) / s.gain_dn_per_e);
+  if (!(v[k] > 0)) return s.exposure_max_s;
+  return std::min(s.exposure_max_s, s.auto_exposure_level * saturation_e / (double(v[k]) * s.ElectronsPerRadianceSecond()));
+}
+
+cv::Mat ApplySensor(const cv::Mat& radiance_in, const SensorModel& s_in, const NoiseKey& key) {
+  SensorModel s = s_in;
+  if (s.auto_exposure && s.band != Band::kLwir) s.exposure_s = AutoExposure(radiance_in, s), s.auto_exposure = false;
+  if (radiance_in.type() == CV_32FC3) {
+    std::vector<cv::Mat> ch(3);
+    cv::split(radiance_in, ch);
+    const char* names[3] = {":b", ":g", ":r"};
+    for (int c = 0; c < 3; ++c) {
+      NoiseKey k = key;
+      k.sensor += names[c];
+      ch[size_t(c)] = ApplySensor(ch[size_t(c)], s, k);
+    }
+    cv::Mat out;
+    cv::merge(ch, out);
+    return out;
+  }
+  const cv::Mat& radiance = radiance_in;
   PANOPTES_CHECK(radiance.type() == CV_32F);
   cv::Mat blurred = radiance;
   if (s.psf_sigma_px > 0) {

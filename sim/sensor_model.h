@@ -31,6 +31,11 @@ struct SensorModel {
   double prnu = 0.01;    // photo-response non-uniformity, relative sigma (fixed per pixel)
   double dsnu_e = 2;     // dark-signal non-uniformity, electrons sigma (fixed per pixel)
   double gain_dn_per_e = 0.0255;  // digital numbers per electron
+  // Auto exposure (a camera's own, per frame): the exposure that brings the frame's
+  // `auto_exposure_quantile` of radiance to `auto_exposure_level` of saturation (the smaller
+  // of the full well and the ADC's range), at most exposure_max_s; off: exposure_s.
+  bool auto_exposure = false;
+  double auto_exposure_quantile = 0.99, auto_exposure_level = 0.8, exposure_max_s = 0.02;
 
   // Microbolometers (lwir): counts = offset + counts_per_K * (T_scene_equiv - reference).
   double netd_K = 0.050;              // temporal noise equivalent temperature difference
@@ -59,7 +64,11 @@ struct NoiseKey {
   bool noise = true;            // false: blur and quantisation only (truth-like image)
 };
 
-// Radiance (CV_32F, band-integrated W m^-2 sr^-1) -> CV_8U (bits <= 8) or CV_16U image.
+// Radiance (CV_32F, band-integrated W m^-2 sr^-1) -> CV_8U (bits <= 8) or CV_16U image; a
+// colour camera's CV_32FC3 (RenderRadianceRgb) -> 3 channels, one exposure for all, each
+// channel's noise its own stream.
 cv::Mat ApplySensor(const cv::Mat& radiance, const SensorModel& sensor, const NoiseKey& key);
+// The exposure (s) auto exposure sets for this radiance (any channel count): see SensorModel.
+double AutoExposure(const cv::Mat& radiance, const SensorModel& sensor);
 
 }  // namespace panoptes::sim

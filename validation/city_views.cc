@@ -33,8 +33,12 @@ cv::Mat RenderCityFrame(const Scenario& s, const SimCamera& c, const sim::Embree
                         const std::string& key) {
   sim::RenderOptions ro = CityRenderOptions(s);
   ro.frame = StreamSeed(s.seed, key);
-  const cv::Mat radiance = sim::RenderRadiance(city, c.truth, T_city_cam, c.sensor.band, ro);
-  return sim::ApplySensor(radiance, c.sensor, sim::NoiseKey{s.seed, ro.frame, c.name, true});
+  // Outdoors the cameras expose themselves; the VIS ones in colour.
+  sim::SensorModel sensor = c.sensor;
+  sensor.auto_exposure = true;
+  const cv::Mat radiance = c.sensor.band == sim::Band::kVis ? sim::RenderRadianceRgb(city, c.truth, T_city_cam, ro)
+                                                             : sim::RenderRadiance(city, c.truth, T_city_cam, c.sensor.band, ro);
+  return sim::ApplySensor(radiance, sensor, sim::NoiseKey{s.seed, ro.frame, c.name, true});
 }
 
 }  // namespace panoptes::validation

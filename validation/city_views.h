@@ -25,8 +25,8 @@ const Eigen::Matrix3d& BodyFromLevelRig();
 
 // The scenario's render options with the city's sun (high, to the left of the line) and shadows.
 sim::RenderOptions CityRenderOptions(const Scenario& scenario);
-// `camera`'s frame of the city from T_city_cam, through its sensor; `key` names the frame's
-// noise and sampling streams.
+// `camera`'s frame of the city from T_city_cam, through its sensor with auto exposure (VIS in
+// colour, 8UC3); `key` names the frame's noise and sampling streams.
 cv::Mat RenderCityFrame(const Scenario& scenario, const SimCamera& camera, const sim::EmbreeScene& city,
                         const geometry::Pose& T_city_cam, const std::string& key);
 

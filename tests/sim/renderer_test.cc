@@ -1,11 +1,14 @@
 #include "sim/renderer.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
+#include "scenes/gltf_loader.h"
 #include "scenes/target_generator.h"
 #include "sim/sensor_model.h"
 #include "sim/target_poses.h"
@@ -203,6 +206,64 @@ TEST_F(DefaultTarget, DetectedCornersMatchProjectedTruth) {
     n += int(N);
   }
   EXPECT_LT(std::sqrt(sq / n), 0.05);
+}
+
+// A photograph of the Khronos Duck (its base-colour texture is yellow): in colour, auto-exposed
+// to its definition (the frame's 99th percentile of radiance at 80 % of saturation: 204 of 255,
+// less the blur's and noise's spread), neither black nor clipped; the duck yellow (red and green
+// well above blue).
+TEST(Renderer, AutoExposedColourPhotographOfAKhronosModel) {
+  const auto loaded = scenes::LoadGltf(std::string(PANOPTES_TEST_DATA_DIR) + "/gltf-samples/Duck/glTF/Duck.gltf");
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+  for (const auto& m : loaded.scene.meshes)
+    for (const auto& p : m.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const Eigen::Vector3d centre = (0.5f * (lo + hi)).cast<double>();
+  const double size = (hi - lo).norm();
+  const EmbreeScene scene(loaded.scene);
+  const auto cam = camera::CameraModel::FromPinhole(640, 480, 600, 600, 319.5, 239.5);
+  // From the front-left and above, looking at the centre (camera: x right, y down, z forward).
+  const Eigen::Vector3d eye = centre + size * Eigen::Vector3d(0.6, 0.5, 1.0).normalized() * 1.4;
+  const Eigen::Vector3d z = (centre - eye).normalized(), x = z.cross(Eigen::Vector3d::UnitY()).normalized(), y = z.cross(x);
+  geometry::Pose T = geometry::Pose::Identity();
+  T.linear() << x, y, z;
+  T.translation() = eye;
+  RenderOptions ro;
+  ro.lighting.sun_direction_world = Eigen::Vector3d(0.3, 1, 0.4);
+  SensorModel sensor = DefaultSensorFor(Band::kVis);
+  sensor.width = cam.width, sensor.height = cam.height;
+  sensor.auto_exposure = true;
+  const cv::Mat rgb = RenderRadianceRgb(scene, cam, T, ro);
+  const cv::Mat photo = ApplySensor(rgb, sensor, {1, 0, "cam0", true});
+  ASSERT_EQ(photo.type(), CV_8UC3);
+  cv::Mat gray;
+  cv::cvtColor(photo, gray, cv::COLOR_BGR2GRAY);
+  auto quantile = [](const cv::Mat& g, double q) {
+    std::vector<uint8_t> v(g.begin<uint8_t>(), g.end<uint8_t>());
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(q * double(v.size() - 1)), v.end());
+    return double(v[size_t(q * double(v.size() - 1))]);
+  };
+  std::vector<cv::Mat> ch;
+  cv::split(photo, ch);
+  double p99 = 0;
+  for (const auto& c : ch) p99 = std::max(p99, quantile(c, 0.99));
+  EXPECT_GT(p99, 0.8 * 255 - 25);
+  EXPECT_LT(p99, 0.8 * 255 + 15);
+  EXPECT_LT(double(cv::countNonZero(gray >= 255)) / double(gray.total()), 0.01);  // not clipped
+  // The duck: pixels whose radiance differs from the sky's (the frame's corner sees sky).
+  cv::Mat duck = cv::Mat::zeros(photo.size(), CV_8U);
+  const cv::Vec3f sky = rgb.at<cv::Vec3f>(0, 0);
+  for (int r = 0; r < rgb.rows; ++r)
+    for (int c = 0; c < rgb.cols; ++c) {
+      const auto L = rgb.at<cv::Vec3f>(r, c);
+      if (std::abs(L[0] - sky[0]) + std::abs(L[1] - sky[1]) + std::abs(L[2] - sky[2]) > 0.05 * (sky[0] + sky[1] + sky[2])) duck.at<uint8_t>(r, c) = 255;
+    }
+  ASSERT_GT(cv::countNonZero(duck), 5000);
+  const cv::Scalar m = cv::mean(photo, duck);  // B, G, R
+  EXPECT_GT(m[2], 1.5 * m[0]) << m;
+  EXPECT_GT(m[1], 1.3 * m[0]) << m;
+  // The sky blue.
+  const cv::Vec3b px = photo.at<cv::Vec3b>(0, 0);
+  EXPECT_GT(px[0], px[2]) << px;
 }
 
 TEST(SensorModel, LwirTemporalAndFixedPatternNoiseMatchNetd) {

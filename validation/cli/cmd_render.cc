@@ -1,3 +1,4 @@
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -59,7 +60,7 @@ geometry::Pose ParsePoseArgument(const std::vector<std::string>& args) {
 
 void RegisterRender(CLI::App& app) {
   struct Opts {
-    std::string scene, camera, band, out, sensor;
+    std::string scene, camera, band, out, sensor, color = "rgb", exposure = "auto";
     std::vector<std::string> pose;
     int spp = 4;
     uint64_t seed = 0, frame = 0;
@@ -83,6 +84,10 @@ void RegisterRender(CLI::App& app) {
   cmd->add_option("--sensor", o->sensor, "sensor preset (vis_1280 | swir_640 | lwir_640); default: the band's preset, "
                                          "resized to the camera file's image size");
   cmd->add_flag("--no-noise", o->no_noise, "blur and quantisation only, no shot/read/fixed-pattern noise");
+  cmd->add_option("--color", o->color, "vis: rgb (the materials' colours and textures, 8-bit BGR PNG) | mono (their luminance)")
+      ->capture_default_str()->check(CLI::IsMember({"rgb", "mono"}));
+  cmd->add_option("--exposure", o->exposure, "vis and swir: auto (the frame's 99th percentile of radiance at 80 % of saturation, "
+                                             "at most 20 ms) or seconds")->capture_default_str();
   cmd->add_option("--threads", o->threads, "worker threads, 0 = all (the image does not depend on it)")->capture_default_str();
   cmd->callback([o] {
     const auto band = sim::BandFromName(o->band, "--band");
@@ -92,6 +97,14 @@ void RegisterRender(CLI::App& app) {
     PANOPTES_INPUT_CHECK(sensor.band == band, "--sensor", "preset '" << sensor.preset << "' is not a " << o->band << " sensor");
     sensor.width = cam.camera.width;
     sensor.height = cam.camera.height;
+    if (o->exposure == "auto") {
+      sensor.auto_exposure = true;
+    } else {
+      char* end = nullptr;
+      sensor.exposure_s = std::strtod(o->exposure.c_str(), &end);
+      PANOPTES_INPUT_CHECK(end && *end == 0 && sensor.exposure_s > 0 && sensor.exposure_s < 10, "--exposure",
+                           "'" << o->exposure << "' is neither auto nor seconds in (0, 10)");
+    }
     sim::RenderOptions ro;
     ro.spp = o->spp;
     ro.seed = o->seed;
@@ -100,7 +113,8 @@ void RegisterRender(CLI::App& app) {
     RequireValid(ro, "--spp/--threads");
     const sim::EmbreeScene scene(scenes::LoadGltf(o->scene).scene);
     sim::RenderStats stats;
-    const cv::Mat radiance = sim::RenderRadiance(scene, cam.camera, T_world_cam, band, ro, &stats);
+    const cv::Mat radiance = band == sim::Band::kVis && o->color == "rgb" ? sim::RenderRadianceRgb(scene, cam.camera, T_world_cam, ro, &stats)
+                                                                           : sim::RenderRadiance(scene, cam.camera, T_world_cam, band, ro, &stats);
     const cv::Mat image = sim::ApplySensor(radiance, sensor, {o->seed, o->frame, cam.camera_name.empty() ? "cam0" : cam.camera_name, !o->no_noise});
     bool ok = false;
     try {
