@@ -1,6 +1,7 @@
 #include "validation/pano_stage.h"
 
 #include "validation/city_views.h"
+#include "validation/plots.h"
 
 #include <algorithm>
 #include <chrono>
@@ -325,6 +326,28 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
         pairs.push_back(pj);
       }
       m["image_registration"][var.key] = pairs;
+    }
+
+    // The error map as a VTK heat map: per 8 x 8 px block the largest layer error (NaN where no
+    // layer shows anything).
+    if (o.plots && (var.key == "with_range" || var.key == "no_range" || var.key == "lrf" || var.key == "viewer_offset")) {
+      constexpr int kBlock = 8;
+      plots::Grid grid{(spec.width + kBlock - 1) / kBlock, (spec.height + kBlock - 1) / kBlock, {}, "error (arcmin)"};
+      grid.values.assign(size_t(grid.cols) * grid.rows, std::numeric_limits<double>::quiet_NaN());
+      for (size_t i = 0; i < N; ++i) {
+        const int v = int(i / size_t(spec.width)), u = int(i % size_t(spec.width));
+        bool any = false;
+        for (const auto& L : layers) any |= L.valid.at<uint8_t>(v, u) != 0;
+        if (!any) continue;
+        double& cell = grid.values[size_t(v / kBlock) * grid.cols + size_t(u / kBlock)];
+        cell = std::isnan(cell) ? err_map.at<float>(v, u) : std::max(cell, double(err_map.at<float>(v, u)));
+      }
+      fs::create_directories(fs::path(o.out_dir) / "plots");
+      const std::string png = (fs::path(o.out_dir) / "plots" / ("pano_error_" + var.key + ".png")).string();
+      plots::HeatMap(png, "ROI registration error, " + var.key + ": median " + Fmt(j["err_arcmin_median"]) + ", p95 " +
+                              Fmt(j["err_arcmin_p95"]) + ", near median " + Fmt(j["near_err_arcmin_median"]) + " arcmin",
+                     grid, spec.width, spec.height);
+      result.plot_files.push_back(png);
     }
 
     std::vector<const pano::RoiLayer*> vis_layers;

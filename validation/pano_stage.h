@@ -25,6 +25,8 @@ namespace panoptes::validation {
 struct PanoStageOptions {
   std::string out_dir;  // images/pano/ and plots/ below it
   bool write_images = true;
+  // VTK heat maps of the registration error in out_dir/plots/ (need an X display: validation/plots.h).
+  bool plots = false;
   std::string city_gltf;  // empty: scenes/city/default_city.glb of the scenes directory
   // 1024 x 768 at 40 x 30 deg (the paper's), looking 22 deg right: across the seam of the
   // reference and the right VIS camera, over the SWIR and LWIR fields.
@@ -53,7 +55,7 @@ struct PanoStageOptions {
 
 struct PanoStageResult {
   nlohmann::json metrics;  // metrics.json "pano"
-  std::vector<std::string> report_lines, image_files;
+  std::vector<std::string> report_lines, image_files, plot_files;
 };
 
 // `estimated`: the calibrated rig (every camera with intrinsics and T_rig_cam, imu0, lidar0).

@@ -276,6 +276,7 @@ class Pipeline {
     ao.model = imu::AccelModel::kFull;
     ao.gravity = desc_.gravity_mps2;
     r_.accel = imu::CalibrateAccelFromRecord(t, a, ao).calibration;
+    r_.accel_gravity = ao.gravity;
   }
 
   // METHOD.md 5: the rig still, the board held at M known attitudes; at each, the reference

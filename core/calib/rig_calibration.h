@@ -64,6 +64,7 @@ struct RigCalibrationSummary {
   std::vector<RigCameraEstimate> cameras;                // every rig camera but the reference
   RigRefinementResult refinement;
   std::optional<imu::AccelCalibration> accel;
+  double accel_gravity = 0;  // the gravity the accelerometer's scale is per (the dataset's, m/s^2)
   std::optional<CamImuRotationSummary> cam_imu;
   std::optional<RangefinderCalibration> rangefinder;
   int rangefinder_no_return = 0;

@@ -1,7 +1,9 @@
 #include "core/io/results_json.h"
 
 #include <cmath>
+#include <fstream>
 
+#include "core/common/error.h"
 #include "core/geometry/pose.h"
 
 namespace panoptes::io {
@@ -86,7 +88,12 @@ nlohmann::json ToJson(const calib::RigCalibrationSummary& s) {
   j["refinement"] = {{"rms_px_before", r.rms_px_before}, {"rms_px_after", r.rms_px_after}, {"views", r.views},
                      {"corners", r.corners}, {"covariance_message", r.covariance_message}};
   j["accel"] = nullptr;
-  if (s.accel) j["accel"] = {{"scale", Vec(s.accel->scale)}, {"bias", Vec(s.accel->bias)}};
+  if (s.accel) {
+    const auto& M = s.accel->misalignment;
+    j["accel"] = {{"scale", Vec(s.accel->scale)}, {"bias", Vec(s.accel->bias)},
+                  {"misalignment", {Vec(M.row(0).transpose()), Vec(M.row(1).transpose()), Vec(M.row(2).transpose())}},
+                  {"gravity", s.accel_gravity}};
+  }
   j["cam_imu"] = nullptr;
   if (s.cam_imu) {
     const auto& ci = *s.cam_imu;
@@ -119,6 +126,42 @@ nlohmann::json ToJson(const calib::RigCalibrationSummary& s) {
   j["detection_failures"] = s.detection_failures;
   j["warnings"] = s.warnings;
   return j;
+}
+
+AccelCalibrationFile ReadAccelCalibrationJson(const std::string& path) {
+  std::ifstream f(path);
+  PANOPTES_INPUT_CHECK(f.good(), path, "cannot be read");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(f);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, std::string("not JSON: ") + e.what());
+  }
+  const std::string where = j.contains("accel") ? path + ": accel" : path;
+  if (j.contains("accel")) j = j["accel"];
+  PANOPTES_INPUT_CHECK(j.is_object(), where, "is not an accelerometer calibration (null: the dataset had no accel sequence)");
+  auto vec3 = [&](const nlohmann::json& v, const std::string& key) {
+    PANOPTES_INPUT_CHECK(v.is_array() && v.size() == 3, where, key << " must be 3 numbers");
+    Eigen::Vector3d out;
+    for (int k = 0; k < 3; ++k) {
+      PANOPTES_INPUT_CHECK(v[size_t(k)].is_number() && std::isfinite(v[size_t(k)].get<double>()), where, key << " must be 3 finite numbers");
+      out[k] = v[size_t(k)].get<double>();
+    }
+    return out;
+  };
+  AccelCalibrationFile out;
+  for (const char* key : {"bias", "scale", "gravity"}) PANOPTES_INPUT_CHECK(j.contains(key), where, "has no " << key);
+  out.calibration.bias = vec3(j["bias"], "bias");
+  out.calibration.scale = vec3(j["scale"], "scale");
+  PANOPTES_INPUT_CHECK(out.calibration.scale.minCoeff() > 0, where, "scale must be > 0");
+  if (j.contains("misalignment")) {
+    const auto& m = j["misalignment"];
+    PANOPTES_INPUT_CHECK(m.is_array() && m.size() == 3, where, "misalignment must be 3 rows of 3");
+    for (int r = 0; r < 3; ++r) out.calibration.misalignment.row(r) = vec3(m[size_t(r)], "misalignment row").transpose();
+  }
+  PANOPTES_INPUT_CHECK(j["gravity"].is_number() && j["gravity"].get<double>() > 0, where, "gravity must be a number > 0");
+  out.gravity = j["gravity"].get<double>();
+  return out;
 }
 
 }  // namespace panoptes::io

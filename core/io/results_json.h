@@ -26,6 +26,15 @@ nlohmann::json ToJson(const estimation::PoseEstimate& e);
 // the dataset has no such sequence), detection_failures, warnings.
 nlohmann::json ToJson(const calib::RigCalibrationSummary& s);
 
+// An accelerometer calibration as `calibrate accel --json` or `calibrate rig --json` (its
+// "accel") writes it: bias, scale, misalignment (identity when absent) and the gravity the
+// scale is per. Throws InputError naming the file and the key.
+struct AccelCalibrationFile {
+  imu::AccelCalibration calibration;
+  double gravity = 1;  // Apply() gives specific force in units where g0 = this
+};
+AccelCalibrationFile ReadAccelCalibrationJson(const std::string& path);
+
 // A finite number, or null.
 nlohmann::json NumberOrNull(double v);
 

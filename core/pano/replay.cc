@@ -75,7 +75,12 @@ DatasetReplay::DatasetReplay(const io::DatasetReader& d, rig::Rig rig, ReplayOpt
   imu_ = OnlyOfKind(rig_, rig::SensorKind::kImu);
   PANOPTES_INPUT_CHECK(imu_, "rig", "has no IMU (the horizon needs its attitude)");
   PANOPTES_INPUT_CHECK(sensors.count(imu_->name), where, "has no record of the rig's IMU " << imu_->name);
-  const auto samples = d.Imu(o_.sequence, imu_->name);
+  auto samples = d.Imu(o_.sequence, imu_->name);
+  if (o_.accel_calibration) {  // into m/s^2 (the dataset's gravity) through the calibration
+    PANOPTES_INPUT_CHECK(o_.accel_gravity > 0, "pano options", "the accelerometer calibration's gravity must be > 0");
+    const double to_mps2 = d.description().gravity_mps2 / o_.accel_gravity;
+    for (auto& s : samples) s.accel = o_.accel_calibration->Apply(s.accel) * to_mps2;
+  }
   attitude_ = imu::TrackAttitude(samples, o_.rest_s, d.description().gravity_mps2, d.SensorDir(o_.sequence, imu_->name) + "/data.csv");
   const double rate = sensors.at(imu_->name).rate_hz;
   attitude_gap_ns_ = int64_t(2e9 / (rate > 0 ? rate : 100));  // two sample periods
@@ -110,6 +115,8 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
   const Eigen::Vector2d rp = imu::LevelFromGravity(R_world_imu.transpose() * Eigen::Vector3d::UnitZ());
   info["imu_roll_deg"] = rp.x() / kDeg;
   info["imu_pitch_deg"] = rp.y() / kDeg;
+  const Eigen::Vector3d up_ref = R_ref_H * Eigen::Vector3d(0, -1, 0);  // H's y is down
+  info["up_ref"] = {up_ref.x(), up_ref.y(), up_ref.z()};
 
   // Range points in H.
   std::vector<Eigen::Vector3d> points_H;

@@ -6,11 +6,13 @@
 // registration estimate per pair of layers.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "core/imu/accel_calibration.h"
 #include "core/imu/gyro_attitude.h"
 #include "core/io/dataset.h"
 #include "core/pano/fusion.h"
@@ -33,6 +35,11 @@ struct ReplayOptions {
   double sync_ms = 5;       // a camera's frame belongs to the reference's within this
   double rest_s = 1;        // the IMU record's rest at its start (the attitude filter's start)
   RegistrationOptions registration;
+  // The accelerometer's calibration (calibrate accel / calibrate rig), applied to the record
+  // before the attitude filter; `accel_gravity`: the gravity its scale is per. None: the
+  // readings as recorded (an uncalibrated MEMS accelerometer tilts the horizon by its bias).
+  std::optional<imu::AccelCalibration> accel_calibration;
+  double accel_gravity = 1;
 
   bool IsValid(std::string* why) const;
 };

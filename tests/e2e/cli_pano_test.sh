@@ -24,6 +24,41 @@ ok = len(f) == 5 and j["video"] == "roi.mp4" and all(x["range_points"] > 1000 an
 ok &= all(x["cameras_missing"] == [] and x["fusion"] == "thermal-priority" for x in f)
 sys.exit(0 if ok else 1)
 PY
+# The horizon the ROI is levelled by (the IMU through the attitude filter from the rest, and
+# the rig's camera-IMU rotation) against the true attitude at each frame. As recorded: within
+# the tilt the device's own errors give the uncalibrated accelerometer (turn-on bias over g,
+# axis misalignment, scale error; truth/imu_device.json) plus the filter's 1 deg RMS bound on a
+# weaving flight (tests/e2e/imu_stage_test.cc).
+# With the accelerometer calibrated (the same device on a 6-position jig, `calibrate accel`,
+# its diagonal model) the bias is gone from the bound: 3 of the calibration's bias std over g,
+# the misalignment the diagonal model leaves, and the filter's 1 deg.
+"$bin" simulate imu --preset mpu9150 --seed 2019 --profile jig6 --out "$tmp/jig" >/dev/null 2>&1 || exit 1
+"$bin" calibrate accel --input "$tmp/jig/mav0/imu0/data.csv" --time-unit ns --mode positions --gravity 9.80665 --json "$tmp/acc.json" >/dev/null 2>&1 || exit 1
+"$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frames all --size 256x192 --imu-calibration "$tmp/acc.json" --out "$tmp/cal" >/dev/null 2>&1 || exit 1
+check "pano: the horizon against the true attitude, raw and calibrated accelerometer" python3 - "$tmp/all/pano.json" "$tmp/cal/pano.json" "$ds/truth/flight.csv" "$ds/truth/imu_device.json" "$tmp/acc.json" <<'PY'
+import json, math, sys
+raw, cal = (json.load(open(p))["frames"] for p in sys.argv[1:3])
+truth = [list(map(float, l.split(","))) for l in open(sys.argv[3]) if not l.startswith("#")]
+dev, acc = json.load(open(sys.argv[4])), json.load(open(sys.argv[5]))
+def up_true(t_ns):  # R_city_rig^T (0, 1, 0): the second row of R
+    w, x, y, z = min(truth, key=lambda r: abs(r[0] - t_ns))[4:8]
+    return [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]
+def err(f):
+    c = sum(u * v for u, v in zip(up_true(f["t_ns"]), f["up_ref"]))
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+a, g = dev["accel"], dev["gravity"]
+mis = max(abs(a["misalignment"][i][j] - (1 if i == j else 0)) for i in range(3) for j in range(3))
+b = math.sqrt(sum(v * v for v in a["turn_on_bias"]))
+raw_bound = math.degrees(math.atan(b / g) + mis + max(abs(s) for s in a["scale_error"])) + 1.0
+cal_bound = math.degrees(math.atan(3 * math.sqrt(sum(s * s for s in acc["bias_std"])) / g) + mis) + 1.0
+ok = len(raw) == 5 and len(cal) == 5
+for r, c in zip(raw, cal):
+    print(f"  frame {r['t_ns']}: horizon error {err(r):.3f} deg raw (bound {raw_bound:.2f}), {err(c):.3f} deg calibrated (bound {cal_bound:.2f})")
+    ok &= err(r) <= raw_bound and err(c) <= cal_bound and err(c) < err(r)
+sys.exit(0 if ok else 1)
+PY
+expect_error "acc_bad.json: has no gravity" sh -c "python3 -c \"import json; j=json.load(open('$tmp/acc.json')); del j['gravity']; json.dump(j, open('$tmp/acc_bad.json', 'w'))\" && '$bin' pano --dataset '$ds' --rig '$ds/truth/rig.yaml' --imu-calibration '$tmp/acc_bad.json' --out '$tmp/e'"
+
 # Each option reaches the replay: pano.json says what was done.
 option() {  # option <python condition on j (pano.json) and f (its first frame)> <pano options...>
   local cond=$1; shift

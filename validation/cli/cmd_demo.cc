@@ -70,6 +70,7 @@ void RegisterDemo(CLI::App& app) {
     validation::PanoStageOptions po;
     po.out_dir = o->out;
     po.write_images = !o->no_images;
+    po.plots = !o->no_plots;
     if (o->quick) po.roi.width = 512, po.roi.height = 384;
     RequireValid(po, "demo");
     const auto pano = validation::RunPanoStage(scenario, rig.calibration.rig, po);
@@ -96,6 +97,7 @@ void RegisterDemo(CLI::App& app) {
     for (const auto& f : intr.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : imu.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : rig.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
+    for (const auto& f : pano.plot_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     for (const auto& f : pano.image_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s, rig " << secs_rig << " s, pano " << secs_pano
         << " s.\n";

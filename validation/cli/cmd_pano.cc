@@ -11,6 +11,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "core/io/dataset.h"
+#include "core/io/results_json.h"
 #include "core/io/rig_yaml.h"
 #include "core/pano/replay.h"
 #include "validation/cli/commands.h"
@@ -32,7 +33,7 @@ bool ParsePair(const std::string& s, char sep, double* a, double* b) {
 
 void RegisterPano(CLI::App& app) {
   struct Opts {
-    std::string dataset, rig, out, sequence = "flight", frame, size = "1024x768", fov = "40x30", look = "0,0", eye = "0,0,0";
+    std::string dataset, rig, out, imu_calibration, sequence = "flight", frame, size = "1024x768", fov = "40x30", look = "0,0", eye = "0,0,0";
     std::string range = "lidar", depth = "continuous", fusion = "thermal-priority";
     std::string frames;
     double sync_ms = 5, rest_s = 1, fps = 0;
@@ -62,6 +63,9 @@ void RegisterPano(CLI::App& app) {
   cmd->add_option("--sync-ms", o->sync_ms, "a camera's frame joins the reference's within this, ms")->capture_default_str()->check(Positive());
   cmd->add_option("--rest-s", o->rest_s, "the IMU record's rest at its start, seconds (the attitude filter starts there)")
       ->capture_default_str()->check(Positive());
+  cmd->add_option("--imu-calibration", o->imu_calibration, "the accelerometer's calibration: `calibrate accel --json` or "
+                                                           "`calibrate rig --json` output (default: the readings as recorded)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--fps", o->fps, "the MP4's frame rate (default: the reference camera's rate_hz)")->check(Positive());
   cmd->add_option("--out", o->out, "output directory")->required();
   cmd->callback([o] {
@@ -86,6 +90,11 @@ void RegisterPano(CLI::App& app) {
     r.depth = o->depth == "paper" ? pano::DepthMethod::kPaper : pano::DepthMethod::kContinuous;
     pano::ParseFusionMode(o->fusion, &r.fusion);
     r.sync_ms = o->sync_ms;
+    if (!o->imu_calibration.empty()) {
+      const auto file = io::ReadAccelCalibrationJson(o->imu_calibration);
+      r.accel_calibration = file.calibration;
+      r.accel_gravity = file.gravity;
+    }
     r.rest_s = o->rest_s;
 
     const io::DatasetReader dataset(o->dataset);
