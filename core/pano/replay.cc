@@ -48,6 +48,7 @@ bool ReplayOptions::IsValid(std::string* why) const {
   else if (!(max_edge_deg > 0 && max_edge_deg <= 180)) os << "max_edge_deg must be within (0, 180]";
   else if (!(sync_ms > 0 && sync_ms < 1000)) os << "sync must be within (0, 1000) ms";
   else if (!(rest_s > 0 && rest_s < 600)) os << "rest must be within (0, 600) s";
+  else if (blend_bands < 0 || blend_bands > 12) os << "blend bands must be within 0..12";
   else if (!registration.IsValid(why)) return false;
   else return true;
   *why = os.str();
@@ -167,7 +168,7 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
     else if (band == rig::Band::kLwir && !lwir) lwir = &L;
   }
   cv::Mat vis_img, vis_cov;
-  if (!vis.empty()) vis_img = BlendLayers(vis, &vis_cov);
+  if (!vis.empty()) vis_img = o_.blend_bands > 0 ? BlendLayersMultiBand(vis, o_.blend_bands, &vis_cov) : BlendLayers(vis, &vis_cov);
   FusionMode mode = o_.fusion;
   if (mode != FusionMode::kVisible && !lwir) mode = FusionMode::kVisible, info["warning"] = "no LWIR layer in the ROI: visible only";
   if (mode != FusionMode::kColormap && vis.empty()) mode = FusionMode::kColormap, info["warning"] = "no visible layer in the ROI: LWIR only";

@@ -32,6 +32,7 @@ struct ReplayOptions {
   DepthMethod depth = DepthMethod::kContinuous;
   double max_edge_deg = 3;  // continuous depth: the VLP-16's rings are 2 deg apart
   FusionMode fusion = FusionMode::kThermalPriority;
+  int blend_bands = 0;      // the visible layers' blend: 0 feather, > 0 multi-band with this many bands
   double sync_ms = 5;       // a camera's frame belongs to the reference's within this
   double rest_s = 1;        // the IMU record's rest at its start (the attitude filter's start)
   RegistrationOptions registration;

@@ -507,4 +507,78 @@ void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, c
   if (gains_out) *gains_out = gains;
 }
 
+cv::Mat BlendLayersMultiBand(const std::vector<const RoiLayer*>& layers, int bands, cv::Mat* coverage, std::vector<double>* gains_out) {
+  PANOPTES_INPUT_CHECK(bands >= 1 && bands <= 12, "multi-band blend", "bands = " << bands << " must be within 1..12");
+  std::vector<double> gains;
+  cv::Mat feather, cov;
+  BlendLayersInto(layers, &feather, &cov, &gains);
+  const int n = int(layers.size());
+  const cv::Size size = feather.size();
+  const int type = feather.type();
+  // Winner masks: the layer with the largest feather weight at each covered pixel.
+  std::vector<cv::Mat> mask(static_cast<size_t>(n));
+  for (auto& m : mask) m = cv::Mat::zeros(size, CV_32F);
+  for (int v = 0; v < size.height; ++v)
+    for (int u = 0; u < size.width; ++u) {
+      int best = -1;
+      float bw = 0;
+      for (int i = 0; i < n; ++i)
+        if (layers[i]->valid.at<uint8_t>(v, u) && (best < 0 || layers[i]->weight.at<float>(v, u) > bw)) best = i, bw = layers[i]->weight.at<float>(v, u);
+      if (best >= 0) mask[size_t(best)].at<float>(v, u) = 1;
+    }
+  auto gaussian = [&](const cv::Mat& m) {
+    std::vector<cv::Mat> g{m};
+    for (int k = 1; k < bands; ++k) {
+      cv::Mat d;
+      cv::pyrDown(g.back(), d);
+      g.push_back(d);
+    }
+    return g;
+  };
+  auto laplacian = [&](const cv::Mat& img) {
+    auto g = gaussian(img);
+    for (int k = 0; k + 1 < bands; ++k) {
+      cv::Mat up;
+      cv::pyrUp(g[size_t(k) + 1], up, g[size_t(k)].size());
+      g[size_t(k)] -= up;
+    }
+    return g;  // the last level stays the coarsest Gaussian
+  };
+  std::vector<cv::Mat> sum, wsum;
+  for (int i = 0; i < n; ++i) {
+    // The layer, gain-compensated, with the feather blend where it sees nothing.
+    cv::Mat img;
+    layers[i]->image.convertTo(img, type, gains[size_t(i)]);
+    feather.copyTo(img, layers[i]->valid == 0);
+    const auto L = laplacian(img);
+    const auto G = gaussian(mask[size_t(i)]);
+    if (sum.empty())
+      for (int k = 0; k < bands; ++k) sum.push_back(cv::Mat::zeros(L[size_t(k)].size(), type)), wsum.push_back(cv::Mat::zeros(G[size_t(k)].size(), CV_32F));
+    for (int k = 0; k < bands; ++k) {
+      cv::Mat gc;
+      cv::merge(std::vector<cv::Mat>(size_t(feather.channels()), G[size_t(k)]), gc);
+      sum[size_t(k)] += L[size_t(k)].mul(gc);
+      wsum[size_t(k)] += G[size_t(k)];
+    }
+  }
+  // Normalise each band by its mask weight, then collapse the pyramid.
+  for (int k = 0; k < bands; ++k) {
+    cv::Mat w;
+    cv::max(wsum[size_t(k)], 1e-6f, w);
+    cv::Mat wc;
+    cv::merge(std::vector<cv::Mat>(size_t(feather.channels()), w), wc);
+    cv::divide(sum[size_t(k)], wc, sum[size_t(k)]);
+  }
+  cv::Mat out = sum.back();
+  for (int k = bands - 2; k >= 0; --k) {
+    cv::Mat up;
+    cv::pyrUp(out, up, sum[size_t(k)].size());
+    out = up + sum[size_t(k)];
+  }
+  out.setTo(cv::Scalar::all(0), cov == 0);
+  if (coverage) *coverage = cov;
+  if (gains_out) *gains_out = gains;
+  return out;
+}
+
 }  // namespace panoptes::pano

@@ -115,5 +115,13 @@ cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverag
 // The same into `out` (and `coverage` when not null), reusing their buffers.
 void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, cv::Mat* coverage = nullptr,
                      std::vector<double>* gains = nullptr);
+// Multi-band blending (Burt & Adelson 1983; Brown & Lowe 2007 sec. 6), the option beside the
+// feather: the gain-compensated layers split into `bands` Laplacian bands; each band blended
+// with its level of the Gaussian pyramid of the layers' winner masks (1 where a layer has the
+// largest feather weight), so fine detail comes from one layer (no ghosting of a misregistered
+// edge) and coarse brightness blends over a wide seam. Where a layer sees nothing its image is
+// the feather blend (no dark fringes from the pyramid). Same outputs as BlendLayers.
+cv::Mat BlendLayersMultiBand(const std::vector<const RoiLayer*>& layers, int bands = 5, cv::Mat* coverage = nullptr,
+                             std::vector<double>* gains = nullptr);
 
 }  // namespace panoptes::pano

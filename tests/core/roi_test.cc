@@ -4,6 +4,8 @@
 // against a textured plane seen by two offset cameras.
 #include "core/pano/roi.h"
 
+#include "core/common/error.h"
+
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -270,6 +272,55 @@ TEST(Roi, GridMapsMatchTheExactPathWithinTheBound) {
   EXPECT_LT(disagree, int(err.size() / 1000)) << "pixels valid in one path only";
   std::cout << "grid maps against exact: mean " << mean << " px, p99 " << err[err.size() * 99 / 100] << " px, max " << err.back()
             << " px, validity differs at " << disagree << " of " << err.size() << "\n";
+}
+
+// Multi-band blending: layers that agree reconstruct exactly; layers that disagree in fine
+// detail (a misregistered texture) give the winner's detail inside its region, where the
+// feather shows a mixture (ghosting).
+TEST(Roi, MultiBandBlendKeepsTheWinnersDetail) {
+  const cv::Size size(200, 100);
+  auto layer = [&](const cv::Mat& img, int x0, int x1, bool rising) {
+    RoiLayer L;
+    L.image = img;
+    L.valid = cv::Mat::zeros(size, CV_8U);
+    L.weight = cv::Mat::zeros(size, CV_32F);
+    for (int v = 0; v < size.height; ++v)
+      for (int u = x0; u < x1; ++u) {
+        L.valid.at<uint8_t>(v, u) = 255;
+        L.weight.at<float>(v, u) = float(std::clamp(rising ? (u - 60) / 40.0 : (140 - u) / 40.0, 0.01, 1.0));
+      }
+    return L;
+  };
+  cv::Mat ta(size, CV_32F), tb(size, CV_32F);
+  cv::randu(ta, 50, 150);
+  cv::randu(tb, 50, 150);
+  // The same content in both: the pyramid collapses back to it.
+  const RoiLayer a = layer(ta, 0, 140, false), a2 = layer(ta, 60, 200, true);
+  cv::Mat cov;
+  const cv::Mat same = BlendLayersMultiBand({&a, &a2}, 3, &cov);
+  std::vector<double> gains;
+  BlendLayers({&a, &a2}, nullptr, &gains);
+  double worst = 0;
+  for (int v = 0; v < size.height; ++v)
+    for (int u = 0; u < size.width; ++u) worst = std::max(worst, double(std::abs(same.at<float>(v, u) - ta.at<float>(v, u) * float(gains[u < 100 ? 0 : 1]))));
+  EXPECT_LT(worst, 0.5 + 100 * std::abs(gains[0] - gains[1]));
+  EXPECT_EQ(cv::countNonZero(cov), size.area());
+  // Different detail: at x = 62-75 (A's winner region, 25+ px from the seam at 100) the
+  // multi-band output is A's; the feather mixes in a fifth of B.
+  const RoiLayer b = layer(tb, 60, 200, true);
+  const cv::Mat mb = BlendLayersMultiBand({&a, &b}, 3, nullptr, &gains);
+  const cv::Mat fe = BlendLayers({&a, &b});
+  double err_mb = 0, err_fe = 0;
+  int n = 0;
+  for (int v = 10; v < 90; ++v)
+    for (int u = 62; u <= 75; ++u, ++n) {
+      err_mb += std::pow(mb.at<float>(v, u) - gains[0] * ta.at<float>(v, u), 2);
+      err_fe += std::pow(fe.at<float>(v, u) - gains[0] * ta.at<float>(v, u), 2);
+    }
+  err_mb = std::sqrt(err_mb / n), err_fe = std::sqrt(err_fe / n);
+  EXPECT_LT(err_mb, 1.0);           // grey levels; the texture spans 100
+  EXPECT_GT(err_fe, 10 * err_mb);  // the feather's ghost of B
+  EXPECT_THROW(BlendLayersMultiBand({&a, &b}, 0), InputError);
 }
 
 // Feather blending with gain compensation: a layer 20 % brighter is brought to its neighbour.

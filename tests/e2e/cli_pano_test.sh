@@ -75,6 +75,7 @@ option "f['range_points'] == 0 and j['range'] == 'none'" --range none
 option "j['depth'] == 'paper' and f['range_points'] > 1000" --depth paper
 option "f['fusion'] == 'alpha'" --fusion alpha
 option "f['fusion'] == 'colormap'" --fusion colormap
+option "j['blend'] == 'multiband' and f['fusion'] == 'thermal-priority'" --blend multiband
 option "f['fusion'] == 'vis' and j['roi']['eye_m'] == [0, -2, -2] and j['roi']['fov_deg'] == [60, 45]" --fusion vis --eye 0,-2,-2 --fov 60x45
 option "f['t_ns'] == $(sed -n 3p "$ds/flight/mav0/cam0_vis/data.csv" | cut -d, -f1)" --frame "$(sed -n 3p "$ds/flight/mav0/cam0_vis/data.csv" | cut -d, -f1)"
 

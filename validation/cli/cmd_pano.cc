@@ -34,7 +34,7 @@ bool ParsePair(const std::string& s, char sep, double* a, double* b) {
 void RegisterPano(CLI::App& app) {
   struct Opts {
     std::string dataset, rig, out, imu_calibration, sequence = "flight", frame, size = "1024x768", fov = "40x30", look = "0,0", eye = "0,0,0";
-    std::string range = "lidar", depth = "continuous", fusion = "thermal-priority";
+    std::string range = "lidar", depth = "continuous", fusion = "thermal-priority", blend = "feather";
     std::string frames;
     double sync_ms = 5, rest_s = 1, fps = 0;
   };
@@ -60,6 +60,8 @@ void RegisterPano(CLI::App& app) {
       ->check(CLI::IsMember({"paper", "continuous"}));
   cmd->add_option("--fusion", o->fusion, "vis | thermal-priority | alpha | colormap")->capture_default_str()
       ->check(CLI::IsMember({"vis", "thermal-priority", "alpha", "colormap"}));
+  cmd->add_option("--blend", o->blend, "the visible layers: feather | multiband (5 Laplacian bands; no ghosting of fine detail)")
+      ->capture_default_str()->check(CLI::IsMember({"feather", "multiband"}));
   cmd->add_option("--sync-ms", o->sync_ms, "a camera's frame joins the reference's within this, ms")->capture_default_str()->check(Positive());
   cmd->add_option("--rest-s", o->rest_s, "the IMU record's rest at its start, seconds (the attitude filter starts there)")
       ->capture_default_str()->check(Positive());
@@ -90,6 +92,7 @@ void RegisterPano(CLI::App& app) {
     r.depth = o->depth == "paper" ? pano::DepthMethod::kPaper : pano::DepthMethod::kContinuous;
     pano::ParseFusionMode(o->fusion, &r.fusion);
     r.sync_ms = o->sync_ms;
+    r.blend_bands = o->blend == "multiband" ? 5 : 0;
     if (!o->imu_calibration.empty()) {
       const auto file = io::ReadAccelCalibrationJson(o->imu_calibration);
       r.accel_calibration = file.calibration;
@@ -149,7 +152,7 @@ void RegisterPano(CLI::App& app) {
     const nlohmann::json j = {{"dataset", o->dataset}, {"rig", o->rig}, {"sequence", o->sequence},
                               {"roi", {{"width", r.roi.width}, {"height", r.roi.height}, {"fov_deg", {r.roi.fov_w_deg, r.roi.fov_h_deg}},
                                        {"look_deg", {r.roi.look_az_deg, r.roi.look_el_deg}}, {"eye_m", {r.roi.eye_H.x(), r.roi.eye_H.y(), r.roi.eye_H.z()}}}},
-                              {"range", o->range}, {"depth", o->depth}, {"fusion", o->fusion},
+                              {"range", o->range}, {"depth", o->depth}, {"fusion", o->fusion}, {"blend", o->blend},
                               {"video", all ? nlohmann::json("roi.mp4") : nlohmann::json(nullptr)}, {"frames", frames}};
     const std::string jpath = (fs::path(o->out) / "pano.json").string();
     std::ofstream jf(jpath);
