@@ -125,10 +125,14 @@ std::vector<AttitudeSample> TrackAttitude(const std::vector<rig::ImuSample>& sam
   } catch (const InputError& e) {
     throw InputError(source, std::string("the first ") + std::to_string(rest_s) + " s (the rest): " + e.what());
   }
-  // A still sensor's specific force is g0 with no more than noise about it; 0.05 g0 of spread
-  // or of departure (a MEMS accelerometer's bias is ~0.01 g0) is motion.
-  PANOPTES_INPUT_CHECK(std::abs(force.mean.norm() / g0 - 1) < 0.05 && force.sigma.maxCoeff() < 0.05 * g0 &&
-                           gyro.sigma.maxCoeff() < 0.02,
+  // Motion shows as spread: a still sensor's specific force and rate scatter by noise alone
+  // (0.05 g0 and 0.02 rad/s are far above a MEMS IMU's). Its mean is only checked against a
+  // unit mistake (counts, or g for m/s^2): an uncalibrated MEMS accelerometer reads g0 to within
+  // its scale tolerance and zero-g offset (MPU-9150: 3 % and up to 150 mg), so 25 %.
+  PANOPTES_INPUT_CHECK(std::abs(force.mean.norm() / g0 - 1) < 0.25, source,
+                       "the specific force at rest is " << force.mean.norm() << " against gravity " << g0
+                                                        << " m/s^2: not m/s^2 (or calibrate the accelerometer)");
+  PANOPTES_INPUT_CHECK(force.sigma.maxCoeff() < 0.05 * g0 && gyro.sigma.maxCoeff() < 0.02,
                        source, "the IMU is not at rest in the first " << rest_s << " s (specific force " << force.mean.norm()
                                    << " m/s^2 against " << g0 << ", spread " << force.sigma.maxCoeff() << " m/s^2, gyro spread "
                                    << gyro.sigma.maxCoeff() << " rad/s)");

@@ -80,8 +80,9 @@ class MahonyFilter {
 // filter starts level from the mean specific force there and runs over every sample after.
 // World frame: level (z up), heading that of the IMU at the start. The samples as the device
 // gave them, or already corrected by a calibration. Throws InputError(source) on a record too
-// short or disordered, or one that moves during its rest (the rest's gyro spread or the
-// specific force's departure from g0 out of what a still sensor gives).
+// short or disordered, one that moves during its rest (the rest's gyro or specific-force
+// spread beyond a still sensor's noise), or one whose specific force at rest is not g0 to 25 %
+// (a unit mistake).
 struct AttitudeSample {
   int64_t t_ns = 0;
   Eigen::Quaterniond q_world_imu = Eigen::Quaterniond::Identity();

@@ -107,6 +107,7 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
   out.t_ns = t;
   auto& info = out.info;
   info["t_ns"] = t;
+  info["warnings"] = nlohmann::json::array();
 
   // Horizon (METHOD.md 7 step 1).
   const imu::AttitudeSample* a = imu::AttitudeAt(attitude_, t, attitude_gap_ns_);
@@ -133,7 +134,7 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
       info["lidar_scan_t_ns"] = scan->t_ns;
     } else {
       info["lidar_scan_t_ns"] = nullptr;
-      info["warning"] = "no lidar revolution contains the frame: depth at the fallback";
+      info["warnings"].push_back("no lidar revolution contains the frame: depth at the fallback");
     }
   } else if (o_.range == RangeSource::kRangefinder) {
     for (const auto& r : ranges_)
@@ -170,8 +171,8 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
   cv::Mat vis_img, vis_cov;
   if (!vis.empty()) vis_img = o_.blend_bands > 0 ? BlendLayersMultiBand(vis, o_.blend_bands, &vis_cov) : BlendLayers(vis, &vis_cov);
   FusionMode mode = o_.fusion;
-  if (mode != FusionMode::kVisible && !lwir) mode = FusionMode::kVisible, info["warning"] = "no LWIR layer in the ROI: visible only";
-  if (mode != FusionMode::kColormap && vis.empty()) mode = FusionMode::kColormap, info["warning"] = "no visible layer in the ROI: LWIR only";
+  if (mode != FusionMode::kVisible && !lwir) mode = FusionMode::kVisible, info["warnings"].push_back("no LWIR layer in the ROI: visible only");
+  if (mode != FusionMode::kColormap && vis.empty()) mode = FusionMode::kColormap, info["warnings"].push_back("no visible layer in the ROI: LWIR only");
   PANOPTES_INPUT_CHECK(!vis.empty() || lwir, d_.dir(), "no camera sees the ROI at " << t << " ns");
   out.fused = Fuse(vis_img, vis_cov, lwir ? lwir->image : cv::Mat(), lwir ? lwir->valid : cv::Mat(), mode);
   info["fusion"] = FusionModeName(mode);

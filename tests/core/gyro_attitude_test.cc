@@ -119,3 +119,41 @@ TEST(Attitude, LevellingAndMahonyRecoverRollAndPitch) {
 
 }  // namespace
 }  // namespace panoptes::imu
+
+namespace panoptes::imu {
+namespace {
+
+// The attitude along a record from its rest: level from the rest's mean specific force, the
+// gyro's rest mean taken as its bias; a record in g (not m/s^2) or moving in its rest refused.
+TEST(TrackAttitude, LevelsFromTheRestAndRefusesBadRecords) {
+  const double g0 = 9.80665, roll = 0.05, pitch = -0.03;
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  std::vector<rig::ImuSample> samples(400);
+  const Eigen::Vector3d bias(0.01, -0.02, 0.005);
+  for (size_t k = 0; k < samples.size(); ++k) {
+    samples[k].t_ns = int64_t(k) * 5'000'000;  // 200 Hz
+    samples[k].gyro = bias + 1e-4 * Eigen::Vector3d(std::sin(0.7 * k), std::cos(1.3 * k), std::sin(2.1 * k));
+    samples[k].accel = R.transpose() * Eigen::Vector3d(0, 0, g0) + 1e-3 * Eigen::Vector3d(std::cos(0.9 * k), std::sin(1.7 * k), 0);
+  }
+  const auto track = TrackAttitude(samples, 1.0, g0, "test");
+  ASSERT_EQ(track.size(), samples.size());
+  const Eigen::Vector2d rp = LevelFromGravity(track.back().q_world_imu.conjugate() * Eigen::Vector3d::UnitZ());
+  EXPECT_NEAR(rp.x(), roll, 1e-3);  // the bias removed, the filter holds the level
+  EXPECT_NEAR(rp.y(), pitch, 1e-3);
+  EXPECT_EQ(AttitudeAt(track, samples[10].t_ns + 1, 10'000'000), &track[10]);
+  EXPECT_EQ(AttitudeAt(track, samples.back().t_ns + 50'000'000, 10'000'000), nullptr);
+  auto in_g = samples;
+  for (auto& s : in_g) s.accel /= g0;
+  try {
+    TrackAttitude(in_g, 1.0, g0, "in_g.csv");
+    ADD_FAILURE() << "a record in g was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not m/s^2"), std::string::npos) << e.what();
+  }
+  auto moving = samples;
+  for (size_t k = 0; k < 200; ++k) moving[k].gyro.x() += 0.3 * std::sin(0.05 * double(k));
+  EXPECT_THROW(TrackAttitude(moving, 1.0, g0, "moving.csv"), InputError);
+}
+
+}  // namespace
+}  // namespace panoptes::imu
