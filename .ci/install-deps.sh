@@ -7,6 +7,7 @@ PKGS=(
   libvtk9-dev libtinygltf-dev libstb-dev libtbb-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth python3
+  libopenmpi-dev openmpi-bin chromium
 )
 missing=()
 for p in "${PKGS[@]}"; do

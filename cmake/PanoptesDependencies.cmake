@@ -12,6 +12,8 @@ if(PANOPTES_WITH_SIM)
   find_package(VTK REQUIRED COMPONENTS
     ChartsCore CommonCore CommonDataModel IOImage InteractionStyle RenderingContext2D RenderingContextOpenGL2
     RenderingCore RenderingFreeType RenderingOpenGL2 ViewsContext2D)
+  # Campaigns distribute their trials over MPI ranks (OpenMPI: libopenmpi-dev, openmpi-bin).
+  find_package(MPI REQUIRED COMPONENTS CXX)
 endif()
 if(PANOPTES_BUILD_TESTS)
   find_package(GTest REQUIRED)

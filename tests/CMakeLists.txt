@@ -28,7 +28,10 @@ set_tests_properties(e2e_cli_pano PROPERTIES LABELS e2e TIMEOUT 600)
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
   add_test(NAME e2e_demo_quick COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/demo_test.sh $<TARGET_FILE:panoptes>)
-  set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e TIMEOUT 900)
+  set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e TIMEOUT 900 ENVIRONMENT TEST_OUTPUT_DIR=${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME e2e_campaign COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/campaign_test.sh $<TARGET_FILE:panoptes>
+                                     ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(e2e_campaign PROPERTIES LABELS e2e TIMEOUT 1200 ENVIRONMENT TEST_OUTPUT_DIR=${CMAKE_CURRENT_BINARY_DIR})
 else()
   # Never silently absent: reported as skipped, with the reason.
   add_test(NAME e2e_demo_quick COMMAND sh -c "echo 'e2e_demo_quick SKIPPED: xvfb-run not found (apt-get install xvfb xauth); the demo plots need an X display'; exit 77")

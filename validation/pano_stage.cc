@@ -95,9 +95,16 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
                          Eigen::AngleAxisd(o.pitch_deg * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
                          Eigen::AngleAxisd(o.roll_deg * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   T_world_rig.translation() = Eigen::Vector3d(o.along_m, o.altitude_m, 0);
-  const Eigen::Matrix3d R_ref_H = pano::HorizonToReference(ZupFromCity() * T_world_rig.linear() * R.T_rig_imu.linear(),
-                                                           est.Get("imu0", "pano stage").T_rig_sensor.linear());
+  const Eigen::Matrix3d R_world_imu = ZupFromCity() * T_world_rig.linear() * R.T_rig_imu.linear();
+  const Eigen::Matrix3d R_ref_H = pano::HorizonToReference(
+      R_world_imu * geometry::RotationFromVector(o.attitude_error_rad),
+      est.Get("imu0", "pano stage").T_rig_sensor.linear());
   const Eigen::Matrix3d R_world_H = T_world_rig.linear() * R_ref_H;
+  // The horizon error: the tilt between the computed H's up (-y) and the true H's (the true
+  // attitude and camera-IMU rotation).
+  const Eigen::Matrix3d R_world_H_true = T_world_rig.linear() * pano::HorizonToReference(R_world_imu, R.T_rig_imu.linear());
+  const double horizon_err_arcmin =
+      std::acos(std::clamp((R_world_H * Eigen::Vector3d::UnitY()).dot(R_world_H_true * Eigen::Vector3d::UnitY()), -1.0, 1.0)) / kArcmin;
 
   // Every rig camera's frame from its true pose, through its sensor; the ROI's sources carry the
   // estimated model and pose.
@@ -106,8 +113,15 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
   for (const auto& c : s.cameras) {
     const rig::Sensor* e = est.Find(c.name);
     if (!e || !e->intrinsics || !R.T_rig_camera.count(c.name)) continue;
-    sources.push_back({c.name, *e->intrinsics, e->T_rig_sensor.inverse(),
-                       RenderCityFrame(s, c, scene, T_world_rig * R.T_rig_camera.at(c.name), "pano/frame/" + c.name)});
+    const geometry::Pose T_world_cam = T_world_rig * R.T_rig_camera.at(c.name);
+    std::ostringstream key;
+    key << city << " " << s.seed << " " << c.name << std::setprecision(17);
+    for (int k = 0; k < 12; ++k) key << " " << T_world_cam.matrix()(k % 3, k / 3);
+    cv::Mat frame;
+    if (o.frame_cache && o.frame_cache->count(key.str())) frame = o.frame_cache->at(key.str());
+    else frame = RenderCityFrame(s, c, scene, T_world_cam, "pano/frame/" + c.name);
+    if (o.frame_cache) (*o.frame_cache)[key.str()] = frame;
+    sources.push_back({c.name, *e->intrinsics, e->T_rig_sensor.inverse(), frame});
     cams.push_back(&c);
   }
 
@@ -181,6 +195,7 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
 
   PanoStageResult result;
   auto& m = result.metrics;
+  m["horizon_err_arcmin"] = horizon_err_arcmin;
   struct Variant {
     std::string key;
     const std::vector<Eigen::Vector3d>* points;
@@ -188,18 +203,24 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     double max_edge_deg;
     const pano::RoiSpec* render;  // the ROI rendered
     size_t truth;                 // the eye it is judged from: truths[truth]
+    bool true_depth = false;      // each pixel's true distance (what any range sensor's density approaches)
   };
   // The rangefinder's grid is ~2.5 deg; with readings missing, its continuous surface bridges
   // up to 8 deg.
-  const std::vector<Variant> variants = {{"with_range", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &roi, 0},
-                                         {"lidar_paper", &lidar_H, pano::DepthMethod::kPaper, 180, &roi, 0},
-                                         {"lrf", &lrf_H, pano::DepthMethod::kPaper, 180, &roi, 0},
-                                         {"lrf_continuous", &lrf_H, pano::DepthMethod::kContinuous, 8, &roi, 0},
-                                         {"no_range", nullptr, pano::DepthMethod::kPaper, 180, &roi, 0},
-                                         {"viewer_offset", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset, 1},
-                                         {"viewer_offset_ignored", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset_ignored, 1}};
+  std::vector<Variant> variants = {{"with_range", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &roi, 0},
+                                   {"lidar_paper", &lidar_H, pano::DepthMethod::kPaper, 180, &roi, 0},
+                                   {"lrf", &lrf_H, pano::DepthMethod::kPaper, 180, &roi, 0},
+                                   {"lrf_continuous", &lrf_H, pano::DepthMethod::kContinuous, 8, &roi, 0},
+                                   {"no_range", nullptr, pano::DepthMethod::kPaper, 180, &roi, 0},
+                                   {"true_depth", nullptr, pano::DepthMethod::kPaper, 180, &roi, 0, true},
+                                   {"viewer_offset", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset, 1},
+                                   {"viewer_offset_ignored", &lidar_H, pano::DepthMethod::kContinuous, o.max_edge_deg, &offset_ignored, 1}};
+  if (!o.experiments)
+    variants.erase(std::remove_if(variants.begin(), variants.end(),
+                                  [](const Variant& v) { return v.key != "with_range" && v.key != "lrf" && v.key != "no_range" && v.key != "true_depth"; }),
+                   variants.end());
   std::vector<Variant> all_variants = variants;
-  for (size_t i = 0; i < sweep_points.size(); ++i)
+  for (size_t i = 0; i < sweep_points.size() && o.experiments; ++i)
     all_variants.push_back({"lrf_" + std::to_string(o.rangefinder_sweep[i]), &sweep_points[i], pano::DepthMethod::kPaper, 180, &roi, 0});
   const fs::path img_dir = fs::path(o.out_dir) / "images" / "pano";
   if (o.write_images) fs::create_directories(img_dir);
@@ -210,8 +231,14 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     const Eigen::Vector3d eye_world = T_world_rig * (R_ref_H * (var.truth ? offset.eye_H : roi.eye_H));
     const size_t N = size_t(spec.width) * spec.height;
     const auto t0 = std::chrono::steady_clock::now();
-    const cv::Mat depth = pano::RoiDepth(spec, var.points ? *var.points : std::vector<Eigen::Vector3d>{}, var.method,
-                                         pano::kNoRangeDepthM, var.max_edge_deg);
+    cv::Mat depth;
+    if (var.true_depth) {
+      depth.create(spec.height, spec.width, CV_64F);
+      for (size_t i = 0; i < N; ++i) depth.at<double>(int(i / size_t(spec.width)), int(i % size_t(spec.width))) = std::min(truth.dist[i], pano::kNoRangeDepthM);
+    } else {
+      depth = pano::RoiDepth(spec, var.points ? *var.points : std::vector<Eigen::Vector3d>{}, var.method, pano::kNoRangeDepthM,
+                             var.max_edge_deg);
+    }
     const auto layers = pano::RenderRoiLayers(spec, R_ref_H, depth, sources);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // What each layer shows at each pixel: the true camera's ray through the sampled pixel.
@@ -280,7 +307,7 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     // The image-based estimate (core/pano/registration.h) against the truth, pair by pair: each
     // kept tile's shift beside the true shift of its structure, and the consistent
     // (median) shift beside the median of the tiles' true shifts, with the estimate's own std.
-    if (var.key == "with_range" || var.key == "no_range") {
+    if (o.experiments && (var.key == "with_range" || var.key == "no_range")) {
       nlohmann::json pairs = nlohmann::json::array();
       const double arcmin_per_px = 1 / spec.fx() / kArcmin;  // at the ROI centre
       for (const auto& [lk, shift] : pair_shift) {
@@ -379,8 +406,8 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     }
   }
   // The near zone against the number of rangefinder readings (the paper's method).
-  m["lrf_sweep"] = nlohmann::json::array();
-  for (size_t i = 0; i < sweep_points.size(); ++i) {
+  if (o.experiments) m["lrf_sweep"] = nlohmann::json::array();
+  for (size_t i = 0; i < sweep_points.size() && o.experiments; ++i) {
     const auto& j = m["lrf_" + std::to_string(o.rangefinder_sweep[i])];
     const auto& none = m["no_range"]["near_err_arcmin_median"];
     m["lrf_sweep"].push_back({{"points", j["range_points"]}, {"near_err_arcmin_median", j["near_err_arcmin_median"]},
@@ -391,7 +418,7 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
   }
   // The difference images of the viewer-offset experiment: eq. 12 against eq. 11, and with range
   // against without.
-  if (o.write_images) {
+  if (o.write_images && o.experiments) {
     auto diff = [&](const std::string& a, const std::string& b, const std::string& name) {
       cv::Mat d;
       cv::absdiff(fused_vis[a], fused_vis[b], d);
@@ -420,6 +447,9 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
                   Fmt(j["err_arcmin_median"]) + " | " + Fmt(j["err_arcmin_p95"]) + " | " + Fmt(j["near_err_arcmin_median"]) + " | " +
                   Fmt(j["vis_vis_arcmin"]["p95"]) + " | " + Fmt(j["vis_lwir_arcmin"]["p95"]) + " |");
   }
+  rep.push_back("");
+  rep.push_back("Horizon error (computed H against the true, tilt): " + Fmt(m["horizon_err_arcmin"]) + " arcmin.");
+  if (!o.experiments) return result;
   rep.push_back("");
   rep.push_back("viewer_offset*: the eye 2 m up and 2 m back at 60x45 deg, rendered with eq. 12 and with the eye ignored (eq. 11).");
   rep.push_back("");

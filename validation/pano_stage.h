@@ -9,6 +9,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,10 @@
 #include "validation/scenario.h"
 
 namespace panoptes::validation {
+
+// Rendered camera frames by (scenario seed, camera, true pose): runs of the stage that differ only
+// in the calibration they are given (an error budget's) render each frame once.
+using PanoFrameCache = std::map<std::string, cv::Mat>;
 
 struct PanoStageOptions {
   std::string out_dir;  // images/pano/ and plots/ below it
@@ -49,6 +54,14 @@ struct PanoStageOptions {
   // Continuous depth: triangles wider than this bridge a gap (the VLP-16's rings are 2 deg apart).
   double max_edge_deg = 3;
   double near_zone_m = 100;     // METHOD.md 8: the near zone
+  // The experiments beside the headline variants (with_range, lrf, no_range, true_depth): the
+  // lidar through the paper's method, the rangefinder's continuous surface, the viewer offset,
+  // the rangefinder sweep and the image-based registration estimate. A campaign trial skips them.
+  bool experiments = true;
+  // The IMU attitude the horizon is levelled with is the truth turned by this rotation (rotation
+  // vector in the IMU frame, rad): the attitude filter's error, for error budgets.
+  Eigen::Vector3d attitude_error_rad = Eigen::Vector3d::Zero();
+  PanoFrameCache* frame_cache = nullptr;  // optional
 
   bool IsValid(std::string* why) const;
 };

@@ -207,6 +207,49 @@ void LogLog(const std::string& png, const std::string& title, const std::string&
   c.Save(png);
 }
 
+void LineWithBand(const std::string& png, const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                  const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& lo,
+                  const std::vector<double>& hi) {
+  Canvas c(title);
+  c.Labels(xlabel, ylabel);
+  const std::vector<std::pair<const std::vector<double>*, std::string>> lines = {{&y, "mean"}, {&lo, "95 % band"}, {&hi, "95 % band "}};
+  for (size_t i = 0; i < lines.size(); ++i) {
+    auto t = MakeTable(x, *lines[i].first, lines[i].second);
+    vtkPlot* p = c.chart->AddPlot(vtkChart::LINE);
+    p->SetInputData(t, 0, 1);
+    p->SetColor(31, 119, 180, i == 0 ? 255 : 140);
+    p->SetWidth(i == 0 ? 2.5f : 1.0f);
+    p->SetLabel(lines[i].second);
+    if (i > 0) p->GetPen()->SetLineType(vtkPen::DASH_LINE);
+  }
+  c.chart->SetShowLegend(true);
+  c.Save(png);
+}
+
+void Bars(const std::string& png, const std::string& title, const std::string& ylabel, const std::vector<std::string>& labels,
+          const std::vector<double>& values) {
+  PANOPTES_CHECK(labels.size() == values.size());
+  Canvas c(title);
+  c.Labels("", ylabel);
+  std::vector<double> x(values.size());
+  for (size_t i = 0; i < x.size(); ++i) x[i] = double(i + 1);
+  auto t = MakeTable(x, values, ylabel);
+  vtkPlot* p = c.chart->AddPlot(vtkChart::BAR);
+  p->SetInputData(t, 0, 1);
+  p->SetColor(31, 119, 180, 255);
+  vtkNew<vtkDoubleArray> pos;
+  vtkNew<vtkStringArray> lab;
+  for (size_t i = 0; i < labels.size(); ++i) {
+    pos->InsertNextValue(x[i]);
+    lab->InsertNextValue(labels[i]);
+  }
+  auto* bx = c.chart->GetAxis(vtkAxis::BOTTOM);
+  bx->SetCustomTickPositions(pos, lab);
+  bx->SetBehavior(vtkAxis::FIXED);
+  bx->SetRange(0.3, double(labels.size()) + 0.7);
+  c.Save(png);
+}
+
 void HeatMap(const std::string& png, const std::string& title, const Grid& g, int image_cols, int image_rows) {
   PANOPTES_CHECK(g.cols >= 2 && g.rows >= 2 && g.values.size() == size_t(g.cols) * g.rows);
   RequireDisplay();

@@ -41,6 +41,15 @@ void Histogram(const std::string& png, const std::string& title, const std::stri
 void LogLog(const std::string& png, const std::string& title, const std::string& xlabel,
             const std::string& ylabel, const std::vector<Series>& series);
 
+// A line of `y` against `x` with its confidence band [lo, hi] drawn as two thin lines.
+void LineWithBand(const std::string& png, const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                  const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& lo,
+                  const std::vector<double>& hi);
+
+// Bars of `values`, one per label.
+void Bars(const std::string& png, const std::string& title, const std::string& ylabel, const std::vector<std::string>& labels,
+          const std::vector<double>& values);
+
 // A scalar field on a cols x rows grid spanning an image frame (row-major, row 0 at the top;
 // NaN drawn grey), as a colour map with a legend titled `label`.
 struct Grid {

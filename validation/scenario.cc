@@ -69,7 +69,7 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // A pose from a rotation (rotation vector, degrees) and a translation (metres).
 geometry::Pose MountPose(const Eigen::Vector3d& rot_deg, const Eigen::Vector3d& t_m) {
   geometry::Pose T = geometry::Pose::Identity();
-  if (rot_deg.norm() > 0) T.linear() = Eigen::AngleAxisd(rot_deg.norm() * kDeg, rot_deg.normalized()).toRotationMatrix();
+  T.linear() = geometry::RotationFromVector(rot_deg * kDeg);
   T.translation() = t_m;
   return T;
 }

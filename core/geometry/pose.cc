@@ -49,6 +49,11 @@ Eigen::Matrix3d Rx(double theta) {
   return Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitX()).toRotationMatrix();
 }
 
+Eigen::Matrix3d RotationFromVector(const Eigen::Vector3d& r) {
+  const double angle = r.norm();
+  return angle > 0 ? Eigen::AngleAxisd(angle, r / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
+
 double RotationAngleBetween(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b) {
   return Eigen::AngleAxisd(R_a.transpose() * R_b).angle();
 }

@@ -23,6 +23,9 @@ std::vector<double> PoseToRowMajor(const Pose& T);
 Eigen::Matrix3d Rz(double phi);
 Eigen::Matrix3d Rx(double theta);
 
+// The rotation of a rotation vector (axis times angle, radians): exp of so(3); identity at 0.
+Eigen::Matrix3d RotationFromVector(const Eigen::Vector3d& r);
+
 // Angle of the rotation R_a^T R_b, radians.
 double RotationAngleBetween(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b);
 

@@ -112,5 +112,29 @@ for p in plots:
                     for i in range(8, len(data)) if data[i + 4:i + 8] == b"IDAT")
     raw = zlib.decompress(idat)
     assert len(set(raw[1:4000])) > 3 or len(set(raw)) > 3, p
+# The error budget (issue 10). With no source on (true rig, true depth) the ROI is exact to the
+# layer maps' interpolation (LayerOptions: 0.02 px at the source, under 0.2 arcmin here).
+b = m["error_budget"]
+assert b["none"]["err_arcmin_p95"]["mean"] < 0.2, b["none"]
+src = {s["name"]: s for s in b["sources"]}
+assert set(src) == {"intrinsics", "extrinsics", "camera_imu", "imu_attitude", "range_density", "range_noise"}, src.keys()
+# A horizon error turns the ROI and what it looks at together: registration unchanged, horizon not.
+for name in ("camera_imu", "imu_attitude"):
+    assert abs(src[name]["metrics"]["err_arcmin_p95"]["mean"] - b["none"]["err_arcmin_p95"]["mean"]) < 1e-6, src[name]
+    assert src[name]["metrics"]["horizon_err_arcmin"]["mean"] > 10 * b["none"]["horizon_err_arcmin"]["mean"], src[name]
+# Independent sources add in quadrature: the root sum of squares predicts all of them on.
+for key in ("err_arcmin_median", "near_err_arcmin_median"):
+    sh = b["share"][key]
+    assert abs(sh["root_sum_square"] - sh["all_on"]) < 0.25 * sh["all_on"], (key, sh)
+    assert abs(sum(v for v in sh["shares"].values()) - 1) < 1e-9, sh
+inv = b["inverse"]
+curve = inv["curve"]
+assert all(a["p95_mean"] < c["p95_mean"] for a, c in zip(curve, curve[1:])), curve
+x = inv["largest_within_bound"]
+assert x is not None, inv
+lo = max(c["value"] for c in curve if c["p95_mean"] <= inv["bound_arcmin"])
+hi = min(c["value"] for c in curve if c["p95_mean"] > inv["bound_arcmin"])
+assert lo <= x <= hi, (x, lo, hi)
 print("demo ok:", len(plots), "plots")
 PY
+"$(dirname "$0")/check_report.sh" "$out/report.html" "${TEST_OUTPUT_DIR:-/tmp}/demo_report.png" 30

@@ -46,5 +46,6 @@ void RegisterAllan(CLI::App& app);
 void RegisterSimulate(CLI::App& app);
 void RegisterRig(CLI::App& app);
 void RegisterPano(CLI::App& app);
+void RegisterCampaign(CLI::App& app);
 
 }  // namespace panoptes::cli

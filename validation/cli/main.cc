@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterPano(app);
 #ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterSimulate(app);
+  panoptes::cli::RegisterCampaign(app);
 #endif
   try {
     app.parse(argc, argv);

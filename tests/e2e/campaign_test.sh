@@ -1,0 +1,107 @@
+#!/usr/bin/env bash
+# `panoptes campaign` end to end (issue 10): a 16-trial campaign of the intrinsics (LWIR camera)
+# and IMU stages gives byte-identical trials.jsonl alone and on 2 and 4 MPI ranks; a campaign
+# whose rank is SIGKILLed mid-run and restarted with --resume redoes no finished trial, loses
+# none and ends identical; the pano stage's trials are identical on 1 and 2 ranks; summary.json
+# agrees with the trials; bad input is refused; report.html loads in headless Chromium with every
+# plot shown. Usage: campaign_test.sh <panoptes> <source dir> <mpiexec>  (under xvfb-run -a)
+source "$(dirname "$0")/cli_common.sh" "$1" "$2"
+mpiexec=$3
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI runs as root
+export OMPI_MCA_rmaps_base_oversubscribe=1                         # 4 ranks on 2 cores
+cat >"$tmp/c.yaml" <<'YAML'
+stages: [intrinsics, imu]
+trials: 16
+seed: 2019
+quick: true
+cameras: [cam2_lwir]
+parameters:
+  allan_hours: 0.25
+YAML
+"$bin" campaign --config "$tmp/c.yaml" --out "$tmp/one" >"$tmp/one.log" 2>&1
+check "campaign alone (no MPI) exits 0" test $? -eq 0
+check "16 trials in trial order, every stage's metrics" python3 - "$tmp/one/trials.jsonl" <<'PY'
+import json, sys
+t = [json.loads(l) for l in open(sys.argv[1])]
+assert [x["trial"] for x in t] == list(range(16)), [x["trial"] for x in t]
+assert all("intrinsics" in x and "imu" in x and "cam2_lwir" in x["intrinsics"] for x in t)
+assert len({x["seed"] for x in t}) == 16  # every replicate its own streams
+PY
+for n in 2 4; do
+  "$mpiexec" -n $n "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/r$n" --no-plots >"$tmp/r$n.log" 2>&1
+  check "mpirun -n $n exits 0" test $? -eq 0
+  check "mpirun -n $n: trials.jsonl byte-identical to the 1-process run" cmp "$tmp/one/trials.jsonl" "$tmp/r$n/trials.jsonl"
+  check "mpirun -n $n: every rank computed trials" bash -c "[ \$(grep -o 'on rank [0-9]*' '$tmp/r$n.log' | sort -u | wc -l) -eq $n ]"
+done
+
+# SIGKILL one rank mid-run, then --resume.
+"$mpiexec" -n 2 "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/k" --no-plots >"$tmp/k1.log" 2>&1 &
+mp=$!
+for _ in $(seq 1200); do
+  [ "$(ls "$tmp/k/trials"/trial_*.json 2>/dev/null | wc -l)" -ge 5 ] && break
+  sleep 0.25
+done
+stat -c '%i %n' "$tmp/k/trials"/trial_*.json >"$tmp/before"
+victim=$(pgrep -a -x panoptes | grep -- "$tmp/k" | head -1 | cut -d' ' -f1)
+kill -KILL "$victim"
+wait $mp
+check "the killed campaign exits non-zero" test $? -ne 0
+check "the killed campaign wrote no trials.jsonl" test ! -e "$tmp/k/trials.jsonl"
+kept=$(wc -l <"$tmp/before")
+check "the killed campaign had finished some trials, not all ($kept)" test "$kept" -ge 5 -a "$kept" -lt 16
+"$mpiexec" -n 2 "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/k" --no-plots --resume >"$tmp/k2.log" 2>&1
+check "--resume exits 0" test $? -eq 0
+check "--resume redid no finished trial (same files, same inodes)" bash -c "stat -c '%i %n' \$(cut -d' ' -f2 '$tmp/before') | cmp - '$tmp/before'"
+redone=$(grep -o 'trial [0-9]* done' "$tmp/k2.log" | wc -l)
+check "--resume ran exactly the missing trials ($redone + $kept = 16)" test $((redone + kept)) -eq 16
+check "--resume ends byte-identical to the uninterrupted run" cmp "$tmp/one/trials.jsonl" "$tmp/k/trials.jsonl"
+
+# The pano stage (true rig with drawn calibration errors) on 1 and 2 ranks.
+for n in 1 2; do
+  "$mpiexec" -n $n "$bin" campaign --stages pano --trials 3 --quick --out "$tmp/p$n" --no-plots >"$tmp/p$n.log" 2>&1
+  check "pano campaign on $n rank(s) exits 0" test $? -eq 0
+done
+check "pano campaign: 1 and 2 ranks byte-identical" cmp "$tmp/p1/trials.jsonl" "$tmp/p2/trials.jsonl"
+
+check "summary.json agrees with the trials (mean, std, p50, p95, consistency)" python3 - "$tmp/one" <<'PY'
+import json, math, statistics, sys
+d = sys.argv[1]
+t = [json.loads(l) for l in open(d + "/trials.jsonl")]
+s = json.load(open(d + "/summary.json"))
+g = s["groups"][0]["metrics"]
+for path in ["intrinsics.cam2_lwir.fx_rel_err", "imu.roll_rms_err_deg", "intrinsics.cam2_lwir.corner_err_rms_px"]:
+    v = []
+    for x in t:
+        o = x
+        for k in path.split("."): o = o[k]
+        v.append(o)
+    v.sort()
+    def q(p):
+        h = p * (len(v) - 1); lo = math.floor(h)
+        return v[lo] + (h - lo) * (v[min(lo + 1, len(v) - 1)] - v[lo])
+    for key, want in [("mean", statistics.fmean(v)), ("std", statistics.stdev(v)), ("p50", q(0.5)), ("p95", q(0.95))]:
+        assert abs(g[path][key] - want) <= 1e-12 * max(1, abs(want)), (path, key, g[path][key], want)
+z = [(x["intrinsics"]["cam2_lwir"]["fx"] - x["intrinsics"]["cam2_lwir"]["truth"]["fx"]) / x["intrinsics"]["cam2_lwir"]["std"]["fx"] for x in t]
+c = s["groups"][0]["consistency"]["intrinsics.cam2_lwir.fx"]
+assert abs(c["rms_err_over_std"] - math.sqrt(sum(e * e for e in z) / len(z))) < 1e-12, c
+PY
+check "issue 2's bound |fx_rel_err| < 1e-3 holds in every trial" python3 -c "
+import json,sys
+t=[json.loads(l) for l in open('$tmp/one/trials.jsonl')]
+v=[abs(x['intrinsics']['cam2_lwir']['fx_rel_err']) for x in t]
+assert max(v) < 1e-3, max(v)"
+
+# Bad input: one line, exit 2, nothing overwritten.
+printf 'stages: [intrinsics]\ntrails: 4\n' >"$tmp/bad.yaml"
+expect_error "unknown key 'trails'" "$bin" campaign --config "$tmp/bad.yaml" --out "$tmp/bad" --no-plots
+printf 'parameters:\n  view: 3\n' >"$tmp/bad2.yaml"
+expect_error "campaign parameter view" "$bin" campaign --config "$tmp/bad2.yaml" --out "$tmp/bad" --no-plots
+printf 'parameters:\n  views: many\n' >"$tmp/bad3.yaml"
+expect_error "'many' is not a number" "$bin" campaign --config "$tmp/bad3.yaml" --out "$tmp/bad" --no-plots
+expect_error "unknown stage 'panorama'" "$bin" campaign --stages panorama --out "$tmp/bad" --no-plots
+expect_error "holds a campaign already" "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/one" --no-plots
+expect_error "another configuration" "$bin" campaign --config "$tmp/c.yaml" --trials 8 --out "$tmp/one" --no-plots --resume
+check "the refused runs left trials.jsonl as it was" cmp "$tmp/one/trials.jsonl" "$tmp/r2/trials.jsonl"
+
+"$src/tests/e2e/check_report.sh" "$tmp/one/report.html" "${TEST_OUTPUT_DIR:-/tmp}/campaign_report.png" 10 || fail=1
+exit $fail

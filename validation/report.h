@@ -1,0 +1,59 @@
+// Reports (issue 10): the headline metrics with the bounds the project holds them to, and one
+// self-contained HTML file (plots embedded as data URIs) for the demo and for every campaign.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace panoptes::validation::report {
+
+// A headline metric's bound: `path` is dotted into metrics.json, '*' matching any key (a camera);
+// abs: the bound holds |value|; strict: value < bound, else value <= bound.
+struct Bound {
+  std::string path;
+  double bound = 0;
+  bool abs = false, strict = true;
+  std::string source;  // the issue or test that sets it
+  bool Holds(double value) const;
+  std::string Text() const;  // "< 0.15", "|x| < 1e-3", "<= 3"
+};
+const std::vector<Bound>& HeadlineBounds();
+
+// Every (concrete path, value) of `metrics` that `pattern` matches.
+std::vector<std::pair<std::string, nlohmann::json>> Lookup(const nlohmann::json& metrics, const std::string& pattern);
+
+// "panoptes 0.1.0 (git <describe>)".
+std::string SoftwareVersion();
+
+class Html {
+ public:
+  explicit Html(std::string title);
+  void Heading(const std::string& text, int level = 2);
+  void Paragraph(const std::string& text);
+  void Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows);
+  // The PNG embedded (base64); InputError naming the file when it cannot be read.
+  void Image(const std::string& png, const std::string& caption);
+  void Preformatted(const std::string& text);
+  // The stages' report lines (markdown: headings, pipe tables, lists, paragraphs).
+  void Markdown(const std::vector<std::string>& lines);
+  // Written atomically (temp file, rename).
+  void Write(const std::string& path) const;
+
+ private:
+  std::string title_, body_;
+};
+
+std::string Escape(const std::string& text);
+std::string Format(double value, int precision = 4);
+std::string Format(const nlohmann::json& value, int precision = 4);  // "null" for null
+
+// The demo's bounds table: metric, value, bound, holds, source.
+void BoundsTable(Html* html, const nlohmann::json& metrics);
+// The error budget (RunErrorBudget's json): per source its parameters and metrics, the shares
+// of each metric, and the inverse answer.
+void ErrorBudgetSection(Html* html, const nlohmann::json& budget, const std::vector<std::string>& plots);
+
+}  // namespace panoptes::validation::report
