@@ -118,9 +118,10 @@ b = m["error_budget"]
 assert b["none"]["err_arcmin_p95"]["mean"] < 0.2, b["none"]
 src = {s["name"]: s for s in b["sources"]}
 assert set(src) == {"intrinsics", "extrinsics", "camera_imu", "imu_attitude", "range_density", "range_noise"}, src.keys()
-# A horizon error turns the ROI and what it looks at together: registration unchanged, horizon not.
+# A horizon error turns the ROI and what it looks at together: registration unchanged (but for
+# the interpolation residual, now sampled at turned rays: within 5 % of it), horizon not.
 for name in ("camera_imu", "imu_attitude"):
-    assert abs(src[name]["metrics"]["err_arcmin_p95"]["mean"] - b["none"]["err_arcmin_p95"]["mean"]) < 1e-6, src[name]
+    assert abs(src[name]["metrics"]["err_arcmin_p95"]["mean"] - b["none"]["err_arcmin_p95"]["mean"]) < 0.05 * b["none"]["err_arcmin_p95"]["mean"], src[name]
     assert src[name]["metrics"]["horizon_err_arcmin"]["mean"] > 10 * b["none"]["horizon_err_arcmin"]["mean"], src[name]
 # Independent sources add in quadrature: the root sum of squares predicts all of them on.
 for key in ("err_arcmin_median", "near_err_arcmin_median"):
