@@ -132,7 +132,9 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     const uint64_t bits = CounterRng::FromPrefix(prefix, salt + uint64_t(s));
     const double jx = double(bits >> 32) * 0x1.0p-32, jy = double(bits & 0xFFFFFFFFu) * 0x1.0p-32;
     double sx, sy;
-    if (g > 0) {  // jittered n = g x g grid
+    if (n == 1 && options.adaptive_neighbours) {  // the centre: the base of neighbour-driven refinement
+      sx = sy = 0.5;
+    } else if (g > 0) {  // jittered n = g x g grid
       sx = (s % g + jx) / g;
       sy = (s / g + jy) / g;
     } else {  // Latin hypercube: y stratum of sample s is its rank under a per-pixel key
@@ -204,7 +206,7 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
       }
       if (queued) flush();
       for (int x = 0; x < W; ++x) row[x] = float(sum[x] / spp);
-      if (options.adaptive_spp <= spp) continue;
+      if (options.adaptive_spp <= spp || options.adaptive_neighbours) continue;
       std::vector<int> refine;
       for (int x = 0; x < W; ++x)
         if (hi[x] - lo[x] > options.adaptive_threshold * std::max(std::abs(hi[x]), 1e-30f)) refine.push_back(x);
@@ -216,9 +218,79 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     failed += local_failed;
     refined += local_refined;
   };
+  // Neighbour-driven refinement, after every base value is known: a pixel whose 3 x 3
+  // neighbourhood of base values disagrees is re-sampled (its refined value written to `out`,
+  // the decisions read from `base`).
+  cv::Mat base;
+  auto refine_rows = [&](const tbb::blocked_range<int>& rows) {
+    uint64_t local_failed = 0, local_refined = 0;
+    std::vector<double> sum(W);
+    std::vector<camera::BrownConrady::UndistortSeed> seeds(W);
+    std::vector<char> seeded(W);
+    Eigen::Vector3f dirs[EmbreeScene::kPacket];
+    int owner[EmbreeScene::kPacket];
+    SurfaceHit hits[EmbreeScene::kPacket];
+    int queued = 0;
+    auto flush = [&] {
+      scene.IntersectPacket(org, dirs, queued, hits);
+      for (int k = 0; k < queued; ++k)
+        sum[owner[k]] += hits[k].mesh >= 0 ? integrator.Shade(org + hits[k].t * dirs[k], hits[k]) : integrator.Miss();
+      queued = 0;
+    };
+    const int n = options.adaptive_spp;
+    const int side = int(std::lround(std::sqrt(double(n))));
+    const int g = side * side == n ? side : 0;
+    const float thr = float(options.adaptive_threshold);
+    std::vector<int> refine;
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      refine.clear();
+      const float* b = base.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        bool differs = false;
+        for (int dy = -1; dy <= 1 && !differs; ++dy) {
+          if (y + dy < 0 || y + dy >= H) continue;
+          const float* r = base.ptr<float>(y + dy);
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (x + dx < 0 || x + dx >= W || (dx == 0 && dy == 0)) continue;
+            if (std::abs(r[x + dx] - b[x]) > thr * std::max({std::abs(r[x + dx]), std::abs(b[x]), 1e-30f})) {
+              differs = true;
+              break;
+            }
+          }
+        }
+        if (differs) refine.push_back(x);
+      }
+      for (size_t i = 0; i < refine.size(); ++i) {
+        const int x = refine[i];
+        const double xd[2] = {(x - cx) / fx, (y - cy) / fy};
+        const bool have_prev = i > 0 && refine[i - 1] == x - 1 && seeded[x - 1];
+        seeded[x] = camera::BrownConrady::MakeSeed(P, xd, have_prev ? &seeds[x - 1] : nullptr, &seeds[x]);
+        sum[x] = 0;
+        const uint64_t prefix = rng.Prefix(options.frame, uint64_t(y) * W + x);
+        for (int s = 0; s < n; ++s) {
+          if (!sample_ray(x, y, s, n, g, prefix, uint64_t(1) << 32, seeded[x] ? &seeds[x] : nullptr, &dirs[queued])) {
+            ++local_failed;
+            continue;
+          }
+          owner[queued] = x;
+          if (++queued == EmbreeScene::kPacket) flush();
+        }
+      }
+      if (queued) flush();
+      float* row = out.ptr<float>(y);
+      for (int x : refine) row[x] = float(sum[x] / n);
+      local_refined += refine.size();
+    }
+    failed += local_failed;
+    refined += local_refined;
+  };
   const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
   tbb::task_arena arena(threads);
   arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), render_rows); });
+  if (options.adaptive_neighbours && options.adaptive_spp > 1) {
+    base = out.clone();
+    arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), refine_rows); });
+  }
   if (stats) {
     stats->primary_rays += uint64_t(W) * H * spp + refined * uint64_t(options.adaptive_spp);
     stats->refined_pixels += refined;

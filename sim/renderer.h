@@ -27,6 +27,14 @@ struct RenderOptions {
   // 0 disables it.
   int adaptive_spp = 64;
   double adaptive_threshold = 0.02;
+  // Neighbour-driven refinement: a pixel is refined when any of its 8 neighbours' base values
+  // differs from its own by more than adaptive_threshold (relative to the larger). A straight
+  // edge that crosses a pixel always separates its centre from one of its 8 neighbours' centres,
+  // so with spp = 1 (the base sample at the pixel centre: exact where the radiance is flat or
+  // linear across the pixel) every edge pixel is still area-averaged; features thinner than a
+  // pixel that fall between pixel centres are missed. Two passes (base, then refinement read
+  // from the base image): identical for any thread count.
+  bool adaptive_neighbours = false;
   uint64_t seed = 0;   // sample jitter stream
   uint64_t frame = 0;  // frame counter (decorrelates jitter between views)
   bool cast_shadows = false;  // sun shadow rays (off: open-field targets do not self-shadow)

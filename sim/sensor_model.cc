@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <memory>
+#include <mutex>
 #include <sstream>
+#include <tuple>
 
 #include <opencv2/imgproc.hpp>
 
@@ -106,6 +110,51 @@ double AutoExposure(const cv::Mat& radiance, const SensorModel& s) {
   return std::min(s.exposure_max_s, s.auto_exposure_level * saturation_e / (double(v[k]) * s.ElectronsPerRadianceSecond()));
 }
 
+namespace {
+
+// The fixed-pattern noise of one sensor: per pixel, VIS/SWIR (PRNU, DSNU) standard normals (one
+// NormalPair, exact in float) or the LWIR residual non-uniformity (one Normal). It is the same on
+// every frame, so it is drawn once per (seed, sensor, size, band) and kept for the next frames
+// of the 16 most recent sensors: the values are the ones a fresh draw gives.
+struct FixedPattern {
+  std::vector<float> pairs;   // photon detectors: prnu, dsnu per pixel
+  std::vector<double> lwir;   // microbolometers
+};
+
+std::shared_ptr<const FixedPattern> FixedPatternOf(const CounterRng& fixed, uint64_t seed, uint64_t sensor_id, int rows, int cols,
+                                                   bool lwir) {
+  using Key = std::tuple<uint64_t, uint64_t, int, int, bool>;
+  static std::mutex mutex;
+  static std::deque<std::pair<Key, std::shared_ptr<const FixedPattern>>> cache;
+  const Key key{seed, sensor_id, rows, cols, lwir};
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& [k, p] : cache)
+      if (k == key) return p;
+  }
+  auto p = std::make_shared<FixedPattern>();
+  const size_t n = size_t(rows) * size_t(cols);
+  if (lwir) p->lwir.resize(n);
+  else p->pairs.resize(2 * n);
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+    for (size_t pix = size_t(r.start) * cols; pix < size_t(r.end) * cols; ++pix) {
+      if (lwir) {
+        p->lwir[pix] = fixed.Normal(0, pix);
+      } else {
+        double a, b;
+        fixed.NormalPair(0, pix, 0, &a, &b);
+        p->pairs[2 * pix] = float(a), p->pairs[2 * pix + 1] = float(b);
+      }
+    }
+  });
+  std::lock_guard<std::mutex> lock(mutex);
+  cache.emplace_front(key, p);
+  if (cache.size() > 16) cache.pop_back();
+  return p;
+}
+
+}  // namespace
+
 cv::Mat ApplySensor(const cv::Mat& radiance_in, const SensorModel& s_in, const NoiseKey& key) {
   SensorModel s = s_in;
   if (s.auto_exposure && s.band != Band::kLwir) s.exposure_s = AutoExposure(radiance_in, s), s.auto_exposure = false;
@@ -134,6 +183,8 @@ cv::Mat ApplySensor(const cv::Mat& radiance_in, const SensorModel& s_in, const N
   const CounterRng temporal(key.seed, sensor_id ^ CounterRng::StreamId("temporal"));
   const CounterRng fixed(key.seed, sensor_id ^ CounterRng::StreamId("fixed_pattern"));
   cv::Mat out(radiance.size(), s.bits <= 8 ? CV_8U : CV_16U);
+  const auto pattern = key.noise ? FixedPatternOf(fixed, key.seed, sensor_id, radiance.rows, radiance.cols, s.band == Band::kLwir)
+                                 : nullptr;
 
   const double e_per_L = s.ElectronsPerRadianceSecond() * s.exposure_s;
   const double L_ref = LwirBlackbodyRadiance(s.netd_reference_K);
@@ -150,14 +201,14 @@ cv::Mat ApplySensor(const cv::Mat& radiance_in, const SensorModel& s_in, const N
           double dT = (in[x] - L_ref) / dLdT;
           if (key.noise) {
             dT += s.netd_K * temporal.Normal(key.frame, pix);
-            dT += s.fpn_residual_K * fixed.Normal(0, pix);  // fixed: the same on every frame
+            dT += s.fpn_residual_K * pattern->lwir[pix];  // fixed: the same on every frame
           }
           dn = s.offset_counts + s.counts_per_K * dT;
         } else {
           double e = std::max(0.0, double(in[x])) * e_per_L;
           if (key.noise) {
-            double prnu, dsnu, shot, read;
-            fixed.NormalPair(0, pix, 0, &prnu, &dsnu);
+            double shot, read;
+            const double prnu = pattern->pairs[2 * pix], dsnu = pattern->pairs[2 * pix + 1];
             temporal.NormalPair(key.frame, pix, 0, &shot, &read);
             e *= 1.0 + s.prnu * prnu;
             e += s.dsnu_e * dsnu;

@@ -104,6 +104,60 @@ TEST_F(DefaultTarget, SameSeedGivesBitIdenticalImagesOnOneAndTwoThreads) {
   }
 }
 
+// Neighbour-driven refinement (one centre sample, 64 where the 3 x 3 neighbourhood disagrees)
+// against a 256-spp reference of a distorted view of the target: no edge pixel is left point
+// sampled, its edges are as accurate as the default's (4 + 64 where the samples disagree), flat
+// pixels are exact, and the image does not depend on the thread count.
+TEST_F(DefaultTarget, NeighbourRefinementHoldsEdgeAccuracy) {
+  PosePlanOptions po;
+  po.views = 2;
+  const auto T = PlanTargetPoses(cam, target, po)[1].inverse();
+  for (Band band : {Band::kVis, Band::kLwir}) {
+    RenderOptions ref;
+    ref.seed = 7;
+    ref.spp = 256;
+    ref.adaptive_spp = 0;
+    const cv::Mat r = RenderRadiance(scene, cam, T, band, ref);
+    RenderOptions def;
+    def.seed = 7;
+    RenderOptions nb = def;
+    nb.spp = 1;
+    nb.adaptive_neighbours = true;
+    RenderStats st;
+    const cv::Mat a = RenderRadiance(scene, cam, T, band, def);
+    const cv::Mat b = RenderRadiance(scene, cam, T, band, nb, &st);
+    double lo, hi;
+    cv::minMaxLoc(r, &lo, &hi);
+    const double contrast = hi - lo;
+    double sq_a = 0, sq_b = 0, max_b = 0;
+    int edges = 0;
+    for (int y = 1; y + 1 < cam.height; ++y)
+      for (int x = 1; x + 1 < cam.width; ++x) {
+        cv::Mat nbh = r(cv::Rect(x - 1, y - 1, 3, 3));
+        double l, h;
+        cv::minMaxLoc(nbh, &l, &h);
+        const double eb = std::abs(b.at<float>(y, x) - r.at<float>(y, x)) / contrast;
+        max_b = std::max(max_b, eb);
+        if (h - l < 0.02 * contrast) continue;  // flat: not an edge
+        ++edges;
+        sq_a += std::pow((a.at<float>(y, x) - r.at<float>(y, x)) / contrast, 2);
+        sq_b += eb * eb;
+      }
+    ASSERT_GT(edges, 1000) << BandName(band);
+    const double rms_a = std::sqrt(sq_a / edges), rms_b = std::sqrt(sq_b / edges);
+    std::printf("%s: edge pixels %d, refined %llu, edge RMS error (of the contrast) default %.4f, neighbours %.4f, max %.4f\n",
+                BandName(band), edges, static_cast<unsigned long long>(st.refined_pixels), rms_a, rms_b, max_b);
+    EXPECT_LT(rms_b, 1.2 * rms_a) << BandName(band);
+    // 64 stratified samples over a straight edge err by at most ~1/8 of the contrast; a
+    // point-sampled edge pixel by up to 1/2.
+    EXPECT_LT(max_b, 0.125) << BandName(band);
+    nb.threads = 1;
+    const cv::Mat b1 = RenderRadiance(scene, cam, T, band, nb);
+    nb.threads = 2;
+    EXPECT_EQ(cv::norm(b1, RenderRadiance(scene, cam, T, band, nb), cv::NORM_INF), 0.0) << BandName(band);
+  }
+}
+
 // The renderer's packets find the same hits as single rays: same triangle, same distance and
 // barycentrics to float rounding, same facing normal; partial packets leave no stale lanes.
 TEST_F(DefaultTarget, PacketHitsEqualSingleRayHits) {

@@ -51,11 +51,12 @@ struct PinholeRays {
 
 // Renders the fixture view; with the sensor model when `sensor` (the full renderer), else the
 // radiance image alone. Counts primary rays into items_per_second.
-void RenderLoop(benchmark::State& state, int adaptive_spp, bool sensor) {
+void RenderLoop(benchmark::State& state, int adaptive_spp, bool sensor, bool neighbours = false) {
   auto& f = Get();
   sim::RenderOptions ro;
-  ro.spp = kSpp;
+  ro.spp = neighbours ? 1 : kSpp;
   ro.adaptive_spp = adaptive_spp;
+  ro.adaptive_neighbours = neighbours;
   uint64_t rays = 0;
   for (auto _ : state) {
     sim::RenderStats stats;
@@ -71,6 +72,13 @@ void RenderLoop(benchmark::State& state, int adaptive_spp, bool sensor) {
 // noise, quantisation).
 void BM_FullRenderer(benchmark::State& state) { RenderLoop(state, int(state.range(0)), true); }
 BENCHMARK(BM_FullRenderer)->Arg(0)->Arg(64)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Neighbour-driven refinement: one centre sample per pixel, then Arg samples wherever the 3 x 3
+// neighbourhood disagrees (tests/sim/renderer_test.cc holds its edges against a 64-spp reference).
+void BM_FullRendererNeighbours(benchmark::State& state) { RenderLoop(state, int(state.range(0)), true, true); }
+BENCHMARK(BM_FullRendererNeighbours)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond)->UseRealTime();
+void BM_RadianceOnlyNeighbours(benchmark::State& state) { RenderLoop(state, int(state.range(0)), false, true); }
+BENCHMARK(BM_RadianceOnlyNeighbours)->Arg(64)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The two halves of the full renderer, for the profile: ray tracing to band radiance, and the
 // sensor model applied to one radiance image.
