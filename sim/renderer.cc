@@ -87,6 +87,23 @@ class Integrator {
   std::vector<float> lwir_;
 };
 
+// The samples queued for one 16-ray packet along a row (a packet never spans rows, so the image
+// does not depend on how the rows are shared between threads). Flush traces them and hands each
+// sample's radiance to add(pixel, value).
+struct PacketQueue {
+  Eigen::Vector3f dirs[EmbreeScene::kPacket];
+  int owner[EmbreeScene::kPacket];
+  SurfaceHit hits[EmbreeScene::kPacket];
+  int queued = 0;
+
+  template <class Add>
+  void Flush(const EmbreeScene& scene, const Integrator& integrator, const Eigen::Vector3f& org, Add add) {
+    scene.IntersectPacket(org, dirs, queued, hits);
+    for (int k = 0; k < queued; ++k) add(owner[k], hits[k].mesh >= 0 ? integrator.Shade(org + hits[k].t * dirs[k], hits[k]) : integrator.Miss());
+    queued = 0;
+  }
+};
+
 }  // namespace
 
 bool RenderOptions::IsValid(std::string* why) const {
@@ -161,23 +178,13 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     std::vector<float> lo(W), hi(W);
     std::vector<camera::BrownConrady::UndistortSeed> seeds(W);
     std::vector<char> seeded(W);
-    // Samples are traced in packets of 16 along the row; a packet never spans rows, so the image
-    // does not depend on how the rows are shared between threads.
-    Eigen::Vector3f dirs[EmbreeScene::kPacket];
-    int owner[EmbreeScene::kPacket];
-    SurfaceHit hits[EmbreeScene::kPacket];
-    int queued = 0;
+    PacketQueue q;
     auto add_value = [&](int x, float value) {
       sum[x] += value;
       lo[x] = std::min(lo[x], value);
       hi[x] = std::max(hi[x], value);
     };
-    auto flush = [&] {
-      scene.IntersectPacket(org, dirs, queued, hits);
-      for (int k = 0; k < queued; ++k)
-        add_value(owner[k], hits[k].mesh >= 0 ? integrator.Shade(org + hits[k].t * dirs[k], hits[k]) : integrator.Miss());
-      queued = 0;
-    };
+    auto flush = [&] { q.Flush(scene, integrator, org, add_value); };
     auto trace_pixel = [&](int x, int y, int n, uint64_t salt) {
       sum[x] = 0;
       lo[x] = INFINITY;
@@ -186,13 +193,13 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
       const int g = side * side == n ? side : 0;
       const uint64_t prefix = rng.Prefix(options.frame, uint64_t(y) * W + x);
       for (int s = 0; s < n; ++s) {
-        if (!sample_ray(x, y, s, n, g, prefix, salt, seeded[x] ? &seeds[x] : nullptr, &dirs[queued])) {
+        if (!sample_ray(x, y, s, n, g, prefix, salt, seeded[x] ? &seeds[x] : nullptr, &q.dirs[q.queued])) {
           ++local_failed;
           add_value(x, 0.0f);  // outside the lens model: black
           continue;
         }
-        owner[queued] = x;
-        if (++queued == EmbreeScene::kPacket) flush();
+        q.owner[q.queued] = x;
+        if (++q.queued == EmbreeScene::kPacket) flush();
       }
     };
     for (int y = rows.begin(); y < rows.end(); ++y) {
@@ -204,14 +211,14 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
         seeded[x] = camera::BrownConrady::MakeSeed(P, xd, have_prev ? &seeds[x - 1] : nullptr, &seeds[x]);
         trace_pixel(x, y, spp, 0);
       }
-      if (queued) flush();
+      if (q.queued) flush();
       for (int x = 0; x < W; ++x) row[x] = float(sum[x] / spp);
       if (options.adaptive_spp <= spp || options.adaptive_neighbours) continue;
       std::vector<int> refine;
       for (int x = 0; x < W; ++x)
         if (hi[x] - lo[x] > options.adaptive_threshold * std::max(std::abs(hi[x]), 1e-30f)) refine.push_back(x);
       for (int x : refine) trace_pixel(x, y, options.adaptive_spp, uint64_t(1) << 32);
-      if (queued) flush();
+      if (q.queued) flush();
       for (int x : refine) row[x] = float(sum[x] / options.adaptive_spp);
       local_refined += refine.size();
     }
@@ -227,16 +234,8 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
     std::vector<double> sum(W);
     std::vector<camera::BrownConrady::UndistortSeed> seeds(W);
     std::vector<char> seeded(W);
-    Eigen::Vector3f dirs[EmbreeScene::kPacket];
-    int owner[EmbreeScene::kPacket];
-    SurfaceHit hits[EmbreeScene::kPacket];
-    int queued = 0;
-    auto flush = [&] {
-      scene.IntersectPacket(org, dirs, queued, hits);
-      for (int k = 0; k < queued; ++k)
-        sum[owner[k]] += hits[k].mesh >= 0 ? integrator.Shade(org + hits[k].t * dirs[k], hits[k]) : integrator.Miss();
-      queued = 0;
-    };
+    PacketQueue q;
+    auto flush = [&] { q.Flush(scene, integrator, org, [&](int x, float value) { sum[x] += value; }); };
     const int n = options.adaptive_spp;
     const int side = int(std::lround(std::sqrt(double(n))));
     const int g = side * side == n ? side : 0;
@@ -268,15 +267,15 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
         sum[x] = 0;
         const uint64_t prefix = rng.Prefix(options.frame, uint64_t(y) * W + x);
         for (int s = 0; s < n; ++s) {
-          if (!sample_ray(x, y, s, n, g, prefix, uint64_t(1) << 32, seeded[x] ? &seeds[x] : nullptr, &dirs[queued])) {
+          if (!sample_ray(x, y, s, n, g, prefix, uint64_t(1) << 32, seeded[x] ? &seeds[x] : nullptr, &q.dirs[q.queued])) {
             ++local_failed;
             continue;
           }
-          owner[queued] = x;
-          if (++queued == EmbreeScene::kPacket) flush();
+          q.owner[q.queued] = x;
+          if (++q.queued == EmbreeScene::kPacket) flush();
         }
       }
-      if (queued) flush();
+      if (q.queued) flush();
       float* row = out.ptr<float>(y);
       for (int x : refine) row[x] = float(sum[x] / n);
       local_refined += refine.size();
