@@ -1,7 +1,7 @@
 // Render throughput of a 1280x1024 VIS view of the heated target at 4 samples per pixel, beside
 // a bare Embree primary-ray loop (rtcIntersect1 and rtcIntersect16, pinhole rays, no shading)
-// on the same scene and resolution. Compare items_per_second (rays/s) within one run:
-//   ratio = BM_FullRenderer / BM_BareEmbreeIntersect1.
+// on the same scene and resolution. Compare frame times within one run: ratio = bare time / full
+// time, against both bare loops (issue 10's goal: >= 0.7 against BM_BareEmbreeIntersect16).
 #include <benchmark/benchmark.h>
 
 #include <tbb/blocked_range.h>
