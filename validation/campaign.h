@@ -2,7 +2,8 @@
 // swept over one named parameter, and aggregated. A trial is a pure function of (config, trial
 // index): every random stream derives from (master seed, replicate, stream name) through
 // StreamSeed, so a campaign's results do not depend on how its trials are distributed over
-// processes (validation/cli/cmd_campaign.cc hands them out over MPI) or threads.
+// processes (validation/cli/cmd_campaign.cc hands them out over MPI) or threads; but for the
+// last digits of one trial's intrinsics solve, which were seen to vary under MPI (README).
 //
 // Trial t of a campaign with a sweep of V values and R replicates per value is replicate
 // t % R at value t / R; the replicates at different values share their random streams (common

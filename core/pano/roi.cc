@@ -60,7 +60,7 @@ void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, 
   if (pts.size() < 3) return;
   // FLANN's randomised k-d tree draws its splits from std::rand: seeded here, so the tree, and
   // the neighbour among equidistant ones, does not depend on what the process built before
-  // (a campaign's trials are bit-identical in any order). std::rand is process-wide: serialised.
+  // (a campaign gives the same trials in any order). std::rand is process-wide: serialised.
   static std::mutex flann_rand;
   std::unique_lock<std::mutex> lock(flann_rand);
   cvflann::seed_random(1);
