@@ -82,9 +82,11 @@ void Apply(const std::string& name, const std::string& value, TrialSetup* t) {
   else if (name == "extrinsic_rot_arcmin") t->extrinsic_rot_arcmin = Number(name, value, 0, 600);
   else if (name == "cam_imu_arcmin") t->cam_imu_arcmin = Number(name, value, 0, 600);
   else if (name == "attitude_arcmin") t->attitude_arcmin = Number(name, value, 0, 600);
-  else throw InputError("campaign parameter " + name, "unknown (known: views, pose_plan, image_noise_scale, imu_preset, allan_hours, "
-                                                      "roi_fov_deg, range_points, rangefinder_noise_m, lidar_noise_m, depth, "
-                                                      "principal_point_px, focal_rel, extrinsic_rot_arcmin, cam_imu_arcmin, attitude_arcmin)");
+  else {
+    std::string known;
+    for (const auto& n : CampaignParameterNames()) known += (known.empty() ? "" : ", ") + n;
+    throw InputError("campaign parameter " + name, "unknown (known: " + known + ")");
+  }
 }
 
 TrialSetup MakeSetup(const CampaignConfig& c, int trial, const std::string& scratch) {
