@@ -12,6 +12,7 @@ panoptes_add_library(core
     calib/chessboard.cc
     calib/corner_refine.cc
     calib/intrinsics.cc
+    calib/planar_target.cc
     estimation/covariance.cc
     estimation/pose_block.cc
     estimation/pose_covariance.cc

@@ -5,9 +5,8 @@
 #include <sstream>
 
 #include <ceres/ceres.h>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 
+#include "core/calib/planar_target.h"
 #include "core/common/error.h"
 #include "core/estimation/covariance.h"
 #include "core/estimation/pose_block.h"
@@ -23,50 +22,6 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 }  // namespace
 
-geometry::Pose BoardPoseByPnP(const camera::CameraModel& cam, const CalibrationView& v) {
-  std::vector<cv::Point3d> o;
-  std::vector<cv::Point2d> p;
-  for (const auto& q : v.object_points) o.emplace_back(q.x(), q.y(), q.z());
-  for (const auto& q : v.image_points) p.emplace_back(q.x(), q.y());
-  const cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx(), 0, cam.cx(), 0, cam.fy(), cam.cy(), 0, 0, 1);
-  const auto d = cam.distortion();
-  const cv::Mat dist = (cv::Mat_<double>(5, 1) << d[0], d[1], d[2], d[3], d[4]);
-  cv::Mat rvec, tvec;
-  PANOPTES_INPUT_CHECK(cv::solvePnP(o, p, K, dist, rvec, tvec), kSource, "view '" << v.name << "': no board pose (PnP failed)");
-  cv::Mat R;
-  cv::Rodrigues(rvec, R);
-  Eigen::Matrix3d Re;
-  cv::cv2eigen(R, Re);
-  geometry::Pose T = geometry::Pose::Identity();
-  T.linear() = Re;
-  T.translation() = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
-  return T;
-}
-
-estimation::PoseEstimate RefineBoardPose(const camera::CameraModel& cam, const CalibrationView& v) {
-  using camera::BrownConrady;
-  estimation::PoseBlock T = estimation::PoseBlock::FromPose(BoardPoseByPnP(cam, v));
-  std::array<double, BrownConrady::kNumParams> intr = cam.params;
-  ceres::Problem problem;
-  using Res = estimation::TargetPointReprojection<BrownConrady>;
-  for (size_t i = 0; i < v.object_points.size(); ++i)
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Res, 2, BrownConrady::kNumParams, 7>(new Res{v.object_points[i], v.image_points[i]}),
-                             nullptr, intr.data(), T.data());
-  problem.SetParameterBlockConstant(intr.data());
-  problem.SetManifold(T.data(), new estimation::PoseManifold());
-  estimation::SolveOrThrow(problem, ceres::DENSE_QR, kSource + std::string(": view '") + v.name + "'");
-  estimation::PoseEstimate out;
-  out.T = T.ToPose();
-  estimation::CovarianceOptions co;
-  co.tangent_space = true;
-  const auto cov = estimation::EstimateCovariance(problem, {T.data()}, co);
-  if (cov.ok) {
-    out.covariance = estimation::PoseCovarianceFromCeresTangent(cov.matrix);
-    out.covariance_ok = true;
-  }
-  return out;
-}
-
 CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const camera::CameraModel& camera_b,
                                       const std::vector<PairView>& all_pairs) {
   using camera::BrownConrady;
@@ -81,7 +36,7 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
   // T_b_a from the rotation average of the rest (Markley) and their mean translation.
   std::vector<geometry::Pose> Ta_view, Tba_view;
   for (const auto& pv : all_pairs) {
-    const geometry::Pose Ta = BoardPoseByPnP(camera_a, pv.a), Tb = BoardPoseByPnP(camera_b, pv.b);
+    const geometry::Pose Ta = InitialBoardPose(camera_a, pv.a), Tb = InitialBoardPose(camera_b, pv.b);
     Ta_view.push_back(Ta);
     Tba_view.push_back(Tb * Ta.inverse());
   }

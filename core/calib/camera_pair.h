@@ -38,14 +38,6 @@ struct CameraPairSummary {
   std::vector<std::string> views_rejected;
 };
 
-// T_cam_target of one view by PnP through the camera's full model (the initial value of every
-// board pose). Throws InputError("camera pair") naming the view when PnP fails.
-geometry::Pose BoardPoseByPnP(const camera::CameraModel& camera, const CalibrationView& view);
-
-// The same refined by Ceres over the view's corners, the intrinsics fixed, with the pose's
-// covariance ([w, tau], core/estimation/pose_covariance.h) scaled by the residual variance.
-estimation::PoseEstimate RefineBoardPose(const camera::CameraModel& camera, const CalibrationView& view);
-
 // Throws InputError("camera pair") for fewer than 2 pairs, mismatched points, or a view whose
 // board pose cannot be initialised; NumericalError when the solve fails.
 CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const camera::CameraModel& camera_b,

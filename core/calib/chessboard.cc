@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/calib/intrinsics.h"
+#include "core/calib/planar_target.h"
 #include "core/common/error.h"
 
 namespace panoptes::calib {
@@ -76,22 +77,28 @@ BoardFit FitBoardImage(const std::vector<Eigen::Vector2d>& corners, int cols, in
   BoardFit fit;
   const double f = 0.5 * std::hypot(width, height);
   double c[2] = {0.5 * (width - 1), 0.5 * (height - 1)};
-  std::vector<cv::Point2d> grid, normalised;
+  std::vector<Eigen::Vector3d> grid;
+  std::vector<Eigen::Vector2d> normalised;
   for (int r = 0; r < rows; ++r)
     for (int q = 0; q < cols; ++q) {
       const auto& p = corners[size_t(r) * cols + q];
-      grid.emplace_back(q, r);
+      grid.emplace_back(q, r, 0);
       normalised.emplace_back((p.x() - c[0]) / f, (p.y() - c[1]) / f);
     }
-  const cv::Mat H0 = cv::findHomography(grid, normalised, 0);
-  if (H0.empty() || std::abs(H0.at<double>(2, 2)) < 1e-12) return fit;
+  Eigen::Matrix3d H0;
+  try {
+    H0 = PlaneHomography(grid, normalised, "board fit");
+  } catch (const InputError&) {  // corners that determine no homography fit no board
+    return fit;
+  }
+  if (std::abs(H0(2, 2)) < 1e-12) return fit;
   double h[8], k[3] = {0, 0, 0};
-  for (int i = 0; i < 8; ++i) h[i] = H0.at<double>(i / 3, i % 3) / H0.at<double>(2, 2);
+  for (int i = 0; i < 8; ++i) h[i] = H0(i / 3, i % 3) / H0(2, 2);
   ceres::Problem problem;
   // Robust: one mislocated corner must not drag the model towards itself.
   for (size_t i = 0; i < corners.size(); ++i)
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BoardCornerResidual, 2, 8, 3, 2>(new BoardCornerResidual{
-                                 grid[i].x, grid[i].y, corners[i].x(), corners[i].y(), f}),
+                                 grid[i].x(), grid[i].y(), corners[i].x(), corners[i].y(), f}),
                              new ceres::CauchyLoss(0.5), h, k, c);
   if (corners.size() < 12) problem.SetParameterBlockConstant(k);  // too few corners for the lens terms
   ceres::Solver::Options so;
@@ -103,7 +110,7 @@ BoardFit FitBoardImage(const std::vector<Eigen::Vector2d>& corners, int cols, in
   fit.converged = true;
   for (size_t i = 0; i < corners.size(); ++i) {
     double r[2];
-    if (!BoardCornerResidual{grid[i].x, grid[i].y, corners[i].x(), corners[i].y(), f}(h, k, c, r)) {
+    if (!BoardCornerResidual{grid[i].x(), grid[i].y(), corners[i].x(), corners[i].y(), f}(h, k, c, r)) {
       fit.converged = false;
       return fit;
     }

@@ -6,9 +6,8 @@
 #include <sstream>
 
 #include <ceres/ceres.h>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 
+#include "core/calib/planar_target.h"
 #include "core/common/error.h"
 #include "core/estimation/covariance.h"
 #include "core/estimation/pose_block.h"
@@ -18,15 +17,6 @@ namespace panoptes::calib {
 namespace {
 
 constexpr char kSource[] = "calibration";
-
-int OpenCvFlags(const IntrinsicsOptions& o) {
-  int flags = 0;
-  if (o.fix_aspect_ratio) flags |= cv::CALIB_FIX_ASPECT_RATIO;
-  if (o.fix_principal_point) flags |= cv::CALIB_FIX_PRINCIPAL_POINT;
-  if (o.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
-  if (o.fix_k3) flags |= cv::CALIB_FIX_K3;
-  return flags;
-}
 
 double Median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -40,6 +30,18 @@ double MaxDisplacementFromFirst(const std::vector<const CalibrationView*>& views
     for (size_t i = 0; i < v->image_points.size(); ++i)
       m = std::max(m, (v->image_points[i] - views[0]->image_points[i]).norm());
   return m;
+}
+
+// RMS reprojection error of one view's corners at board pose T; NaN when a corner does not project.
+double ViewRms(const camera::CameraModel& cam, const geometry::Pose& T, const CalibrationView& v) {
+  double sq = 0;
+  for (size_t i = 0; i < v.object_points.size(); ++i) {
+    Eigen::Vector2d uv;
+    if (!camera::BrownConrady::Project(cam.params.data(), (T * v.object_points[i]).eval().data(), uv.data()))
+      return std::numeric_limits<double>::quiet_NaN();
+    sq += (uv - v.image_points[i]).squaredNorm();
+  }
+  return std::sqrt(sq / double(v.object_points.size()));
 }
 
 // The estimate of one solve over a set of views.
@@ -64,41 +66,26 @@ ceres::LossFunction* NewLoss(const IntrinsicsOptions& o) {
   return nullptr;
 }
 
-// cv::calibrateCamera (Zhang + LM) as the initialiser of the intrinsics and board poses.
-void Initialise(const std::vector<const CalibrationView*>& views, int width, int height, int flags, Solution* s) {
-  std::vector<std::vector<cv::Point3f>> obj;
-  std::vector<std::vector<cv::Point2f>> img;
-  for (const auto* v : views) {
-    auto& o = obj.emplace_back();
-    auto& p = img.emplace_back();
-    for (const auto& q : v->object_points) o.emplace_back(float(q.x()), float(q.y()), float(q.z()));
-    for (const auto& q : v->image_points) p.emplace_back(float(q.x()), float(q.y()));
-  }
-  cv::Mat K = cv::Mat::eye(3, 3, CV_64F), dist = cv::Mat::zeros(5, 1, CV_64F);
-  std::vector<cv::Mat> rvecs, tvecs;
-  try {
-    s->initial_rms = cv::calibrateCamera(
-        obj, img, cv::Size(width, height), K, dist, rvecs, tvecs, flags,
-        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, DBL_EPSILON));
-  } catch (const cv::Exception& e) {
-    throw NumericalError(kSource, std::string("initialisation (cv::calibrateCamera) failed: ") + e.err);
-  }
-  if (!std::isfinite(s->initial_rms) || !cv::checkRange(K) || !cv::checkRange(dist))
-    throw NumericalError(kSource, "initialisation diverged (non-finite estimate)");
-  const double* k = K.ptr<double>();
-  const double* d = dist.ptr<double>();
-  s->camera = camera::CameraModel::FromPinhole(width, height, k[0], k[4], k[2], k[5], {d[0], d[1], d[2], d[3], d[4]});
+// The closed-form start (core/calib/planar_target.h): Zhang's focal lengths from the views'
+// homographies with the principal point at the centre and no distortion, each board pose from
+// its homography; initial_rms is its reprojection error.
+void Initialise(const std::vector<const CalibrationView*>& views, int width, int height, bool equal_focal, Solution* s) {
+  std::vector<Eigen::Matrix3d> H;
+  for (const auto* v : views) H.push_back(PlaneHomography(v->object_points, v->image_points, kSource + std::string(": view '") + v->name + "'"));
+  s->camera = PinholeFromHomographies(H, width, height, equal_focal, kSource);
+  Eigen::Matrix3d K_inv;  // pixels to normalised coordinates
+  K_inv << 1 / s->camera.fx(), 0, -s->camera.cx() / s->camera.fx(), 0, 1 / s->camera.fy(), -s->camera.cy() / s->camera.fy(), 0, 0, 1;
   s->T_cam_target.clear();
+  double sq = 0;
+  size_t n = 0;
   for (size_t i = 0; i < views.size(); ++i) {
-    cv::Mat R;
-    cv::Rodrigues(rvecs[i], R);
-    Eigen::Matrix3d Re;
-    cv::cv2eigen(R, Re);
-    geometry::Pose T = geometry::Pose::Identity();
-    T.linear() = Re;
-    T.translation() = Eigen::Vector3d(tvecs[i].at<double>(0), tvecs[i].at<double>(1), tvecs[i].at<double>(2));
-    s->T_cam_target.push_back(T);
+    s->T_cam_target.push_back(PoseFromNormalisedHomography(K_inv * H[i]));
+    const double rms = ViewRms(s->camera, s->T_cam_target[i], *views[i]);
+    if (!std::isfinite(rms)) throw NumericalError(kSource, "view '" + views[i]->name + "': the initial board pose puts a corner behind the camera");
+    sq += rms * rms * double(views[i]->object_points.size());
+    n += views[i]->object_points.size();
   }
+  s->initial_rms = std::sqrt(sq / double(n));
 }
 
 // Our Ceres problem: every corner's reprojection through BrownConrady::Project, the board
@@ -106,10 +93,8 @@ void Initialise(const std::vector<const CalibrationView*>& views, int width, int
 Solution Solve(const std::vector<const CalibrationView*>& views, int width, int height, const IntrinsicsOptions& o,
                bool fix_k3) {
   using camera::BrownConrady;
-  IntrinsicsOptions init_options = o;
-  init_options.fix_k3 = fix_k3;
   Solution s;
-  Initialise(views, width, height, OpenCvFlags(init_options), &s);
+  Initialise(views, width, height, o.fix_aspect_ratio, &s);
 
   std::array<double, BrownConrady::kNumParams> intr = s.camera.params;
   std::vector<int> fixed;
@@ -160,16 +145,10 @@ Solution Solve(const std::vector<const CalibrationView*>& views, int width, int 
   s.view_rms_px.clear();
   for (size_t v = 0; v < views.size(); ++v) {
     s.T_cam_target[v] = poses[v].ToPose();
-    double sq = 0;
-    for (size_t i = 0; i < views[v]->object_points.size(); ++i) {
-      Eigen::Vector2d uv;
-      const Eigen::Vector3d p = s.T_cam_target[v] * views[v]->object_points[i];
-      if (!BrownConrady::Project(intr.data(), p.data(), uv.data()))
-        throw NumericalError(kSource, "view '" + views[v]->name + "': a corner is behind the camera after the solve");
-      sq += (uv - views[v]->image_points[i]).squaredNorm();
-    }
-    s.view_rms_px.push_back(std::sqrt(sq / double(views[v]->object_points.size())));
-    total_sq += sq;
+    const double rms = ViewRms(s.camera, s.T_cam_target[v], *views[v]);
+    if (!std::isfinite(rms)) throw NumericalError(kSource, "view '" + views[v]->name + "': a corner is behind the camera after the solve");
+    s.view_rms_px.push_back(rms);
+    total_sq += rms * rms * double(views[v]->object_points.size());
     total_n += views[v]->object_points.size();
   }
   s.rms = std::sqrt(total_sq / double(total_n));
@@ -340,21 +319,14 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
     used_points.push_back(usable[k]->image_points);
   }
   // Rejected views: their pose and reprojection error under the final model, for the report.
-  cv::Mat K = (cv::Mat_<double>(3, 3) << out.camera.fx(), 0, out.camera.cx(), 0, out.camera.fy(), out.camera.cy(), 0, 0, 1);
-  const auto dd = out.camera.distortion();
-  cv::Mat dist = (cv::Mat_<double>(5, 1) << dd[0], dd[1], dd[2], dd[3], dd[4]);
   for (size_t i = 0; i < views.size(); ++i) {
     if (!rejected[i]) continue;
-    std::vector<cv::Point3f> o;
-    std::vector<cv::Point2f> p, reproj;
-    for (const auto& q : views[i].object_points) o.emplace_back(q.x(), q.y(), q.z());
-    for (const auto& q : views[i].image_points) p.emplace_back(q.x(), q.y());
-    cv::Mat rvec, tvec;
-    if (!cv::solvePnP(o, p, K, dist, rvec, tvec)) continue;
-    cv::projectPoints(o, rvec, tvec, K, dist, reproj);
-    double sq = 0;
-    for (size_t j = 0; j < p.size(); ++j) sq += std::pow(cv::norm(p[j] - reproj[j]), 2);
-    out.view_rms_px[i] = std::sqrt(sq / p.size());
+    try {
+      out.T_cam_target[i] = RefineBoardPose(out.camera, views[i]).T;
+      out.view_rms_px[i] = ViewRms(out.camera, out.T_cam_target[i], views[i]);
+    } catch (const std::exception&) {  // a view too far off for its own pose: reported as NaN
+      out.view_rms_px[i] = std::numeric_limits<double>::quiet_NaN();
+    }
   }
   out.views_used = int(usable.size());
   out.views_rejected = int(std::count(rejected.begin(), rejected.end(), true));

@@ -1,5 +1,5 @@
 // Intrinsic calibration of one camera from planar-target views (METHOD.md 1, step 2):
-// pinhole + Brown–Conrady, initialised by cv::calibrateCamera (Zhang), solved by our own Ceres
+// pinhole + Brown–Conrady, initialised in closed form (Zhang; core/calib/planar_target.h), solved by our own Ceres
 // problem over the templated BrownConrady::Project (board poses on SE(3), optional robust
 // loss), with the full covariance of the intrinsics and the per-pixel projection uncertainty
 // (core/estimation). The same residuals, manifolds and covariance serve the rig calibrations.
@@ -76,11 +76,11 @@ struct IntrinsicsSummary {
   Eigen::MatrixXd joint_covariance;
   bool k3_fixed_by_selection = false;  // auto_fix_k3 refitted with k3 = 0
   int solver_iterations = 0;
-  double initial_rms_px = 0;  // cv::calibrateCamera's, before the Ceres solve
+  double initial_rms_px = 0;  // of the closed-form start (core/calib/planar_target.h), before the Ceres solve
   double rms_px = 0;                  // RMS reprojection error over the used views
-  std::vector<double> view_rms_px;    // per input view (rejected views too)
+  std::vector<double> view_rms_px;    // per input view (rejected views too: under the final model; NaN when no pose)
   std::vector<bool> view_rejected;    // per input view
-  std::vector<geometry::Pose> T_cam_target;  // per input view (identity for rejected views)
+  std::vector<geometry::Pose> T_cam_target;  // per input view (rejected views: refined under the final model)
   double coverage = 0;  // fraction of the coverage grid cells holding a corner, 0..1
   int views_used = 0;
   int views_rejected = 0;

@@ -5,6 +5,7 @@
 
 #include <ceres/ceres.h>
 
+#include "core/calib/planar_target.h"
 #include "core/common/error.h"
 #include "core/estimation/covariance.h"
 #include "core/estimation/pose_block.h"
@@ -74,7 +75,7 @@ RigRefinementResult RefineRigExtrinsics(const std::map<std::string, camera::Came
     PANOPTES_INPUT_CHECK(!views[v].seen.empty(), kSource, "board view " << v << " is seen by no camera");
     const auto& [name, view] = views[v].seen.front();
     T_ref_target[v] = estimation::PoseBlock::FromPose(camera_block(v, name).ToPose().inverse() *
-                                                      BoardPoseByPnP(intrinsics.at(PhysicalCamera(name)), view));
+                                                      InitialBoardPose(intrinsics.at(PhysicalCamera(name)), view));
   }
 
   // Connectivity: every camera must reach the reference through shared views.

@@ -105,13 +105,13 @@ struct Synth {
   }
 };
 
-// The Ceres solve is in double (cv::calibrateCamera, single precision, only initialises it):
+// The Ceres solve recovers what the closed-form start (no distortion) cannot:
 // exact corners are recovered to the solver's tolerances (1e-12 relative), far below any noise.
 TEST(Intrinsics, RecoversTruthFromExactCorners) {
   const Synth s(0.0, 3);
   const auto r = CalibrateIntrinsics(s.views, 1280, 1024, IntrinsicsOptions{});
   EXPECT_LT(r.rms_px, 1e-8);
-  EXPECT_GT(r.initial_rms_px, 1e-6);  // the float initialiser alone does not get there
+  EXPECT_GT(r.initial_rms_px, 1e-3);  // the distortion-free start alone does not get there
   for (int i = 0; i < 9; ++i) EXPECT_NEAR(r.camera.params[i], s.truth.params[i], 1e-8) << "param " << i;
   for (size_t k = 0; k < s.poses.size(); ++k)
     EXPECT_LT((r.T_cam_target[k].matrix() - s.poses[k].matrix()).norm(), 1e-9);

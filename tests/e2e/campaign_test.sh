@@ -2,11 +2,9 @@
 # `panoptes campaign` end to end (issue 10): a 16-trial campaign of the intrinsics (LWIR camera)
 # and IMU stages gives the same trials.jsonl alone and on 2 and 4 MPI ranks; a campaign whose
 # rank is SIGKILLed mid-run and restarted with --resume redoes no finished trial, loses none and
-# ends the same; the pano stage's trials are the same on 1 and 2 ranks. "The same": equal keys,
-# strings and trial order, numbers within 1e-6 relative or 1e-7 absolute (compare_trials.py prints how many
-# trials are byte-identical: under MPI one trial's Ceres intrinsics solve was seen to differ
-# from run to run in the 11th digit, cause not found, README); summary.json
-# agrees with the trials; bad input is refused; report.html loads in headless Chromium with every
+# ends the same; the pano stage's trials are the same on 1 and 2 ranks. "The same": byte for
+# byte (compare_trials.py names the first differing key when not); summary.json agrees with the
+# trials; bad input is refused; report.html loads in headless Chromium with every
 # plot shown. Usage: campaign_test.sh <panoptes> <source dir> <mpiexec>  (under xvfb-run -a)
 source "$(dirname "$0")/cli_common.sh" "$1" "$2"
 mpiexec=$3

@@ -1,32 +1,29 @@
 #!/usr/bin/env python3
-"""Compares two campaigns' trials.jsonl: the same trials, the same keys and strings, every number
-equal, within REL relative (default 1e-6) or within 1e-7 absolute (an estimate's error, a small
-difference of large numbers, keeps the estimate's absolute difference). Prints how many lines are byte-identical and the
-largest relative difference found, so a loss of bit-identity stays visible in the test log.
-Usage: compare_trials.py A.jsonl B.jsonl [REL]"""
+"""Compares two campaigns' trials.jsonl byte for byte (the issue's bit-identity). On a difference
+it names the first trial and key that differ and both values, so a failure says where to look.
+Usage: compare_trials.py A.jsonl B.jsonl"""
 import json, sys
 
 a_lines, b_lines = open(sys.argv[1]).read().splitlines(), open(sys.argv[2]).read().splitlines()
-rel = float(sys.argv[3]) if len(sys.argv) > 3 else 1e-6
-abs_tol = 1e-7
-worst = [0.0, ""]
 
-def walk(x, y, path):
-    if isinstance(x, dict):
-        assert isinstance(y, dict) and x.keys() == y.keys(), path
-        for k in x: walk(x[k], y[k], path + "." + k)
-    elif isinstance(x, list):
-        assert isinstance(y, list) and len(x) == len(y), path
-        for i, (u, v) in enumerate(zip(x, y)): walk(u, v, "%s[%d]" % (path, i))
-    elif isinstance(x, float) or isinstance(y, float):
-        d = abs(x - y) / max(abs(x), abs(y), 1e-300)
-        if d > worst[0]: worst[:] = [d, path]
-        assert abs(x - y) <= rel * max(abs(x), abs(y)) or abs(x - y) <= abs_tol, (path, x, y)
-    else:
-        assert x == y, (path, x, y)
+def first_difference(x, y, path):
+    if isinstance(x, dict) and isinstance(y, dict):
+        if x.keys() != y.keys(): return path + ": keys " + str(sorted(set(x) ^ set(y)))
+        for k in x:
+            d = first_difference(x[k], y[k], path + "." + k)
+            if d: return d
+    elif isinstance(x, list) and isinstance(y, list):
+        if len(x) != len(y): return "%s: %d vs %d items" % (path, len(x), len(y))
+        for i, (u, v) in enumerate(zip(x, y)):
+            d = first_difference(u, v, "%s[%d]" % (path, i))
+            if d: return d
+    elif x != y or type(x) != type(y):
+        return "%s: %r vs %r" % (path, x, y)
+    return None
 
-assert len(a_lines) == len(b_lines), (len(a_lines), len(b_lines))
+if len(a_lines) != len(b_lines):
+    sys.exit("%d vs %d trials" % (len(a_lines), len(b_lines)))
 for i, (la, lb) in enumerate(zip(a_lines, b_lines)):
-    walk(json.loads(la), json.loads(lb), "trial %d" % i)
-same = sum(la == lb for la, lb in zip(a_lines, b_lines))
-print("%d/%d trials byte-identical; largest relative difference %.3g (%s)" % (same, len(a_lines), worst[0], worst[1] or "none"))
+    if la != lb:
+        sys.exit("not byte-identical: trial line %d: %s" % (i, first_difference(json.loads(la), json.loads(lb), "trial") or "formatting"))
+print("%d/%d trials byte-identical" % (len(a_lines), len(a_lines)))
