@@ -11,6 +11,7 @@
 
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
+#include "sim/pixel_rays.h"
 
 namespace panoptes::sim {
 namespace {
@@ -127,171 +128,132 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
   std::string why;
   PANOPTES_CHECK(options.IsValid(&why));
   PANOPTES_CHECK(camera.width > 0 && camera.height > 0);
-  const int W = camera.width, H = camera.height, spp = options.spp;
+  const int W = camera.width, H = camera.height;
   const CounterRng rng(options.seed, CounterRng::StreamId("pixel_samples"));
   const Integrator integrator(scene, band, options);
   const Eigen::Matrix3f R = T_world_cam.linear().cast<float>();
   const Eigen::Vector3f org = T_world_cam.translation().cast<float>();
-  cv::Mat out(H, W, CV_32F);
-  std::atomic<uint64_t> failed{0};
-
+  const auto rays = PixelRays::For(camera);
   const double* P = camera.params.data();
   const double fx = P[camera::BrownConrady::kFx], fy = P[camera::BrownConrady::kFy];
   const double cx = P[camera::BrownConrady::kCx], cy = P[camera::BrownConrady::kCy];
-  // World direction of sample s of n (stratified) over pixel (x, y); `salt` separates the sample
-  // streams of the base and the adaptive pass; `seed` is the exact distortion inverse at the
-  // pixel centre, from which every sample's inverse starts. False outside the lens model.
-  // `g`: the side of the jittered grid when n = g * g, else 0 (Latin hypercube).
-  // `prefix`: rng.Prefix(frame, pixel), shared by the pixel's samples.
-  auto sample_ray = [&](int x, int y, int s, int n, int g, uint64_t prefix, uint64_t salt,
-                        const camera::BrownConrady::UndistortSeed* seed, Eigen::Vector3f* dir) {
-    // Both jitters from one 64-bit draw (32 bits each are ample for a sub-pixel offset).
-    const uint64_t bits = CounterRng::FromPrefix(prefix, salt + uint64_t(s));
-    const double jx = double(bits >> 32) * 0x1.0p-32, jy = double(bits & 0xFFFFFFFFu) * 0x1.0p-32;
-    double sx, sy;
-    if (n == 1 && options.adaptive_neighbours) {  // the centre: the base of neighbour-driven refinement
-      sx = sy = 0.5;
-    } else if (g > 0) {  // jittered n = g x g grid
-      sx = (s % g + jx) / g;
-      sy = (s / g + jy) / g;
-    } else {  // Latin hypercube: y stratum of sample s is its rank under a per-pixel key
-      const uint64_t ks = CounterRng::FromPrefix(prefix, salt + 1000003u + s);
-      int rank = 0;
-      for (int t = 0; t < n; ++t) rank += CounterRng::FromPrefix(prefix, salt + 1000003u + t) < ks;
-      sx = (s + jx) / n;
-      sy = (rank + jy) / n;
+
+  // World direction of sample s of n over pixel (x, y): n = 1 the pixel centre, n = g * g a
+  // jittered g x g grid, other n a Latin hypercube. `salt` separates the streams of the base and
+  // the refinement pass; `prefix` is rng.Prefix(frame, pixel). False outside the lens model.
+  auto sample_ray = [&](int x, int y, int s, int n, int g, uint64_t prefix, uint64_t salt, Eigen::Vector3f* dir) {
+    float sx = 0.5f, sy = 0.5f;
+    if (n > 1) {
+      // Both jitters from one 64-bit draw (32 bits each are ample for a sub-pixel offset).
+      const uint64_t bits = CounterRng::FromPrefix(prefix, salt + uint64_t(s));
+      const double jx = double(bits >> 32) * 0x1.0p-32, jy = double(bits & 0xFFFFFFFFu) * 0x1.0p-32;
+      if (g > 0) {
+        sx = float((s % g + jx) / g);
+        sy = float((s / g + jy) / g);
+      } else {  // the y stratum of sample s is its rank under a per-pixel key
+        const uint64_t ks = CounterRng::FromPrefix(prefix, salt + 1000003u + s);
+        int rank = 0;
+        for (int t = 0; t < n; ++t) rank += CounterRng::FromPrefix(prefix, salt + 1000003u + t) < ks;
+        sx = float((s + jx) / n);
+        sy = float((rank + jy) / n);
+      }
     }
-    // Pixel (x, y) covers [x - 0.5, x + 0.5] x [y - 0.5, y + 0.5] (pixel centres at integers).
-    const double xd[2] = {(x - 0.5 + sx - cx) / fx, (y - 0.5 + sy - cy) / fy};
-    double xn[2];
-    if (!(seed && camera::BrownConrady::UndistortFromSeed(P, *seed, xd, xn)) && !camera::BrownConrady::Undistort(P, xd, xn))
-      return false;
-    *dir = R * Eigen::Vector3f(float(xn[0]), float(xn[1]), 1.0f).normalized();
+    float xn[2];
+    if (!rays->At(x, y, sx, sy, xn)) {  // a pixel at the edge of the lens model: solve exactly
+      const double xd[2] = {(x - 0.5 + sx - cx) / fx, (y - 0.5 + sy - cy) / fy};
+      double e[2];
+      if (!camera::BrownConrady::Undistort(P, xd, e)) return false;
+      xn[0] = float(e[0]), xn[1] = float(e[1]);
+    }
+    *dir = R * Eigen::Vector3f(xn[0], xn[1], 1.0f).normalized();
     return true;
   };
 
-  std::atomic<uint64_t> refined{0};
-  auto render_rows = [&](const tbb::blocked_range<int>& rows) {
-    uint64_t local_failed = 0, local_refined = 0;
-    // Per pixel of the row: sum, extremes and the distortion seed of its samples.
-    std::vector<double> sum(W);
-    std::vector<float> lo(W), hi(W);
-    std::vector<camera::BrownConrady::UndistortSeed> seeds(W);
-    std::vector<char> seeded(W);
+  // Traces n samples of each listed pixel of row y (in 16-ray packets along the row, so the
+  // image does not depend on how rows are shared between threads) and writes their means.
+  struct Row {
+    std::vector<double> sum;
     PacketQueue q;
-    auto add_value = [&](int x, float value) {
-      sum[x] += value;
-      lo[x] = std::min(lo[x], value);
-      hi[x] = std::max(hi[x], value);
-    };
-    auto flush = [&] { q.Flush(scene, integrator, org, add_value); };
-    auto trace_pixel = [&](int x, int y, int n, uint64_t salt) {
-      sum[x] = 0;
-      lo[x] = INFINITY;
-      hi[x] = -INFINITY;
-      const int side = int(std::lround(std::sqrt(double(n))));
-      const int g = side * side == n ? side : 0;
-      const uint64_t prefix = rng.Prefix(options.frame, uint64_t(y) * W + x);
-      for (int s = 0; s < n; ++s) {
-        if (!sample_ray(x, y, s, n, g, prefix, salt, seeded[x] ? &seeds[x] : nullptr, &q.dirs[q.queued])) {
-          ++local_failed;
-          add_value(x, 0.0f);  // outside the lens model: black
-          continue;
-        }
-        q.owner[q.queued] = x;
-        if (++q.queued == EmbreeScene::kPacket) flush();
-      }
-    };
-    for (int y = rows.begin(); y < rows.end(); ++y) {
-      float* row = out.ptr<float>(y);
-      for (int x = 0; x < W; ++x) {
-        // Pixel-centre solution, started from the previous pixel of the row.
-        const double xd[2] = {(x - cx) / fx, (y - cy) / fy};
-        const bool have_prev = x > 0 && seeded[x - 1];
-        seeded[x] = camera::BrownConrady::MakeSeed(P, xd, have_prev ? &seeds[x - 1] : nullptr, &seeds[x]);
-        trace_pixel(x, y, spp, 0);
-      }
-      if (q.queued) flush();
-      for (int x = 0; x < W; ++x) row[x] = float(sum[x] / spp);
-      if (options.adaptive_spp <= spp || options.adaptive_neighbours) continue;
-      std::vector<int> refine;
-      for (int x = 0; x < W; ++x)
-        if (hi[x] - lo[x] > options.adaptive_threshold * std::max(std::abs(hi[x]), 1e-30f)) refine.push_back(x);
-      for (int x : refine) trace_pixel(x, y, options.adaptive_spp, uint64_t(1) << 32);
-      if (q.queued) flush();
-      for (int x : refine) row[x] = float(sum[x] / options.adaptive_spp);
-      local_refined += refine.size();
-    }
-    failed += local_failed;
-    refined += local_refined;
+    uint64_t failed = 0;
   };
-  // Neighbour-driven refinement, after every base value is known: a pixel whose 3 x 3
-  // neighbourhood of base values disagrees is re-sampled (its refined value written to `out`,
-  // the decisions read from `base`).
-  cv::Mat base;
-  auto refine_rows = [&](const tbb::blocked_range<int>& rows) {
-    uint64_t local_failed = 0, local_refined = 0;
-    std::vector<double> sum(W);
-    std::vector<camera::BrownConrady::UndistortSeed> seeds(W);
-    std::vector<char> seeded(W);
-    PacketQueue q;
-    auto flush = [&] { q.Flush(scene, integrator, org, [&](int x, float value) { sum[x] += value; }); };
-    const int n = options.adaptive_spp;
+  auto trace_pixels = [&](Row& r, int y, const std::vector<int>& xs, int n, uint64_t salt, float* out_row) {
     const int side = int(std::lround(std::sqrt(double(n))));
     const int g = side * side == n ? side : 0;
-    const float thr = float(options.adaptive_threshold);
-    std::vector<int> refine;
-    for (int y = rows.begin(); y < rows.end(); ++y) {
-      refine.clear();
-      const float* b = base.ptr<float>(y);
-      for (int x = 0; x < W; ++x) {
-        bool differs = false;
-        for (int dy = -1; dy <= 1 && !differs; ++dy) {
-          if (y + dy < 0 || y + dy >= H) continue;
-          const float* r = base.ptr<float>(y + dy);
-          for (int dx = -1; dx <= 1; ++dx) {
-            if (x + dx < 0 || x + dx >= W || (dx == 0 && dy == 0)) continue;
-            if (std::abs(r[x + dx] - b[x]) > thr * std::max({std::abs(r[x + dx]), std::abs(b[x]), 1e-30f})) {
-              differs = true;
-              break;
-            }
-          }
+    auto flush = [&] { r.q.Flush(scene, integrator, org, [&](int x, float v) { r.sum[size_t(x)] += v; }); };
+    for (int x : xs) {
+      r.sum[size_t(x)] = 0;
+      const uint64_t prefix = n > 1 ? rng.Prefix(options.frame, uint64_t(y) * W + x) : 0;
+      for (int s = 0; s < n; ++s) {
+        if (!sample_ray(x, y, s, n, g, prefix, salt, &r.q.dirs[r.q.queued])) {
+          ++r.failed;  // outside the lens model: black
+          continue;
         }
-        if (differs) refine.push_back(x);
+        r.q.owner[r.q.queued] = x;
+        if (++r.q.queued == EmbreeScene::kPacket) flush();
       }
-      for (size_t i = 0; i < refine.size(); ++i) {
-        const int x = refine[i];
-        const double xd[2] = {(x - cx) / fx, (y - cy) / fy};
-        const bool have_prev = i > 0 && refine[i - 1] == x - 1 && seeded[x - 1];
-        seeded[x] = camera::BrownConrady::MakeSeed(P, xd, have_prev ? &seeds[x - 1] : nullptr, &seeds[x]);
-        sum[x] = 0;
-        const uint64_t prefix = rng.Prefix(options.frame, uint64_t(y) * W + x);
-        for (int s = 0; s < n; ++s) {
-          if (!sample_ray(x, y, s, n, g, prefix, uint64_t(1) << 32, seeded[x] ? &seeds[x] : nullptr, &q.dirs[q.queued])) {
-            ++local_failed;
-            continue;
-          }
-          q.owner[q.queued] = x;
-          if (++q.queued == EmbreeScene::kPacket) flush();
-        }
-      }
-      if (q.queued) flush();
-      float* row = out.ptr<float>(y);
-      for (int x : refine) row[x] = float(sum[x] / n);
-      local_refined += refine.size();
     }
-    failed += local_failed;
-    refined += local_refined;
+    if (r.q.queued) flush();
+    for (int x : xs) out_row[x] = float(r.sum[size_t(x)] / n);
   };
+
+  cv::Mat out(H, W, CV_32F);
+  std::atomic<uint64_t> failed{0}, refined{0};
   const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
   tbb::task_arena arena(threads);
-  arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), render_rows); });
-  if (options.adaptive_neighbours && options.adaptive_spp > 1) {
-    base = out.clone();
-    arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), refine_rows); });
+  // Pass 1: the base samples of every pixel.
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rows) {
+      Row r;
+      r.sum.resize(size_t(W));
+      std::vector<int> all(static_cast<size_t>(W));
+      for (int x = 0; x < W; ++x) all[size_t(x)] = x;
+      for (int y = rows.begin(); y < rows.end(); ++y) trace_pixels(r, y, all, options.spp, 0, out.ptr<float>(y));
+      failed += r.failed;
+    });
+  });
+  if (options.adaptive_spp > 0) {
+    // Pass 2: which pixels differ from a neighbour (read from the base image only), then pass 3
+    // re-samples those, writing into the image nobody reads any more.
+    cv::Mat refine(H, W, CV_8U);
+    const float thr = float(options.adaptive_threshold);
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+          const float* b = out.ptr<float>(y);
+          uint8_t* m = refine.ptr<uint8_t>(y);
+          for (int x = 0; x < W; ++x) {
+            bool differs = false;
+            for (int dy = -1; dy <= 1 && !differs; ++dy) {
+              if (y + dy < 0 || y + dy >= H) continue;
+              const float* r = out.ptr<float>(y + dy);
+              for (int dx = -1; dx <= 1 && !differs; ++dx)
+                if (x + dx >= 0 && x + dx < W)
+                  differs = std::abs(r[x + dx] - b[x]) > thr * std::max({std::abs(r[x + dx]), std::abs(b[x]), 1e-30f});
+            }
+            m[x] = differs;
+          }
+        }
+      });
+    });
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rows) {
+        Row r;
+        r.sum.resize(size_t(W));
+        std::vector<int> xs;
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+          xs.clear();
+          const uint8_t* m = refine.ptr<uint8_t>(y);
+          for (int x = 0; x < W; ++x)
+            if (m[x]) xs.push_back(x);
+          trace_pixels(r, y, xs, options.adaptive_spp, uint64_t(1) << 32, out.ptr<float>(y));
+          refined += xs.size();
+        }
+        failed += r.failed;
+      });
+    });
   }
   if (stats) {
-    stats->primary_rays += uint64_t(W) * H * spp + refined * uint64_t(options.adaptive_spp);
+    stats->primary_rays += uint64_t(W) * H * options.spp + refined * uint64_t(options.adaptive_spp);
     stats->refined_pixels += refined;
     stats->failed_unprojections += failed;
   }

@@ -1,8 +1,9 @@
-// Multispectral ray-traced rendering: the camera model generates rays through the exact inverse
-// of its lens distortion, the Embree scene intersects them in 16-ray packets along each row, the
-// integrator returns band radiance.
-// Stratified supersampling area-averages each pixel; sample positions come from a counter-based
-// stream keyed by (seed, frame, pixel, sample), so a seed gives the same image on any thread count.
+// Multispectral ray-traced rendering: the camera model generates rays through the inverse of its
+// lens distortion (sim/pixel_rays.h), the Embree scene intersects them in 16-ray packets along
+// each row, the integrator returns band radiance. Pixel centres first, then stratified samples
+// where the neighbourhood shows an edge, so edges are area-averaged; sample positions come from a
+// counter-based stream keyed by (seed, frame, pixel, sample): a seed gives the same image on any
+// thread count.
 #pragma once
 
 #include <cstdint>
@@ -18,23 +19,18 @@
 namespace panoptes::sim {
 
 struct RenderOptions {
-  // Samples per pixel: a perfect square gives a jittered n x n grid, other counts a Latin
-  // hypercube. 4 resolves chessboard edges to ~1 % of the contrast; raise for golden images.
-  int spp = 4;
-  // Adaptive refinement: a pixel whose base samples disagree by more than adaptive_threshold
-  // (relative to their largest value) is re-sampled with adaptive_spp stratified samples. Edges
-  // are then area-averaged to ~1/adaptive_spp at little cost (they are a small share of pixels).
-  // 0 disables it.
+  // Base samples per pixel: 1 is the pixel centre (exact where the radiance is flat or linear
+  // across the pixel); a perfect square a jittered n x n grid, other counts a Latin hypercube.
+  int spp = 1;
+  // Refinement: a pixel is re-sampled with adaptive_spp stratified samples when any of its 8
+  // neighbours' base values differs from its own by more than adaptive_threshold (relative to the
+  // larger). A straight edge that crosses a pixel always separates its centre from one of its
+  // neighbours' centres, so every edge pixel is area-averaged (to ~1 % of the contrast at 64
+  // samples, tests/sim/renderer_test.cc); features thinner than a pixel that fall between pixel
+  // centres are missed. Edges are a small share of the pixels, so this costs about 2 rays per
+  // pixel. The decisions read the finished base image: identical for any thread count. 0: off.
   int adaptive_spp = 64;
   double adaptive_threshold = 0.02;
-  // Neighbour-driven refinement: a pixel is refined when any of its 8 neighbours' base values
-  // differs from its own by more than adaptive_threshold (relative to the larger). A straight
-  // edge that crosses a pixel always separates its centre from one of its 8 neighbours' centres,
-  // so with spp = 1 (the base sample at the pixel centre: exact where the radiance is flat or
-  // linear across the pixel) every edge pixel is still area-averaged; features thinner than a
-  // pixel that fall between pixel centres are missed. Two passes (base, then refinement read
-  // from the base image): identical for any thread count.
-  bool adaptive_neighbours = false;
   uint64_t seed = 0;   // sample jitter stream
   uint64_t frame = 0;  // frame counter (decorrelates jitter between views)
   bool cast_shadows = false;  // sun shadow rays (off: open-field targets do not self-shadow)
@@ -49,7 +45,7 @@ struct RenderOptions {
 
 struct RenderStats {
   uint64_t primary_rays = 0;
-  uint64_t refined_pixels = 0;        // pixels re-sampled by the adaptive pass
+  uint64_t refined_pixels = 0;        // pixels re-sampled by the refinement pass
   uint64_t failed_unprojections = 0;  // samples outside the lens model's domain (rendered black)
 };
 

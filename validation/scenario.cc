@@ -108,7 +108,6 @@ Scenario DefaultScenario(const std::string& scenes_dir, bool quick) {
                                                {-0.17, 0.03, 1e-4, -2e-4, 0.0});
   s.cameras = {vis, swir, lwir, left, right, aux};
   s.poses.views = quick ? 9 : 15;
-  s.render.spp = 4;
 
   // The rig (rig frame = cam0_vis): the side cameras 50 deg out, so that with their ~56 deg
   // fields the VIS sector overlaps by ~6 deg; SWIR below and LWIR above the reference, looking

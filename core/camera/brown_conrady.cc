@@ -19,38 +19,6 @@ void BrownConrady::DistortJacobian(const double* params, const double xn[2], dou
   J[3] = radial + 2 * y * y * dradial + 6 * p1 * y + 2 * p2 * x;
 }
 
-void BrownConrady::DistortHessian(const double* params, const double xn[2], double H[6]) {
-  const double k1 = params[kK1], k2 = params[kK2], p1 = params[kP1], p2 = params[kP2], k3 = params[kK3];
-  const double x = xn[0], y = xn[1];
-  const double r2 = x * x + y * y;
-  const double d1 = k1 + r2 * (2 * k2 + 3 * k3 * r2);  // d(radial)/d(r2)
-  const double d2 = 2 * k2 + 6 * k3 * r2;              // d2(radial)/d(r2)2
-  // radial_x = 2 x d1, radial_xx = 2 d1 + 4 x^2 d2, radial_xy = 4 x y d2, radial_yy = 2 d1 + 4 y^2 d2
-  H[0] = 6 * x * d1 + 4 * x * x * x * d2 + 6 * p2;
-  H[1] = 2 * y * d1 + 4 * x * x * y * d2 + 2 * p1;
-  H[2] = x * (2 * d1 + 4 * y * y * d2) + 2 * p2;
-  H[3] = y * (2 * d1 + 4 * x * x * d2) + 2 * p1;
-  H[4] = 2 * x * d1 + 4 * x * y * y * d2 + 2 * p2;
-  H[5] = 6 * y * d1 + 4 * y * y * y * d2 + 6 * p1;
-}
-
-namespace {
-
-// Second-order Taylor expansion of the inverse about the seed: D(xn0 + e) = xd0 + J e + H[e, e] / 2
-// = xd0 + d gives e = u - J^-1 H[u, u] / 2 + O(d^3), u = J^-1 d.
-void PredictFromSeed(const BrownConrady::UndistortSeed& seed, const double xd[2], double xn[2]) {
-  const double* Ji = seed.Jinv;
-  const double* H = seed.H;
-  const double d[2] = {xd[0] - seed.xd[0], xd[1] - seed.xd[1]};
-  const double u[2] = {Ji[0] * d[0] + Ji[1] * d[1], Ji[2] * d[0] + Ji[3] * d[1]};
-  const double q[2] = {H[0] * u[0] * u[0] + 2 * H[1] * u[0] * u[1] + H[2] * u[1] * u[1],
-                       H[3] * u[0] * u[0] + 2 * H[4] * u[0] * u[1] + H[5] * u[1] * u[1]};
-  xn[0] = seed.xn[0] + u[0] - 0.5 * (Ji[0] * q[0] + Ji[1] * q[1]);
-  xn[1] = seed.xn[1] + u[1] - 0.5 * (Ji[2] * q[0] + Ji[3] * q[1]);
-}
-
-}  // namespace
-
 bool BrownConrady::Undistort(const double* params, const double xd[2], double xn[2]) {
   return Undistort(params, xd, xd, xn);
 }
@@ -84,46 +52,6 @@ bool BrownConrady::Undistort(const double* params, const double xd[2], const dou
   xn[0] = x[0];
   xn[1] = x[1];
   return true;
-}
-
-bool BrownConrady::MakeSeed(const double* params, const double xd[2], const UndistortSeed* near, UndistortSeed* seed) {
-  if (!(near && UndistortFromSeed(params, *near, xd, seed->xn)) && !Undistort(params, xd, seed->xn)) return false;
-  seed->xd[0] = xd[0];  // D(xn) = xd to rounding
-  seed->xd[1] = xd[1];
-  double J[4];
-  DistortJacobian(params, seed->xn, J);
-  const double det = J[0] * J[3] - J[1] * J[2];
-  if (!(det > 1e-12)) return false;
-  seed->Jinv[0] = J[3] / det;
-  seed->Jinv[1] = -J[1] / det;
-  seed->Jinv[2] = -J[2] / det;
-  seed->Jinv[3] = J[0] / det;
-  DistortHessian(params, seed->xn, seed->H);
-  return true;
-}
-
-bool BrownConrady::UndistortFromSeed(const double* params, const UndistortSeed& seed, const double xd[2],
-                                     double xn[2]) {
-  const double* Ji = seed.Jinv;
-  double r[2], x[2];
-  PredictFromSeed(seed, xd, x);
-  for (int iter = 0; iter < 8; ++iter) {
-    double f[2];
-    Distort(params, x, f);
-    r[0] = f[0] - xd[0];
-    r[1] = f[1] - xd[1];
-    const double dx = Ji[0] * r[0] + Ji[1] * r[1], dy = Ji[2] * r[0] + Ji[3] * r[1];
-    x[0] -= dx;
-    x[1] -= dy;
-    // The chord step contracts the error by ~|J^-1 (J(x) - J(seed))| ~ 1e-3 within a pixel: a
-    // correction below 1e-10 leaves ~1e-13.
-    if (dx * dx + dy * dy < 1e-20) {
-      xn[0] = x[0];
-      xn[1] = x[1];
-      return std::isfinite(x[0]) && std::isfinite(x[1]);
-    }
-  }
-  return false;
 }
 
 bool BrownConrady::Unproject(const double* params, const double uv[2], double ray[3]) {

@@ -59,23 +59,6 @@ struct BrownConrady {
   // Pixel -> unit ray in the camera frame (z > 0). False where Undistort fails.
   static bool Unproject(const double* params, const double uv[2], double ray[3]);
 
-  // Second derivatives of Distort: [d2xd/dx2, d2xd/dxdy, d2xd/dy2, d2yd/dx2, d2yd/dxdy, d2yd/dy2].
-  static void DistortHessian(const double* params, const double xn[2], double H[6]);
-
-  // Fast inverse for many points near one solved point (the samples of one pixel). A seed holds
-  // the exactly solved point, the inverse Jacobian and the forward Hessian there.
-  struct UndistortSeed {
-    double xn[2], xd[2], Jinv[4], H[6];
-  };
-  // `near`: the seed of a neighbouring point (e.g. the previous pixel), or null.
-  static bool MakeSeed(const double* params, const double xd[2], const UndistortSeed* near, UndistortSeed* seed);
-  // Second-order prediction from the seed (u = J^-1 d, xn = xn0 + u - J^-1 H[u, u] / 2),
-  // corrected by chord-Newton steps until a correction falls below 1e-10 (normalised): within a
-  // pixel of the seed one step usually suffices, and the result is within 1e-8 px of Undistort
-  // even for strong lenses (tests/core/brown_conrady_test.cc). False (call Undistort) when the
-  // iteration does not converge in 8 steps.
-  static bool UndistortFromSeed(const double* params, const UndistortSeed& seed, const double xd[2], double xn[2]);
-
   // Validity domain: the radial mapping r -> r (1 + k1 r^2 + k2 r^4 + k3 r^6) of normalised
   // radii must increase from the axis out to r (beyond its first turning point the lens folds
   // back and sends points from far outside the field of view into the image). Exact: the

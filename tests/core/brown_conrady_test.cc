@@ -73,69 +73,6 @@ TEST(BrownConrady, DistortJacobianMatchesCentralDifferences) {
   }
 }
 
-// Second derivatives against central differences of the analytic Jacobian.
-TEST(BrownConrady, DistortHessianMatchesCentralDifferences) {
-  std::mt19937 g(13);
-  std::uniform_real_distribution<double> U(-0.6, 0.6);
-  for (const auto& cam : RandomCameras(30, &g)) {
-    for (int i = 0; i < 50; ++i) {
-      const double xn[2] = {U(g), U(g)};
-      double H[6];
-      BrownConrady::DistortHessian(cam.params.data(), xn, H);
-      const double h = 1e-6;
-      double Jx[2][4], Jy[2][4];  // Jacobian at x +- h and y +- h
-      for (int k = 0; k < 2; ++k) {
-        const double sgn = k ? -1 : 1;
-        const double ax[2] = {xn[0] + sgn * h, xn[1]}, ay[2] = {xn[0], xn[1] + sgn * h};
-        BrownConrady::DistortJacobian(cam.params.data(), ax, Jx[k]);
-        BrownConrady::DistortJacobian(cam.params.data(), ay, Jy[k]);
-      }
-      auto d = [&](double (*J)[4], int e) { return (J[0][e] - J[1][e]) / (2 * h); };
-      // J = [dxd/dx, dxd/dy; dyd/dx, dyd/dy]
-      EXPECT_NEAR(H[0], d(Jx, 0), 1e-6);
-      EXPECT_NEAR(H[1], d(Jy, 0), 1e-6);
-      EXPECT_NEAR(H[1], d(Jx, 1), 1e-6);
-      EXPECT_NEAR(H[2], d(Jy, 1), 1e-6);
-      EXPECT_NEAR(H[3], d(Jx, 2), 1e-6);
-      EXPECT_NEAR(H[4], d(Jy, 2), 1e-6);
-      EXPECT_NEAR(H[4], d(Jx, 3), 1e-6);
-      EXPECT_NEAR(H[5], d(Jy, 3), 1e-6);
-    }
-  }
-}
-
-// The renderer's per-sample inverse: from a pixel's seed, anywhere within that pixel, it agrees
-// with the exact (Newton) inverse to 1e-8 px, for strong lenses too.
-TEST(BrownConrady, SeededInverseMatchesTheExactInverseWithinAPixel) {
-  std::mt19937 g(17);
-  std::uniform_real_distribution<double> U(0, 1), D(-0.5, 0.5);
-  double worst = 0;
-  int tested = 0, gave_up = 0;
-  for (const auto& cam : RandomCameras(40, &g)) {
-    const double* P = cam.params.data();
-    for (int i = 0; i < 500; ++i) {
-      const double u = std::floor(U(g) * cam.width), v = std::floor(U(g) * cam.height);
-      const double xc[2] = {(u - cam.cx()) / cam.fx(), (v - cam.cy()) / cam.fy()};
-      BrownConrady::UndistortSeed seed;
-      if (!BrownConrady::MakeSeed(P, xc, nullptr, &seed)) continue;
-      const double xd[2] = {(u + D(g) - cam.cx()) / cam.fx(), (v + D(g) - cam.cy()) / cam.fy()};
-      double exact[2], seeded[2];
-      if (!BrownConrady::Undistort(P, xd, exact)) continue;
-      ++tested;
-      // Near the fold of a strong lens the chord iteration may give up (the caller then falls
-      // back to Undistort); where it returns, it is exact.
-      if (!BrownConrady::UndistortFromSeed(P, seed, xd, seeded)) {
-        ++gave_up;
-        continue;
-      }
-      worst = std::max(worst, std::hypot((seeded[0] - exact[0]) * cam.fx(), (seeded[1] - exact[1]) * cam.fy()));
-    }
-  }
-  EXPECT_GT(tested, 15000);
-  EXPECT_LT(gave_up, tested / 1000);
-  EXPECT_LT(worst, 1e-8);
-}
-
 // The templated Project differentiates with ceres::Jet: compare its derivatives with respect to
 // the point and to every parameter against central differences.
 TEST(BrownConrady, JetProjectDerivativesMatchCentralDifferences) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -10,6 +11,7 @@
 #include "core/calib/intrinsics.h"
 #include "scenes/gltf_loader.h"
 #include "scenes/target_generator.h"
+#include "sim/pixel_rays.h"
 #include "sim/sensor_model.h"
 #include "sim/target_poses.h"
 
@@ -104,14 +106,18 @@ TEST_F(DefaultTarget, SameSeedGivesBitIdenticalImagesOnOneAndTwoThreads) {
   }
 }
 
-// Neighbour-driven refinement (one centre sample, 64 where the 3 x 3 neighbourhood disagrees)
+// The default (pixel centres, 64 stratified samples where the 3 x 3 neighbourhood disagrees)
 // against a 256-spp reference of a distorted view of the target: no edge pixel is left point
-// sampled, its edges are as accurate as the default's (4 + 64 where the samples disagree), flat
-// pixels are exact, and the image does not depend on the thread count.
-TEST_F(DefaultTarget, NeighbourRefinementHoldsEdgeAccuracy) {
+// sampled, edges are area-averaged to the accuracy of 64 jittered samples, and the image does not
+// depend on the thread count. The bound: a straight edge crossing an 8 x 8 jittered grid leaves
+// an area error of sd 1 / (sqrt(12) 8^1.5) = 1.28 % of the contrast (each of the ~8 strata it
+// crosses errs uniformly by up to 1/64), the reference's own 0.45 %; RMS < 1.5 x their
+// quadrature sum, 2.0 %.
+TEST_F(DefaultTarget, RefinementAreaAveragesEveryEdge) {
   PosePlanOptions po;
   po.views = 2;
   const auto T = PlanTargetPoses(cam, target, po)[1].inverse();
+  const double sd = std::hypot(1 / (std::sqrt(12.0) * std::pow(8.0, 1.5)), 1 / (std::sqrt(12.0) * std::pow(16.0, 1.5)));
   for (Band band : {Band::kVis, Band::kLwir}) {
     RenderOptions ref;
     ref.seed = 7;
@@ -120,41 +126,59 @@ TEST_F(DefaultTarget, NeighbourRefinementHoldsEdgeAccuracy) {
     const cv::Mat r = RenderRadiance(scene, cam, T, band, ref);
     RenderOptions def;
     def.seed = 7;
-    RenderOptions nb = def;
-    nb.spp = 1;
-    nb.adaptive_neighbours = true;
     RenderStats st;
-    const cv::Mat a = RenderRadiance(scene, cam, T, band, def);
-    const cv::Mat b = RenderRadiance(scene, cam, T, band, nb, &st);
+    const cv::Mat b = RenderRadiance(scene, cam, T, band, def, &st);
     double lo, hi;
     cv::minMaxLoc(r, &lo, &hi);
     const double contrast = hi - lo;
-    double sq_a = 0, sq_b = 0, max_b = 0;
+    double sq = 0, max_err = 0;
     int edges = 0;
     for (int y = 1; y + 1 < cam.height; ++y)
       for (int x = 1; x + 1 < cam.width; ++x) {
         cv::Mat nbh = r(cv::Rect(x - 1, y - 1, 3, 3));
         double l, h;
         cv::minMaxLoc(nbh, &l, &h);
-        const double eb = std::abs(b.at<float>(y, x) - r.at<float>(y, x)) / contrast;
-        max_b = std::max(max_b, eb);
+        const double e = std::abs(b.at<float>(y, x) - r.at<float>(y, x)) / contrast;
+        max_err = std::max(max_err, e);
         if (h - l < 0.02 * contrast) continue;  // flat: not an edge
         ++edges;
-        sq_a += std::pow((a.at<float>(y, x) - r.at<float>(y, x)) / contrast, 2);
-        sq_b += eb * eb;
+        sq += e * e;
       }
     ASSERT_GT(edges, 1000) << BandName(band);
-    const double rms_a = std::sqrt(sq_a / edges), rms_b = std::sqrt(sq_b / edges);
-    std::printf("%s: edge pixels %d, refined %llu, edge RMS error (of the contrast) default %.4f, neighbours %.4f, max %.4f\n",
-                BandName(band), edges, static_cast<unsigned long long>(st.refined_pixels), rms_a, rms_b, max_b);
-    EXPECT_LT(rms_b, 1.2 * rms_a) << BandName(band);
+    const double rms = std::sqrt(sq / edges);
+    std::printf("%s: edge pixels %d, refined %llu, edge RMS error %.4f of the contrast (bound %.4f), max %.4f\n", BandName(band), edges,
+                static_cast<unsigned long long>(st.refined_pixels), rms, 1.5 * sd, max_err);
+    EXPECT_LT(rms, 1.5 * sd) << BandName(band);
     // 64 stratified samples over a straight edge err by at most ~1/8 of the contrast; a
     // point-sampled edge pixel by up to 1/2.
-    EXPECT_LT(max_b, 0.125) << BandName(band);
-    nb.threads = 1;
-    const cv::Mat b1 = RenderRadiance(scene, cam, T, band, nb);
-    nb.threads = 2;
-    EXPECT_EQ(cv::norm(b1, RenderRadiance(scene, cam, T, band, nb), cv::NORM_INF), 0.0) << BandName(band);
+    EXPECT_LT(max_err, 0.125) << BandName(band);
+    def.threads = 1;
+    const cv::Mat b1 = RenderRadiance(scene, cam, T, band, def);
+    def.threads = 2;
+    EXPECT_EQ(cv::norm(b1, RenderRadiance(scene, cam, T, band, def), cv::NORM_INF), 0.0) << BandName(band);
+  }
+}
+
+// The renderer's lens inverse: a point interpolated in the corner table reprojects onto the
+// pixel position it was asked for, through the scenario's most distorted lenses (cam4_vis, the wide-angle aux0_vis), to 1e-3 px.
+TEST(PixelRays, InterpolatedRaysReprojectWhereAsked) {
+  for (const auto& cam : {camera::CameraModel::FromPinhole(1280, 1024, 1403.5, 1403.9, 644.0, 507.1, {-0.29, 0.12, 2e-4, 4e-4, -0.025}),
+                          camera::CameraModel::FromPinhole(1280, 1024, 820.0, 820.3, 639.2, 512.6, {-0.17, 0.03, 1e-4, -2e-4, 0.0})}) {
+    const auto rays = PixelRays::For(cam);
+    std::mt19937 g(1);
+    std::uniform_real_distribution<float> U(0, 1);
+    double worst = 0;
+    for (int y = 0; y < cam.height; y += 7)
+      for (int x = 0; x < cam.width; x += 5) {
+        const float sx = U(g), sy = U(g);
+        float xn[2];
+        ASSERT_TRUE(rays->At(x, y, sx, sy, xn)) << x << ", " << y;
+        Eigen::Vector2d uv;
+        ASSERT_TRUE(cam.Project(Eigen::Vector3d(xn[0], xn[1], 1), &uv));
+        worst = std::max(worst, (uv - Eigen::Vector2d(x - 0.5 + sx, y - 0.5 + sy)).norm());
+      }
+    std::printf("fx %.0f: largest reprojection error of an interpolated ray %.2e px\n", cam.fx(), worst);
+    EXPECT_LT(worst, 1e-3);
   }
 }
 

@@ -1,6 +1,6 @@
-// Render throughput of a 1280x1024 VIS view of the heated target at 4 samples per pixel, beside
-// a bare Embree primary-ray loop (rtcIntersect1 and rtcIntersect16, pinhole rays, no shading)
-// on the same scene and resolution. Compare frame times within one run: ratio = bare time / full
+// Render throughput of a 1280x1024 VIS view of the heated target at the default quality, beside
+// a bare Embree primary-ray loop at 4 rays per pixel (rtcIntersect1 and rtcIntersect16, pinhole
+// rays, no shading) on the same scene and resolution. Compare frame times within one run: ratio = bare time / full
 // time, against both bare loops (issue 10's goal: >= 0.7 against BM_BareEmbreeIntersect16).
 #include <benchmark/benchmark.h>
 
@@ -49,14 +49,13 @@ struct PinholeRays {
   }
 };
 
-// Renders the fixture view; with the sensor model when `sensor` (the full renderer), else the
-// radiance image alone. Counts primary rays into items_per_second.
-void RenderLoop(benchmark::State& state, int adaptive_spp, bool sensor, bool neighbours = false) {
+// Renders the fixture view with the default options but `refine_spp` refinement samples; with
+// the sensor model when `sensor` (the full renderer), else the radiance image alone. Counts
+// primary rays into items_per_second.
+void RenderLoop(benchmark::State& state, int refine_spp, bool sensor) {
   auto& f = Get();
   sim::RenderOptions ro;
-  ro.spp = neighbours ? 1 : kSpp;
-  ro.adaptive_spp = adaptive_spp;
-  ro.adaptive_neighbours = neighbours;
+  ro.adaptive_spp = refine_spp;
   uint64_t rays = 0;
   for (auto _ : state) {
     sim::RenderStats stats;
@@ -65,30 +64,23 @@ void RenderLoop(benchmark::State& state, int adaptive_spp, bool sensor, bool nei
     rays += stats.primary_rays;
   }
   state.counters["items_per_second"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
+  state.counters["rays_per_pixel"] = double(rays) / double(state.iterations()) / (f.cam.truth.width * f.cam.truth.height);
 }
 
-// Full renderer: distortion inverse per sample, stratified supersampling (Arg: the adaptive
-// pass's samples, 0 = off so the ray count is fixed), shading, then the sensor model (blur,
-// noise, quantisation).
+// Full renderer (Arg: refinement samples; 64 is the default): pixel centres, refinement where the
+// 3 x 3 neighbourhood disagrees (tests/sim/renderer_test.cc holds its edges against a 256-spp
+// reference), shading, then the sensor model (blur, noise, quantisation).
 void BM_FullRenderer(benchmark::State& state) { RenderLoop(state, int(state.range(0)), true); }
-BENCHMARK(BM_FullRenderer)->Arg(0)->Arg(64)->Unit(benchmark::kMillisecond)->UseRealTime();
-
-// Neighbour-driven refinement: one centre sample per pixel, then Arg samples wherever the 3 x 3
-// neighbourhood disagrees (tests/sim/renderer_test.cc holds its edges against a 64-spp reference).
-void BM_FullRendererNeighbours(benchmark::State& state) { RenderLoop(state, int(state.range(0)), true, true); }
-BENCHMARK(BM_FullRendererNeighbours)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond)->UseRealTime();
-void BM_RadianceOnlyNeighbours(benchmark::State& state) { RenderLoop(state, int(state.range(0)), false, true); }
-BENCHMARK(BM_RadianceOnlyNeighbours)->Arg(64)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FullRenderer)->Arg(64)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The two halves of the full renderer, for the profile: ray tracing to band radiance, and the
 // sensor model applied to one radiance image.
-void BM_RadianceOnly(benchmark::State& state) { RenderLoop(state, 0, false); }
+void BM_RadianceOnly(benchmark::State& state) { RenderLoop(state, 64, false); }
 BENCHMARK(BM_RadianceOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_SensorModelOnly(benchmark::State& state) {
   auto& f = Get();
-  sim::RenderOptions ro;
-  ro.spp = kSpp;
+  const sim::RenderOptions ro;
   const cv::Mat rad = sim::RenderRadiance(f.scene, f.cam.truth, f.T_world_cam, sim::Band::kVis, ro);
   for (auto _ : state) benchmark::DoNotOptimize(sim::ApplySensor(rad, f.cam.sensor, {1, 0, "cam0", true}).data);
 }

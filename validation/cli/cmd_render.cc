@@ -62,7 +62,8 @@ void RegisterRender(CLI::App& app) {
   struct Opts {
     std::string scene, camera, band, out, sensor, color = "rgb", exposure = "auto";
     std::vector<std::string> pose;
-    int spp = 4;
+    int spp = sim::RenderOptions{}.spp;
+    int refine_spp = sim::RenderOptions{}.adaptive_spp;
     uint64_t seed = 0, frame = 0;
     bool no_noise = false;
     int threads = 0;
@@ -78,7 +79,9 @@ void RegisterRender(CLI::App& app) {
   cmd->add_option("--T_world_cam", o->pose, "camera pose in the world: a file or 16 numbers, row-major 4x4, metres "
                                              "(camera x right, y down, z forward)")->required()->expected(1, 16);
   cmd->add_option("--out", o->out, "output PNG (8-bit for <= 8 sensor bits, else 16-bit)")->required();
-  cmd->add_option("--spp", o->spp, "samples per pixel (stratified; 1..4096)")->capture_default_str()->check(CLI::Range(1, 4096));
+  cmd->add_option("--spp", o->spp, "base samples per pixel (1: the centre; more: stratified; 1..4096)")->capture_default_str()->check(CLI::Range(1, 4096));
+  cmd->add_option("--refine-spp", o->refine_spp, "samples of a pixel whose neighbourhood shows an edge (0: no refinement; 0..4096)")
+      ->capture_default_str()->check(CLI::Range(0, 4096));
   cmd->add_option("--seed", o->seed, "seed of sample jitter and sensor noise")->capture_default_str();
   cmd->add_option("--frame", o->frame, "frame counter (noise and jitter stream)")->capture_default_str();
   cmd->add_option("--sensor", o->sensor, "sensor preset (vis_1280 | swir_640 | lwir_640); default: the band's preset, "
@@ -107,6 +110,7 @@ void RegisterRender(CLI::App& app) {
     }
     sim::RenderOptions ro;
     ro.spp = o->spp;
+    ro.adaptive_spp = o->refine_spp;
     ro.seed = o->seed;
     ro.frame = o->frame;
     ro.threads = o->threads;
