@@ -305,7 +305,7 @@ class Pipeline {
           continue;
         }
         mean /= double(n);
-        const geometry::Pose T_cam_target = InitialBoardPose(r_.refinement.intrinsics.at(desc_.reference), *seen);
+        const geometry::Pose T_cam_target = RefineBoardPose(r_.refinement.intrinsics.at(desc_.reference), *seen).T;
         imu::MahonyFilter level;
         level.Initialise(r_.accel ? r_.accel->Apply(mean) : mean);
         obs.push_back({Eigen::Quaterniond(T_cam_target.linear()), hold.q_W_target, level.q_world_imu()});

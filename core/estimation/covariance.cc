@@ -2,7 +2,11 @@
 
 #include <sstream>
 
-#include <ceres/covariance.h>
+#include <map>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCore>
+#include <ceres/crs_matrix.h>
 #include <ceres/manifold.h>
 
 #include "core/common/error.h"
@@ -25,13 +29,22 @@ CovarianceResult EstimateCovariance(ceres::Problem& problem, const std::vector<c
   PANOPTES_CHECK(options.IsValid(&why));
   CovarianceResult out;
   out.residuals = problem.NumResiduals();
-  std::vector<double*> all;
-  problem.GetParameterBlocks(&all);
-  for (double* b : all)
-    if (!problem.IsParameterBlockConstant(b)) {
-      const ceres::Manifold* m = problem.GetManifold(b);
-      out.free_parameters += m ? m->TangentSize() : problem.ParameterBlockSize(b);
-    }
+  // The free blocks in the order the residual blocks first use them, and their tangent
+  // columns. ceres::Covariance (and Problem::GetParameterBlocks) order blocks by their
+  // addresses, so the sums, and the last digits of every covariance, followed the heap layout;
+  // the order of the residuals does not.
+  std::vector<ceres::ResidualBlockId> residual_blocks;
+  problem.GetResidualBlocks(&residual_blocks);
+  std::vector<double*> active, of_residual;
+  std::map<const double*, int> column;
+  for (const auto rb : residual_blocks) {
+    problem.GetParameterBlocksForResidualBlock(rb, &of_residual);
+    for (double* b : of_residual)
+      if (!problem.IsParameterBlockConstant(b) && column.emplace(b, out.free_parameters).second) {
+        active.push_back(b);
+        out.free_parameters += problem.ParameterBlockTangentSize(b);
+      }
+  }
   const int dof = out.residuals - out.free_parameters;
   if (dof <= 0) {
     std::ostringstream os;
@@ -39,55 +52,62 @@ CovarianceResult EstimateCovariance(ceres::Problem& problem, const std::vector<c
     out.message = os.str();
     return out;
   }
-  if (options.scale_by_residual_variance) {
-    double cost = 0;
-    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-    out.residual_variance = 2 * cost / dof;
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = active;
+  eo.num_threads = 1;
+  double cost = 0;
+  ceres::CRSMatrix crs;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+  if (options.scale_by_residual_variance) out.residual_variance = 2 * cost / dof;
+  // J^T J from the sparse Jacobian (tangent space), then its eigen-decomposition: the
+  // pseudo-inverse over the determined directions; a direction below the accepted condition
+  // number is a parameter the data do not determine.
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(crs.values.size());
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int k = crs.rows[size_t(r)]; k < crs.rows[size_t(r) + 1]; ++k) t.emplace_back(r, crs.cols[size_t(k)], crs.values[size_t(k)]);
+  Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
+  J.setFromTriplets(t.begin(), t.end());
+  const Eigen::MatrixXd JtJ = Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(JtJ);
+  if (eig.info() != Eigen::Success || !(eig.eigenvalues().maxCoeff() > 0)) {
+    out.message = "the covariance could not be computed (J^T J eigen-decomposition failed)";
+    return out;
   }
-  ceres::Covariance::Options co;
-  // Dense SVD detects rank deficiency reliably; the problems here have at most a few hundred
-  // free parameters.
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.min_reciprocal_condition_number = options.min_reciprocal_condition_number;
-  co.null_space_rank = 0;
-  ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (size_t i = 0; i < blocks.size(); ++i)
-    for (size_t j = i; j < blocks.size(); ++j) pairs.emplace_back(blocks[i], blocks[j]);
-  if (!cov.Compute(pairs, &problem)) {
+  const Eigen::VectorXd& lambda = eig.eigenvalues();  // ascending
+  if (!(lambda(0) / lambda(lambda.size() - 1) >= options.min_reciprocal_condition_number)) {
     out.message = "the covariance is singular: some parameter is not determined by the data (J^T J rank-deficient)";
     return out;
   }
-  if (options.tangent_space) {
-    int n = 0;
-    for (const double* b : blocks) {
-      out.offsets.push_back(n);
-      n += problem.ParameterBlockTangentSize(const_cast<double*>(b));
-    }
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(n, n);
-    if (!cov.GetCovarianceMatrixInTangentSpace(blocks, C.data())) {
-      out.message = "the tangent-space covariance could not be assembled";
-      return out;
-    }
-    out.matrix = C * out.residual_variance;
-    out.ok = out.matrix.allFinite();
-    if (!out.ok) out.message = "the covariance is not finite";
-    return out;
-  }
+  const Eigen::MatrixXd& V = eig.eigenvectors();
+  const Eigen::MatrixXd full = V * lambda.cwiseInverse().asDiagonal() * V.transpose() * out.residual_variance;
+
+  // The requested blocks: tangent rows as they are, or lifted to ambient coordinates through
+  // each manifold's Plus Jacobian at the solution (zero where it holds a parameter constant).
+  std::vector<Eigen::MatrixXd> lift;  // ambient (or tangent) x tangent, per requested block
   int n = 0;
   for (const double* b : blocks) {
+    double* pb = const_cast<double*>(b);
+    const int tangent = problem.ParameterBlockTangentSize(pb), ambient = problem.ParameterBlockSize(pb);
+    Eigen::MatrixXd L;
+    if (options.tangent_space || !problem.GetManifold(pb)) {
+      L = Eigen::MatrixXd::Identity(options.tangent_space ? tangent : ambient, tangent);
+    } else {
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> P(ambient, tangent);
+      problem.GetManifold(pb)->PlusJacobian(b, P.data());
+      L = P;
+    }
     out.offsets.push_back(n);
-    n += problem.ParameterBlockSize(const_cast<double*>(b));
+    n += int(L.rows());
+    lift.push_back(std::move(L));
   }
   out.matrix.setZero(n, n);
   for (size_t i = 0; i < blocks.size(); ++i)
-    for (size_t j = i; j < blocks.size(); ++j) {
-      const int ni = problem.ParameterBlockSize(const_cast<double*>(blocks[i]));
-      const int nj = problem.ParameterBlockSize(const_cast<double*>(blocks[j]));
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(ni, nj);
-      cov.GetCovarianceBlock(blocks[i], blocks[j], C.data());
-      out.matrix.block(out.offsets[i], out.offsets[j], ni, nj) = C * out.residual_variance;
-      out.matrix.block(out.offsets[j], out.offsets[i], nj, ni) = C.transpose() * out.residual_variance;
+    for (size_t j = 0; j < blocks.size(); ++j) {
+      const auto ci = column.find(blocks[i]), cj = column.find(blocks[j]);
+      if (ci == column.end() || cj == column.end()) continue;  // a constant block: zero
+      out.matrix.block(out.offsets[i], out.offsets[j], lift[i].rows(), lift[j].rows()) =
+          lift[i] * full.block(ci->second, cj->second, lift[i].cols(), lift[j].cols()) * lift[j].transpose();
     }
   if (!out.matrix.allFinite()) {
     out.message = "the covariance is not finite";

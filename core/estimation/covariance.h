@@ -1,5 +1,6 @@
 // Covariance of a solved Ceres problem, in one place for every calibration: the inverse of
-// J^T J at the optimum (ceres::Covariance), scaled by the residual variance
+// J^T J at the optimum (its columns in the order the residuals use the blocks: independent of
+// where the blocks live in memory), scaled by the residual variance
 // sigma^2 = |r|^2 / (residuals - free parameters) (Hartley & Zisserman 5.1.3), so it holds when
 // the residuals are not in units of their true noise. A rank-deficient problem (a parameter the
 // data do not determine) is a reported failure, never silent NaN.
@@ -17,7 +18,7 @@ struct CovarianceOptions {
   // Scale by the residual variance estimated from the fit (true), or take the residuals as
   // already whitened by their known noise (false).
   bool scale_by_residual_variance = true;
-  // Smallest reciprocal condition number of J^T J accepted (ceres::Covariance::Options).
+  // Smallest reciprocal condition number of J^T J accepted (as ceres::Covariance::Options).
   double min_reciprocal_condition_number = 1e-14;
   // Return the covariance in the blocks' tangent spaces (a pose block: [rotation, translation]
   // of its manifold's Plus, PoseBlock; a subset manifold: its free parameters), not ambient.
