@@ -30,9 +30,10 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
     PANOPTES_INPUT_CHECK(pv.a.object_points.size() == pv.a.image_points.size() && pv.b.object_points.size() == pv.b.image_points.size() &&
                              pv.a.object_points.size() >= 4 && pv.b.object_points.size() >= 4,
                          kSource, "view '" << pv.a.name << "': mismatched or too few points");
-  // Initial values: per-view PnP in both cameras. A view whose own relative rotation T_b_a
-  // disagrees with the largest consistent group by more than 5 deg (a detection numbered from
-  // the other end of the board, frames that do not show one board pose) is left out and listed.
+  // Initial values: each view's board pose from its homography in both cameras
+  // (InitialBoardPose). A view whose own relative rotation T_b_a disagrees with the largest
+  // consistent group by more than 5 deg (a detection numbered from the other end of the board,
+  // frames that do not show one board pose) is left out and listed.
   // T_b_a from the rotation average of the rest (Markley) and their mean translation.
   std::vector<geometry::Pose> Ta_view, Tba_view;
   for (const auto& pv : all_pairs) {

@@ -43,7 +43,7 @@ TEST(Radiometry, PlanckBandIntegralMatchesSeries) {
 }
 
 // A half-plane emitter at a known sub-pixel position: each pixel must hold the area-weighted
-// mix of the two radiances (box pixel), to the sampling accuracy of the adaptive pass.
+// mix of the two radiances (box pixel), to the sampling accuracy of the refinement pass.
 TEST(Renderer, EdgePixelsAreAreaAveraged) {
   scenes::Scene s;
   scenes::Material hot;
