@@ -21,6 +21,14 @@ option(PANOPTES_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
 # without Embree, tinygltf or VTK.
 option(PANOPTES_WITH_SIM "Build the simulator (scenes, sim, the demo and the VTK plots)" ON)
 
+# Sanitizer build (scripts/test.sh asan): e.g. -DPANOPTES_SANITIZE=address,undefined. Every
+# finding is fatal (no recovery), so a test that trips one fails.
+set(PANOPTES_SANITIZE "" CACHE STRING "comma-separated -fsanitize= list; empty for none")
+if(PANOPTES_SANITIZE)
+  add_compile_options(-fsanitize=${PANOPTES_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${PANOPTES_SANITIZE})
+endif()
+
 include(cmake/PanoptesDependencies.cmake)
 include(cmake/PanoptesTargets.cmake)
 

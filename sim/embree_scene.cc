@@ -47,7 +47,7 @@ EmbreeScene::EmbreeScene(scenes::Scene scene) : scene_(std::move(scene)), last_e
     std::copy(m.indices.begin(), m.indices.end(), t);
     rtcCommitGeometry(g);
     const unsigned id = rtcAttachGeometry(rtc_scene_, g);
-    PANOPTES_CHECK(id == mi);  // geometry ids are the mesh indices
+    PANOPTES_CHECK_EQ(id, mi);  // geometry ids are the mesh indices
     rtcReleaseGeometry(g);
   }
   rtcCommitScene(rtc_scene_);
@@ -83,7 +83,8 @@ bool EmbreeScene::Intersect(const Eigen::Vector3f& org, const Eigen::Vector3f& d
 
 void EmbreeScene::IntersectPacket(const Eigen::Vector3f& org, const Eigen::Vector3f* dirs, int count,
                                   SurfaceHit* hits) const {
-  PANOPTES_CHECK(count >= 0 && count <= kPacket);
+  PANOPTES_CHECK_GE(count, 0);
+  PANOPTES_CHECK_LE(count, kPacket);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;

@@ -25,7 +25,7 @@ rig::RangeReading MeasureRange(const EmbreeScene& scene, const geometry::Pose& T
                                uint64_t seed, uint64_t index, int64_t t_ns, const std::string& sensor,
                                RangefinderTruth* truth) {
   std::string why;
-  PANOPTES_CHECK(m.IsValid(&why));
+  PANOPTES_CHECK_MSG(m.IsValid(&why), why);
   rig::RangeReading reading;
   reading.t_ns = t_ns;
   reading.sensor = sensor;

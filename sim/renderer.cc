@@ -126,7 +126,7 @@ cv::Mat RenderRadiance(const EmbreeScene& scene, const camera::CameraModel& came
                        const geometry::Pose& T_world_cam, Band band, const RenderOptions& options,
                        RenderStats* stats) {
   std::string why;
-  PANOPTES_CHECK(options.IsValid(&why));
+  PANOPTES_CHECK_MSG(options.IsValid(&why), why);
   PANOPTES_CHECK(camera.width > 0 && camera.height > 0);
   const int W = camera.width, H = camera.height;
   const CounterRng rng(options.seed, CounterRng::StreamId("pixel_samples"));

@@ -94,7 +94,7 @@ SensorModel DefaultSensorFor(Band band) {
 std::vector<std::string> SensorPresetNames() { return {"vis_1280", "swir_640", "lwir_640"}; }
 
 double AutoExposure(const cv::Mat& radiance, const SensorModel& s) {
-  PANOPTES_CHECK(radiance.depth() == CV_32F);
+  PANOPTES_CHECK_EQ(radiance.depth(), CV_32F);
   std::vector<float> v;
   v.reserve(radiance.total() * size_t(radiance.channels()) / 16 + 16);
   for (int y = 0; y < radiance.rows; y += 4) {  // every 16th pixel: a statistic of the frame
@@ -172,7 +172,7 @@ cv::Mat ApplySensor(const cv::Mat& radiance_in, const SensorModel& s_in, const N
     return out;
   }
   const cv::Mat& radiance = radiance_in;
-  PANOPTES_CHECK(radiance.type() == CV_32F);
+  PANOPTES_CHECK_EQ(radiance.type(), CV_32F);
   cv::Mat blurred = radiance;
   if (s.psf_sigma_px > 0) {
     const int k = 2 * int(std::ceil(4 * s.psf_sigma_px)) + 1;

@@ -111,7 +111,7 @@ nlohmann::json ScoreNoiseTerm(double estimate, double std, double truth, const s
 
 ImuStageResult RunImuStage(const ImuStageOptions& o) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
   namespace fs = std::filesystem;
   ImuStageResult result;
   const sim::ImuModel model = sim::ImuPreset(o.preset, StreamSeed(o.seed, "imu/device"));

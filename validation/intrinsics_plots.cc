@@ -30,8 +30,8 @@ double MaxNorm(const std::vector<FieldSample>& field) {
 
 plots::Series CornerSeries(const CameraRun& r, const std::string& label, plots::Rgb color) {
   plots::Series s{label, {}, {}, color};
-  for (const auto& view : r.corners)
-    for (const auto& p : view) {
+  for (const auto& view : r.views)
+    for (const auto& p : view.image_points) {
       s.x.push_back(p.x());
       s.y.push_back(p.y());
     }

@@ -60,17 +60,20 @@ std::vector<FieldSample> DistortionFieldError(const camera::CameraModel& truth, 
   return out;
 }
 
-void CompareCorners(const std::vector<Eigen::Vector2d>& detected, const std::vector<Eigen::Vector2d>& truth,
-                    std::vector<double>* err_px, Eigen::Vector2d* sum) {
-  PANOPTES_CHECK(detected.size() == truth.size());
-  const size_t n = truth.size();
-  double fwd = 0, rev = 0;
+void CompareCorners(const calib::CalibrationView& view, const camera::CameraModel& truth, const geometry::Pose& T_cam_board,
+                    const Eigen::Vector3d& extent, std::vector<double>* err_px, Eigen::Vector2d* sum) {
+  const size_t n = view.object_points.size();
+  std::vector<Eigen::Vector2d> fwd(n), rev(n);
+  double sq_fwd = 0, sq_rev = 0;
   for (size_t i = 0; i < n; ++i) {
-    fwd += (detected[i] - truth[i]).squaredNorm();
-    rev += (detected[n - 1 - i] - truth[i]).squaredNorm();
+    const Eigen::Vector3d& X = view.object_points[i];
+    PANOPTES_CHECK(truth.Project(T_cam_board * X, &fwd[i]));
+    PANOPTES_CHECK(truth.Project(T_cam_board * Eigen::Vector3d(extent - X), &rev[i]));
+    sq_fwd += (view.image_points[i] - fwd[i]).squaredNorm();
+    sq_rev += (view.image_points[i] - rev[i]).squaredNorm();
   }
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d e = (fwd <= rev ? detected[i] : detected[n - 1 - i]) - truth[i];
+    const Eigen::Vector2d e = view.image_points[i] - (sq_fwd <= sq_rev ? fwd[i] : rev[i]);
     err_px->push_back(e.norm());
     *sum += e;
   }
@@ -110,19 +113,12 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   if (o.write_images) fs::create_directories(image_dir);
 
   std::vector<calib::NamedImage> images;
-  std::vector<std::vector<Eigen::Vector2d>> truth_corners;
   for (size_t k = 0; k < poses.size(); ++k) {
     const uint64_t frame = IntrinsicsViewFrame(cam_index, plan, int(k));
     std::ostringstream name;
     name << "view_" << std::setw(2) << std::setfill('0') << k << ".png";
     images.push_back({(image_dir / name.str()).string(), RenderTargetView(s, cam, scene, poses[k], frame)});
     if (o.write_images) cv::imwrite(images.back().name, images.back().image);
-    auto& tc = truth_corners.emplace_back();
-    for (const auto& p : object) {
-      Eigen::Vector2d uv;
-      PANOPTES_CHECK(cam.truth.Project(poses[k] * p, &uv));
-      tc.push_back(uv);
-    }
     if (o.progress) o.progress(++*done, total, cam.name + " " + plan_name + " " + name.str());
   }
 
@@ -177,11 +173,11 @@ CameraRun CalibrateSimCamera(const Scenario& s, const SimCamera& cam, int cam_in
   Eigen::Vector2d sum(0, 0);
   for (size_t v = 0; v < det.views.size(); ++v) {
     const size_t first = e.corner_err_px.size();
-    CompareCorners(det.views[v].image_points, truth_corners[det.source_index[v]], &e.corner_err_px, &sum);
+    CompareCorners(det.views[v], cam.truth, poses[size_t(det.source_index[v])], object.back(), &e.corner_err_px, &sum);
     double view_sq = 0;
     for (size_t i = first; i < e.corner_err_px.size(); ++i) view_sq += e.corner_err_px[i] * e.corner_err_px[i];
     e.view_corner_err_rms_px.push_back(std::sqrt(view_sq / double(e.corner_err_px.size() - first)));
-    if (!run.summary.view_rejected[v]) run.corners.push_back(det.views[v].image_points);
+    if (!run.summary.view_rejected[v]) run.views.push_back(det.views[v]);
   }
   double sq_c = 0;
   for (double x : e.corner_err_px) sq_c += x * x;
@@ -243,7 +239,7 @@ bool IntrinsicsStageOptions::IsValid(std::string* why) const {
 
 IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStageOptions& o) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
   IntrinsicsStageResult result;
   const auto loaded = scenes::LoadGltf(s.target_gltf);
   const sim::EmbreeScene scene(loaded.scene);
@@ -266,8 +262,14 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
   rep.push_back("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
   for (const auto& r : result.cameras) {
     m[r.name] = CameraMetrics(r);
-    io::CameraFile f{r.name, r.band, r.summary.camera, r.summary.stddev, r.summary.rms_px, r.summary.views_used,
-                     r.summary.views_rejected};
+    io::CameraFile f{r.name,
+                     r.band,
+                     r.summary.camera,
+                     r.summary.stddev,
+                     r.summary.rms_px,
+                     r.summary.views_used,
+                     r.summary.views_rejected,
+                     r.summary.covariance_ok ? std::optional(r.summary.covariance) : std::nullopt};
     io::WriteCameraYaml((calib_dir / (r.name + ".yaml")).string(), f);
     const auto& e = r.errors;
     rep.push_back("| " + r.name + " | " + r.band + " | " + std::to_string(r.summary.views_used) + "/" +

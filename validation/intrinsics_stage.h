@@ -60,10 +60,11 @@ std::vector<FieldSample> DistortionField(const camera::CameraModel& model, int c
 std::vector<FieldSample> DistortionFieldError(const camera::CameraModel& truth, const camera::CameraModel& est,
                                               int cols, int rows);
 
-// Detected corners vs truth; the detector may number the corners from the opposite end of a
-// symmetric board, so the closer of the two orderings is used.
-void CompareCorners(const std::vector<Eigen::Vector2d>& detected, const std::vector<Eigen::Vector2d>& truth,
-                    std::vector<double>* err_px, Eigen::Vector2d* sum);
+// A view's detected corners against the truth: its object points through the true camera at
+// the true board pose, or (a view numbered from the board's other end) the same corners turned
+// 180 deg about the board's centre, whichever fits. `extent`: the board's last inner corner.
+void CompareCorners(const calib::CalibrationView& view, const camera::CameraModel& truth, const geometry::Pose& T_cam_board,
+                    const Eigen::Vector3d& extent, std::vector<double>* err_px, Eigen::Vector2d* sum);
 
 // The board poses T_cam_target of a camera's intrinsics views in a plan, and each view's render
 // key (the frame of RenderTargetView): one definition for the stage and the dataset simulator.
@@ -75,7 +76,7 @@ struct CameraRun {
   camera::CameraModel truth;
   calib::IntrinsicsSummary summary;
   IntrinsicsErrors errors;
-  std::vector<std::vector<Eigen::Vector2d>> corners;  // used views' detections
+  std::vector<calib::CalibrationView> views;  // the used views (object and detected points)
   std::vector<std::string> detection_failures;
   std::vector<std::string> view_names;  // detected views, relative to the output directory
 };

@@ -228,7 +228,7 @@ void LineWithBand(const std::string& png, const std::string& title, const std::s
 
 void Bars(const std::string& png, const std::string& title, const std::string& ylabel, const std::vector<std::string>& labels,
           const std::vector<double>& values) {
-  PANOPTES_CHECK(labels.size() == values.size());
+  PANOPTES_CHECK_EQ(labels.size(), values.size());
   Canvas c(title);
   c.Labels("", ylabel);
   std::vector<double> x(values.size());

@@ -1,5 +1,7 @@
 #include "validation/report.h"
 
+#include "core/io/files.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +11,7 @@
 #include <unistd.h>
 
 #include "core/common/error.h"
+#include "core/io/files.h"
 
 #ifndef PANOPTES_GIT_DESCRIBE
 #define PANOPTES_GIT_DESCRIBE "unknown"
@@ -186,24 +189,19 @@ void Html::Markdown(const std::vector<std::string>& lines) {
 }
 
 void Html::Write(const std::string& path) const {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp);
-    PANOPTES_INPUT_CHECK(out, path, "cannot write the report");
-    out << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(title_) << "</title>\n"
-        << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
-           "table{border-collapse:collapse;margin:1em 0;font-size:90%}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}"
-           "th{background:#eee}td.ok{background:#dfd}td.fail{background:#fbb}img{max-width:100%;border:1px solid #ccc}"
-           "pre{background:#f6f6f6;padding:8px;overflow-x:auto}figure{margin:1em 0}</style></head><body>\n"
-        << "<h1>" << Escape(title_) << "</h1>\n"
-        << body_ << "<p><small>" << Escape(SoftwareVersion()) << "</small></p>\n"
-        // For headless checks (tests/e2e/check_report.sh): how many images decoded, on <body>.
-        << "<script>window.addEventListener('load',function(){var im=Array.from(document.images);"
-           "document.body.setAttribute('data-images-shown',im.filter(function(i){return i.complete&&i.naturalWidth>0;}).length+'/'+im.length);});"
-           "</script>\n</body></html>\n";
-    PANOPTES_INPUT_CHECK(out.good(), path, "cannot write the report");
-  }
-  fs::rename(tmp, path);
+  std::ostringstream out;
+  out << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(title_) << "</title>\n"
+      << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+         "table{border-collapse:collapse;margin:1em 0;font-size:90%}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}"
+         "th{background:#eee}td.ok{background:#dfd}td.fail{background:#fbb}img{max-width:100%;border:1px solid #ccc}"
+         "pre{background:#f6f6f6;padding:8px;overflow-x:auto}figure{margin:1em 0}</style></head><body>\n"
+      << "<h1>" << Escape(title_) << "</h1>\n"
+      << body_ << "<p><small>" << Escape(SoftwareVersion()) << "</small></p>\n"
+      // For headless checks (tests/e2e/check_report.sh): how many images decoded, on <body>.
+      << "<script>window.addEventListener('load',function(){var im=Array.from(document.images);"
+         "document.body.setAttribute('data-images-shown',im.filter(function(i){return i.complete&&i.naturalWidth>0;}).length+'/'+im.length);});"
+         "</script>\n</body></html>\n";
+  io::WriteFileAtomically(path, out.str());
 }
 
 void BoundsTable(Html* html, const nlohmann::json& metrics) {

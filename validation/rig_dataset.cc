@@ -85,7 +85,11 @@ io::SensorYaml ImuSensorYaml(const Scenario& s, const sim::ImuModel& m) {
   io::SensorYaml info;
   info.type = io::SensorType::kImu;
   info.comment = "IMU (" + m.preset + "); T_BS: the mechanical design's lever arm, mounting rotation not known";
-  info.T_BS.translation() = s.rig.T_rig_imu.translation();
+  // The design drawing's lever arm, not the truth: off by the stated tolerance, drawn once per
+  // scenario seed from its own stream.
+  const CounterRng design(s.seed, CounterRng::StreamId("rig/imu_lever_arm_design"));
+  info.T_BS.translation() = s.rig.T_rig_imu.translation() +
+                            s.rig.imu_lever_arm_design_sigma_m * Eigen::Vector3d(design.Normal(0), design.Normal(1), design.Normal(2));
   info.rate_hz = m.rate_hz;
   info.gyroscope_noise_density = m.gyro.white_density;
   info.accelerometer_noise_density = m.accel.white_density;

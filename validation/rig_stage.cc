@@ -94,11 +94,12 @@ std::string PlotRigTopView(const RigStageResult& r, const Scenario& s, const std
 RigStageInputs RigInputsFrom(const Scenario& s, const IntrinsicsStageResult& intrinsics, const ImuStageResult& imu) {
   RigStageInputs in;
   in.imu_model = imu.model;
-  const auto object = calib::ChessboardObjectPoints(s.target.cols, s.target.rows, s.target.square_m);
   for (const auto& c : intrinsics.cameras) {
     auto& k = in.intrinsics[c.name];
     k.camera = c.summary.camera;
-    for (size_t v = 0; v < c.corners.size(); ++v) k.views.push_back({c.name + "/intrinsics_" + std::to_string(v), object, c.corners[v]});
+    if (c.summary.covariance_ok) k.covariance = c.summary.covariance;
+    for (size_t v = 0; v < c.views.size(); ++v)
+      k.views.push_back({c.name + "/intrinsics_" + std::to_string(v), c.views[v].object_points, c.views[v].image_points});
   }
   return in;
 }

@@ -44,6 +44,10 @@ struct SimRig {
   // Cameras whose field the reference's overlaps enough to share board views directly.
   std::vector<std::string> direct;
   geometry::Pose T_rig_imu = geometry::Pose::Identity();
+  // The IMU's lever arm as a user supplies it: the mechanical design's, which departs from the
+  // true mounting by this 1-sigma per axis (machining and assembly tolerance), metres. No
+  // calibration of the paper determines it, so it reaches the rig file as designed.
+  double imu_lever_arm_design_sigma_m = 0.002;
   geometry::Pose T_rig_lidar = geometry::Pose::Identity();
   geometry::Pose T_rig_rangefinder = geometry::Pose::Identity();  // beam along its +z
   int views_per_session = 10;

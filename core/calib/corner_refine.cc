@@ -23,8 +23,10 @@ struct EdgeFit {
 
 // Edge points along the line within t in [t0, t1] (t0 < t1, pixels), measured across the pixel
 // columns (near-horizontal line) or rows (near-vertical line).
+// `spreads` (optional) receives each profile's spread: the standard deviation of its intensity
+// differences about the edge (the blur's sigma for a Gaussian-blurred step, when the window holds it).
 void CollectEdgePoints(const cv::Mat& img, const LineFrame& f, double t0, double t1, int k,
-                       std::vector<Eigen::Vector2d>* ts) {
+                       std::vector<Eigen::Vector2d>* ts, std::vector<double>* spreads = nullptr) {
   const bool by_column = std::abs(f.e.x()) >= std::abs(f.e.y());
   const Eigen::Vector2d p0 = f.origin + t0 * f.e, p1 = f.origin + t1 * f.e;
   const double m0 = by_column ? std::min(p0.x(), p1.x()) : std::min(p0.y(), p1.y());
@@ -35,7 +37,7 @@ void CollectEdgePoints(const cv::Mat& img, const LineFrame& f, double t0, double
     const double minor = by_column ? f.origin.y() + (m - f.origin.x()) * slope : f.origin.x() + (m - f.origin.y()) * slope;
     const int c0 = int(std::floor(minor)) - k, c1 = int(std::floor(minor)) + k + 1;
     if (m < 0 || c0 < 0 || (by_column ? (m >= img.cols || c1 >= img.rows) : (m >= img.rows || c1 >= img.cols))) continue;
-    double sum_d = 0, sum_abs = 0, sum_pos = 0;
+    double sum_d = 0, sum_abs = 0, sum_pos = 0, sum_pos2 = 0;
     for (int c = c0; c < c1; ++c) {
       const float a = by_column ? img.at<float>(c, m) : img.at<float>(m, c);
       const float b = by_column ? img.at<float>(c + 1, m) : img.at<float>(m, c + 1);
@@ -43,10 +45,12 @@ void CollectEdgePoints(const cv::Mat& img, const LineFrame& f, double t0, double
       sum_d += d;
       sum_abs += std::abs(d);
       sum_pos += (c + 0.5) * d;
+      sum_pos2 += (c + 0.5) * (c + 0.5) * d;
     }
     // A clean single edge: differences of one sign carry the whole step.
     if (sum_abs <= 0 || std::abs(sum_d) < 0.8 * sum_abs) continue;
     const double edge = sum_pos / sum_d;
+    if (spreads) spreads->push_back(std::sqrt(std::max(0.0, sum_pos2 / sum_d - edge * edge)));
     const Eigen::Vector2d p = by_column ? Eigen::Vector2d(m, edge) : Eigen::Vector2d(edge, m);
     const Eigen::Vector2d q = p - f.origin;
     ts->emplace_back(q.dot(f.e), q.dot(f.n));
@@ -140,11 +144,33 @@ int RefineCornersByEdgeLines(const cv::Mat& gray, int cols, int rows, std::vecto
         f.e = (next - prev).normalized();
         f.n = Eigen::Vector2d(-f.e.y(), f.e.x());
         const double len_fwd = (next - p).norm(), len_back = (p - prev).norm();
-        const int k = std::max(2, std::min(o.profile_half_width_px, int(0.3 * std::min(len_fwd, len_back))));
-        const double clear = std::max(o.corner_clearance_px, double(k));
+        const int k_max = std::max(2, int(0.3 * std::min(len_fwd, len_back)));
+        int k = std::min(o.profile_half_width_px, k_max);
         std::vector<Eigen::Vector2d> ts;
-        if (len_fwd > 2 * clear + 2) CollectEdgePoints(img, f, clear, len_fwd - clear, k, &ts);
-        if (len_back > 2 * clear + 2) CollectEdgePoints(img, f, -(len_back - clear), -clear, k, &ts);
+        std::vector<double> spreads;
+        auto collect = [&](int half_width, std::vector<double>* sp) {
+          ts.clear();
+          const double clear = std::max(o.corner_clearance_px, double(half_width));
+          if (len_fwd > 2 * clear + 2) CollectEdgePoints(img, f, clear, len_fwd - clear, half_width, &ts, sp);
+          if (len_back > 2 * clear + 2) CollectEdgePoints(img, f, -(len_back - clear), -clear, half_width, &ts, sp);
+        };
+        collect(k, &spreads);
+        // A blurred edge (a soft-focus thermal lens) overflows the window, and the truncated
+        // centroid is pulled towards the initial estimate: widen the window to 3.5 x the edge's
+        // measured spread (which the truncation underestimates: once more if it still grows).
+        // An edge too soft for the window the squares allow keeps the detector's corner.
+        for (int pass = 0; pass < 2 && !spreads.empty(); ++pass) {
+          std::nth_element(spreads.begin(), spreads.begin() + spreads.size() / 2, spreads.end());
+          const int wanted = std::max(3, int(std::ceil(3.5 * spreads[spreads.size() / 2])));
+          if (wanted == k || (pass > 0 && wanted < k)) break;
+          if (wanted > k_max) {
+            ts.clear();
+            break;
+          }
+          k = wanted;
+          spreads.clear();
+          collect(k, &spreads);
+        }
         frames[dir] = f;
         fits[dir] = FitQuadratic(ts);
         ok = fits[dir].ok;

@@ -23,12 +23,17 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Largest corner displacement between any view and the first: ~0 when all views are one pose.
+// Largest displacement of a corner (the same object point) between any view and the first:
+// ~0 when all views are one pose. Views may hold different subsets of the board's corners.
 double MaxDisplacementFromFirst(const std::vector<const CalibrationView*>& views) {
   double m = 0;
+  const auto& first = *views[0];
   for (const auto* v : views)
-    for (size_t i = 0; i < v->image_points.size(); ++i)
-      m = std::max(m, (v->image_points[i] - views[0]->image_points[i]).norm());
+    for (size_t i = 0; i < v->image_points.size(); ++i) {
+      const auto same = std::find(first.object_points.begin(), first.object_points.end(), v->object_points[i]);
+      if (same != first.object_points.end())
+        m = std::max(m, (v->image_points[i] - first.image_points[size_t(same - first.object_points.begin())]).norm());
+    }
   return m;
 }
 
@@ -220,7 +225,7 @@ double CornerCoverage(const std::vector<std::vector<Eigen::Vector2d>>& points, i
 IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views, int width,
                                       int height, const IntrinsicsOptions& options) {
   std::string why;
-  PANOPTES_CHECK(options.IsValid(&why));
+  PANOPTES_CHECK_MSG(options.IsValid(&why), why);
   PANOPTES_INPUT_CHECK(width > 0 && height > 0, kSource,
                        "image size " << width << "x" << height << " must be positive");
   std::vector<const CalibrationView*> usable;

@@ -73,6 +73,13 @@ class Pipeline {
     co.invert = info.band == "lwir";  // METHOD.md 1: the LWIR pattern is negative
     const auto det = DetectBoardViews(images, co, desc_.square_m);
     for (const auto& f : det.failures) r_.detection_failures.push_back(f);
+    for (const auto& w : det.warnings) r_.warnings.push_back(w);
+    for (const auto& b : det.board_defects)
+      r_.warnings.push_back(seq + "/" + camera + ": board corner " + std::to_string(b.index % co.cols) + "," + std::to_string(b.index / co.cols) +
+                            " is off the board model in " + std::to_string(b.views_flagged) + " views: left out of every view");
+    for (const auto& c : det.dropped_corners)
+      r_.warnings.push_back(c.view + ": corner " + std::to_string(c.corner.index % co.cols) + "," + std::to_string(c.corner.index / co.cols) +
+                            " dropped (off the board model)");
     slot.emplace();
     for (size_t i = 0; i < det.views.size(); ++i) {
       CalibrationView v = det.views[i];
@@ -126,12 +133,14 @@ class Pipeline {
     for (const auto& [name, info] : cameras_) {
       if (const auto it = o_.known_intrinsics.find(name); it != o_.known_intrinsics.end()) {
         K_[name] = it->second.camera;
+        if (it->second.covariance) K_cov_[name] = *it->second.covariance;
         intrinsics_views_[name] = it->second.views;
         continue;
       }
       PANOPTES_INPUT_CHECK(views.count(name), d_.dir(), "camera '" << name << "' has no board views in an intrinsics sequence");
       auto summary = calib::CalibrateIntrinsics(views[name], info.width, info.height, o_.intrinsics);
       K_[name] = summary.camera;
+      if (summary.covariance_ok) K_cov_[name] = summary.covariance;
       intrinsics_views_[name] = views[name];
       r_.intrinsics[name] = std::move(summary);
     }
@@ -181,7 +190,12 @@ class Pipeline {
     if (it != pairs_.end()) return it->second;
     std::vector<size_t> where;
     const auto shared = Shared(a, b, &where);
-    it = pairs_.emplace(std::make_pair(a, b), CalibrateCameraPair(K_.at(entity_camera_.at(a)), K_.at(entity_camera_.at(b)), shared)).first;
+    // The intrinsics' uncertainty enters the pair's (their calibration's covariance as priors).
+    CameraPairOptions po;
+    const std::string& ca = entity_camera_.at(a), &cb = entity_camera_.at(b);
+    if (const auto k = K_cov_.find(ca); k != K_cov_.end()) po.intrinsics_covariance_a = k->second;
+    if (const auto k = K_cov_.find(cb); k != K_cov_.end()) po.intrinsics_covariance_b = k->second;
+    it = pairs_.emplace(std::make_pair(a, b), CalibrateCameraPair(K_.at(ca), K_.at(cb), shared, po)).first;
     for (size_t i = 0; i < it->second.rejected_index.size(); ++i) {
       r_.warnings.push_back("pair " + a + " / " + b + ": view left out: " + it->second.views_rejected[i]);
       dropped_.insert({where[it->second.rejected_index[i]], a});
@@ -466,6 +480,7 @@ class Pipeline {
   std::map<std::string, io::SensorYaml> cameras_;                           // every camera
   std::map<std::pair<std::string, std::string>, std::optional<std::vector<TimedView>>> detections_;
   std::map<std::string, camera::CameraModel> K_;  // initial intrinsics per physical camera
+  std::map<std::string, estimation::IntrinsicsCovariance> K_cov_;  // their covariance, where known
   std::map<std::string, std::vector<CalibrationView>> intrinsics_views_;
   std::map<std::string, std::string> entity_camera_;  // "aux0@left" -> "aux0", "cam1" -> "cam1"
   std::vector<RigBoardView> board_views_;

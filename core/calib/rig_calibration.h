@@ -32,6 +32,8 @@ namespace panoptes::calib {
 
 struct KnownIntrinsics {
   camera::CameraModel camera;
+  // Its covariance (IntrinsicsSummary::covariance): propagated into the pairwise extrinsics.
+  std::optional<estimation::IntrinsicsCovariance> covariance;
   std::vector<CalibrationView> views;  // the views it was calibrated from (the joint refinement's)
 };
 

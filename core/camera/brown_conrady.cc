@@ -96,7 +96,8 @@ double BrownConrady::MonotoneRadius2(const double* params) {
 
 size_t CameraModel::ProjectMany(std::span<const Eigen::Vector3d> p_cam, std::span<Eigen::Vector2d> uv,
                                 std::span<std::uint8_t> valid) const {
-  PANOPTES_CHECK(uv.size() >= p_cam.size() && valid.size() >= p_cam.size());
+  PANOPTES_CHECK_GE(uv.size(), p_cam.size());
+  PANOPTES_CHECK_GE(valid.size(), p_cam.size());
   size_t n = 0;
   for (size_t i = 0; i < p_cam.size(); ++i) n += (valid[i] = Project(p_cam[i], &uv[i]) ? 1 : 0);
   return n;
@@ -104,7 +105,8 @@ size_t CameraModel::ProjectMany(std::span<const Eigen::Vector3d> p_cam, std::spa
 
 size_t CameraModel::UnprojectMany(std::span<const Eigen::Vector2d> uv, std::span<Eigen::Vector3d> ray,
                                   std::span<std::uint8_t> valid) const {
-  PANOPTES_CHECK(ray.size() >= uv.size() && valid.size() >= uv.size());
+  PANOPTES_CHECK_GE(ray.size(), uv.size());
+  PANOPTES_CHECK_GE(valid.size(), uv.size());
   size_t n = 0;
   for (size_t i = 0; i < uv.size(); ++i) n += (valid[i] = Unproject(uv[i], &ray[i]) ? 1 : 0);
   return n;

@@ -35,9 +35,18 @@ class NumericalError : public std::runtime_error {
 namespace internal {
 [[noreturn]] inline void CheckFailed(const char* expr, const char* file, int line,
                                      const std::string& msg) {
-  std::fprintf(stderr, "panoptes: internal check failed: %s at %s:%d %s\n", expr, file, line,
-               msg.c_str());
+  std::fprintf(stderr, "panoptes: internal check failed: %s at %s:%d%s%s\n", expr, file, line,
+               msg.empty() ? "" : ": ", msg.c_str());
+  std::fflush(stderr);
   std::abort();
+}
+
+// "a = <value of a>, b = <value of b>" for a failed binary check.
+template <class A, class B>
+std::string CheckValues(const char* a_expr, const A& a, const char* b_expr, const B& b) {
+  std::ostringstream os;
+  os << a_expr << " = " << a << ", " << b_expr << " = " << b;
+  return os.str();
 }
 }  // namespace internal
 
@@ -48,6 +57,34 @@ namespace internal {
   do {                                                                         \
     if (!(expr)) ::panoptes::internal::CheckFailed(#expr, __FILE__, __LINE__, ""); \
   } while (0)
+
+// As PANOPTES_CHECK, with a streamed explanation (a << b) printed on failure.
+#define PANOPTES_CHECK_MSG(expr, message)                                           \
+  do {                                                                              \
+    if (!(expr)) {                                                                  \
+      std::ostringstream panoptes_check_oss_;                                       \
+      panoptes_check_oss_ << message;                                               \
+      ::panoptes::internal::CheckFailed(#expr, __FILE__, __LINE__, panoptes_check_oss_.str()); \
+    }                                                                               \
+  } while (0)
+
+// Binary checks that print both values: PANOPTES_CHECK_EQ(a, b) fails with "a = 3, b = 4".
+// Each operand is evaluated once.
+#define PANOPTES_CHECK_OP_(a, op, b)                                                             \
+  do {                                                                                           \
+    const auto& panoptes_check_a_ = (a);                                                         \
+    const auto& panoptes_check_b_ = (b);                                                         \
+    if (!(panoptes_check_a_ op panoptes_check_b_))                                               \
+      ::panoptes::internal::CheckFailed(#a " " #op " " #b, __FILE__, __LINE__,                   \
+                                        ::panoptes::internal::CheckValues(#a, panoptes_check_a_, \
+                                                                          #b, panoptes_check_b_)); \
+  } while (0)
+#define PANOPTES_CHECK_EQ(a, b) PANOPTES_CHECK_OP_(a, ==, b)
+#define PANOPTES_CHECK_NE(a, b) PANOPTES_CHECK_OP_(a, !=, b)
+#define PANOPTES_CHECK_LT(a, b) PANOPTES_CHECK_OP_(a, <, b)
+#define PANOPTES_CHECK_LE(a, b) PANOPTES_CHECK_OP_(a, <=, b)
+#define PANOPTES_CHECK_GT(a, b) PANOPTES_CHECK_OP_(a, >, b)
+#define PANOPTES_CHECK_GE(a, b) PANOPTES_CHECK_OP_(a, >=, b)
 
 // Throws InputError(source, message) unless cond holds; message is streamed: a << b << c.
 #define PANOPTES_INPUT_CHECK(cond, source, message)                    \

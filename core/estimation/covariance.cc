@@ -26,7 +26,7 @@ bool CovarianceOptions::IsValid(std::string* why) const {
 CovarianceResult EstimateCovariance(ceres::Problem& problem, const std::vector<const double*>& blocks,
                                     const CovarianceOptions& options) {
   std::string why;
-  PANOPTES_CHECK(options.IsValid(&why));
+  PANOPTES_CHECK_MSG(options.IsValid(&why), why);
   CovarianceResult out;
   out.residuals = problem.NumResiduals();
   // The free blocks in the order the residual blocks first use them, and their tangent

@@ -143,7 +143,7 @@ AlignedModelError RotationAlignedModelError(const camera::CameraModel& truth, co
 ProjectionUncertainty ComputeProjectionUncertainty(const camera::CameraModel& model, const IntrinsicsCovariance& cov,
                                                    const ProjectionUncertaintyOptions& o) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
   ProjectionUncertainty out;
   out.cols = o.cols;
   out.rows = o.rows;
@@ -197,7 +197,7 @@ ProjectionUncertainty ComputeProjectionUncertaintyWithPoses(const camera::Camera
                                                             const std::vector<geometry::Pose>& T_cam_board,
                                                             double range_m, const ProjectionUncertaintyOptions& o) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
   const int n_boards = int(T_cam_board.size());
   PANOPTES_CHECK(n_boards > 0 && joint_cov.rows() == kN + 6 * n_boards && joint_cov.cols() == joint_cov.rows());
   PANOPTES_CHECK(range_m > 0);

@@ -60,5 +60,23 @@ struct TargetPointReprojectionThroughPose {
   }
 };
 
+// Gaussian prior on an N-parameter block: r = W (x - x0), with W^T W the information (inverse
+// covariance) of the prior estimate x0, so |r|^2 is its Mahalanobis distance. How a calibrated
+// quantity's uncertainty (a camera's intrinsics) enters a later solve.
+template <int N>
+struct GaussianPrior {
+  Eigen::Matrix<double, N, 1> x0;
+  Eigen::Matrix<double, N, N> W;
+
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int i = 0; i < N; ++i) {
+      r[i] = T(0);
+      for (int j = 0; j < N; ++j) r[i] += T(W(i, j)) * (x[j] - T(x0(j)));
+    }
+    return true;
+  }
+};
+
 }  // namespace panoptes::estimation
 

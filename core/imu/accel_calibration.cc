@@ -271,7 +271,7 @@ bool AccelRecordOptions::IsValid(std::string* why) const {
 AccelRecordSummary CalibrateAccelFromRecord(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& a,
                                             const AccelRecordOptions& o) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
   AccelRecordSummary s;
   s.positions = DetectStaticIntervals(t, a, o.detector);
   if (o.method == AccelMethod::kKnownPositions) {

@@ -80,7 +80,7 @@ bool MahonyOptions::IsValid(std::string* why) const {
 
 MahonyFilter::MahonyFilter(const MahonyOptions& o) : o_(o) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
 }
 
 void MahonyFilter::Initialise(const Eigen::Vector3d& f) {

@@ -21,7 +21,7 @@ bool TurntableOptions::IsValid(std::string* why) const {
 TurntableSummary CalibrateGyroTurntable(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& w,
                                         const TurntableOptions& o, const std::vector<RotationSegment>* given) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
   TurntableSummary s;
   CheckRecord(t, w);
   s.rest = StatisticsAtRest(t, w, o.init_s);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include <Eigen/Eigenvalues>
 #include <opencv2/core.hpp>
 
 #include "core/common/error.h"
@@ -21,7 +22,7 @@ namespace {
 const std::set<std::string>& KnownKeys() {
   static const std::set<std::string> keys = {
       // ours
-      "format_version", "camera_name", "band", "intrinsics_std", "views_used", "views_rejected",
+      "format_version", "camera_name", "band", "intrinsics_std", "intrinsics_covariance", "views_used", "views_rejected",
       // OpenCV calibration sample (both its 4.x snake_case and 2.x camelCase spellings)
       "calibration_time", "calibration_Time", "nr_of_frames", "nrOfFrames", "image_width",
       "image_Width", "image_height", "image_Height", "board_width", "board_Width", "board_height",
@@ -110,6 +111,24 @@ CameraFile ParseCameraYaml(const std::string& path) {
     }
     out.intrinsics_std = s;
   }
+  if (!fs["intrinsics_covariance"].empty()) {
+    cv::Mat C;
+    fs["intrinsics_covariance"] >> C;
+    constexpr int n = camera::BrownConrady::kNumParams;
+    PANOPTES_INPUT_CHECK(C.rows == n && C.cols == n, path,
+                         "intrinsics_covariance must be a 9x9 matrix (fx fy cx cy k1 k2 p1 p2 k3), got " << C.rows << "x" << C.cols);
+    C.convertTo(C, CV_64F);
+    estimation::IntrinsicsCovariance cov;
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c) cov(r, c) = C.at<double>(r, c);
+    PANOPTES_INPUT_CHECK(cov.allFinite(), path, "intrinsics_covariance holds non-finite values");
+    PANOPTES_INPUT_CHECK((cov - cov.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * std::max(1.0, cov.cwiseAbs().maxCoeff()), path,
+                         "intrinsics_covariance is not symmetric");
+    const Eigen::SelfAdjointEigenSolver<estimation::IntrinsicsCovariance> eig(0.5 * (cov + cov.transpose()));
+    PANOPTES_INPUT_CHECK(eig.eigenvalues().minCoeff() >= -1e-9 * std::max(1e-300, eig.eigenvalues().maxCoeff()), path,
+                         "intrinsics_covariance is not positive semi-definite (eigenvalue " << eig.eigenvalues().minCoeff() << ")");
+    out.intrinsics_covariance = cov;
+  }
   const cv::FileNode e = FirstOf(fs, {"avg_reprojection_error", "Avg_Reprojection_Error"});
   if (!e.empty()) {
     out.avg_reprojection_error = double(e);
@@ -163,6 +182,12 @@ void WriteCameraYaml(const std::string& path, const CameraFile& file) {
     cv::Mat S(1, camera::BrownConrady::kNumParams, CV_64F);
     for (int i = 0; i < S.cols; ++i) S.at<double>(i) = (*file.intrinsics_std)[i];
     fs << "intrinsics_std" << S;
+  }
+  if (file.intrinsics_covariance) {
+    cv::Mat C(camera::BrownConrady::kNumParams, camera::BrownConrady::kNumParams, CV_64F);
+    for (int r = 0; r < C.rows; ++r)
+      for (int c = 0; c < C.cols; ++c) C.at<double>(r, c) = (*file.intrinsics_covariance)(r, c);
+    fs << "intrinsics_covariance" << C;
   }
   if (file.views_used) fs << "views_used" << *file.views_used;
   if (file.views_rejected) fs << "views_rejected" << *file.views_rejected;

@@ -1,6 +1,6 @@
 // Camera intrinsics file: OpenCV FileStorage YAML as written by OpenCV's calibration sample
 // (image_width, image_height, camera_matrix, distortion_coefficients, avg_reprojection_error)
-// plus panoptes keys (format_version, camera_name, band, intrinsics_std, ...). docs/formats.md.
+// plus panoptes keys (format_version, camera_name, band, intrinsics_std, intrinsics_covariance, ...). docs/formats.md.
 #pragma once
 
 #include <array>
@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/camera/brown_conrady.h"
+#include "core/estimation/projection_uncertainty.h"
 
 namespace panoptes::io {
 
@@ -21,6 +22,9 @@ struct CameraFile {
   std::optional<double> avg_reprojection_error;  // pixels RMS
   std::optional<int> views_used;
   std::optional<int> views_rejected;
+  // Their full covariance (9x9, same order; zero rows / columns for parameters held fixed),
+  // when the file comes from a calibration: what `calibrate pair` and the rig propagate.
+  std::optional<estimation::IntrinsicsCovariance> intrinsics_covariance;
 };
 
 // Throws InputError naming the path and the key on a file that cannot be parsed, an unknown key,

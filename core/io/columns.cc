@@ -307,7 +307,7 @@ class TimeColumn {
 
 UniformSeries ReadUniformSeries(const std::string& path, const UniformSeriesOptions& o) {
   std::string why;
-  PANOPTES_CHECK(o.IsValid(&why));
+  PANOPTES_CHECK_MSG(o.IsValid(&why), why);
   UniformSeries s;
   const bool timed = o.rate_hz <= 0;
   std::vector<int> wanted = {o.value_column};

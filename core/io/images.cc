@@ -43,4 +43,32 @@ std::vector<calib::NamedImage> LoadImages(const std::vector<std::string>& files)
   return images;
 }
 
+std::string DescribePixels(const cv::Mat& image) {
+  const int depth = image.depth();
+  const char* bits = depth == CV_8U ? "8-bit" : depth == CV_16U ? "16-bit" : depth == CV_8S ? "signed 8-bit"
+                   : depth == CV_16S ? "signed 16-bit" : depth == CV_32S ? "32-bit integer" : depth == CV_32F ? "32-bit float" : "64-bit float";
+  return std::to_string(image.channels()) + "-channel " + bits;
+}
+
+cv::Mat ReadCameraFrame(const std::string& path, const std::string& camera, rig::Band band, int width, int height) {
+  cv::Mat im;
+  try {
+    im = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(path, "cannot decode image: " + e.err);
+  }
+  PANOPTES_INPUT_CHECK(!im.empty(), path, "cannot read or decode image (missing, truncated or not an image)");
+  PANOPTES_INPUT_CHECK(im.cols == width && im.rows == height, path,
+                       "is " << im.cols << "x" << im.rows << " but camera " << camera << " is " << width << "x" << height);
+  PANOPTES_INPUT_CHECK(im.depth() == CV_8U || im.depth() == CV_16U, path, "is " << DescribePixels(im) << ": frames are 8- or 16-bit");
+  if (band == rig::Band::kVis)
+    PANOPTES_INPUT_CHECK(im.channels() == 1 || im.channels() == 3, path,
+                         "is " << DescribePixels(im) << ": a visible camera's frames are mono or 3-channel (BGR)");
+  else
+    PANOPTES_INPUT_CHECK(im.channels() == 1, path,
+                         "is " << DescribePixels(im) << " but camera " << camera << " is " << rig::BandName(band)
+                               << ": its frames must be single-channel (raw counts; a false-colour export hides the radiometry)");
+  return im;
+}
+
 }  // namespace panoptes::io

@@ -64,6 +64,15 @@ std::vector<double> Vec(const Eigen::Vector3d& v, double scale = 1) { return {v.
 std::vector<double> Quat(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
 }  // namespace
 
+nlohmann::json ToJson(const calib::BoardDetections& d, int cols) {
+  nlohmann::json dropped = nlohmann::json::array(), defects = nlohmann::json::array();
+  for (const auto& c : d.dropped_corners)
+    dropped.push_back({{"view", c.view}, {"corner", {c.corner.index % cols, c.corner.index / cols}}, {"residual_px", c.corner.residual_px}});
+  for (const auto& b : d.board_defects)
+    defects.push_back({{"corner", {b.index % cols, b.index / cols}}, {"views_flagged", b.views_flagged}, {"median_residual_px", b.median_residual_px}});
+  return {{"views_found", d.views.size()}, {"failures", d.failures}, {"dropped_corners", dropped}, {"board_defects", defects}, {"warnings", d.warnings}};
+}
+
 nlohmann::json ToJson(const estimation::PoseEstimate& e) {
   nlohmann::json j = {{"T", geometry::PoseToRowMajor(e.T)},
                       {"rot_deg", Eigen::AngleAxisd(e.T.linear()).angle() / kDeg},

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
 #include "core/calib/rig_calibration.h"
 
@@ -15,6 +16,11 @@ namespace panoptes::io {
 // calibration absorbs), views_used / _rejected, coverage, k3_fixed,
 // warnings.
 nlohmann::json ToJson(const calib::IntrinsicsSummary& s);
+
+// What detection dropped (docs/formats.md): dropped_corners [{view, corner [col, row],
+// residual_px}] (mislocated in that view), board_defects [{corner [col, row], views_flagged,
+// median_residual_px}] (mislocated in many views: left out of every view), warnings, failures.
+nlohmann::json ToJson(const calib::BoardDetections& d, int cols);
 
 // A pose estimate: T (16 numbers row-major, p_a = T p_b, metres), rot_deg and t_m (its
 // rotation angle and translation), std {rot_deg: [3] rotation vector, t_mm: [3]} (null without

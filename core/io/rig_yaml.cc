@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -161,7 +162,9 @@ rig::Rig ReadKalibrCamchain(const std::string& path) {
     geometry::Pose T_cam0_prev = geometry::Pose::Identity();  // T_cam0_cam(n-1)
     bool has_imu = false;
     geometry::Pose T_cam0_imu = geometry::Pose::Identity();
-    double timeshift_s = 0;
+    double timeshift0_s = 0;  // cam0's: the rig clock is cam0's
+    std::vector<std::optional<double>> timeshift_s;   // per camera, when given
+    std::vector<std::optional<geometry::Pose>> T_cam_imu_given;
     for (size_t n = 0; root["cam" + std::to_string(n)]; ++n) {
       const std::string name = "cam" + std::to_string(n);
       const YAML::Node c = root[name];
@@ -197,24 +200,41 @@ rig::Rig ReadKalibrCamchain(const std::string& path) {
         T_cam0_prev = T_cam0_prev * T_cn_cnm1.inverse();  // T_cam0_cn = T_cam0_cnm1 T_cnm1_cn
       }
       s.T_rig_sensor = T_cam0_prev;
+      T_cam_imu_given.emplace_back();
+      timeshift_s.emplace_back();
       if (c["T_cam_imu"]) {
         const geometry::Pose T_cam_imu =
             geometry::PoseFromRowMajor(Numbers(c["T_cam_imu"], 16, where + ": T_cam_imu"), where + ": T_cam_imu");
+        T_cam_imu_given.back() = T_cam_imu;
         if (!has_imu) {
           has_imu = true;
           T_cam0_imu = s.T_rig_sensor * T_cam_imu;
-          if (c["timeshift_cam_imu"]) timeshift_s = c["timeshift_cam_imu"].as<double>();
         }
       }
+      if (c["timeshift_cam_imu"]) timeshift_s.back() = c["timeshift_cam_imu"].as<double>();
       r.sensors.push_back(s);
     }
     if (has_imu) {
+      // Every camera's T_cam_imu must agree with the chain (Kalibr writes them from one estimate).
+      for (size_t n = 0; n < r.sensors.size(); ++n) {
+        if (!T_cam_imu_given[n]) continue;
+        const geometry::Pose chain = r.sensors[n].T_rig_sensor.inverse() * T_cam0_imu;
+        const double rot = Eigen::AngleAxisd(chain.linear().transpose() * T_cam_imu_given[n]->linear()).angle();
+        const double dt = (chain.translation() - T_cam_imu_given[n]->translation()).norm();
+        PANOPTES_INPUT_CHECK(rot < 1e-6 && dt < 1e-6, path + ": " + r.sensors[n].name,
+                             "T_cam_imu disagrees with the first camera's T_cam_imu through T_cn_cnm1 by " << rot * 180 / M_PI
+                                 << " deg and " << dt << " m (one rig has one IMU pose)");
+      }
+      if (timeshift_s[0]) timeshift0_s = *timeshift_s[0];
+      // Kalibr: t_imu = t_cam + shift, per camera. The rig clock is cam0's: sensor time + offset =
+      // rig time, so the IMU's offset is -shift0 and camera n's is shift_n - shift0.
+      for (size_t n = 0; n < r.sensors.size(); ++n)
+        if (timeshift_s[n]) r.sensors[n].time_offset_ns = std::llround((*timeshift_s[n] - timeshift0_s) * 1e9);
       rig::Sensor imu;
       imu.name = "imu0";
       imu.kind = rig::SensorKind::kImu;
       imu.T_rig_sensor = T_cam0_imu;
-      // Kalibr: t_imu = t_cam + shift. The rig clock is cam0's: imu time + offset = rig time.
-      imu.time_offset_ns = -int64_t(std::llround(timeshift_s * 1e9));
+      imu.time_offset_ns = -std::llround(timeshift0_s * 1e9);
       r.sensors.push_back(imu);
     }
     return r;

@@ -32,7 +32,8 @@ void WriteRigYaml(const std::string& path, const rig::Rig& rig);
 
 // Kalibr camchain.yaml / camchain-imucam.yaml (Kalibr's conventions exactly): cameras in order
 // cam0, cam1, ...; T_cn_cnm1 maps camera n-1 points into camera n; T_cam_imu maps IMU points
-// into the camera; timeshift_cam_imu: t_imu = t_cam + shift (seconds); pinhole + radtan
+// into the camera; timeshift_cam_imu: t_imu = t_cam + shift (seconds, per camera: each
+// camera keeps its own as its time_offset_ns against cam0, whose clock is the rig's); pinhole + radtan
 // (k1 k2 r1 r2 = our k1 k2 p1 p2, no k3). Import: the rig frame is cam0's; an IMU appears when
 // T_cam_imu is given (named imu0). Another camera or distortion model (omni, ds, eucm,
 // equidistant, fov) is refused naming the camera and the model.

@@ -69,7 +69,8 @@ bool FusionOptions::IsValid(std::string* why) const {
 }
 
 cv::Mat StretchTo8Bit(const cv::Mat& image, const cv::Mat& mask, double clip) {
-  PANOPTES_CHECK(mask.type() == CV_8U && mask.size() == image.size());
+  PANOPTES_CHECK_EQ(mask.type(), CV_8U);
+  PANOPTES_CHECK_EQ(mask.size(), image.size());
   const cv::Mat one = Gray(image);
   const double lo = Quantile(one, mask, clip), hi = Quantile(one, mask, 1 - clip);
   const double scale = hi > lo ? 255.0 / (hi - lo) : 1.0;
@@ -89,7 +90,8 @@ cv::Mat Fuse(const cv::Mat& vis, const cv::Mat& vis_cov, const cv::Mat& lwir, co
   const cv::Size size = has_vis ? vis.size() : lwir.size();
   cv::Mat vis8 = has_vis ? ToBgr(StretchTo8Bit(vis, vis_cov, o.clip)) : cv::Mat(size, CV_8UC3, cv::Scalar::all(0));
   if (mode == FusionMode::kVisible) return vis8;
-  PANOPTES_CHECK(lwir.size() == size && lwir.channels() == 1);
+  PANOPTES_CHECK_EQ(lwir.size(), size);
+  PANOPTES_CHECK_EQ(lwir.channels(), 1);
   const cv::Mat lwir8 = StretchTo8Bit(lwir, lwir_valid, o.clip);
   cv::Mat thermal;
   cv::applyColorMap(lwir8, thermal, o.colormap);

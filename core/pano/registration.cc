@@ -51,7 +51,9 @@ bool RegistrationOptions::IsValid(std::string* why) const {
 PairRegistration EstimatePairRegistration(const RoiSpec& roi, const RoiLayer& a, const RoiLayer& b, const RegistrationOptions& o) {
   std::string why;
   PANOPTES_INPUT_CHECK(o.IsValid(&why), "registration options", why);
-  PANOPTES_CHECK(a.image.size() == b.image.size() && a.valid.size() == a.image.size() && b.valid.size() == b.image.size());
+  PANOPTES_CHECK_EQ(a.image.size(), b.image.size());
+  PANOPTES_CHECK_EQ(a.valid.size(), a.image.size());
+  PANOPTES_CHECK_EQ(b.valid.size(), b.image.size());
   PairRegistration out;
   out.a = a.name, out.b = b.name;
   const cv::Mat both = a.valid & b.valid;

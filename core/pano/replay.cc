@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/common/error.h"
+#include "core/io/images.h"
 #include "core/io/pcd.h"
 
 namespace panoptes::pano {
@@ -145,6 +146,8 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
 
   // Each camera's frame within the sync tolerance.
   std::vector<RoiSource> sources;
+  const io::StreamFile* first_vis = nullptr;
+  cv::Mat first_vis_image;
   nlohmann::json missing = nlohmann::json::array();
   for (const auto& c : cameras_) {
     const io::StreamFile* f = Nearest(c.frames, t, sync);
@@ -152,9 +155,16 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
       missing.push_back(c.sensor->name);
       continue;
     }
-    cv::Mat image = cv::imread(f->path, cv::IMREAD_UNCHANGED);
-    PANOPTES_INPUT_CHECK(!image.empty(), f->path, "cannot be read as an image");
-    sources.push_back({c.sensor->name, *c.sensor->intrinsics, c.sensor->T_rig_sensor.inverse(), image});
+    const auto& K = *c.sensor->intrinsics;
+    cv::Mat image = io::ReadCameraFrame(f->path, c.sensor->name, c.sensor->band.value_or(rig::Band::kVis), K.width, K.height);
+    // The visible layers are blended pixel by pixel: their frames must agree in channels and depth.
+    if (c.sensor->band == rig::Band::kVis) {
+      if (!first_vis) first_vis = f, first_vis_image = image;
+      PANOPTES_INPUT_CHECK(image.type() == first_vis_image.type(), f->path,
+                           "is " << io::DescribePixels(image) << " but " << first_vis->path << " is " << io::DescribePixels(first_vis_image)
+                                 << ": the visible cameras' frames must share channels and bit depth to be blended");
+    }
+    sources.push_back({c.sensor->name, K, c.sensor->T_rig_sensor.inverse(), image});
   }
   info["cameras_missing"] = missing;
   const cv::Mat depth = RoiDepth(o_.roi, points_H, o_.depth, kNoRangeDepthM, o_.max_edge_deg);

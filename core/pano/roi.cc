@@ -266,7 +266,8 @@ void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, con
   std::string why;
   PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
   PANOPTES_INPUT_CHECK(o.IsValid(&why), "layer options", why);
-  PANOPTES_CHECK(depth.type() == CV_64F && depth.rows == roi.height && depth.cols == roi.width);
+  PANOPTES_CHECK_EQ(depth.type(), CV_64F);
+  PANOPTES_CHECK_EQ(depth.size(), cv::Size(roi.width, roi.height));
   const int W = roi.width, H = roi.height, g = o.grid;
   const double fx = roi.fx(), fy = roi.fy(), cx = W / 2.0 - 0.5, cy = H / 2.0 - 0.5;
   // Eq. 10-12 for one pixel: its point in the reference frame.
@@ -423,9 +424,12 @@ void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, c
   const int n = int(layers.size());
   const cv::Size size = layers[0]->image.size();
   const int channels = layers[0]->image.channels();
-  for (const auto* L : layers)
-    PANOPTES_CHECK(L->image.size() == size && L->image.type() == CV_MAKETYPE(CV_32F, channels) && L->valid.size() == size &&
-                   L->weight.size() == size);
+  for (const auto* L : layers) {
+    PANOPTES_CHECK_MSG(L->image.size() == size && L->image.type() == CV_MAKETYPE(CV_32F, channels), "layer " << L->name << " is "
+        << L->image.size() << " with " << L->image.channels() << " channels, " << layers[0]->name << " is " << size << " with " << channels);
+    PANOPTES_CHECK_EQ(L->valid.size(), size);
+    PANOPTES_CHECK_EQ(L->weight.size(), size);
+  }
   // One pass over every 4th pixel of every 4th row (the means are statistics of the overlaps):
   // for each ordered pair (i, j) of layers both valid at a pixel, the count and the sum of
   // layer i's (channel-mean) value there.
@@ -487,7 +491,7 @@ void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, c
   // The feather blend: sum_i g_i w_i x_i / sum_i w_i where any layer is valid.
   out->create(size, CV_MAKETYPE(CV_32F, channels));
   if (coverage) coverage->create(size, CV_8U);
-  PANOPTES_CHECK(channels <= 4);
+  PANOPTES_CHECK_LE(channels, 4);
   cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
     std::vector<const float*> img(static_cast<size_t>(n)), wt(static_cast<size_t>(n));
     std::vector<const uint8_t*> ok(static_cast<size_t>(n));

@@ -7,9 +7,11 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include "core/calib/chessboard.h"
+#include "core/calib/intrinsics.h"
 #include "core/common/error.h"
 
 namespace panoptes::calib {
@@ -89,6 +91,59 @@ TEST(CameraPair, ReportedStdMatchesTheSpread) {
     EXPECT_GT(spread / sd, 0.75) << "component " << i;
     EXPECT_LT(spread / sd, 1.25) << "component " << i;
   }
+}
+
+// The intrinsics' uncertainty enters T_a_b's: each trial's cameras are the truth plus an error
+// drawn from their calibration's covariance (here that of a calibration from views like these);
+// given the covariance, the reported std matches the spread of T_a_b within +-25 %; without it
+// the std holds the corner noise alone and the spread exceeds it.
+TEST(CameraPair, ReportedStdIncludesTheIntrinsicsUncertainty) {
+  constexpr int kTrials = 100;
+  constexpr int kN = camera::BrownConrady::kNumParams;
+  // Covariances of the two cameras' intrinsics from a calibration on 12 views each (0.2 px).
+  const PairScene cal(0.2, 77);
+  std::vector<CalibrationView> va, vb;
+  for (const auto& p : cal.pairs) va.push_back(p.a), vb.push_back(p.b);
+  const auto ia = CalibrateIntrinsics(va, cal.a.width, cal.a.height, IntrinsicsOptions{});
+  const auto ib = CalibrateIntrinsics(vb, cal.b.width, cal.b.height, IntrinsicsOptions{});
+  ASSERT_TRUE(ia.covariance_ok && ib.covariance_ok);
+  auto draw = [](const camera::CameraModel& truth, const estimation::IntrinsicsCovariance& cov, std::mt19937_64* g) {
+    const Eigen::SelfAdjointEigenSolver<estimation::IntrinsicsCovariance> eig(cov);
+    std::normal_distribution<double> N(0, 1);
+    Eigen::Matrix<double, kN, 1> z;
+    for (int i = 0; i < kN; ++i) z[i] = N(*g) * std::sqrt(std::max(0.0, eig.eigenvalues()[i]));
+    const Eigen::Matrix<double, kN, 1> d = eig.eigenvectors() * z;
+    auto p = truth.params;
+    for (int i = 0; i < kN; ++i) p[i] += d[i];
+    return camera::CameraModel::FromPinhole(truth.width, truth.height, p[0], p[1], p[2], p[3], {p[4], p[5], p[6], p[7], p[8]});
+  };
+  std::mt19937_64 g(2024);
+  Eigen::Matrix<double, 6, 1> sq = Eigen::Matrix<double, 6, 1>::Zero(), with = sq, without = sq;
+  for (int t = 0; t < kTrials; ++t) {
+    const PairScene s(0.1, 500 + t);
+    const auto a = draw(s.a, ia.covariance, &g), b = draw(s.b, ib.covariance, &g);
+    CameraPairOptions po;
+    po.intrinsics_covariance_a = ia.covariance;
+    po.intrinsics_covariance_b = ib.covariance;
+    const auto r = CalibrateCameraPair(a, b, s.pairs, po);
+    ASSERT_TRUE(r.covariance_ok) << r.covariance_message;
+    EXPECT_EQ(r.uncertainty_sources, "corners+intrinsics");
+    const auto r0 = CalibrateCameraPair(a, b, s.pairs);
+    EXPECT_EQ(r0.uncertainty_sources, "corners");
+    sq += PoseError(r.T_a_b, s.T_a_b).cwiseAbs2();
+    with.head<3>() += r.rot_std_deg.cwiseAbs2(), with.tail<3>() += r.t_std_m.cwiseAbs2();
+    without.head<3>() += r0.rot_std_deg.cwiseAbs2(), without.tail<3>() += r0.t_std_m.cwiseAbs2();
+  }
+  double worst_without = 0;
+  for (int i = 0; i < 6; ++i) {
+    const double spread = std::sqrt(sq[i] / kTrials), sd = std::sqrt(with[i] / kTrials), sd0 = std::sqrt(without[i] / kTrials);
+    std::printf("  component %d: spread %.3g, reported %.3g (ratio %.2f), corners only %.3g (ratio %.2f)\n", i, spread, sd,
+                spread / sd, sd0, spread / sd0);
+    EXPECT_GT(spread / sd, 0.75) << "component " << i;
+    EXPECT_LT(spread / sd, 1.25) << "component " << i;
+    worst_without = std::max(worst_without, spread / sd0);
+  }
+  EXPECT_GT(worst_without, 1.25);  // the corners-only std is the one that was too small
 }
 
 // A view whose detection in camera b is numbered from the other end of the board (the 180 deg

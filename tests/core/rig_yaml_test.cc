@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "core/common/error.h"
 #include "tests/common/fuzz.h"
@@ -193,6 +195,62 @@ cam1:
   EXPECT_NEAR(r.Get("imu0", "t").T_rig_sensor.translation().y(), -0.02, 1e-12);
   EXPECT_EQ(r.Get("imu0", "t").time_offset_ns, -4'000'000);  // imu clock + offset = cam0 clock
   EXPECT_DOUBLE_EQ(r.Get("cam0", "t").intrinsics->params[6], 0.00019359);  // r1 = p1
+}
+
+// Each camera keeps its own time shift, and the round trip from-kalibr / to-kalibr keeps every
+// number of the camchain (tests/data/kalibr/camchain-imucam.yaml with cam1's shift changed to
+// differ from cam0's) within 1e-9.
+TEST(KalibrCamchain, EveryCameraKeepsItsTimeShiftAndEveryNumberRoundTrips) {
+  std::ifstream in(std::string(PANOPTES_TEST_DATA_DIR) + "/kalibr/camchain-imucam.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto second = text.rfind("timeshift_cam_imu: 0.0013");
+  ASSERT_NE(second, std::string::npos);
+  text.replace(second, std::string("timeshift_cam_imu: 0.0013").size(), "timeshift_cam_imu: 0.0047125");
+  const std::string src = ::testing::TempDir() + "camchain_shifts.yaml", dst = ::testing::TempDir() + "camchain_shifts_out.yaml";
+  std::ofstream(src) << text;
+  const auto r = ReadKalibrCamchain(src);
+  EXPECT_EQ(r.Get("imu0", "t").time_offset_ns, -1'300'000);
+  EXPECT_EQ(r.Get("cam0", "t").time_offset_ns, 0);
+  EXPECT_EQ(r.Get("cam1", "t").time_offset_ns, 4'712'500 - 1'300'000);  // cam1 clock + offset = cam0 clock
+  WriteKalibrCamchain(dst, r);
+  const YAML::Node a = YAML::LoadFile(src), b = YAML::LoadFile(dst);
+  int compared = 0;
+  std::function<void(const YAML::Node&, const YAML::Node&, const std::string&)> same = [&](const YAML::Node& x, const YAML::Node& y,
+                                                                                          const std::string& where) {
+    ASSERT_TRUE(y.IsDefined()) << where << " missing after the round trip";
+    if (x.IsMap()) {
+      for (const auto& kv : x) same(kv.second, y[kv.first.as<std::string>()], where + "." + kv.first.as<std::string>());
+    } else if (x.IsSequence()) {
+      ASSERT_EQ(x.size(), y.size()) << where;
+      for (size_t i = 0; i < x.size(); ++i) same(x[i], y[i], where + "[" + std::to_string(i) + "]");
+    } else {
+      double u = 0, v = 0;
+      if (!YAML::convert<double>::decode(x, u)) return;  // strings (rostopic, models)
+      ASSERT_TRUE(YAML::convert<double>::decode(y, v)) << where;
+      EXPECT_NEAR(u, v, 1e-9) << where;
+      ++compared;
+    }
+  };
+  same(a, b, "camchain");
+  EXPECT_GT(compared, 60);  // 2 cameras: intrinsics, distortion, resolution, 2-3 matrices, shifts
+}
+
+// One rig has one IMU: a camera whose T_cam_imu disagrees with the chain is refused, named.
+TEST(KalibrCamchain, RefusesInconsistentImuPoses) {
+  std::ifstream in(std::string(PANOPTES_TEST_DATA_DIR) + "/kalibr/camchain-imucam.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto at = text.find("-0.131248694089343");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("-0.131248694089343").size(), "-0.141248694089343");  // 1 cm off
+  const std::string path = ::testing::TempDir() + "camchain_bad_imu.yaml";
+  std::ofstream(path) << text;
+  try {
+    ReadKalibrCamchain(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cam1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("T_cam_imu"), std::string::npos) << e.what();
+  }
 }
 
 TEST(KalibrCamchain, RefusesWhatItCannotHold) {

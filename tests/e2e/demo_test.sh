@@ -5,20 +5,12 @@ set -eu
 bin=$1
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-# One clean-clone CI run (2026-12-16) saw the demo die with SIGSEGV once, after its last render,
-# and pass on every rerun (9 of 9, with and without CPU load): a crash is retried once, loudly,
-# so it stays visible in the log while it is investigated (noted in the issue); two crashes fail.
+# A crash fails the test: no retry (panoptes prints a backtrace on SIGSEGV / SIGABRT first).
 set +e
 "$bin" demo --quick --no-images --out "$out" >/dev/null
 rc=$?
-if [ $rc -ge 128 ]; then
-  echo "WARNING: panoptes demo --quick died with signal $((rc - 128)); retrying once" >&2
-  rm -rf "$out" && mkdir -p "$out"
-  "$bin" demo --quick --no-images --out "$out" >/dev/null
-  rc=$?
-fi
 set -e
-[ $rc -eq 0 ] || { echo "demo failed with exit code $rc" >&2; exit 1; }
+[ $rc -eq 0 ] || { echo "demo failed with exit code $rc$([ $rc -ge 128 ] && echo " (signal $((rc - 128)))")" >&2; exit 1; }
 python3 - "$out" <<'PY'
 import json, os, struct, sys, zlib
 out = sys.argv[1]

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/io/files.h"
 #include "core/common/error.h"
 #include "core/imu/allan.h"
 #include "core/io/columns.h"
@@ -86,9 +87,7 @@ void RegisterAllan(CLI::App& app) {
       for (const auto& w : t.warnings) j["warnings"].push_back(w);
     }
     for (const auto& w : j["warnings"]) std::fprintf(stderr, "panoptes: warning: %s: %s\n", o->input.c_str(), w.get<std::string>().c_str());
-    std::ofstream f(o->json);
-    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
-    f << j.dump(2) << "\n";
+    io::WriteTextFile(o->json, j.dump(2) + "\n");
   });
 }
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/io/files.h"
 #include "core/calib/camera_pair.h"
 #include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
@@ -39,6 +40,19 @@ void ParseBoard(const std::string& s, int* cols, int* rows) {
     throw InputError("--board", "'" + s + "' is not <cols>x<rows> (inner corners), e.g. 9x6");
   }
   PANOPTES_INPUT_CHECK(*cols >= 2 && *rows >= 2, "--board", "'" << s << "' needs at least 2x2 inner corners");
+}
+
+// Detection's warnings on stderr: images without the board, corners dropped, board defects.
+void ReportDetections(const calib::BoardDetections& det, int cols) {
+  for (const auto& w : det.warnings) std::fprintf(stderr, "panoptes: warning: %s\n", w.c_str());
+  for (const auto& f : det.failures) std::fprintf(stderr, "panoptes: warning: %s\n", f.c_str());
+  for (const auto& b : det.board_defects)
+    std::fprintf(stderr, "panoptes: warning: board corner %d,%d is off the board model in %d views (median %.2f px): "
+                         "a warped or misprinted square; left out of every view\n", b.index % cols, b.index / cols, b.views_flagged,
+                 b.median_residual_px);
+  for (const auto& c : det.dropped_corners)
+    std::fprintf(stderr, "panoptes: warning: %s: corner %d,%d dropped (%.2f px off the board model)\n", c.view.c_str(),
+                 c.corner.index % cols, c.corner.index / cols, c.corner.residual_px);
 }
 
 // One triad of an IMU recording ('t x y z' or EuRoC's data.csv), in seconds since the record's
@@ -139,9 +153,7 @@ void RegisterCalibrateAccel(CLI::App* cal) {
                         {"warnings", warnings},
                         {"model", o->model},
                         {"gravity", o->gravity}};
-    std::ofstream f(o->json);
-    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
-    f << j.dump(2) << "\n";
+    io::WriteTextFile(o->json, j.dump(2) + "\n");
     std::printf("%zu static intervals; scale %.6g %.6g %.6g, bias %.6g %.6g %.6g\n", pos.size(), c.scale.x(), c.scale.y(),
                 c.scale.z(), c.bias.x(), c.bias.y(), c.bias.z());
   });
@@ -204,9 +216,7 @@ void RegisterCalibrateGyro(CLI::App* cal) {
                         {"time_origin_ns", rec.time_origin_ns},
                         {"warnings", rec.warnings}};
     if (o->segments.empty()) j["threshold"] = threshold;
-    std::ofstream f(o->json);
-    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
-    f << j.dump(2) << "\n";
+    io::WriteTextFile(o->json, j.dump(2) + "\n");
   });
 }
 
@@ -218,7 +228,7 @@ void RegisterCalibratePair(CLI::App* cal) {
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = cal->add_subcommand("pair", "Extrinsics of two calibrated cameras that see the board together (METHOD.md 1, "
-                                          "step 3): T_a_b with its covariance, both intrinsics held fixed.");
+                                          "step 3): T_a_b with its covariance, the intrinsics under their calibration's covariance.");
   cmd->add_option("--images-a", o->images_a, "camera a's images or quoted globs; paired with b's by position in the sorted lists")
       ->required()->expected(1, -1);
   cmd->add_option("--images-b", o->images_b, "camera b's images or quoted globs")->required()->expected(1, -1);
@@ -227,7 +237,7 @@ void RegisterCalibratePair(CLI::App* cal) {
   cmd->add_option("--board", o->board, "inner corners <cols>x<rows>, e.g. 9x6")->required();
   cmd->add_option("--square", o->square, "square side, metres (the unit of the baseline)")->required()->check(Positive());
   cmd->add_option("--json", o->json, "output JSON: T_a_b (16 numbers, row-major, p_a = T_a_b p_b, metres), rot_deg, "
-                                     "baseline_m, rms_px, pairs_used, pairs_rejected, std {rot_deg [3], t_m [3]}")
+                                     "baseline_m, rms_px, pairs_used, pairs_rejected, uncertainty_sources, std {rot_deg [3], t_m [3]}")
       ->required();
   cmd->add_option("--out", o->out, "rig file with the two cameras (a's frame = the rig frame)");
   cmd->callback([o] {
@@ -247,6 +257,8 @@ void RegisterCalibratePair(CLI::App* cal) {
     co_a.invert = fa.band == "lwir";
     co_b.invert = fb.band == "lwir";
     const auto det_a = calib::DetectBoardViews(images_a, co_a, o->square), det_b = calib::DetectBoardViews(images_b, co_b, o->square);
+    ReportDetections(det_a, co.cols);
+    ReportDetections(det_b, co.cols);
     std::vector<calib::PairView> pairs;
     nlohmann::json rejected = nlohmann::json::array();
     for (size_t i = 0; i < images_a.size(); ++i) {
@@ -259,7 +271,16 @@ void RegisterCalibratePair(CLI::App* cal) {
       pairs.push_back({det_a.views[size_t(ia - det_a.source_index.begin())], det_b.views[size_t(ib - det_b.source_index.begin())]});
     }
     for (const auto& r : rejected) std::fprintf(stderr, "panoptes: warning: %s\n", r.get<std::string>().c_str());
-    const auto s = calib::CalibrateCameraPair(fa.camera, fb.camera, pairs);
+    // The intrinsics' uncertainty enters T_a_b's through their covariance (the camera files of
+    // `calibrate intrinsics` carry it); a file without one is taken as exact, with a warning.
+    calib::CameraPairOptions po;
+    po.intrinsics_covariance_a = fa.intrinsics_covariance;
+    po.intrinsics_covariance_b = fb.intrinsics_covariance;
+    for (const auto* f : {&o->camera_a, &o->camera_b})
+      if (!(f == &o->camera_a ? fa : fb).intrinsics_covariance)
+        std::fprintf(stderr, "panoptes: warning: %s: no intrinsics_covariance: T_a_b's std leaves out the intrinsics' uncertainty\n",
+                     f->c_str());
+    const auto s = calib::CalibrateCameraPair(fa.camera, fb.camera, pairs, po);
     for (const auto& r : s.views_rejected) {
       std::fprintf(stderr, "panoptes: warning: %s\n", r.c_str());
       rejected.push_back(r);
@@ -271,14 +292,15 @@ void RegisterCalibratePair(CLI::App* cal) {
                         {"baseline_m", s.T_a_b.translation().norm()},
                         {"rms_px", s.rms_px},
                         {"pairs_used", s.pairs_used},
+                        {"uncertainty_sources", s.uncertainty_sources},
                         {"pairs_rejected", rejected.size()},
                         {"rejected", rejected},
+                        {"detection_a", io::ToJson(det_a, co.cols)},
+                        {"detection_b", io::ToJson(det_b, co.cols)},
                         {"std", s.covariance_ok ? nlohmann::json{{"rot_deg", {s.rot_std_deg.x(), s.rot_std_deg.y(), s.rot_std_deg.z()}},
                                                                  {"t_m", {s.t_std_m.x(), s.t_std_m.y(), s.t_std_m.z()}}}
                                                 : nlohmann::json(nullptr)}};
-    std::ofstream f(o->json);
-    PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
-    f << j.dump(2) << "\n";
+    io::WriteTextFile(o->json, j.dump(2) + "\n");
     if (!o->out.empty()) {
       rig::Rig r;
       for (int k = 0; k < 2; ++k) {
@@ -331,9 +353,7 @@ void RegisterCalibrateRig(CLI::App* cal) {
     for (const auto& f : s.detection_failures) std::fprintf(stderr, "panoptes: board not found: %s\n", f.c_str());
     io::WriteRigYaml(o->out, s.rig);
     if (!o->json.empty()) {
-      std::ofstream f(o->json);
-      PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
-      f << io::ToJson(s).dump(2) << "\n";
+      io::WriteTextFile(o->json, io::ToJson(s).dump(2) + "\n");
     }
     std::printf("%zu sensors calibrated into %s; joint refinement RMS %.3f -> %.3f px over %d views\n", s.rig.sensors.size(),
                 o->out.c_str(), s.refinement.rms_px_before, s.refinement.rms_px_after, s.refinement.views);
@@ -392,24 +412,24 @@ void RegisterCalibrate(CLI::App& app) {
     RequireValid(o->io, "calibrate intrinsics");
     const std::vector<calib::NamedImage> images = io::LoadImages(io::ExpandImagePaths(o->images));
     const auto det = calib::DetectBoardViews(images, co, o->square);
-    for (const auto& f : det.failures) std::fprintf(stderr, "panoptes: warning: %s\n", f.c_str());
+    ReportDetections(det, co.cols);
     PANOPTES_INPUT_CHECK(!det.views.empty(), "calibration", "the " << o->board << " board was not found in any of the "
                                                                     << images.size() << " images");
     const auto s = calib::CalibrateIntrinsics(det.views, images[0].image.cols, images[0].image.rows, o->io);
     for (const auto& w : s.warnings) std::fprintf(stderr, "panoptes: warning: %s\n", w.c_str());
     if (!o->out.empty())
-      io::WriteCameraYaml(o->out, {"", o->band, s.camera, s.stddev, s.rms_px, s.views_used, s.views_rejected});
+      io::WriteCameraYaml(o->out, {"", o->band, s.camera, s.stddev, s.rms_px, s.views_used, s.views_rejected,
+                                   s.covariance_ok ? std::optional(s.covariance) : std::nullopt});
     nlohmann::json j = io::ToJson(s);
     j["projection_range_m"] = io::NumberOrNull(o->io.projection_range_m);  // null: infinity
     j["detection_failures"] = det.failures;
+    j["detection"] = io::ToJson(det, co.cols);
     nlohmann::json per_view = nlohmann::json::array();
     for (size_t i = 0; i < det.views.size(); ++i)
       per_view.push_back({{"image", det.views[i].name}, {"rms_px", s.view_rms_px[i]}, {"rejected", bool(s.view_rejected[i])}});
     j["views"] = per_view;
     if (!o->json.empty()) {
-      std::ofstream f(o->json);
-      PANOPTES_INPUT_CHECK(f.good(), o->json, "cannot write JSON");
-      f << j.dump(2) << "\n";
+      io::WriteTextFile(o->json, j.dump(2) + "\n");
     }
     std::printf("rms %.4f px, fx %.3f fy %.3f cx %.3f cy %.3f, %d views used, %d rejected\n", s.rms_px, s.camera.fx(),
                 s.camera.fy(), s.camera.cx(), s.camera.cy(), s.views_used, s.views_rejected);

@@ -15,10 +15,12 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include <opencv2/core.hpp>
 
+#include "core/io/files.h"
 #include "validation/campaign.h"
 #include "validation/campaign_report.h"
 #include "validation/cli/commands.h"
@@ -89,16 +91,7 @@ fs::path TrialFile(const fs::path& dir, int trial) {
   return dir / "trials" / name;
 }
 
-void WriteAtomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp);
-    out << text;
-    out.flush();
-    PANOPTES_INPUT_CHECK(out.good(), path.string(), "cannot write");
-  }
-  fs::rename(tmp, path);
-}
+void WriteAtomically(const fs::path& path, const std::string& text) { io::WriteFileAtomically(path.string(), text); }
 
 // Rank 0's dispatcher: answers every other rank's request with the next trial (-1: none left)
 // until each has been told to stop.
@@ -135,7 +128,7 @@ void RegisterCampaign(CLI::App& app) {
   struct Opts {
     std::string config, out, stages;
     int trials = 0, threads = 0;
-    uint64_t seed = 0;
+    std::optional<uint64_t> seed;  // 0 is a seed like any other
     bool quick = false, resume = false, no_plots = false;
   };
   auto o = std::make_shared<Opts>();
@@ -164,7 +157,7 @@ void RegisterCampaign(CLI::App& app) {
         for (std::string s; std::getline(ss, s, ',');) c.stages.push_back(s);
       }
       if (o->trials) c.trials = o->trials;
-      if (o->seed) c.seed = o->seed;
+      if (o->seed) c.seed = *o->seed;
       if (o->quick) c.quick = true;
       c.Validate("campaign");
       if (!o->no_plots && mpi.rank() == 0) validation::plots::RequireDisplay();

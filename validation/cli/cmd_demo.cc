@@ -3,7 +3,9 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 
+#include "core/io/files.h"
 #include "validation/campaign.h"
 #include "validation/cli/commands.h"
 #include "validation/cli/progress.h"
@@ -34,7 +36,7 @@ void RegisterDemo(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "master seed of renders and sensor noise")->capture_default_str();
   cmd->callback([o] {
     if (!o->no_plots) validation::plots::RequireDisplay();  // fail before minutes of rendering
-    fs::create_directories(o->out);
+    io::CreateOutputDirectory(o->out);
     auto scenario = validation::DefaultScenario(validation::DefaultScenesDir(), o->quick);
     scenario.seed = o->seed;
     ProgressBar bar("demo: intrinsics");
@@ -119,12 +121,12 @@ void RegisterDemo(CLI::App& app) {
     const double secs_budget =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - secs - secs_imu - secs_rig - secs_pano;
     metrics["timing_s"] = {{"intrinsics", secs}, {"imu", secs_imu}, {"rig", secs_rig}, {"pano", secs_pano}, {"error_budget", secs_budget}};
-    std::ofstream(fs::path(o->out) / "metrics.json") << metrics.dump(2) << "\n";
+    io::WriteTextFile((fs::path(o->out) / "metrics.json").string(), metrics.dump(2) + "\n");
 
     std::vector<std::string> all_plots;
     for (const auto* files : {&intr.plot_files, &imu.plot_files, &rig.plot_files, &pano.plot_files})
       all_plots.insert(all_plots.end(), files->begin(), files->end());
-    std::ofstream rep(fs::path(o->out) / "report.md");
+    std::ostringstream rep;
     rep << "# panoptes demo report\n\nScenario `" << scenario.name << "`, seed " << scenario.seed
         << (o->quick ? " (quick mode)" : "") << ". Every figure is measured against the simulator's ground truth.\n\n";
     for (const auto* lines : {&intr.report_lines, &imu.report_lines, &rig.report_lines, &pano.report_lines}) {
@@ -137,6 +139,7 @@ void RegisterDemo(CLI::App& app) {
     for (const auto& f : pano.image_files) rep << "- `" << fs::relative(f, o->out).string() << "`\n";
     rep << "\nStage times: intrinsics " << secs << " s, imu " << secs_imu << " s, rig " << secs_rig << " s, pano " << secs_pano
         << " s, error budget " << secs_budget << " s.\n";
+    io::WriteTextFile((fs::path(o->out) / "report.md").string(), rep.str());
 
     // The self-contained HTML report: bounds, every stage's tables, the budget, the plots.
     validation::report::Html html("panoptes demo report");

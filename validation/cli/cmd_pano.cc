@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/io/files.h"
 #include "core/io/dataset.h"
 #include "core/io/results_json.h"
 #include "core/io/rig_yaml.h"
@@ -119,7 +120,7 @@ void RegisterPano(CLI::App& app) {
       }
       times = {t};
     }
-    fs::create_directories(o->out);
+    io::CreateOutputDirectory(o->out);
     nlohmann::json frames = nlohmann::json::array();
     cv::VideoWriter video;
     ProgressBar bar("pano");
@@ -155,9 +156,7 @@ void RegisterPano(CLI::App& app) {
                               {"range", o->range}, {"depth", o->depth}, {"fusion", o->fusion}, {"blend", o->blend},
                               {"video", all ? nlohmann::json("roi.mp4") : nlohmann::json(nullptr)}, {"frames", frames}};
     const std::string jpath = (fs::path(o->out) / "pano.json").string();
-    std::ofstream jf(jpath);
-    PANOPTES_INPUT_CHECK(jf.good(), jpath, "cannot write JSON");
-    jf << j.dump(2) << "\n";
+    io::WriteTextFile(jpath, j.dump(2) + "\n");
     std::printf("%zu ROI frame(s) written to %s\n", times.size(), o->out.c_str());
   });
 }

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/io/files.h"
 #include "core/io/rig_yaml.h"
 #include "validation/cli/commands.h"
 
@@ -64,9 +65,7 @@ void RegisterRig(CLI::App& app) {
       std::printf("%-12s %9.4f deg %9.3f mm\n", s.name.c_str(), rot_deg, trans_mm);
     }
     if (!c->json.empty()) {
-      std::ofstream f(c->json);
-      PANOPTES_INPUT_CHECK(f.good(), c->json, "cannot write JSON");
-      f << j.dump(2) << "\n";
+      io::WriteTextFile(c->json, j.dump(2) + "\n");
     }
   });
 }

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/io/files.h"
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
 #include "sim/imu_simulator.h"
@@ -36,9 +37,7 @@ void WriteDeviceTruth(const std::string& path, const sim::ImuModel& m, uint64_t 
   };
   const nlohmann::json j = {{"preset", m.preset}, {"seed", seed}, {"rate_hz", m.rate_hz}, {"gravity", m.gravity},
                             {"gyro", triad(m.gyro)}, {"accel", triad(m.accel)}};
-  std::ofstream f(path);
-  PANOPTES_INPUT_CHECK(f.good(), path, "cannot write JSON");
-  f << j.dump(2) << "\n";
+  io::WriteTextFile(path, j.dump(2) + "\n");
 }
 
 }  // namespace

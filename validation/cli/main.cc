@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -15,7 +16,7 @@
 
 namespace {
 
-// A crash is a bug: leave a backtrace on stderr (addresses resolve with addr2line against the
+// A crash (or an abort: a failed PANOPTES_CHECK, std::terminate) is a bug: leave a backtrace on stderr (addresses resolve with addr2line against the
 // binary), then die of the same signal.
 void PrintBacktraceAndDie(int sig) {
   static const char kMsg[] = "panoptes: internal error: fatal signal; backtrace:\n";
@@ -30,7 +31,7 @@ void PrintBacktraceAndDie(int sig) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, PrintBacktraceAndDie);
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, PrintBacktraceAndDie);
   CLI::App app{"panoptes — simulation and validation testbed for distributed-aperture panoramic vision "
                "(multispectral cameras, IMU, range sensors). See README.md and docs/."};
   app.require_subcommand(1);
@@ -71,6 +72,11 @@ int main(int argc, char** argv) {
   } catch (const panoptes::NumericalError& e) {
     std::fprintf(stderr, "panoptes: error: numerical failure: %s\n", e.what());
     return 3;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // An unwritable or full output folder: the system's failure, not the program's.
+    const std::string path = e.path1().empty() ? std::string("filesystem") : e.path1().string();
+    std::fprintf(stderr, "panoptes: error: %s: %s\n", path.c_str(), e.code().message().c_str());
+    return 2;
   } catch (const cv::Exception& e) {
     // Bad input is turned into InputError where it is read; an OpenCV exception here is a bug.
     std::fprintf(stderr, "panoptes: internal error: OpenCV: %s (%s:%d)\n", e.err.c_str(), e.file.c_str(), e.line);
