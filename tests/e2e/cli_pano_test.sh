@@ -117,4 +117,16 @@ expect_error "rig: has no lidar (--range lidar)" "$bin" pano --dataset "$ds" --r
 cp -r "$ds" "$tmp/bad"
 rm "$tmp/bad/flight/mav0/cam1_swir/data/$(sed -n 2p "$ds/flight/mav0/cam1_swir/data.csv" | cut -d, -f2)"
 expect_error "cam1_swir/data.csv:2: file .* is missing" "$bin" pano --dataset "$tmp/bad" --rig "$ds/truth/rig.yaml" --out "$tmp/e"
+# Frames that do not fit their camera: a one-line error naming the file, never an abort.
+frame_of() { echo "$1/flight/mav0/$2/data/$(sed -n 2p "$1/flight/mav0/$2/data.csv" | cut -d, -f2 | tr -d '\r')"; }
+png="$src/tests/e2e/write_png.py"
+for case in "cam3_vis 1280 1024 1 8:must share channels and bit depth" "cam3_vis 1280 1024 3 16:must share channels and bit depth" \
+            "cam2_lwir 640 512 3 8:must be single-channel" "cam1_swir 320 256 1 16:is 320x256 but camera cam1_swir is 640x512" \
+            "cam0_vis 1280 1024 3 8 3000:cannot read or decode image" "cam2_lwir 640 512 4 8:must be single-channel"; do
+  set -- ${case%%:*}
+  rm -rf "$tmp/badf" && cp -r "$ds" "$tmp/badf"
+  f=$(frame_of "$tmp/badf" "$1")
+  python3 "$png" "$f" "$2" "$3" "$4" "$5" ${6:-}
+  expect_error "$(basename "$f"): .*${case#*:}" "$bin" pano --dataset "$tmp/badf" --rig "$ds/truth/rig.yaml" --frames all --size 128x96 --out "$tmp/e"
+done
 exit $fail
