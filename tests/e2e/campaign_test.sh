@@ -104,6 +104,16 @@ expect_error "unknown stage 'panorama'" "$bin" campaign --stages panorama --out 
 expect_error "holds a campaign already" "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/one" --no-plots
 expect_error "another configuration" "$bin" campaign --config "$tmp/c.yaml" --trials 8 --out "$tmp/one" --no-plots --resume
 check "the refused runs left trials.jsonl as it was" cmp "$tmp/one/trials.jsonl" "$tmp/one_before.jsonl"
+# --seed 0 is a seed like any other: it is the campaign's seed, and its replicate's streams differ
+# from the default seed's.
+"$bin" campaign --stages imu --trials 1 --quick --seed 0 --no-plots --out "$tmp/seed0" >/dev/null 2>&1 || fail=1
+"$bin" campaign --stages imu --trials 1 --quick --no-plots --out "$tmp/seed2019" >/dev/null 2>&1 || fail=1
+check "--seed 0 is honoured" python3 - "$tmp/seed0" "$tmp/seed2019" <<'PY'
+import json, os, sys
+a, b = (json.load(open(os.path.join(d, "campaign.json"))) for d in sys.argv[1:3])
+ta, tb = (json.loads(open(os.path.join(d, "trials.jsonl")).readline()) for d in sys.argv[1:3])
+sys.exit(0 if a["seed"] == 0 and b["seed"] == 2019 and ta["seed"] != tb["seed"] else 1)
+PY
 
 "$src/tests/e2e/check_report.sh" "$tmp/one/report.html" "${TEST_OUTPUT_DIR:-/tmp}/campaign_report.png" 10 || fail=1
 exit $fail

@@ -228,6 +228,11 @@ printf '0 1.0\n0.01 nan\n0.02 3.0\n' >"$tmp/nan.txt"
 expect_error "not a finite number" "$bin" allan --input "$tmp/nan.txt" --json "$tmp/x.json"
 printf '0 1.0\n0.01 x2\n' >"$tmp/word.txt"
 expect_error "word.txt:2" "$bin" allan --input "$tmp/word.txt" --json "$tmp/x.json"
+# Filesystem failures: a full disk and an output folder under a file are one line, exit 2.
+nbs="$src/tests/data/allan-nbs14/nbs14_1000point_freq.txt"
+expect_error "/dev/full: cannot write: No space left on device" "$bin" allan --input "$nbs" --rate 1 --json /dev/full
+touch "$tmp/plain_file"
+expect_error "plain_file/sub/x.json: cannot open for writing" "$bin" allan --input "$nbs" --rate 1 --json "$tmp/plain_file/sub/x.json"
 # Accelerometer from one recording: 2 s still, then 14 random static positions, 200 Hz, raw counts.
 python3 - "$tmp/accel.txt" <<'PY'
 import math, random, sys

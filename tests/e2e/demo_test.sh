@@ -44,9 +44,10 @@ for name in ["cam1_swir", "cam2_lwir", "cam3_vis", "cam4_vis"]:
     r = rig[name]
     assert r["via"] == ("direct" if name in ("cam1_swir", "cam2_lwir") else "aux0_vis@" + ("left" if name == "cam3_vis" else "right")), r
     # The joint estimate's error within 3 of its own std on each of the six components, and
-    # the same for the pairwise chain at its (intrinsics-fixed) std where the intrinsics error
-    # does not dominate; both land within a few hundredths of a degree and a few mm.
+    # the pairwise estimate's within 3 of its std, which carries the intrinsics' covariance
+    # (issue 18); both land within a few hundredths of a degree and a few mm.
     assert r["err_over_std_max"] < 3, (name, r)
+    assert r["pairwise"]["err_over_std_max"] <= 3, (name, r["pairwise"])
     assert r["rot_err_deg"] < 0.06 and r["trans_err_mm"] < 3, (name, r)
 assert rig["refinement"]["rms_px_after"] <= rig["refinement"]["rms_px_before"], rig["refinement"]
 assert rig["refinement"]["rms_px_after"] < 0.1, rig["refinement"]

@@ -46,6 +46,18 @@ TEST_F(DefaultRig, ExtrinsicsAfterTheJointRefinement) {
   EXPECT_LE(result_->calibration.refinement.rms_px_after, result_->calibration.refinement.rms_px_before);
 }
 
+// The pairwise estimates (direct, or chained through the auxiliary camera) within 3 of their
+// std on each component: it carries the intrinsics' covariance (issue 18; it left it out before
+// and the errors were 3.3-18.9 of it).
+TEST_F(DefaultRig, PairwiseExtrinsicsWithinTheirStd) {
+  for (const auto& c : result_->cameras) {
+    ASSERT_TRUE(c.pairwise.covariance_ok) << c.name;
+    const auto e = estimation::PoseError(c.pairwise.T, c.truth);
+    for (int i = 0; i < 6; ++i)
+      EXPECT_LT(std::abs(e[i]), 3 * std::sqrt(c.pairwise.covariance(i, i))) << c.name << " component " << i;
+  }
+}
+
 // Camera-IMU within 0.05 deg with the optimal estimator at M = 10 positions; the signs of
 // these quaternions agree, so the paper's plain average matches the others here (its failure
 // on mixed signs is tests/core/cam_imu_rotation_test.cc's).
