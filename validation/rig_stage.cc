@@ -187,12 +187,16 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
                   {"aligned_rot_err_deg", cam_imu_err(ci.sign_aligned)},
                   {"optimal_rot_err_deg", cam_imu_err(ci.optimal)},
                   {"optimal_std_deg", ci.optimal.std_deg.norm()},
+                  {"optimal_scatter_std_deg", ci.optimal.scatter_std_deg.norm()},
+                  {"optimal_levelling_std_deg", ci.optimal.levelling_std_deg.norm()},
+                  {"optimal_err_over_std", cam_imu_err(ci.optimal) / ci.optimal.std_deg.norm()},
                   {"residual_rms_deg", ci.optimal.residual_rms_deg},
                   {"message", ci.message}};
   rep.push_back("");
   rep.push_back("Camera-IMU rotation from " + std::to_string(ci.positions) + " target positions (METHOD.md 5): error paper " +
                 Fmt(cam_imu_err(ci.paper)) + " deg, sign-aligned " + Fmt(cam_imu_err(ci.sign_aligned)) + " deg, optimal " +
-                Fmt(cam_imu_err(ci.optimal)) + " deg (scatter std " + Fmt(ci.optimal.std_deg.norm()) + " deg).");
+                Fmt(cam_imu_err(ci.optimal)) + " deg (std " + Fmt(ci.optimal.std_deg.norm()) + " deg: the positions' scatter " +
+                Fmt(ci.optimal.scatter_std_deg.norm()) + ", the accelerometer's levelling " + Fmt(ci.optimal.levelling_std_deg.norm()) + ").");
   const auto& rf = *cal.rangefinder;
   m["lrf_cam"] = {{"hits", rf.hits},
                   {"no_return", cal.rangefinder_no_return},

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
 
 #include "core/common/error.h"
 #include "core/geometry/pose.h"
@@ -38,11 +39,55 @@ CamImuRotationEstimate Score(const Eigen::Quaterniond& q, const std::vector<Eige
   }
   const double M = double(qs.size());
   e.residual_rms_deg = std::sqrt(total / M);
-  if (qs.size() > 1) e.std_deg = (sq / (M * (M - 1))).cwiseSqrt();
+  if (qs.size() > 1) e.std_deg = e.scatter_std_deg = (sq / (M * (M - 1))).cwiseSqrt();
   return e;
 }
 
 }  // namespace
+
+void AddLevellingUncertainty(CamImuRotationSummary* s,
+                             const std::function<std::vector<CamImuObservation>(const Eigen::VectorXd&)>& observe,
+                             const Eigen::MatrixXd& covariance) {
+  // Rotation vector of b about a, in a's frame (degrees), the shorter way round.
+  auto rotvec = [](const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+    Eigen::Quaterniond d = a.conjugate() * b;
+    if (d.w() < 0) d.coeffs() = -d.coeffs();  // q and -q are one rotation
+    const Eigen::AngleAxisd r(d);
+    return Eigen::Vector3d(r.angle() * r.axis() * kRadToDeg);
+  };
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (covariance + covariance.transpose()));
+  CamImuRotationEstimate* estimates[3] = {&s->paper, &s->sign_aligned, &s->optimal};
+  Eigen::Matrix3d cov[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  // What the calibration's error moves differently at each position also shows in the
+  // positions' scatter: that part is taken out of the scatter, not counted twice.
+  Eigen::Vector3d in_scatter = Eigen::Vector3d::Zero();
+  const double M = double(s->per_position.size());
+  for (int k = 0; k < int(eig.eigenvalues().size()); ++k) {
+    const double lambda = eig.eigenvalues()[k];
+    if (!(lambda > 0)) continue;
+    const Eigen::VectorXd step = std::sqrt(lambda) * eig.eigenvectors().col(k);
+    const auto plus = EstimateCamImuRotation(observe(step)), minus = EstimateCamImuRotation(observe(-step));
+    const CamImuRotationEstimate* p[3] = {&plus.paper, &plus.sign_aligned, &plus.optimal};
+    const CamImuRotationEstimate* m[3] = {&minus.paper, &minus.sign_aligned, &minus.optimal};
+    for (int e = 0; e < 3; ++e) {
+      const Eigen::Vector3d g = 0.5 * (rotvec(estimates[e]->q_cam_imu, p[e]->q_cam_imu) - rotvec(estimates[e]->q_cam_imu, m[e]->q_cam_imu));
+      cov[e] += g * g.transpose();
+    }
+    if (M < 2) continue;
+    std::vector<Eigen::Vector3d> d;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (size_t n = 0; n < s->per_position.size(); ++n) {
+      d.push_back(0.5 * (rotvec(s->per_position[n], plus.per_position[n]) - rotvec(s->per_position[n], minus.per_position[n])));
+      mean += d.back() / M;
+    }
+    for (const auto& dn : d) in_scatter += (dn - mean).cwiseAbs2() / (M * (M - 1));
+  }
+  for (int e = 0; e < 3; ++e) {
+    const Eigen::Vector3d scatter2 = (estimates[e]->scatter_std_deg.cwiseAbs2() - in_scatter).cwiseMax(0.0);
+    estimates[e]->levelling_std_deg = cov[e].diagonal().cwiseSqrt();
+    estimates[e]->std_deg = (scatter2 + cov[e].diagonal()).cwiseSqrt();
+  }
+}
 
 Eigen::Matrix4d LeftMultiplicationMatrix(const Eigen::Quaterniond& q) {
   const double w = q.w(), x = q.x(), y = q.y(), z = q.z();

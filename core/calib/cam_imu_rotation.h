@@ -12,6 +12,7 @@
 //    maximum-likelihood rotation for isotropic noise on the q_n).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,9 +32,12 @@ struct CamImuObservation {
 struct CamImuRotationEstimate {
   Eigen::Quaterniond q_cam_imu = Eigen::Quaterniond::Identity();
   double residual_rms_deg = 0;  // RMS angle between the per-position estimates and this one
-  // Standard deviation of the estimate from the scatter of the positions, per axis of its
-  // rotation vector (degrees): sqrt(sum d_n^2 / (M (M - 1))); 0 for M = 1.
+  // Standard deviation of the estimate, per axis of its rotation vector (q^-1 q_n, degrees):
+  // the scatter of the positions, sqrt(sum d_n^2 / (M (M - 1))) (0 for M = 1), in quadrature
+  // with the levelling's common-mode part (AddLevellingUncertainty), which no number of
+  // positions averages out.
   Eigen::Vector3d std_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector3d scatter_std_deg = Eigen::Vector3d::Zero(), levelling_std_deg = Eigen::Vector3d::Zero();
 };
 
 struct CamImuRotationSummary {
@@ -45,6 +49,15 @@ struct CamImuRotationSummary {
 
 // Throws InputError("camera-imu") for no positions or a quaternion that is not of unit norm.
 CamImuRotationSummary EstimateCamImuRotation(const std::vector<CamImuObservation>& observations);
+
+// The levelling's uncertainty (eq. 4 from a calibrated accelerometer) is common to every
+// position: an accelerometer calibration off by d tilts every q_world_imu alike. `observe(d)`
+// gives the observations with the calibration moved by d; `covariance` is the calibration's
+// (its parameters' order). Propagated by central differences along the covariance's principal
+// axes (exact to first order) into each estimator's levelling_std_deg and std_deg.
+void AddLevellingUncertainty(CamImuRotationSummary* summary,
+                             const std::function<std::vector<CamImuObservation>(const Eigen::VectorXd&)>& observe,
+                             const Eigen::MatrixXd& covariance);
 
 // The paper's eq. (9): the 4x4 matrix of left multiplication by q, L(q) v = q . v, in the
 // [w x y z] order of the paper's vectors.

@@ -304,7 +304,12 @@ class Pipeline {
       return;
     }
     if (!r_.accel) r_.warnings.push_back("no accel sequence: the IMU levels from its raw accelerometer readings");
-    std::vector<CamImuObservation> obs;
+    // Per target hold: the IMU's mean reading, the camera's and the target's attitude.
+    struct Hold {
+      Eigen::Vector3d mean_accel;
+      Eigen::Quaterniond q_cam_target, q_W_target;
+    };
+    std::vector<Hold> holds;
     for (const auto& seq : seqs) {
       const auto samples = d_.Imu(seq, OnlySensor(seq, SensorType::kImu));
       for (const auto& hold : d_.TargetHolds(seq, OnlySensor(seq, SensorType::kTarget))) {
@@ -320,12 +325,24 @@ class Pipeline {
         }
         mean /= double(n);
         const geometry::Pose T_cam_target = RefineBoardPose(r_.refinement.intrinsics.at(desc_.reference), *seen).T;
-        imu::MahonyFilter level;
-        level.Initialise(r_.accel ? r_.accel->Apply(mean) : mean);
-        obs.push_back({Eigen::Quaterniond(T_cam_target.linear()), hold.q_W_target, level.q_world_imu()});
+        holds.push_back({mean, Eigen::Quaterniond(T_cam_target.linear()), hold.q_W_target});
       }
     }
-    r_.cam_imu = EstimateCamImuRotation(obs);
+    // Eq. (4): each hold levelled from its calibrated mean reading, the accelerometer
+    // calibration moved by d (its covariance's order; empty: as estimated).
+    auto observe = [&](const Eigen::VectorXd& d) {
+      std::vector<CamImuObservation> obs;
+      for (const auto& h : holds) {
+        imu::MahonyFilter level;
+        if (r_.accel) level.Initialise((d.size() ? r_.accel->Moved(d) : *r_.accel).Apply(h.mean_accel));
+        else level.Initialise(h.mean_accel);
+        obs.push_back({h.q_cam_target, h.q_W_target, level.q_world_imu()});
+      }
+      return obs;
+    };
+    r_.cam_imu = EstimateCamImuRotation(observe(Eigen::VectorXd()));
+    // The levelling's common-mode uncertainty, from the accelerometer calibration's covariance.
+    if (r_.accel && r_.accel->covariance_ok) AddLevellingUncertainty(&*r_.cam_imu, observe, r_.accel->covariance);
   }
 
   // The board plane n . p = h of a reference view (camera frame) with its covariance.

@@ -85,6 +85,16 @@ Eigen::Vector3d AccelCalibration::Apply(const Eigen::Vector3d& reading) const {
   return e.cwiseQuotient(scale);
 }
 
+AccelCalibration AccelCalibration::Moved(const Eigen::Matrix<double, 9, 1>& d) const {
+  AccelCalibration c = *this;
+  c.bias += d.head<3>();
+  c.scale += d.segment<3>(3);
+  c.misalignment(0, 1) += d[6];
+  c.misalignment(0, 2) += d[7];
+  c.misalignment(1, 2) += d[8];
+  return c;
+}
+
 AccelCalibration CalibrateAccelKnownPositions(const std::vector<StaticPosition>& positions) {
   const int N = int(positions.size());
   PANOPTES_INPUT_CHECK(N >= 2, kSource, "known-positions calibration needs >= 2 positions, got " << N);
@@ -113,6 +123,9 @@ AccelCalibration CalibrateAccelKnownPositions(const std::vector<StaticPosition>&
     c.bias[axis] = p[1];
     c.scale_std[axis] = std::sqrt(s2 * GtG_inv(0, 0));
     c.bias_std[axis] = std::sqrt(s2 * GtG_inv(1, 1));
+    c.covariance(axis, axis) = s2 * GtG_inv(1, 1);
+    c.covariance(axis + 3, axis + 3) = s2 * GtG_inv(0, 0);
+    c.covariance(axis, axis + 3) = c.covariance(axis + 3, axis) = s2 * GtG_inv(0, 1);
     sq += r.squaredNorm();
   }
   c.residual_rms = std::sqrt(sq / (3.0 * N));
@@ -160,6 +173,7 @@ AccelCalibration CalibrateAccelArbitrary(const std::vector<StaticPosition>& posi
   // The covariance, scaled by the residual variance of the fit (N - free parameters dof).
   const auto cov = estimation::EstimateCovariance(problem, {p}, estimation::CovarianceOptions{});
   if (cov.ok) {
+    c.covariance = cov.matrix;
     for (int i = 0; i < 3; ++i) {
       c.bias_std[i] = std::sqrt(cov.matrix(i, i));
       c.scale_std[i] = std::sqrt(cov.matrix(i + 3, i + 3));

@@ -31,6 +31,10 @@ struct AccelCalibration {
   Eigen::Vector3d scale = Eigen::Vector3d::Ones();  // sensor units per unit of g0
   Eigen::Matrix3d misalignment = Eigen::Matrix3d::Identity();  // T (identity in the diagonal model)
   Eigen::Vector3d bias_std = Eigen::Vector3d::Zero(), scale_std = Eigen::Vector3d::Zero();
+  // Full covariance of the parameters [bias xyz, scale xyz, misalignment T01 T02 T12], zero
+  // rows / columns for those the model holds fixed; scaled by the fit's residual variance.
+  // Zero where covariance_ok is false.
+  Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
   double residual_rms = 0;  // RMS of the fit residuals (sensor units, or units of g0 for |g| fits)
   // The |g| fit's covariance failed (a parameter the positions do not determine): the sds are
   // NaN and the message says why.
@@ -40,6 +44,8 @@ struct AccelCalibration {
 
   // Calibrated specific force in units of g0 from a reading.
   Eigen::Vector3d Apply(const Eigen::Vector3d& reading) const;
+  // The same calibration with its parameters moved by d (the covariance's order).
+  AccelCalibration Moved(const Eigen::Matrix<double, 9, 1>& d) const;
 };
 
 // Eq. (1)-(2). Throws InputError("calibration") with fewer than 2 distinct values of g per axis.

@@ -111,6 +111,8 @@ nlohmann::json ToJson(const calib::RigCalibrationSummary& s) {
                     {"aligned_q_cam_imu", Quat(ci.sign_aligned.q_cam_imu)},
                     {"optimal_q_cam_imu", Quat(ci.optimal.q_cam_imu)},
                     {"optimal_std_deg", Vec(ci.optimal.std_deg)},
+                    {"optimal_scatter_std_deg", Vec(ci.optimal.scatter_std_deg)},
+                    {"optimal_levelling_std_deg", Vec(ci.optimal.levelling_std_deg)},
                     {"residual_rms_deg", ci.optimal.residual_rms_deg},
                     {"message", ci.message}};
   }

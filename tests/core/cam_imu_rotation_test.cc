@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "core/common/error.h"
+#include "core/imu/accel_calibration.h"
+#include "core/imu/gyro_attitude.h"
 
 namespace panoptes::calib {
 namespace {
@@ -102,6 +104,79 @@ TEST(CamImuRotation, ReportedStdMatchesTheSpread) {
     EXPECT_GT(spread / sd, 0.75) << "axis " << i;
     EXPECT_LT(spread / sd, 1.25) << "axis " << i;
   }
+}
+
+// The levelling's uncertainty enters the std: every position is levelled (eq. 4) from the same
+// calibrated accelerometer, so the calibration's error tilts them all alike and no number of
+// positions averages it out. Each trial's calibration is the truth plus an error drawn from its
+// covariance; the spread of the optimal estimate matches the reported std within +-25 % (per
+// axis carrying at least a tenth of the total), and the positions' scatter alone is too small.
+TEST(CamImuRotation, ReportedStdIncludesTheLevellingUncertainty) {
+  constexpr int kTrials = 120, kM = 10;
+  std::mt19937_64 g(31);
+  const Eigen::Quaterniond q_cam_imu(Eigen::AngleAxisd(3 * kDeg, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()));
+  imu::AccelCalibration truth;
+  truth.bias = Eigen::Vector3d(0.012, -0.02, 0.015);
+  truth.scale = Eigen::Vector3d(1.002, 0.998, 1.001);
+  truth.misalignment(0, 1) = 1e-3, truth.misalignment(0, 2) = -5e-4, truth.misalignment(1, 2) = 8e-4;
+  // A |g| fit's covariance, order of magnitude: bias 2 mg, scale 1e-3, misalignment 5e-4, with
+  // bias-scale correlations.
+  Eigen::Matrix<double, 9, 9> A = Eigen::Matrix<double, 9, 9>::Identity();
+  std::normal_distribution<double> N(0, 1);
+  for (int i = 0; i < 9; ++i)
+    for (int j = 0; j < i; ++j) A(i, j) = 0.3 * N(g);
+  const Eigen::Matrix<double, 9, 1> sd = (Eigen::Matrix<double, 9, 1>() << 2e-3, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 5e-4, 5e-4, 5e-4).finished();
+  const Eigen::Matrix<double, 9, 9> L = sd.asDiagonal() * A;
+  const Eigen::Matrix<double, 9, 9> cov = L * L.transpose();
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero(), reported = sq, scatter = sq;
+  for (int t = 0; t < kTrials; ++t) {
+    // The positions: the rig tilted up to 35 deg (yaw 0: the level frame has the IMU's heading),
+    // the target's known attitude, the camera's view of it (0.003 deg noise), the IMU's mean
+    // reading at rest (0.1 mg noise).
+    std::vector<Eigen::Vector3d> readings;
+    std::vector<Eigen::Quaterniond> q_cam_target, q_world_target;
+    std::uniform_real_distribution<double> U(-35 * kDeg, 35 * kDeg);
+    for (int n = 0; n < kM; ++n) {
+      const Eigen::Quaterniond q_world_imu(Eigen::AngleAxisd(U(g), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(U(g), Eigen::Vector3d::UnitX()));
+      const Eigen::Quaterniond q_wt = Random(&g);
+      q_world_target.push_back(q_wt);
+      q_cam_target.push_back(Small(&g, 0.003 * kDeg) * q_cam_imu * q_world_imu.conjugate() * q_wt);
+      const Eigen::Vector3d f = q_world_imu.conjugate() * Eigen::Vector3d::UnitZ();
+      readings.push_back(truth.bias + truth.misalignment * truth.scale.cwiseProduct(f) + 1e-4 * Eigen::Vector3d(N(g), N(g), N(g)));
+    }
+    Eigen::Matrix<double, 9, 1> z;
+    for (int i = 0; i < 9; ++i) z[i] = N(g);
+    const imu::AccelCalibration estimated = truth.Moved(L * z);
+    auto observe = [&](const Eigen::VectorXd& d) {
+      std::vector<CamImuObservation> obs;
+      for (int n = 0; n < kM; ++n) {
+        imu::MahonyFilter level;
+        level.Initialise((d.size() ? estimated.Moved(d) : estimated).Apply(readings[size_t(n)]));
+        obs.push_back({q_cam_target[size_t(n)], q_world_target[size_t(n)], level.q_world_imu()});
+      }
+      return obs;
+    };
+    auto s = EstimateCamImuRotation(observe(Eigen::VectorXd()));
+    AddLevellingUncertainty(&s, observe, cov);
+    Eigen::Quaterniond d = q_cam_imu.conjugate() * s.optimal.q_cam_imu;
+    if (d.w() < 0) d.coeffs() = -d.coeffs();
+    const Eigen::AngleAxisd e(d);
+    sq += (e.angle() * e.axis() / kDeg).cwiseAbs2();
+    reported += s.optimal.std_deg.cwiseAbs2();
+    scatter += s.optimal.scatter_std_deg.cwiseAbs2();
+  }
+  const double total = std::sqrt(reported.sum() / kTrials);
+  double worst_scatter_ratio = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double spread = std::sqrt(sq[i] / kTrials), sdi = std::sqrt(reported[i] / kTrials), sc = std::sqrt(scatter[i] / kTrials);
+    std::printf("  axis %d: spread %.4f deg, reported %.4f (ratio %.2f), scatter alone %.4f (ratio %.2f)\n", i, spread, sdi,
+                spread / sdi, sc, spread / sc);
+    worst_scatter_ratio = std::max(worst_scatter_ratio, spread / sc);
+    if (sdi < 0.1 * total) continue;
+    EXPECT_GT(spread / sdi, 0.75) << "axis " << i;
+    EXPECT_LT(spread / sdi, 1.25) << "axis " << i;
+  }
+  EXPECT_GT(worst_scatter_ratio, 1.25);  // the scatter-only std is the one that was too small
 }
 
 TEST(CamImuRotation, BadInputIsAnError) {

@@ -120,10 +120,38 @@ TEST(RealChessboard, OpenCvStereoSampleUsesAllPairs) {
   const auto cl = CalibrateIntrinsics(dl.views, 640, 480, IntrinsicsOptions{}), cr = CalibrateIntrinsics(dr.views, 640, 480, IntrinsicsOptions{});
   std::vector<PairView> pairs;
   for (size_t i = 0; i < 13; ++i) pairs.push_back({dl.views[i], dr.views[i]});
-  const auto s = CalibrateCameraPair(cl.camera, cr.camera, pairs);
+  CameraPairOptions po;
+  po.intrinsics_covariance_a = cl.covariance;
+  po.intrinsics_covariance_b = cr.covariance;
+  const auto s = CalibrateCameraPair(cl.camera, cr.camera, pairs, po);
   EXPECT_EQ(s.pairs_used, 13);
-  // The sample's rig: two cameras side by side, about 3.3 squares (8.3 cm at 25 mm) apart.
-  std::printf("  stereo: baseline %.4f m, rms %.3f px\n", s.T_a_b.translation().norm(), s.rms_px);
+  // Against OpenCV's stereoCalibrate (its own corners and intrinsics, held fixed) on the pairs
+  // its detector finds in both images: the baseline within 1 %, the rotation within 3 sd.
+  const OpenCvReference rl = OpenCvCalibration(left, 9, 6), rr = OpenCvCalibration(right, 9, 6);
+  std::vector<std::vector<cv::Point2f>> pl, pr;
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<cv::Point3f> board;
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 9; ++c) board.emplace_back(0.025f * c, 0.025f * r, 0.f);
+  for (size_t i = 0, il = 0, ir = 0; i < 13; ++i) {
+    if (rl.found[i] && rr.found[i]) pl.push_back(rl.corners[il]), pr.push_back(rr.corners[ir]), obj.push_back(board);
+    il += rl.found[i], ir += rr.found[i];
+  }
+  cv::Mat Kl = rl.K.clone(), Dl = rl.dist.clone(), Kr = rr.K.clone(), Dr = rr.dist.clone(), R, T, E, F;
+  cv::stereoCalibrate(obj, pl, pr, Kl, Dl, Kr, Dr, cv::Size(640, 480), R, T, E, F, cv::CALIB_FIX_INTRINSIC);
+  // OpenCV's R, T map camera 1 (left) points into camera 2: T_right_left; ours is T_a_b = T_left_right.
+  const double cv_baseline = cv::norm(T);
+  Eigen::Matrix3d R_rl;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R_rl(r, c) = R.at<double>(r, c);
+  const double rot_diff_deg = Eigen::AngleAxisd(R_rl * s.T_a_b.linear()).angle() * 180 / M_PI;
+  std::printf("  stereo: %zu pairs; baseline %.5f m (OpenCV %.5f m on %zu), rotation differs by %.4f deg; rms %.3f px, %s\n", pairs.size(),
+              s.T_a_b.translation().norm(), cv_baseline, obj.size(), rot_diff_deg, s.rms_px, s.uncertainty_sources.c_str());
+  EXPECT_NEAR(s.T_a_b.translation().norm() / cv_baseline, 1, 0.01);
+  // The two rotations within 3 of our reported rotation std (the norm over its three axes).
+  ASSERT_TRUE(s.covariance_ok);
+  std::printf("  stereo: rotation std %.4f deg\n", s.rot_std_deg.norm());
+  EXPECT_LT(rot_diff_deg, 3 * s.rot_std_deg.norm());
 }
 
 // Detection in parallel gives the same corners as on one thread.
