@@ -12,7 +12,7 @@ panoptes_add_test(scenes_tests
   SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/city_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)
 panoptes_add_test(validation_tests
-  SOURCES validation/campaign_test.cc
+  SOURCES validation/campaign_test.cc validation/plots_test.cc
   LINKS panoptes::validation)
 panoptes_add_test(sim_tests
   SOURCES sim/renderer_test.cc sim/imu_simulator_test.cc sim/rangefinder_test.cc sim/lidar_test.cc
@@ -30,6 +30,8 @@ add_test(NAME e2e_cli_pano COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_pano_test
 set_tests_properties(e2e_cli_pano PROPERTIES LABELS e2e TIMEOUT 600)
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
+  add_test(NAME plots_under_xvfb COMMAND ${XVFB_RUN} -a $<TARGET_FILE:validation_tests> --gtest_filter=Plots.*)
+  set_tests_properties(plots_under_xvfb PROPERTIES LABELS unit TIMEOUT 300)
   add_test(NAME e2e_demo_quick COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/demo_test.sh $<TARGET_FILE:panoptes>)
   set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e TIMEOUT 900 ENVIRONMENT TEST_OUTPUT_DIR=${CMAKE_CURRENT_BINARY_DIR})
   add_test(NAME e2e_campaign COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/campaign_test.sh $<TARGET_FILE:panoptes>

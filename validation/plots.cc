@@ -65,14 +65,22 @@ void SaveView(vtkContextView* view, const std::string& png) {
   PANOPTES_INPUT_CHECK(std::filesystem::exists(png), png, "plot could not be written");
 }
 
+// A view that renders off screen into its PNG: white, w x h, and without the interactor that
+// vtkContextView makes (Render() would initialise it: another X connection, which VTK passes on
+// unchecked to XSync when it is refused). A PNG needs no interaction.
+void PrepareOffscreenView(vtkContextView* view, int w, int h) {
+  RequireDisplay();
+  view->SetInteractor(nullptr);
+  view->GetRenderer()->SetBackground(1.0, 1.0, 1.0);
+  view->GetRenderWindow()->SetSize(w, h);
+  view->GetRenderWindow()->SetOffScreenRendering(1);
+}
+
 struct Canvas {
   vtkNew<vtkContextView> view;
   vtkNew<vtkChartXY> chart;
   explicit Canvas(const std::string& title, int w = 900, int h = 700) {
-    RequireDisplay();
-    view->GetRenderer()->SetBackground(1.0, 1.0, 1.0);
-    view->GetRenderWindow()->SetSize(w, h);
-    view->GetRenderWindow()->SetOffScreenRendering(1);
+    PrepareOffscreenView(view, w, h);
     view->GetScene()->AddItem(chart);
     chart->SetTitle(title);
     chart->GetTitleProperties()->SetFontSize(16);
@@ -106,9 +114,12 @@ struct Canvas {
 void RequireDisplay() {
   const char* d = std::getenv("DISPLAY");
   PANOPTES_INPUT_CHECK(d && *d, "plots", "no X display (DISPLAY is unset): VTK renders through X; run under `xvfb-run -a`");
-  Display* dpy = XOpenDisplay(d);
-  PANOPTES_INPUT_CHECK(dpy != nullptr, "plots", "cannot open X display '" << d << "'; run under `xvfb-run -a`");
-  XCloseDisplay(dpy);
+  // One connection held for the process's life: an X server resets when its last client
+  // disconnects (Xvfb under xvfb-run does), and a plot whose window connects during that reset
+  // is refused ("bad X server connection", or a null display in XSync). Each plot's window
+  // connects and disconnects; this one keeps the server from ever emptying.
+  static Display* const held = XOpenDisplay(d);
+  PANOPTES_INPUT_CHECK(held != nullptr, "plots", "cannot open X display '" << d << "'; run under `xvfb-run -a`");
 }
 
 void Scatter(const std::string& png, const std::string& title, const std::string& xlabel, const std::string& ylabel,
@@ -252,11 +263,8 @@ void Bars(const std::string& png, const std::string& title, const std::string& y
 
 void HeatMap(const std::string& png, const std::string& title, const Grid& g, int image_cols, int image_rows) {
   PANOPTES_CHECK(g.cols >= 2 && g.rows >= 2 && g.values.size() == size_t(g.cols) * g.rows);
-  RequireDisplay();
   vtkNew<vtkContextView> view;
-  view->GetRenderer()->SetBackground(1.0, 1.0, 1.0);
-  view->GetRenderWindow()->SetSize(1000, int(1000.0 * image_rows / image_cols) + 80);
-  view->GetRenderWindow()->SetOffScreenRendering(1);
+  PrepareOffscreenView(view, 1000, int(1000.0 * image_rows / image_cols) + 80);
   vtkNew<vtkChartHistogram2D> chart;
   view->GetScene()->AddItem(chart);
   chart->SetTitle(title);
