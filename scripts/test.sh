@@ -9,8 +9,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./.ci/install-deps.sh
 # One compiler cache for every checkout of the project on this machine (paths relative to the
-# checkout, so a fresh clone elsewhere hits it too).
-export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}" CCACHE_BASEDIR="$PWD" CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-8G}"
+# checkout and the build folder left out of the hash, so a fresh clone elsewhere hits it too).
+export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}" CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1 \
+       CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-8G}"
 labels=${1:-}
 if [ -z "$labels" ] || [ "$labels" = unit ] || [ "$labels" = e2e ]; then
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
