@@ -101,6 +101,7 @@ nlohmann::json ToJson(const calib::RigCalibrationSummary& s) {
     const auto& M = s.accel->misalignment;
     j["accel"] = {{"scale", Vec(s.accel->scale)}, {"bias", Vec(s.accel->bias)},
                   {"misalignment", {Vec(M.row(0).transpose()), Vec(M.row(1).transpose()), Vec(M.row(2).transpose())}},
+                  {"bias_std", Vec(s.accel->bias_std)}, {"scale_std", Vec(s.accel->scale_std)},
                   {"gravity", s.accel_gravity}};
   }
   j["cam_imu"] = nullptr;

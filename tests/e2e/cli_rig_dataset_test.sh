@@ -37,6 +37,41 @@ ok &= est["refinement"]["rms_px_after"] <= est["refinement"]["rms_px_before"] an
 sys.exit(0 if ok else 1)
 PY
 
+# The ROI on a simulated flight through the rig that `calibrate rig` estimated (the flight and the
+# calibration dataset share the scenario's true rig): the horizon against the true attitude at
+# each frame, within the calibrated accelerometer's bound (3 of its bias std over g, the
+# misalignment its model leaves, the attitude filter's 1 deg on a weaving flight), and the
+# image-based registration of every overlapping pair within the ROI's 3 arcmin.
+"$bin" simulate flight --quick --seconds 1 --rate 5 --out "$tmp/flight" >"$tmp/flight.log" 2>&1 || { cat "$tmp/flight.log"; exit 1; }
+check "the flight's true rig is the calibration dataset's" cmp -s "$tmp/flight/truth/rig.yaml" "$ds/truth/rig.yaml"
+"$bin" pano --dataset "$tmp/flight" --rig "$tmp/rig.yaml" --imu-calibration "$tmp/rig.json" --frames all --size 512x384 --look 22,0 \
+  --out "$tmp/pano_est" >"$tmp/pano.log" 2>&1 || { cat "$tmp/pano.log"; exit 1; }
+check "pano through the estimated rig: horizon and registration against the truth" python3 - "$tmp/pano_est/pano.json" "$tmp/flight/truth/flight.csv" "$tmp/flight/truth/imu_device.json" "$tmp/rig.json" <<'PY'
+import json, math, sys
+frames = json.load(open(sys.argv[1]))["frames"]
+truth = [list(map(float, l.split(","))) for l in open(sys.argv[2]) if not l.startswith("#")]
+dev, est = json.load(open(sys.argv[3])), json.load(open(sys.argv[4]))
+def up_true(t_ns):  # R_city_rig^T (0, 1, 0): the second row of R
+    w, x, y, z = min(truth, key=lambda r: abs(r[0] - t_ns))[4:8]
+    return [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]
+def err(f):
+    c = sum(u * v for u, v in zip(up_true(f["t_ns"]), f["up_ref"]))
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+a, g = dev["accel"], dev["gravity"]
+mis = max(abs(a["misalignment"][i][j] - (1 if i == j else 0)) for i in range(3) for j in range(3))
+bias_std = math.sqrt(sum(s * s for s in est["accel"]["bias_std"]))
+bound = math.degrees(math.atan(3 * bias_std / est["accel"]["gravity"]) + mis) + 1.0
+ok = len(frames) == 5
+for f in frames:
+    print(f"  frame {f['t_ns']}: horizon error {err(f):.3f} deg (bound {bound:.2f})")
+    ok &= err(f) <= bound
+    for p in f["image_registration"]:
+        if p["consistent_arcmin"] is not None:
+            print(f"    {p['a']} / {p['b']}: {p['consistent_arcmin']:.2f} arcmin over {p['tiles']} tiles")
+            ok &= p["consistent_arcmin"] <= 3.0
+sys.exit(0 if ok else 1)
+PY
+
 # Bad datasets: one line naming the file (and line).
 cp -r "$ds" "$tmp/bad"
 expect_error "none: is not a directory" "$bin" calibrate rig --dataset "$tmp/none" --out "$tmp/x.yaml"
