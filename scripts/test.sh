@@ -2,7 +2,7 @@
 # Builds panoptes and runs every test (unit, then e2e; the demo test renders plots under
 # xvfb-run), then the rig-side build without the simulator (-DPANOPTES_WITH_SIM=OFF: no Embree,
 # tinygltf or VTK) and its tests, then the sanitizer build (AddressSanitizer +
-# UndefinedBehaviorSanitizer: the unit label and `panoptes demo --quick`).
+# UndefinedBehaviorSanitizer: the unit label and `panoptes demo --quick --no-plots`).
 # Installs the Debian packages first.
 # Usage: scripts/test.sh [unit|e2e|rig|asan]
 set -euo pipefail
@@ -39,6 +39,8 @@ if [ -z "$labels" ] || [ "$labels" = asan ]; then
   ctest --test-dir build-asan -L unit --output-on-failure -j "$(nproc)"
   out=$(mktemp -d)
   trap 'rm -rf "$out"' EXIT
-  xvfb-run -a build-asan/validation/panoptes demo --quick --no-images --out "$out/demo"
+  # The demo without its plots: they render through Mesa under Xvfb, whose JIT-compiled shaders
+  # leave leaks LeakSanitizer cannot attribute; the plot code runs sanitized in plots_under_xvfb.
+  build-asan/validation/panoptes demo --quick --no-plots --no-images --out "$out/demo"
   echo "sanitizer demo: passed"
 fi

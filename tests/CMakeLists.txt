@@ -32,6 +32,12 @@ find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
   add_test(NAME plots_under_xvfb COMMAND ${XVFB_RUN} -a $<TARGET_FILE:validation_tests> --gtest_filter=Plots.*)
   set_tests_properties(plots_under_xvfb PROPERTIES LABELS unit TIMEOUT 300)
+  if(PANOPTES_SANITIZE)
+    # Mesa's llvmpipe (the renderer under Xvfb) leaves allocations made from its JIT-compiled
+    # shaders, which LeakSanitizer cannot attribute (<unknown module>) and so cannot suppress:
+    # leak detection is off for this test alone; its memory errors are still fatal.
+    set_tests_properties(plots_under_xvfb PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
   add_test(NAME e2e_demo_quick COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/demo_test.sh $<TARGET_FILE:panoptes>)
   set_tests_properties(e2e_demo_quick PROPERTIES LABELS e2e TIMEOUT 900 ENVIRONMENT TEST_OUTPUT_DIR=${CMAKE_CURRENT_BINARY_DIR})
   add_test(NAME e2e_campaign COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/campaign_test.sh $<TARGET_FILE:panoptes>

@@ -43,6 +43,26 @@ cv::FileNode FirstOf(const cv::FileStorage& fs, std::initializer_list<const char
 }
 
 
+// A matrix of the file, read only after its declared size is checked: OpenCV allocates what
+// `rows` x `cols` say before reading `data`, so a corrupt size would ask for gigabytes.
+cv::Mat ReadMatrix(const cv::FileNode& node, int max_values, const std::string& path, const std::string& key) {
+  cv::Mat m;
+  if (node.empty()) return m;
+  if (node.isMap()) {
+    const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
+    PANOPTES_INPUT_CHECK(rows.isInt() && cols.isInt() && data.isSeq(), path, key << ": an opencv-matrix needs integer rows, cols and a data list");
+    const int r = int(rows), c = int(cols);
+    PANOPTES_INPUT_CHECK(r >= 0 && c >= 0 && int64_t(r) * c <= max_values, path,
+                         key << ": " << r << "x" << c << " is not a matrix of at most " << max_values << " values");
+    PANOPTES_INPUT_CHECK(int64_t(data.size()) == int64_t(r) * c, path,
+                         key << ": data holds " << data.size() << " values, rows x cols = " << int64_t(r) * c);
+  } else {
+    PANOPTES_INPUT_CHECK(node.isSeq() && int(node.size()) <= max_values, path, key << ": not a matrix of at most " << max_values << " values");
+  }
+  node >> m;
+  return m;
+}
+
 // One line, whatever the library put in its message.
 std::string OneLine(std::string s) {
   std::replace(s.begin(), s.end(), '\n', ' ');
@@ -76,8 +96,8 @@ CameraFile ParseCameraYaml(const std::string& path) {
                        path, "image size " << out.camera.width << "x" << out.camera.height
                                            << " is not in 1..65536");
   cv::Mat K, D;
-  FirstOf(fs, {"camera_matrix", "Camera_Matrix"}) >> K;
-  FirstOf(fs, {"distortion_coefficients", "Distortion_Coefficients"}) >> D;
+  K = ReadMatrix(FirstOf(fs, {"camera_matrix", "Camera_Matrix"}), 9, path, "camera_matrix");
+  D = ReadMatrix(FirstOf(fs, {"distortion_coefficients", "Distortion_Coefficients"}), 14, path, "distortion_coefficients");
   PANOPTES_INPUT_CHECK(K.rows == 3 && K.cols == 3, path,
                        "camera_matrix must be a 3x3 matrix, got " << K.rows << "x" << K.cols);
   PANOPTES_INPUT_CHECK(D.total() == 4 || D.total() == 5, path,
@@ -99,7 +119,7 @@ CameraFile ParseCameraYaml(const std::string& path) {
                                                 k[2], k[5], dist);
   if (!fs["intrinsics_std"].empty()) {
     cv::Mat S;
-    fs["intrinsics_std"] >> S;
+    S = ReadMatrix(fs["intrinsics_std"], camera::BrownConrady::kNumParams, path, "intrinsics_std");
     PANOPTES_INPUT_CHECK(S.total() == camera::BrownConrady::kNumParams, path,
                          "intrinsics_std must hold 9 values (fx fy cx cy k1 k2 p1 p2 k3)");
     S.convertTo(S, CV_64F);
@@ -113,7 +133,7 @@ CameraFile ParseCameraYaml(const std::string& path) {
   }
   if (!fs["intrinsics_covariance"].empty()) {
     cv::Mat C;
-    fs["intrinsics_covariance"] >> C;
+    C = ReadMatrix(fs["intrinsics_covariance"], 81, path, "intrinsics_covariance");
     constexpr int n = camera::BrownConrady::kNumParams;
     PANOPTES_INPUT_CHECK(C.rows == n && C.cols == n, path,
                          "intrinsics_covariance must be a 9x9 matrix (fx fy cx cy k1 k2 p1 p2 k3), got " << C.rows << "x" << C.cols);

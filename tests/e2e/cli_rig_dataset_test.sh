@@ -72,6 +72,12 @@ for f in frames:
 sys.exit(0 if ok else 1)
 PY
 
+# No truth reaches an estimate: no number of the true rig appears bit for bit in what
+# `calibrate rig` and `pano` read (the datasets outside truth/, the estimated rig). The IMU's
+# lever arm in sensor.yaml is the design's, off the truth by its stated tolerance.
+check "no true value among the inputs of calibrate rig and pano" python3 "$src/tests/e2e/no_truth_in_inputs.py" "$ds/truth/rig.yaml" -- \
+  "$ds" "$tmp/flight" "$tmp/rig.yaml" "$tmp/rig.json"
+
 # Bad datasets: one line naming the file (and line).
 cp -r "$ds" "$tmp/bad"
 expect_error "none: is not a directory" "$bin" calibrate rig --dataset "$tmp/none" --out "$tmp/x.yaml"
