@@ -36,7 +36,10 @@ if [ -z "$labels" ] || [ "$labels" = asan ]; then
   export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
   export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp:print_suppressions=0"
-  ctest --test-dir build-asan -L unit --output-on-failure -j "$(nproc)"
+  # The Monte Carlo consistency tests repeat the single-trial code paths 40-120 times to test
+  # statistics, not memory: left to the release run (each runs ~30x slower sanitized).
+  GTEST_FILTER='-*ReportedStd*:*StdMatchesTheSpread*:*ErrorSpreadMatches*' \
+    ctest --test-dir build-asan -L unit --output-on-failure -j "$(nproc)"
   out=$(mktemp -d)
   trap 'rm -rf "$out"' EXIT
   # The demo without its plots: they render through Mesa under Xvfb, whose JIT-compiled shaders

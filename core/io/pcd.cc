@@ -108,15 +108,18 @@ rig::LidarScan ReadPcd(const std::string& path) {
                        "the body holds " << f.gcount() / sizeof(PcdPoint) << " of " << points << " points (truncated)");
   scan.points.resize(points);
   for (size_t i = 0; i < points; ++i) {
-    const auto& b = body[i];
-    PANOPTES_INPUT_CHECK(std::isfinite(b.x) && std::isfinite(b.y) && std::isfinite(b.z) && std::isfinite(b.intensity) &&
-                             std::isfinite(b.t) && std::abs(b.t) < 1e3,
+    // The packed fields by value: a reference to one would be misaligned (UBSan).
+    const float x = body[i].x, y = body[i].y, z = body[i].z, intensity = body[i].intensity;
+    const uint16_t ring = body[i].ring;
+    const double t = body[i].t;
+    PANOPTES_INPUT_CHECK(std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && std::isfinite(intensity) &&
+                             std::isfinite(t) && std::abs(t) < 1e3,
                          path, "point " << i << ": a coordinate, the intensity or the time is not finite (or |t| >= 1000 s)");
     auto& p = scan.points[i];
-    p.xyz = Eigen::Vector3f(b.x, b.y, b.z);
-    p.intensity = b.intensity;
-    p.ring = b.ring;
-    p.t_ns = scan.t_ns + int64_t(std::llround(b.t * 1e9));
+    p.xyz = Eigen::Vector3f(x, y, z);
+    p.intensity = intensity;
+    p.ring = ring;
+    p.t_ns = scan.t_ns + int64_t(std::llround(t * 1e9));
   }
   return scan;
 }
