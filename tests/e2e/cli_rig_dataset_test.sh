@@ -41,7 +41,7 @@ PY
 # calibration dataset share the scenario's true rig): the horizon against the true attitude at
 # each frame, within the calibrated accelerometer's bound (3 of its bias std over g, the
 # misalignment its model leaves, the attitude filter's 1 deg on a weaving flight), and the
-# image-based registration of every overlapping pair within the ROI's 3 arcmin.
+# image-based registration of every pair overlapping by at least 5 tiles within the ROI's 3 arcmin.
 "$bin" simulate flight --quick --seconds 1 --rate 5 --out "$tmp/flight" >"$tmp/flight.log" 2>&1 || { cat "$tmp/flight.log"; exit 1; }
 check "the flight's true rig is the calibration dataset's" cmp -s "$tmp/flight/truth/rig.yaml" "$ds/truth/rig.yaml"
 "$bin" pano --dataset "$tmp/flight" --rig "$tmp/rig.yaml" --imu-calibration "$tmp/rig.json" --frames all --size 512x384 --look 22,0 \
@@ -65,10 +65,14 @@ ok = len(frames) == 5
 for f in frames:
     print(f"  frame {f['t_ns']}: horizon error {err(f):.3f} deg (bound {bound:.2f})")
     ok &= err(f) <= bound
+    checked = 0
     for p in f["image_registration"]:
-        if p["consistent_arcmin"] is not None:
+        # As the pano stage judges it: pairs with at least 5 tiles (fewer give no stable median).
+        if p["consistent_arcmin"] is not None and p["tiles"] >= 5:
             print(f"    {p['a']} / {p['b']}: {p['consistent_arcmin']:.2f} arcmin over {p['tiles']} tiles")
             ok &= p["consistent_arcmin"] <= 3.0
+            checked += 1
+    ok &= checked >= 1
 sys.exit(0 if ok else 1)
 PY
 
