@@ -2,7 +2,7 @@
 # Builds panoptes and runs every test (unit, then e2e; the demo test renders plots under
 # xvfb-run), then the rig-side build without the simulator (-DPANOPTES_WITH_SIM=OFF: no Embree,
 # tinygltf or VTK) and its tests, then the sanitizer build (AddressSanitizer +
-# UndefinedBehaviorSanitizer: the unit label and `panoptes demo --quick --no-plots`).
+# UndefinedBehaviorSanitizer: the unit label and `panoptes demo --quick --no-plots --budget-trials 1`).
 # Installs the Debian packages first.
 # Usage: scripts/test.sh [unit|e2e|rig|asan]
 set -euo pipefail
@@ -44,6 +44,7 @@ if [ -z "$labels" ] || [ "$labels" = asan ]; then
   trap 'rm -rf "$out"' EXIT
   # The demo without its plots: they render through Mesa under Xvfb, whose JIT-compiled shaders
   # leave leaks LeakSanitizer cannot attribute; the plot code runs sanitized in plots_under_xvfb.
-  build-asan/validation/panoptes demo --quick --no-plots --no-images --out "$out/demo"
+  # One error-budget replicate: the budget repeats the pano stage's code paths.
+  build-asan/validation/panoptes demo --quick --no-plots --no-images --budget-trials 1 --out "$out/demo"
   echo "sanitizer demo: passed"
 fi

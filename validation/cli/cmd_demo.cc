@@ -24,6 +24,7 @@ void RegisterDemo(CLI::App& app) {
     std::string out = "demo-out";
     bool quick = false, no_plots = false, no_images = false;
     uint64_t seed = 2019;
+    int budget_trials = 0;  // 0: the mode's default
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("demo", "Run the main job on the built-in default scenario: every stage of the "
@@ -33,6 +34,8 @@ void RegisterDemo(CLI::App& app) {
   cmd->add_flag("--quick", o->quick, "fewer views per camera (9 instead of 15) and per rig session (6 instead of 10), same physics: for smoke tests");
   cmd->add_flag("--no-plots", o->no_plots, "skip the VTK plots (they need an X display; use xvfb-run -a)");
   cmd->add_flag("--no-images", o->no_images, "do not keep the rendered PNG views");
+  cmd->add_option("--budget-trials", o->budget_trials, "replicates per error-budget run (default 2 with --quick, else 4)")
+      ->check(CLI::Range(1, 64));
   cmd->add_option("--seed", o->seed, "master seed of renders and sensor noise")->capture_default_str();
   cmd->callback([o] {
     if (!o->no_plots) validation::plots::RequireDisplay();  // fail before minutes of rendering
@@ -91,7 +94,7 @@ void RegisterDemo(CLI::App& app) {
     // inverse question (validation/campaign.h). Its ROI is 512x384 in either mode.
     validation::ErrorBudgetOptions bo;
     bo.sources = validation::ErrorSourcesFromDemo(metrics);
-    bo.trials = o->quick ? 2 : 4;
+    bo.trials = o->budget_trials > 0 ? o->budget_trials : (o->quick ? 2 : 4);
     bo.seed = o->seed;
     bo.quick = true;
     ProgressBar budget_bar("demo: error budget");
