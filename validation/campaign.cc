@@ -328,9 +328,10 @@ std::map<std::string, std::vector<double>> Consistency(const std::vector<const n
       for (const auto& [cam, m] : (*t)["intrinsics"].items()) {
         if (!m.contains("std") || !m["std"].is_object()) continue;
         for (const char* p : {"fx", "fy", "cx", "cy"})
-          if (m["std"][p].is_number() && m["std"][p].get<double>() > 0)
+          if (m["std"].contains(p) && m["std"][p].is_number() && m["std"][p].get<double>() > 0 && m.contains(p) && m.contains("truth"))
             z["intrinsics." + cam + "." + p].push_back((m[p].get<double>() - m["truth"][p].get<double>()) / m["std"][p].get<double>());
         static const char* kDist[] = {"k1", "k2", "p1", "p2", "k3"};
+        if (!m["std"].contains("dist") || !m.contains("dist") || !m.contains("truth")) continue;
         for (int i = 0; i < 5; ++i)
           if (m["std"]["dist"][i].is_number() && m["std"]["dist"][i].get<double>() > 0)
             z["intrinsics." + cam + "." + kDist[i]].push_back((m["dist"][i].get<double>() - m["truth"]["dist"][i].get<double>()) /
@@ -338,8 +339,10 @@ std::map<std::string, std::vector<double>> Consistency(const std::vector<const n
       }
     if (t->contains("imu"))
       for (const char* term : {"allan_arw_dps_per_sqrt_hz", "allan_bias_instability_dps", "allan_rrw_dps_per_sqrt_s"}) {
+        // const operator[] on a missing key is undefined behaviour (nlohmann's assert): look first.
+        if (!(*t)["imu"].contains(term)) continue;
         const auto& a = (*t)["imu"][term];
-        if (a.is_object() && a["err_sigma"].is_number()) z[std::string("imu.") + term].push_back(a["err_sigma"].get<double>());
+        if (a.is_object() && a.contains("err_sigma") && a["err_sigma"].is_number()) z[std::string("imu.") + term].push_back(a["err_sigma"].get<double>());
       }
   }
   return z;
