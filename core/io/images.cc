@@ -25,16 +25,26 @@ std::vector<std::string> ExpandImagePaths(const std::vector<std::string>& args) 
   return files;
 }
 
+namespace {
+
+// The image as stored (cv::IMREAD_UNCHANGED); an InputError naming the file when it cannot be.
+cv::Mat ReadImage(const std::string& path) {
+  cv::Mat im;
+  try {
+    im = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(path, "cannot decode image: " + e.err);
+  }
+  PANOPTES_INPUT_CHECK(!im.empty(), path, "cannot read or decode image (missing, truncated or not an image)");
+  return im;
+}
+
+}  // namespace
+
 std::vector<calib::NamedImage> LoadImages(const std::vector<std::string>& files) {
   std::vector<calib::NamedImage> images;
   for (const auto& f : files) {
-    cv::Mat im;
-    try {
-      im = cv::imread(f, cv::IMREAD_UNCHANGED);
-    } catch (const cv::Exception& e) {
-      throw InputError(f, "cannot decode image: " + e.err);
-    }
-    PANOPTES_INPUT_CHECK(!im.empty(), f, "cannot read or decode image");
+    const cv::Mat im = ReadImage(f);
     PANOPTES_INPUT_CHECK(images.empty() || im.size() == images[0].image.size(), f,
                          "image is " << im.cols << "x" << im.rows << " but " << images[0].name << " is "
                                      << images[0].image.cols << "x" << images[0].image.rows);
@@ -51,13 +61,7 @@ std::string DescribePixels(const cv::Mat& image) {
 }
 
 cv::Mat ReadCameraFrame(const std::string& path, const std::string& camera, rig::Band band, int width, int height) {
-  cv::Mat im;
-  try {
-    im = cv::imread(path, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw InputError(path, "cannot decode image: " + e.err);
-  }
-  PANOPTES_INPUT_CHECK(!im.empty(), path, "cannot read or decode image (missing, truncated or not an image)");
+  const cv::Mat im = ReadImage(path);
   PANOPTES_INPUT_CHECK(im.cols == width && im.rows == height, path,
                        "is " << im.cols << "x" << im.rows << " but camera " << camera << " is " << width << "x" << height);
   PANOPTES_INPUT_CHECK(im.depth() == CV_8U || im.depth() == CV_16U, path, "is " << DescribePixels(im) << ": frames are 8- or 16-bit");

@@ -3,6 +3,7 @@
 set -u
 bin=$1
 src=$2
+export E2E_DIR="$src/tests/e2e"  # python helpers of the scripts (horizon.py)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0

@@ -36,18 +36,15 @@ PY
 "$bin" calibrate accel --input "$tmp/jig/mav0/imu0/data.csv" --time-unit ns --mode positions --gravity 9.80665 --json "$tmp/acc.json" >/dev/null 2>&1 || exit 1
 "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frames all --size 256x192 --imu-calibration "$tmp/acc.json" --out "$tmp/cal" >/dev/null 2>&1 || exit 1
 check "pano: the horizon against the true attitude, raw and calibrated accelerometer" python3 - "$tmp/all/pano.json" "$tmp/cal/pano.json" "$ds/truth/flight.csv" "$ds/truth/imu_device.json" "$tmp/acc.json" <<'PY'
-import json, math, sys
+import json, math, os, sys
+sys.path.insert(0, os.environ["E2E_DIR"])
+from horizon import load_truth, horizon_err_deg, accel_misalignment
 raw, cal = (json.load(open(p))["frames"] for p in sys.argv[1:3])
-truth = [list(map(float, l.split(","))) for l in open(sys.argv[3]) if not l.startswith("#")]
+truth = load_truth(sys.argv[3])
 dev, acc = json.load(open(sys.argv[4])), json.load(open(sys.argv[5]))
-def up_true(t_ns):  # R_city_rig^T (0, 1, 0): the second row of R
-    w, x, y, z = min(truth, key=lambda r: abs(r[0] - t_ns))[4:8]
-    return [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]
-def err(f):
-    c = sum(u * v for u, v in zip(up_true(f["t_ns"]), f["up_ref"]))
-    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+err = lambda f: horizon_err_deg(truth, f)
 a, g = dev["accel"], dev["gravity"]
-mis = max(abs(a["misalignment"][i][j] - (1 if i == j else 0)) for i in range(3) for j in range(3))
+mis = accel_misalignment(dev)
 b = math.sqrt(sum(v * v for v in a["turn_on_bias"]))
 raw_bound = math.degrees(math.atan(b / g) + mis + max(abs(s) for s in a["scale_error"])) + 1.0
 cal_bound = math.degrees(math.atan(3 * math.sqrt(sum(s * s for s in acc["bias_std"])) / g) + mis) + 1.0

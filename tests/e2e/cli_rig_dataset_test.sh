@@ -47,18 +47,14 @@ check "the flight's true rig is the calibration dataset's" cmp -s "$tmp/flight/t
 "$bin" pano --dataset "$tmp/flight" --rig "$tmp/rig.yaml" --imu-calibration "$tmp/rig.json" --frames all --size 512x384 --look 22,0 \
   --out "$tmp/pano_est" >"$tmp/pano.log" 2>&1 || { cat "$tmp/pano.log"; exit 1; }
 check "pano through the estimated rig: horizon and registration against the truth" python3 - "$tmp/pano_est/pano.json" "$tmp/flight/truth/flight.csv" "$tmp/flight/truth/imu_device.json" "$tmp/rig.json" <<'PY'
-import json, math, sys
+import json, math, os, sys
+sys.path.insert(0, os.environ["E2E_DIR"])
+from horizon import load_truth, horizon_err_deg, accel_misalignment
 frames = json.load(open(sys.argv[1]))["frames"]
-truth = [list(map(float, l.split(","))) for l in open(sys.argv[2]) if not l.startswith("#")]
+truth = load_truth(sys.argv[2])
 dev, est = json.load(open(sys.argv[3])), json.load(open(sys.argv[4]))
-def up_true(t_ns):  # R_city_rig^T (0, 1, 0): the second row of R
-    w, x, y, z = min(truth, key=lambda r: abs(r[0] - t_ns))[4:8]
-    return [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]
-def err(f):
-    c = sum(u * v for u, v in zip(up_true(f["t_ns"]), f["up_ref"]))
-    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
-a, g = dev["accel"], dev["gravity"]
-mis = max(abs(a["misalignment"][i][j] - (1 if i == j else 0)) for i in range(3) for j in range(3))
+err = lambda f: horizon_err_deg(truth, f)
+mis = accel_misalignment(dev)
 bias_std = math.sqrt(sum(s * s for s in est["accel"]["bias_std"]))
 bound = math.degrees(math.atan(3 * bias_std / est["accel"]["gravity"]) + mis) + 1.0
 ok = len(frames) == 5
