@@ -8,6 +8,8 @@ if(NOT PANOPTES_WITH_SIM)
   return()
 endif()
 
+add_test(NAME readme_headline_bounds COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/readme_bounds_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
+set_tests_properties(readme_headline_bounds PROPERTIES LABELS unit TIMEOUT 60)
 panoptes_add_test(scenes_tests
   SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/city_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)

@@ -104,10 +104,10 @@ void WriteCampaignReport(const CampaignConfig& c, const nlohmann::json& summary,
         const auto f = report::Lookup(t, p);
         if (f.empty() || !f[0].second.is_number()) continue;
         ++n;
-        within += bound.Holds(f[0].second.get<double>());
+        within += bound.Holds(f[0].second.get<double>(), c.quick);
       }
       rows.push_back({p, std::to_string(d["n"].get<int>()), report::Format(d["mean"]), report::Format(d["std"]), report::Format(d["p05"]),
-                      report::Format(d["p50"]), report::Format(d["p95"]), bound.Text(),
+                      report::Format(d["p50"]), report::Format(d["p95"]), bound.Text(c.quick),
                       n ? std::to_string(within) + "/" + std::to_string(n) : "", within == n && n ? "holds" : "FAILS"});
     }
     html.Table({"metric", "n", "mean", "std", "p05", "p50", "p95", "bound", "trials within", "holds in every trial"}, rows);

@@ -6,8 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
+#include <set>
 #include <sstream>
 
+#include <fnmatch.h>
 #include <unistd.h>
 
 #include "core/common/error.h"
@@ -20,39 +23,61 @@
 namespace panoptes::validation::report {
 namespace fs = std::filesystem;
 
-bool Bound::Holds(double v) const {
+bool Bound::Holds(double v, bool quick_run) const {
   const double x = abs ? std::abs(v) : v;
-  return strict ? x < bound : x <= bound;
+  return strict ? x < For(quick_run) : x <= For(quick_run);
 }
 
-std::string Bound::Text() const { return std::string(abs ? "|x| " : "") + (strict ? "< " : "<= ") + Format(bound, 3); }
+std::string Bound::Text(bool quick_run) const {
+  return std::string(abs ? "|x| " : "") + (strict ? "< " : "<= ") + Format(For(quick_run), 3);
+}
 
 const std::vector<Bound>& HeadlineBounds() {
+  constexpr double kSame = std::numeric_limits<double>::quiet_NaN();
   static const std::vector<Bound> b = {
-      {"intrinsics.*.corner_err_rms_px", 0.15, false, true, "issue 2 (tests/e2e/intrinsics_acceptance_test.cc; VIS 0.05)"},
-      {"intrinsics.*.fx_rel_err", 1e-3, true, true, "issue 2 (intrinsics_acceptance_test)"},
-      {"intrinsics.*.fy_rel_err", 1e-3, true, true, "issue 2 (intrinsics_acceptance_test)"},
-      {"intrinsics.*.cx_err_px", 0.5, true, true, "issue 2 (intrinsics_acceptance_test)"},
-      {"intrinsics.*.cy_err_px", 0.5, true, true, "issue 2 (intrinsics_acceptance_test)"},
-      {"intrinsics.*.model_err_aligned_over_std_max", 3, false, true, "the estimator's own projection std, 3 sigma"},
-      {"imu.roll_rms_err_deg", 1, false, true, "issue 3 (tests/e2e/imu_stage_test.cc)"},
-      {"imu.pitch_rms_err_deg", 1, false, true, "issue 3 (imu_stage_test)"},
-      {"imu.level_err_max_deg", 0.05, false, true, "issue 3 (imu_stage_test)"},
-      {"imu.gyro_scale_rel_err", 1e-3, false, true, "issue 3 (imu_stage_test)"},
-      {"rig.*.rot_err_deg", 0.02, false, true, "issue 8 (tests/e2e/rig_acceptance_test.cc)"},
-      {"rig.*.trans_err_mm", 2, false, true, "issue 8 (rig_acceptance_test)"},
-      {"cam_imu.optimal_rot_err_deg", 0.05, false, true, "issue 8 (rig_acceptance_test)"},
-      {"lidar_cam.rot_err_deg", 0.1, false, true, "issue 8 (rig_acceptance_test)"},
-      {"lidar_cam.trans_err_mm", 5, false, true, "issue 8 (rig_acceptance_test)"},
-      {"pano.with_range.err_arcmin_median", 1, false, false, "issue 9 (rig_acceptance_test, demo_test.sh)"},
-      {"pano.with_range.err_arcmin_p95", 3, false, false, "issue 9"},
-      {"pano.with_range.vis_vis_arcmin.p95", 3, false, false, "issue 9"},
-      {"pano.with_range.vis_lwir_arcmin.p95", 3, false, false, "issue 9"},
+      {"intrinsics.*_vis.corner_err_rms_px", 0.05, kSame, false, true, "issue 2 (VIS)"},
+      {"intrinsics.*.corner_err_rms_px", 0.15, kSame, false, true, "issue 2 (LWIR, and SWIR of the same 640x512 class)"},
+      // 9 views instead of 15: the focal length's std roughly doubles.
+      {"intrinsics.*.fx_rel_err", 1e-3, 3e-3, true, true, "issue 2"},
+      {"intrinsics.*.fy_rel_err", 1e-3, 3e-3, true, true, "issue 2"},
+      {"intrinsics.*.cx_err_px", 0.5, kSame, true, true, "issue 2"},
+      {"intrinsics.*.cy_err_px", 0.5, kSame, true, true, "issue 2"},
+      {"intrinsics.*.model_err_over_projection_std_max", 3, kSame, false, true, "the estimator's own projection std, 3 sigma"},
+      {"intrinsics.*.model_err_aligned_over_std_max", 3, kSame, false, true, "the estimator's own projection std, 3 sigma"},
+      {"imu.roll_rms_err_deg", 1, kSame, false, true, "issue 3"},
+      {"imu.pitch_rms_err_deg", 1, kSame, false, true, "issue 3"},
+      {"imu.level_err_max_deg", 0.05, kSame, false, true, "issue 3"},
+      {"imu.gyro_scale_rel_err", 1e-3, kSame, false, true, "issue 3"},
+      // 6 views per session instead of 10: the joint std grows by about 1.3.
+      {"rig.*.rot_err_deg", 0.02, 0.06, false, true, "issue 8"},
+      {"rig.*.trans_err_mm", 2, 3, false, true, "issue 8"},
+      {"rig.*.err_over_std_max", 3, kSame, false, true, "the joint estimate's own std, 3 sigma"},
+      {"rig.*.pairwise.err_over_std_max", 3, kSame, false, false, "issue 18 (the pairwise std with the intrinsics' covariance)"},
+      {"rig.refinement.rms_px_after", 0.1, kSame, false, true, "issue 8"},
+      {"cam_imu.optimal_rot_err_deg", 0.05, kSame, false, true, "issue 8"},
+      {"lidar_cam.rot_err_deg", 0.1, kSame, false, true, "issue 8"},
+      {"lidar_cam.trans_err_mm", 5, kSame, false, true, "issue 8"},
+      {"lidar_cam.err_over_std_max", 3, kSame, false, true, "the calibration's own std, 3 sigma"},
+      {"lrf_cam.rot_err_deg", 0.05, kSame, false, true, "issue 8"},
+      {"lrf_cam.trans_err_mm", 5, kSame, false, true, "issue 8"},
+      {"pano.with_range.err_arcmin_median", 1, kSame, false, false, "issue 9"},
+      {"pano.with_range.err_arcmin_p95", 3, kSame, false, false, "issue 9"},
+      {"pano.with_range.vis_vis_arcmin.p95", 3, kSame, false, false, "issue 9"},
+      {"pano.with_range.vis_lwir_arcmin.p95", 3, kSame, false, false, "issue 9"},
   };
   return b;
 }
 
 namespace {
+std::vector<std::string> SplitPath(const std::string& path) {
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  return parts;
+}
+
+bool PartMatches(const std::string& pattern, const std::string& key) { return fnmatch(pattern.c_str(), key.c_str(), 0) == 0; }
+
 void LookupInto(const nlohmann::json& j, const std::vector<std::string>& parts, size_t i, const std::string& path,
                 std::vector<std::pair<std::string, nlohmann::json>>* out) {
   if (i == parts.size()) {
@@ -60,21 +85,45 @@ void LookupInto(const nlohmann::json& j, const std::vector<std::string>& parts, 
     return;
   }
   if (!j.is_object()) return;
-  if (parts[i] == "*") {
-    for (const auto& [k, v] : j.items()) LookupInto(v, parts, i + 1, path + "." + k, out);
-  } else if (j.contains(parts[i])) {
-    LookupInto(j[parts[i]], parts, i + 1, path.empty() ? parts[i] : path + "." + parts[i], out);
-  }
+  for (const auto& [k, v] : j.items())
+    if (PartMatches(parts[i], k)) LookupInto(v, parts, i + 1, path.empty() ? k : path + "." + k, out);
 }
 }  // namespace
 
 std::vector<std::pair<std::string, nlohmann::json>> Lookup(const nlohmann::json& metrics, const std::string& pattern) {
-  std::vector<std::string> parts;
-  std::stringstream ss(pattern);
-  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
   std::vector<std::pair<std::string, nlohmann::json>> out;
-  LookupInto(metrics, parts, 0, "", &out);
+  LookupInto(metrics, SplitPath(pattern), 0, "", &out);
   return out;
+}
+
+const Bound* FindHeadlineBound(const std::string& concrete_path) {
+  const auto key = SplitPath(concrete_path);
+  for (const auto& b : HeadlineBounds()) {
+    const auto pat = SplitPath(b.path);
+    bool match = pat.size() == key.size();
+    for (size_t i = 0; match && i < pat.size(); ++i) match = PartMatches(pat[i], key[i]);
+    if (match) return &b;
+  }
+  return nullptr;
+}
+
+nlohmann::json HeadlineBoundsJson(bool quick_run) {
+  auto out = nlohmann::json::array();
+  for (const auto& b : HeadlineBounds())
+    out.push_back({{"path", b.path}, {"bound", b.For(quick_run)}, {"abs", b.abs}, {"strict", b.strict}, {"source", b.source}});
+  return out;
+}
+
+std::string HeadlineBoundsMarkdown() {
+  auto Cell = [](std::string t) {  // a pipe inside a table cell is escaped
+    for (size_t i = t.find('|'); i != std::string::npos; i = t.find('|', i + 2)) t.insert(i, "\\");
+    return t;
+  };
+  std::ostringstream md;
+  md << "| metric (metrics.json) | default scenario | `--quick` | from |\n|---|---|---|---|\n";
+  for (const auto& b : HeadlineBounds())
+    md << "| `" << b.path << "` | " << Cell(b.Text(false)) << " | " << Cell(b.Text(true)) << " | " << b.source << " |\n";
+  return md.str();
 }
 
 std::string SoftwareVersion() { return std::string("panoptes 0.1.0 (git ") + PANOPTES_GIT_DESCRIBE + ")"; }
@@ -206,10 +255,12 @@ void Html::Write(const std::string& path) const {
 
 void BoundsTable(Html* html, const nlohmann::json& metrics) {
   std::vector<std::vector<std::string>> rows;
+  const bool quick = metrics.value("quick", false);
+  std::set<std::string> seen;  // a camera's metric under its first matching bound ("*_vis" before "*")
   for (const auto& b : HeadlineBounds())
     for (const auto& [path, v] : Lookup(metrics, b.path)) {
-      if (!v.is_number() && !v.is_null()) continue;
-      rows.push_back({path, Format(v), b.Text(), v.is_number() ? (b.Holds(v.get<double>()) ? "holds" : "FAILS") : "unresolved", b.source});
+      if ((!v.is_number() && !v.is_null()) || !seen.insert(path).second) continue;
+      rows.push_back({path, Format(v), b.Text(quick), v.is_number() ? (b.Holds(v.get<double>(), quick) ? "holds" : "FAILS") : "unresolved", b.source});
     }
   html->Table({"metric", "value", "bound", "holds", "bound from"}, rows);
 }

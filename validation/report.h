@@ -2,6 +2,7 @@
 // self-contained HTML file (plots embedded as data URIs) for the demo and for every campaign.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -10,17 +11,30 @@
 
 namespace panoptes::validation::report {
 
-// A headline metric's bound: `path` is dotted into metrics.json, '*' matching any key (a camera);
-// abs: the bound holds |value|; strict: value < bound, else value <= bound.
+// A headline metric's bound, the one table (HeadlineBounds) that the report, the tests
+// (tests/common/headline.h, tests/e2e/demo_test.sh through `panoptes bounds --json`) and the
+// README (`panoptes bounds`, checked by tests/e2e/readme_bounds_test.sh) take.
+// `path` is dotted into metrics.json, each part a glob ("*" any camera, "*_vis" the VIS ones);
+// bound: on the default scenario; quick: on `--quick` (9 views per camera, 6 per rig session)
+// where fewer views loosen it, else NaN (the same); abs: the bound holds |value|; strict:
+// value < bound, else value <= bound.
 struct Bound {
   std::string path;
-  double bound = 0;
+  double bound = 0, quick = std::nan("");
   bool abs = false, strict = true;
   std::string source;  // the issue or test that sets it
-  bool Holds(double value) const;
-  std::string Text() const;  // "< 0.15", "|x| < 1e-3", "<= 3"
+  double For(bool quick_run) const { return quick_run && !std::isnan(quick) ? quick : bound; }
+  bool Holds(double value, bool quick_run = false) const;
+  std::string Text(bool quick_run = false) const;  // "< 0.15", "|x| < 1e-3", "<= 3"
 };
 const std::vector<Bound>& HeadlineBounds();
+// The first bound whose pattern matches a concrete path ("rig.cam1_swir.rot_err_deg"); nullptr
+// when none does.
+const Bound* FindHeadlineBound(const std::string& concrete_path);
+// The table as JSON ([{path, bound, abs, strict, source}], the quick run's values with
+// quick_run) and as the README's markdown table.
+nlohmann::json HeadlineBoundsJson(bool quick_run);
+std::string HeadlineBoundsMarkdown();
 
 // Every (concrete path, value) of `metrics` that `pattern` matches.
 std::vector<std::pair<std::string, nlohmann::json>> Lookup(const nlohmann::json& metrics, const std::string& pattern);

@@ -45,9 +45,14 @@ std::vector<calib::NamedImage> LoadImages(const std::vector<std::string>& files)
   std::vector<calib::NamedImage> images;
   for (const auto& f : files) {
     const cv::Mat im = ReadImage(f);
+    PANOPTES_INPUT_CHECK((im.depth() == CV_8U || im.depth() == CV_16U) && (im.channels() == 1 || im.channels() >= 3), f,
+                         "image is " << DescribePixels(im) << ": calibration images are 8- or 16-bit, mono, BGR or BGRA");
     PANOPTES_INPUT_CHECK(images.empty() || im.size() == images[0].image.size(), f,
                          "image is " << im.cols << "x" << im.rows << " but " << images[0].name << " is "
                                      << images[0].image.cols << "x" << images[0].image.rows);
+    PANOPTES_INPUT_CHECK(images.empty() || im.type() == images[0].image.type(), f,
+                         "image is " << DescribePixels(im) << " but " << images[0].name << " is " << DescribePixels(images[0].image)
+                                     << ": one camera's images share channels and bit depth");
     images.push_back({f, im});
   }
   return images;

@@ -14,7 +14,8 @@ namespace panoptes::io {
 // matches nothing is an InputError naming it.
 std::vector<std::string> ExpandImagePaths(const std::vector<std::string>& args);
 
-// 8/16-bit, 1/3/4-channel images as stored (cv::IMREAD_UNCHANGED); all must share one size.
+// 8/16-bit, 1/3/4-channel images as stored (cv::IMREAD_UNCHANGED); all must share one size,
+// channel count and bit depth (an InputError naming the first that does not).
 std::vector<calib::NamedImage> LoadImages(const std::vector<std::string>& files);
 
 // One frame of a camera as recorded (cv::IMREAD_UNCHANGED), checked against the camera:

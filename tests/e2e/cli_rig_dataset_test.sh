@@ -87,4 +87,16 @@ sed -i 's/kind: sonar}/kind: lidar}/' "$tmp/bad/dataset.yaml"
 first=$(sed -n 2p "$tmp/bad/lrf/mav0/cam0_vis/data.csv" | cut -d, -f2)
 rm "$tmp/bad/lrf/mav0/cam0_vis/data/$first"
 expect_error "lrf/mav0/cam0_vis/data.csv:2: file .* is missing" "$bin" calibrate rig --dataset "$tmp/bad" --out "$tmp/x.yaml"
+# Frames that do not fit their camera's others (the intrinsics sequence, read first): a one-line
+# error naming the file, never an abort and never a silent mix.
+frame_of() { echo "$1/intrinsics/mav0/$2/data/$(sed -n 3p "$1/intrinsics/mav0/$2/data.csv" | cut -d, -f2 | tr -d '\r')"; }
+for case in "cam2_lwir 640 512 3 8:image is 3-channel 8-bit but .* is 1-channel" "cam3_vis 1280 1024 3 16:image is 3-channel 16-bit but .* is 1-channel" \
+            "cam1_swir 320 256 1 16:image is 320x256 but .* is 640x512" "cam0_vis 1280 1024 1 8 3000:cannot read or decode image" \
+            "cam4_vis 1280 1024 4 8:image is 4-channel 8-bit but .* is 1-channel"; do
+  set -- ${case%%:*}
+  rm -rf "$tmp/badf" && cp -r "$ds" "$tmp/badf"
+  f=$(frame_of "$tmp/badf" "$1")
+  python3 "$src/tests/e2e/write_png.py" "$f" "$2" "$3" "$4" "$5" ${6:-}
+  expect_error "${case#*:}" "$bin" calibrate rig --dataset "$tmp/badf" --out "$tmp/x.yaml"
+done
 exit $fail

@@ -11,28 +11,49 @@ set +e
 rc=$?
 set -e
 [ $rc -eq 0 ] || { echo "demo failed with exit code $rc$([ $rc -ge 128 ] && echo " (signal $((rc - 128)))")" >&2; exit 1; }
+"$bin" bounds --json --quick > "$out/bounds.json"
 python3 - "$out" <<'PY'
-import json, os, struct, sys, zlib
+import fnmatch, json, os, struct, sys, zlib
 out = sys.argv[1]
 m = json.load(open(os.path.join(out, "metrics.json")))
+assert m["quick"] is True, m["quick"]
+# The headline bounds: the one table (validation/report.h, `panoptes bounds`) that the report,
+# the acceptance tests and the README take. Each bound matches at least one number here, and
+# each matched metric is judged by its first matching bound ("*_vis" before "*"), as the report does.
+def lookup(j, parts, path=""):
+    if not parts:
+        yield path, j
+    elif isinstance(j, dict):
+        for k, v in j.items():
+            if fnmatch.fnmatchcase(k, parts[0]):
+                yield from lookup(v, parts[1:], k if not path else path + "." + k)
+judged = set()
+for b in json.load(open(os.path.join(out, "bounds.json"))):
+    found = [(p, v) for p, v in lookup(m, b["path"].split(".")) if isinstance(v, (int, float)) or v is None]
+    assert found, ("no metric for the bound", b)
+    for p, v in found:
+        if p in judged:
+            continue
+        judged.add(p)
+        assert v is not None, (p, "null")
+        x = abs(v) if b["abs"] else v
+        assert (x < b["bound"]) if b["strict"] else (x <= b["bound"]), (p, v, b)
+print(f"headline bounds: {len(judged)} metrics hold")
 cams = {k: v for k, v in m["intrinsics"].items() if isinstance(v, dict) and "band" in v}
 assert {v["band"] for v in cams.values()} == {"vis", "swir", "lwir"}, cams.keys()
 keys = ["band", "rms_px", "fx_rel_err", "fy_rel_err", "cx_err_px", "cy_err_px", "dist_field_err_max_px", "corner_err_rms_px"]
 for name, c in cams.items():
     for k in keys:
         assert k in c, (name, k)
-    # Quick mode (9 views): the calibration still lands near the truth.
-    assert abs(c["fx_rel_err"]) < 3e-3 and c["corner_err_rms_px"] < 0.15, (name, c)
-    # The estimator's own uncertainty holds the whole-model error at every grid point.
+    # The estimator's own uncertainty holds the whole-model error at every grid point (the
+    # ratio's bound is a headline bound).
     assert c["projection_std_px_max"] > 0 and c["projection_std_px_rms"] > 0, (name, c)
     assert c["model_err_failures"] == 0, (name, c["model_err_failures"])
-    assert c["model_err_over_projection_std_max"] < 3, (name, c["model_err_over_projection_std_max"])
     assert len(c["covariance"]) == 9 and all(len(r) == 9 for r in c["covariance"]), name
 # The IMU stage against its truth (quick mode runs the same IMU stage as the full demo).
 imu = m["imu"]
 assert imu["accel_static_intervals"] == 31 and imu["gyro_turns_detected"] == 6, imu
 assert imu["accel_scale_err_sigma"] < 4 and imu["accel_bias_err_sigma"] < 4, imu
-assert imu["level_err_max_deg"] < 0.05, imu["level_err_max_deg"]
 assert abs(imu["allan_arw_dps_per_sqrt_hz"]["rel_err"]) < 0.05, imu["allan_arw_dps_per_sqrt_hz"]
 assert abs(imu["allan_bias_instability_dps"]["rel_err"]) < 0.25, imu["allan_bias_instability_dps"]
 k = imu["allan_rrw_dps_per_sqrt_s"]
@@ -43,33 +64,20 @@ rig = m["rig"]
 for name in ["cam1_swir", "cam2_lwir", "cam3_vis", "cam4_vis"]:
     r = rig[name]
     assert r["via"] == ("direct" if name in ("cam1_swir", "cam2_lwir") else "aux0_vis@" + ("left" if name == "cam3_vis" else "right")), r
-    # The joint estimate's error within 3 of its own std on each of the six components, and
-    # the pairwise estimate's within 3 of its std, which carries the intrinsics' covariance
-    # (issue 18); both land within a few hundredths of a degree and a few mm.
-    assert r["err_over_std_max"] < 3, (name, r)
-    assert r["pairwise"]["err_over_std_max"] <= 3, (name, r["pairwise"])
-    assert r["rot_err_deg"] < 0.06 and r["trans_err_mm"] < 3, (name, r)
 assert rig["refinement"]["rms_px_after"] <= rig["refinement"]["rms_px_before"], rig["refinement"]
-assert rig["refinement"]["rms_px_after"] < 0.1, rig["refinement"]
 ci = m["cam_imu"]
 assert ci["positions"] == 10, ci
-# Issue 8 acceptance: camera-IMU within 0.05 deg with the optimal estimator at M = 10.
-assert ci["optimal_rot_err_deg"] < 0.05, ci
 lrf = m["lrf_cam"]
-# Issue 8 acceptance: rangefinder direction within 0.05 deg and origin within 5 mm, and both
-# within 3 of the calibration's own std.
-assert lrf["hits"] >= 18 and lrf["rot_err_deg"] < 0.05 and lrf["trans_err_mm"] < 5, lrf
+# The rangefinder's direction and origin within 3 of the calibration's own std.
+assert lrf["hits"] >= 18, lrf
 assert lrf["rot_err_deg"] < 3 * lrf["direction_std_deg"], lrf
 assert lrf["trans_err_mm"] < 3 * (sum(s * s for s in lrf["origin_std_mm"]) ** 0.5), lrf
-# Issue 8 acceptance: lidar-camera within 0.1 deg and 5 mm, within 3 of its own std.
-lc = m["lidar_cam"]
-assert lc["views"] >= 10 and lc["rot_err_deg"] < 0.1 and lc["trans_err_mm"] < 5 and lc["err_over_std_max"] < 3, lc
+assert m["lidar_cam"]["views"] >= 10, m["lidar_cam"]
 assert os.path.exists(os.path.join(out, "calib", "rig.yaml"))
-# The pano stage (issue 9): the acceptance bounds on the quick run's estimated calibration.
+# The pano stage (issue 9; its acceptance bounds are headline bounds) on the quick run's
+# estimated calibration.
 pano = m["pano"]
 w = pano["with_range"]
-assert w["err_arcmin_median"] <= 1.0 and w["err_arcmin_p95"] <= 3.0, w
-assert w["vis_vis_arcmin"]["p95"] <= 3.0 and w["vis_lwir_arcmin"]["p95"] <= 3.0, w
 assert pano["no_range"]["near_err_arcmin_median"] >= 5 * w["near_err_arcmin_median"], pano["no_range"]
 # The rangefinder's 40 points improve the near zone (the issue's 5 times is not reached: README).
 assert pano["lrf"]["near_err_arcmin_median"] < pano["no_range"]["near_err_arcmin_median"], pano["lrf"]

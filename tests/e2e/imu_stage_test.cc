@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/headline.h"
 #include "validation/imu_stage.h"
 
 namespace panoptes::validation {
@@ -14,11 +15,13 @@ TEST(ImuStage, Mpu9150CalibrationsAndAllanRecoverTruth) {
   o.write_data = false;
   const auto r = RunImuStage(o);
   const auto& m = r.metrics;
+  // The headline bounds (validation/report.h): levelled roll and pitch within 0.05 deg after
+  // calibration; Mahony roll and pitch on the weaving flight within 1 deg RMS; gyro scale
+  // within 0.1 %.
+  EXPECT_TRUE(panoptes::testing::HeadlinesHold(m, "imu"));
   // Accelerometer (|g| fit): errors within 4 of the reported standard deviations.
   EXPECT_LT(m["accel_scale_err_sigma"].get<double>(), 4.0);
   EXPECT_LT(m["accel_bias_err_sigma"].get<double>(), 4.0);
-  // Levelled roll and pitch within 0.05 deg after calibration (issue bound).
-  EXPECT_LT(m["level_err_max_deg"].get<double>(), 0.05);
   // Every static position and turn found by the detectors (31 holds, 3 axes x 2 directions).
   EXPECT_EQ(m["accel_static_intervals"].get<int>(), 31);
   EXPECT_EQ(m["gyro_turns_detected"].get<int>(), 6);
@@ -42,15 +45,11 @@ TEST(ImuStage, Mpu9150CalibrationsAndAllanRecoverTruth) {
   EXPECT_LT(m["accel_bias_err_sigma_6pos"].get<double>(), 4.0);
   // Gyro bias at rest against the bias the record carried: within 4 sd of the rest mean.
   EXPECT_LT(m["gyro_bias_err_dps"].get<double>(), 4 * m["gyro_bias_std_dps"].get<double>());
-  // Mahony roll and pitch on the weaving flight against the true attitude: within 1 deg RMS
-  // (its 0.1 g uncoordinated lateral accelerations tilt the accelerometer's vertical by up to
-  // 5.7 deg at a 20 s period; the filter's 50 s time constant attenuates that swing ~16-fold).
-  EXPECT_LT(m["roll_rms_err_deg"].get<double>(), 1.0);
-  EXPECT_LT(m["pitch_rms_err_deg"].get<double>(), 1.0);
-  // Gyro scale from the turntable: the bias cancels between + and - turns; what is left is
-  // white noise over 3 s turns (0.005 deg/s/sqrt(Hz) -> ~1e-4 of a 90 deg turn) and the
-  // instability drift, far below 0.1 %; and within 4 of the reported (white-noise) sd.
-  EXPECT_LT(m["gyro_scale_rel_err"].get<double>(), 1e-3);
+  // Gyro scale from the turntable within 4 of the reported (white-noise) sd. (Its headline 0.1 %
+  // above: the bias cancels between + and - turns; white noise over 3 s turns leaves ~1e-4 of a
+  // 90 deg turn. Mahony's 1 deg RMS above: the flight's 0.1 g uncoordinated lateral accelerations
+  // tilt the accelerometer's vertical by up to 5.7 deg at a 20 s period; the filter's 50 s time
+  // constant attenuates that swing ~16-fold.)
   EXPECT_LT(m["gyro_scale_err_sigma"].get<double>(), 4.0);
 }
 

@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/headline.h"
 #include "tests/e2e/default_scenario_runs.h"
 
 namespace panoptes::validation {
 namespace {
+using panoptes::testing::WithinHeadlineBound;
 
 class DefaultScenarioIntrinsics : public ::testing::Test {
  protected:
@@ -32,10 +34,8 @@ TEST_F(DefaultScenarioIntrinsics, EveryCameraUsesEveryView) {
 
 // Issue bounds: corners within 0.05 px RMS of the truth in VIS and 0.15 px in LWIR.
 TEST_F(DefaultScenarioIntrinsics, DetectedCornersMatchTruth) {
-  EXPECT_LT(Camera("vis").errors.corner_err_rms_px, 0.05);
-  EXPECT_LT(Camera("lwir").errors.corner_err_rms_px, 0.15);
-  EXPECT_LT(Camera("swir").errors.corner_err_rms_px, 0.15);
   for (const auto& c : result_->cameras) {
+    EXPECT_TRUE(WithinHeadlineBound("intrinsics." + c.name + ".corner_err_rms_px", c.errors.corner_err_rms_px));
     EXPECT_LT(c.errors.corner_bias_px.norm(), 0.01) << c.name;  // no systematic shift
     // The calibration residual is the corner noise: RMS reprojection error ~ corner error.
     EXPECT_NEAR(c.summary.rms_px, c.errors.corner_err_rms_px, 0.3 * c.errors.corner_err_rms_px) << c.name;
@@ -46,8 +46,8 @@ TEST_F(DefaultScenarioIntrinsics, DetectedCornersMatchTruth) {
 // and the SWIR camera of the same 640x512 class).
 TEST_F(DefaultScenarioIntrinsics, FocalLengthAndDistortionRecoverTruth) {
   for (const auto& c : result_->cameras) {
-    EXPECT_LT(std::abs(c.errors.fx_rel_err), 1e-3) << c.name;
-    EXPECT_LT(std::abs(c.errors.fy_rel_err), 1e-3) << c.name;
+    EXPECT_TRUE(WithinHeadlineBound("intrinsics." + c.name + ".fx_rel_err", c.errors.fx_rel_err));
+    EXPECT_TRUE(WithinHeadlineBound("intrinsics." + c.name + ".fy_rel_err", c.errors.fy_rel_err));
   }
   EXPECT_LT(Camera("vis").errors.dist_field_err_max_px, 0.2);
   EXPECT_LT(Camera("lwir").errors.dist_field_err_max_px, 0.5);
@@ -61,8 +61,8 @@ TEST_F(DefaultScenarioIntrinsics, ErrorsAreWithinReportedUncertainty) {
     for (int i = 0; i < camera::BrownConrady::kNumParams; ++i)
       EXPECT_LT(std::abs(c.summary.camera.params[i] - c.truth.params[i]), 4 * c.summary.stddev[i])
           << c.name << " parameter " << i;
-    EXPECT_LT(std::abs(c.errors.cx_err_px), 0.5) << c.name;
-    EXPECT_LT(std::abs(c.errors.cy_err_px), 0.5) << c.name;
+    EXPECT_TRUE(WithinHeadlineBound("intrinsics." + c.name + ".cx_err_px", c.errors.cx_err_px));
+    EXPECT_TRUE(WithinHeadlineBound("intrinsics." + c.name + ".cy_err_px", c.errors.cy_err_px));
   }
 }
 
@@ -77,8 +77,8 @@ TEST_F(DefaultScenarioIntrinsics, ModelErrorIsWithinItsPredictedUncertainty) {
   for (const auto& c : result_->cameras) {
     ASSERT_TRUE(c.summary.covariance_ok) << c.name;
     EXPECT_EQ(c.errors.model_err_failures, 0) << c.name;
-    EXPECT_LT(c.errors.model_err_over_projection_std_max, 3.0) << c.name;
-    EXPECT_LT(c.errors.model_err_aligned_over_std_max, 3.0) << c.name;
+    EXPECT_TRUE(WithinHeadlineBound("intrinsics." + c.name + ".model_err_over_projection_std_max", c.errors.model_err_over_projection_std_max));
+    EXPECT_TRUE(WithinHeadlineBound("intrinsics." + c.name + ".model_err_aligned_over_std_max", c.errors.model_err_aligned_over_std_max));
     EXPECT_EQ(c.summary.projection.invalid, 0) << c.name;
     EXPECT_GT(c.summary.projection.max_px, 0.0) << c.name;
     EXPECT_LT(c.summary.projection_aligned.rms_px, c.summary.projection.rms_px) << c.name;

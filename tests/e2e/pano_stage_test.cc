@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/headline.h"
 #include "tests/e2e/default_scenario_runs.h"
 #include "tests/e2e/pano_expectations.h"
 #include "validation/pano_stage.h"
@@ -24,10 +25,7 @@ TEST(PanoStage, TrueCalibrationRegistersWithRangeAndNotWithout) {
     std::cout << key << ": median " << m[key]["err_arcmin_median"] << ", p95 " << m[key]["err_arcmin_p95"] << ", near median "
               << m[key]["near_err_arcmin_median"] << " arcmin, " << m[key]["range_points"] << " points\n";
   ASSERT_FALSE(m["with_range"]["err_arcmin_median"].is_null());
-  EXPECT_LT(m["with_range"]["err_arcmin_median"].get<double>(), 1.0);
-  EXPECT_LT(m["with_range"]["err_arcmin_p95"].get<double>(), 3.0);
-  EXPECT_LT(m["with_range"]["vis_vis_arcmin"]["p95"].get<double>(), 3.0);
-  EXPECT_LT(m["with_range"]["vis_lwir_arcmin"]["p95"].get<double>(), 3.0);
+  EXPECT_TRUE(panoptes::testing::HeadlinesHold(m["with_range"], "pano.with_range"));
   EXPECT_GT(m["with_range"]["vis_vis_arcmin"]["samples"].get<int>(), 1000);  // the ROI spans a VIS seam
   ASSERT_FALSE(m["no_range"]["near_err_arcmin_median"].is_null());
   EXPECT_GT(m["no_range"]["near_err_arcmin_median"].get<double>(), 5 * m["with_range"]["near_err_arcmin_median"].get<double>());

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "core/io/rig_yaml.h"
+#include "tests/common/headline.h"
 #include "tests/e2e/default_scenario_runs.h"
 #include "tests/e2e/pano_expectations.h"
 #include "validation/pano_stage.h"
@@ -15,6 +16,8 @@ namespace panoptes::validation {
 namespace {
 
 constexpr double kDeg = M_PI / 180;
+using panoptes::testing::HeadlinesHold;
+using panoptes::testing::WithinHeadlineBound;
 
 class DefaultRig : public ::testing::Test {
  protected:
@@ -38,8 +41,8 @@ TEST_F(DefaultRig, ExtrinsicsAfterTheJointRefinement) {
   ASSERT_EQ(result_->cameras.size(), 4u);
   for (const auto& c : result_->cameras) {
     const auto e = estimation::PoseError(c.joint.T, c.truth);
-    EXPECT_LT(e.head<3>().norm() / kDeg, 0.02) << c.name;
-    EXPECT_LT(e.tail<3>().norm() * 1e3, 2.0) << c.name;
+    EXPECT_TRUE(WithinHeadlineBound("rig." + c.name + ".rot_err_deg", e.head<3>().norm() / kDeg));
+    EXPECT_TRUE(WithinHeadlineBound("rig." + c.name + ".trans_err_mm", e.tail<3>().norm() * 1e3));
     ASSERT_TRUE(c.joint.covariance_ok) << c.name << ": " << result_->calibration.refinement.covariance_message;
     for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e[i]), 3 * std::sqrt(c.joint.covariance(i, i))) << c.name << " component " << i;
   }
@@ -67,7 +70,7 @@ TEST_F(DefaultRig, CameraImuRotation) {
   EXPECT_EQ(ci.positions, 10);
   const Eigen::Matrix3d truth = DefaultScenarioForTests().rig.T_rig_imu.linear();
   const double err = geometry::RotationAngleBetween(ci.optimal.q_cam_imu.toRotationMatrix(), truth) / kDeg;
-  EXPECT_LT(err, 0.05);
+  EXPECT_TRUE(WithinHeadlineBound("cam_imu.optimal_rot_err_deg", err));
 }
 
 // Rangefinder direction within 0.05 deg and origin within 5 mm; the direction within 3 of its
@@ -78,10 +81,10 @@ TEST_F(DefaultRig, RangefinderToCamera) {
   const auto& T = DefaultScenarioForTests().rig.T_rig_rangefinder;
   ASSERT_TRUE(rf.covariance_ok) << rf.covariance_message;
   const double dir_err = std::acos(std::min(1.0, rf.direction_cam.dot(T.linear().col(2)))) / kDeg;
-  EXPECT_LT(dir_err, 0.05);
+  EXPECT_TRUE(WithinHeadlineBound("lrf_cam.rot_err_deg", dir_err));
   EXPECT_LT(dir_err, 3 * rf.direction_std_deg);
   const Eigen::Vector3d o_err = rf.origin_cam - T.translation();
-  EXPECT_LT(o_err.norm() * 1e3, 5.0);
+  EXPECT_TRUE(WithinHeadlineBound("lrf_cam.trans_err_mm", o_err.norm() * 1e3));
   const Eigen::Matrix3d C = rf.covariance.topLeftCorner<3, 3>();
   EXPECT_LT(o_err.dot(C.ldlt().solve(o_err)), 16.27) << "origin error " << o_err.transpose() * 1e3 << " mm";
 }
@@ -95,8 +98,8 @@ TEST_F(DefaultRig, LidarToCamera) {
   EXPECT_GE(l.views, 10);
   const auto& R = DefaultScenarioForTests().rig;
   const auto e = estimation::PoseError(l.T_cam_lidar.T, R.T_rig_camera.at(R.reference).inverse() * R.T_rig_lidar);
-  EXPECT_LT(e.head<3>().norm() / kDeg, 0.1);
-  EXPECT_LT(e.tail<3>().norm() * 1e3, 5.0);
+  EXPECT_TRUE(WithinHeadlineBound("lidar_cam.rot_err_deg", e.head<3>().norm() / kDeg));
+  EXPECT_TRUE(WithinHeadlineBound("lidar_cam.trans_err_mm", e.tail<3>().norm() * 1e3));
   for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e[i]), 3 * std::sqrt(l.T_cam_lidar.covariance(i, i))) << "component " << i;
 }
 
@@ -110,10 +113,7 @@ TEST_F(DefaultRig, PanoramaRegistersWithTheEstimatedCalibration) {
   o.write_images = false;
   const auto m = RunPanoStage(DefaultScenarioForTests(), result_->calibration.rig, o).metrics;
   const auto& w = m["with_range"];
-  EXPECT_LE(w["err_arcmin_median"].get<double>(), 1.0) << w.dump();
-  EXPECT_LE(w["err_arcmin_p95"].get<double>(), 3.0) << w.dump();
-  EXPECT_LE(w["vis_vis_arcmin"]["p95"].get<double>(), 3.0) << w.dump();
-  EXPECT_LE(w["vis_lwir_arcmin"]["p95"].get<double>(), 3.0) << w.dump();
+  EXPECT_TRUE(HeadlinesHold(w, "pano.with_range")) << w.dump();
   EXPECT_GE(m["no_range"]["near_err_arcmin_median"].get<double>(), 5 * w["near_err_arcmin_median"].get<double>());
   ExpectPanoExperiments(m);
 }

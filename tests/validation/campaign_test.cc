@@ -2,6 +2,7 @@
 // (validation/report.h), without running a stage.
 #include "validation/campaign.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -111,12 +112,30 @@ TEST(Report, LookupAndBounds) {
   const auto found = report::Lookup(m, "rig.*.rot_err_deg");
   ASSERT_EQ(found.size(), 2u);
   EXPECT_EQ(found[1].first, "rig.cam2.rot_err_deg");
-  const report::Bound b{"x", 0.02, true, true, ""};
+  EXPECT_EQ(report::Lookup(m, "rig.cam*.rot_err_deg").size(), 2u);  // a part is a glob
+  EXPECT_TRUE(report::Lookup(m, "rig.*_vis.rot_err_deg").empty());
+  const report::Bound b{"x", 0.02, std::nan(""), true, true, ""};
   EXPECT_TRUE(b.Holds(-0.01));
   EXPECT_FALSE(b.Holds(-0.02));
-  const report::Bound le{"x", 3, false, false, ""};
+  EXPECT_FALSE(b.Holds(-0.02, true));  // no quick value: the same bound
+  const report::Bound le{"x", 3, 4, false, false, ""};
   EXPECT_TRUE(le.Holds(3));
   EXPECT_FALSE(le.Holds(3.0001));
+  EXPECT_TRUE(le.Holds(4, true));
+  EXPECT_EQ(le.Text(true), "<= 4");
+}
+
+// The one table: a VIS camera's corner error under the VIS row, others under the general one;
+// every row's pattern finds itself; the markdown has one row per bound.
+TEST(Report, HeadlineBoundsTable) {
+  ASSERT_NE(report::FindHeadlineBound("intrinsics.cam0_vis.corner_err_rms_px"), nullptr);
+  EXPECT_EQ(report::FindHeadlineBound("intrinsics.cam0_vis.corner_err_rms_px")->bound, 0.05);
+  EXPECT_EQ(report::FindHeadlineBound("intrinsics.cam2_lwir.corner_err_rms_px")->bound, 0.15);
+  EXPECT_EQ(report::FindHeadlineBound("rig.cam1_swir.pairwise.err_over_std_max")->path, "rig.*.pairwise.err_over_std_max");
+  EXPECT_EQ(report::FindHeadlineBound("rig.cam1_swir.no_such_metric"), nullptr);
+  const auto md = report::HeadlineBoundsMarkdown();
+  EXPECT_EQ(size_t(std::count(md.begin(), md.end(), '\n')), report::HeadlineBounds().size() + 2);
+  EXPECT_EQ(report::HeadlineBoundsJson(true).size(), report::HeadlineBounds().size());
 }
 
 // Images are embedded as base64 (RFC 4648's "Man" -> "TWFu", padding for 1 and 2 bytes).

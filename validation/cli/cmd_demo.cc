@@ -164,3 +164,25 @@ void RegisterDemo(CLI::App& app) {
 }
 
 }  // namespace panoptes::cli
+
+namespace panoptes::cli {
+
+void RegisterBounds(CLI::App& app) {
+  struct Opts {
+    bool json = false, quick = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("bounds", "The headline metrics' bounds (validation/report.h): the one table that the demo's report, "
+                                           "the tests and the README take. Markdown (both scenarios) by default.");
+  cmd->add_flag("--json", o->json, "JSON array [{path, bound, abs, strict, source}] instead of markdown");
+  cmd->add_flag("--quick", o->quick, "with --json: the bounds of `demo --quick`");
+  cmd->callback([o] {
+    if (o->quick && !o->json) throw InputError("bounds", "--quick needs --json (the markdown table has both columns)");
+    if (o->json)
+      std::printf("%s\n", validation::report::HeadlineBoundsJson(o->quick).dump(1).c_str());
+    else
+      std::printf("%s", validation::report::HeadlineBoundsMarkdown().c_str());
+  });
+}
+
+}  // namespace panoptes::cli

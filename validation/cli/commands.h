@@ -39,6 +39,7 @@ inline CLI::Validator NonNegative() {
 }
 
 void RegisterDemo(CLI::App& app);
+void RegisterBounds(CLI::App& app);  // in cmd_demo.cc
 void RegisterRender(CLI::App& app);
 void RegisterCalibrate(CLI::App& app);
 void RegisterGenerate(CLI::App& app);

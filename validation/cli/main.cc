@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "panoptes 0.1.0");
 #ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterDemo(app);
+  panoptes::cli::RegisterBounds(app);
   panoptes::cli::RegisterRender(app);
 #endif
   panoptes::cli::RegisterCalibrate(app);
