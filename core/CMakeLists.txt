@@ -33,6 +33,7 @@ panoptes_add_library(core
     io/rig_yaml.cc
     io/yaml_strict.cc
     io/dataset.cc
+    io/dataset_check.cc
     rig/rig.cc
     pano/fusion.cc
     pano/registration.cc

@@ -1,6 +1,8 @@
 #include "core/io/dataset.h"
 
+#include <algorithm>
 #include <charconv>
+#include <limits>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -36,6 +38,9 @@ E FromName(const std::string& s, const E (&all)[N], NameFn name, const std::stri
 
 // The header rows of the data.csv files (EuRoC's for cameras and the IMU).
 const char* kFrameHeader = "#timestamp [ns],filename";
+// A recording's frames: what the camera reported as well (empty where it reported nothing).
+const char* kFrameMetaHeader =
+    "#timestamp [ns],filename,device_timestamp [ns],host_timestamp [ns],exposure [us],gain [dB],frame_counter,temperature [C]";
 const char* kImuHeader =
     "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
     "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
@@ -43,9 +48,9 @@ const char* kRangeHeader = "#timestamp [ns],range [m],status";
 const char* kTargetHeader = "#t_start [ns],t_end [ns],q_W_target_w,q_W_target_x,q_W_target_y,q_W_target_z";
 
 // Rows of a comma-separated data.csv: '#' lines and blank lines skipped, fields trimmed, every
-// row `columns` fields. Calls row(fields, "<path>:<line>").
+// row one of the `columns` field counts. Calls row(fields, "<path>:<line>").
 template <typename RowFn>
-void ForEachRow(const std::string& path, size_t columns, RowFn row) {
+void ForEachRow(const std::string& path, std::initializer_list<size_t> columns, RowFn row) {
   std::ifstream f(path);
   PANOPTES_INPUT_CHECK(f.good(), path, "cannot open file");
   std::string line;
@@ -61,7 +66,11 @@ void ForEachRow(const std::string& path, size_t columns, RowFn row) {
     }
     if (!line.empty() && line.back() == ',') fields.emplace_back();
     const std::string at = path + ":" + std::to_string(number);
-    PANOPTES_INPUT_CHECK(fields.size() == columns, at, "expected " << columns << " comma-separated fields, got " << fields.size());
+    if (std::find(columns.begin(), columns.end(), fields.size()) == columns.end()) {
+      std::string expected;
+      for (size_t c : columns) expected += (expected.empty() ? "" : " or ") + std::to_string(c);
+      throw InputError(at, "expected " + expected + " comma-separated fields, got " + std::to_string(fields.size()));
+    }
     row(fields, at);
   }
 }
@@ -81,14 +90,27 @@ double ParseNumber(const std::string& s, const std::string& at, bool allow_nan =
   return v;
 }
 
-// Appends one row to a data.csv, writing the header first when the file is new.
-void AppendRow(const fs::path& csv, const char* header, const std::string& row) {
-  const bool fresh = !fs::exists(csv);
-  std::ofstream f(csv, std::ios::app);
-  PANOPTES_INPUT_CHECK(f.good(), csv.string(), "cannot write file");
-  if (fresh) f << header << "\n";
-  f << row;
-  PANOPTES_INPUT_CHECK(f.good(), csv.string(), "write failed");
+// EuRoC's IMU row: t [ns], w_xyz [rad/s], a_xyz [m/s^2].
+std::string EurocImuRow(const rig::ImuSample& s) {
+  std::ostringstream row;
+  row.precision(17);
+  row << s.t_ns << "," << s.gyro.x() << "," << s.gyro.y() << "," << s.gyro.z() << "," << s.accel.x() << "," << s.accel.y() << ","
+      << s.accel.z() << "\n";
+  return row.str();
+}
+
+// Optional metadata fields: empty when unknown.
+std::string Field(int64_t v) { return v < 0 ? "" : std::to_string(v); }
+std::string Field(double v) {
+  if (std::isnan(v)) return "";
+  std::ostringstream f;
+  f.precision(17);
+  f << v;
+  return f.str();
+}
+int64_t ParseOptionalNs(const std::string& s, const std::string& at) { return s.empty() ? -1 : ParseNs(s, at); }
+double ParseOptionalNumber(const std::string& s, const std::string& at) {
+  return s.empty() ? std::numeric_limits<double>::quiet_NaN() : ParseNumber(s, at);
 }
 
 }  // namespace
@@ -305,8 +327,19 @@ std::vector<StreamFile> DatasetReader::Frames(const std::string& sequence, const
   const fs::path dir = SensorDir(sequence, sensor);
   const std::string csv = (dir / "data.csv").string();
   std::vector<StreamFile> out;
-  ForEachRow(csv, 2, [&](const std::vector<std::string>& f, const std::string& at) {
-    StreamFile s{ParseNs(f[0], at), (dir / "data" / f[1]).string()};
+  size_t columns = 0;
+  ForEachRow(csv, {2, 8}, [&](const std::vector<std::string>& f, const std::string& at) {
+    PANOPTES_INPUT_CHECK(columns == 0 || f.size() == columns, at, "has " << f.size() << " fields where the rows before have " << columns);
+    columns = f.size();
+    StreamFile s{ParseNs(f[0], at), (dir / "data" / f[1]).string(), {}};
+    if (f.size() == 8) {
+      s.meta.device_t_ns = ParseOptionalNs(f[2], at);
+      s.meta.host_t_ns = ParseOptionalNs(f[3], at);
+      s.meta.exposure_us = ParseOptionalNumber(f[4], at);
+      s.meta.gain_db = ParseOptionalNumber(f[5], at);
+      s.meta.frame_counter = ParseOptionalNs(f[6], at);
+      s.meta.temperature_c = ParseOptionalNumber(f[7], at);
+    }
     PANOPTES_INPUT_CHECK(out.empty() || s.t_ns > out.back().t_ns, at, "timestamps must increase strictly");
     PANOPTES_INPUT_CHECK(!f[1].empty() && f[1].find("..") == std::string::npos && f[1][0] != '/', at,
                          "filename '" << f[1] << "' must name a file in data/");
@@ -330,7 +363,7 @@ std::vector<rig::ImuSample> DatasetReader::Imu(const std::string& sequence, cons
 std::vector<rig::RangeReading> DatasetReader::Ranges(const std::string& sequence, const std::string& sensor) const {
   const std::string csv = (fs::path(SensorDir(sequence, sensor)) / "data.csv").string();
   std::vector<rig::RangeReading> out;
-  ForEachRow(csv, 3, [&](const std::vector<std::string>& f, const std::string& at) {
+  ForEachRow(csv, {3}, [&](const std::vector<std::string>& f, const std::string& at) {
     rig::RangeReading r;
     r.t_ns = ParseNs(f[0], at);
     r.sensor = sensor;
@@ -348,7 +381,7 @@ std::vector<rig::RangeReading> DatasetReader::Ranges(const std::string& sequence
 std::vector<TargetHold> DatasetReader::TargetHolds(const std::string& sequence, const std::string& sensor) const {
   const std::string csv = (fs::path(SensorDir(sequence, sensor)) / "data.csv").string();
   std::vector<TargetHold> out;
-  ForEachRow(csv, 6, [&](const std::vector<std::string>& f, const std::string& at) {
+  ForEachRow(csv, {6}, [&](const std::vector<std::string>& f, const std::string& at) {
     TargetHold h;
     h.t0_ns = ParseNs(f[0], at);
     h.t1_ns = ParseNs(f[1], at);
@@ -369,13 +402,20 @@ DatasetWriter::DatasetWriter(std::string dir, DatasetDescription description)
     : dir_(std::move(dir)), description_(std::move(description)) {
   PANOPTES_INPUT_CHECK(!fs::exists(fs::path(dir_) / "dataset.yaml"), dir_, "already holds a dataset (dataset.yaml); choose another directory");
   description_.sequences.clear();
-  fs::create_directories(dir_);
+  CreateOutputDirectory(dir_);
+}
+
+DatasetWriter::~DatasetWriter() {
+  std::lock_guard lock(mutex_);
+  csv_.clear();  // each AppendFile flushes as it closes
 }
 
 void DatasetWriter::AddSequence(const DatasetSequence& sequence) {
-  PANOPTES_CHECK(!description_.Find(sequence.name));
+  std::lock_guard lock(mutex_);
+  PANOPTES_INPUT_CHECK(!description_.Find(sequence.name), dir_, "sequence '" << sequence.name << "' is added twice");
+  CreateOutputDirectory((fs::path(dir_) / sequence.name / "mav0").string());
   description_.sequences.push_back(sequence);
-  fs::create_directories(fs::path(dir_) / sequence.name / "mav0");
+  WriteDatasetYaml((fs::path(dir_) / "dataset.yaml").string(), description_);
 }
 
 std::string DatasetWriter::SensorDir(const std::string& sequence, const std::string& sensor) const {
@@ -383,36 +423,81 @@ std::string DatasetWriter::SensorDir(const std::string& sequence, const std::str
 }
 
 void DatasetWriter::AddSensor(const std::string& sequence, const std::string& sensor, const SensorYaml& info) {
-  PANOPTES_CHECK(description_.Find(sequence));
+  {
+    std::lock_guard lock(mutex_);
+    PANOPTES_INPUT_CHECK(description_.Find(sequence), dir_, "sensor " << sensor << " added to sequence '" << sequence << "' before the sequence");
+  }
   const fs::path dir = SensorDir(sequence, sensor);
-  fs::create_directories(dir);
-  if (info.type == SensorType::kCamera || info.type == SensorType::kLidar) fs::create_directories(dir / "data");
+  CreateOutputDirectory(dir.string());
+  if (info.type == SensorType::kCamera || info.type == SensorType::kLidar) CreateOutputDirectory((dir / "data").string());
   WriteSensorYaml((dir / "sensor.yaml").string(), info);
+}
+
+AppendFile& DatasetWriter::Csv(const std::string& sequence, const std::string& sensor, const char* header) {
+  const std::string path = (fs::path(SensorDir(sequence, sensor)) / "data.csv").string();
+  auto& f = csv_[path];
+  if (!f) f = std::make_unique<AppendFile>(path, header);
+  return *f;
+}
+
+std::string DatasetWriter::ReserveName(const std::string& sequence, const std::string& sensor, int64_t t_ns, const char* ext) {
+  std::lock_guard lock(mutex_);
+  auto& used = names_[SensorDir(sequence, sensor)];
+  std::string name = std::to_string(t_ns) + ext;
+  for (int k = 1; !used.insert(name).second; ++k) name = std::to_string(t_ns) + "_" + std::to_string(k) + ext;
+  return name;
 }
 
 void DatasetWriter::Write(const std::string& sequence, const rig::ImageFrame& frame) {
   const fs::path dir = SensorDir(sequence, frame.sensor);
-  const std::string name = std::to_string(frame.t_ns) + ".png";
-  PANOPTES_INPUT_CHECK(cv::imwrite((dir / "data" / name).string(), frame.image), (dir / "data" / name).string(), "cannot write image");
-  AppendRow(dir / "data.csv", kFrameHeader, std::to_string(frame.t_ns) + "," + name + "\n");
+  const std::string name = ReserveName(sequence, frame.sensor, frame.t_ns, ".png");
+  const std::string path = (dir / "data" / name).string();
+  std::vector<uchar> png;
+  bool encoded = false;
+  try {
+    encoded = !frame.image.empty() && cv::imencode(".png", frame.image, png);
+  } catch (const cv::Exception&) {
+  }
+  PANOPTES_INPUT_CHECK(encoded, path, "cannot encode a " << frame.image.cols << "x" << frame.image.rows << " " << frame.image.channels()
+                                                         << "-channel frame as PNG");
+  WriteFileAtomically(path, std::string(png.begin(), png.end()));  // before its row: every listed file exists
+  std::string row = std::to_string(frame.t_ns) + "," + name;
+  std::lock_guard lock(mutex_);
+  const std::string csv_path = (dir / "data.csv").string();
+  const bool with_meta = csv_.count(csv_path) ? frame_meta_[csv_path] : (frame_meta_[csv_path] = !frame.meta.Empty());
+  if (with_meta) {
+    const auto& m = frame.meta;
+    row += "," + Field(m.device_t_ns) + "," + Field(m.host_t_ns) + "," + Field(m.exposure_us) + "," + Field(m.gain_db) + "," +
+           Field(m.frame_counter) + "," + Field(m.temperature_c);
+  }
+  Csv(sequence, frame.sensor, with_meta ? kFrameMetaHeader : kFrameHeader).Append(row + "\n");
 }
 
 void DatasetWriter::Write(const std::string& sequence, const rig::LidarScan& scan) {
   const fs::path dir = SensorDir(sequence, scan.sensor);
-  const std::string name = std::to_string(scan.t_ns) + ".pcd";
-  WritePcd((dir / "data" / name).string(), scan);
-  AppendRow(dir / "data.csv", kFrameHeader, std::to_string(scan.t_ns) + "," + name + "\n");
+  const std::string name = ReserveName(sequence, scan.sensor, scan.t_ns, ".pcd");
+  const fs::path path = dir / "data" / name, tmp = dir / "data" / ("." + name + ".tmp");
+  WritePcd(tmp.string(), scan);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  PANOPTES_INPUT_CHECK(!ec, path.string(), "cannot rename its temporary file: " << ec.message());
+  std::lock_guard lock(mutex_);
+  Csv(sequence, scan.sensor, kFrameHeader).Append(std::to_string(scan.t_ns) + "," + name + "\n");
 }
 
 void DatasetWriter::Write(const std::string& sequence, const rig::RangeReading& r) {
   std::ostringstream row;
   row.precision(17);
   row << r.t_ns << "," << (r.valid ? r.range_m : std::nan("")) << "," << (r.valid ? "ok" : "no_return") << "\n";
-  AppendRow(fs::path(SensorDir(sequence, r.sensor)) / "data.csv", kRangeHeader, row.str());
+  std::lock_guard lock(mutex_);
+  Csv(sequence, r.sensor, kRangeHeader).Append(row.str());
 }
 
 void DatasetWriter::Write(const std::string& sequence, const std::string& sensor, const std::vector<rig::ImuSample>& samples) {
-  WriteEurocImuCsv((fs::path(SensorDir(sequence, sensor)) / "data.csv").string(), samples, /*append=*/true);
+  std::string rows;
+  for (const auto& s : samples) rows += EurocImuRow(s);
+  std::lock_guard lock(mutex_);
+  Csv(sequence, sensor, kImuHeader).Append(rows);
 }
 
 void DatasetWriter::Write(const std::string& sequence, const std::string& sensor, const TargetHold& h) {
@@ -420,21 +505,34 @@ void DatasetWriter::Write(const std::string& sequence, const std::string& sensor
   row.precision(17);
   const auto& q = h.q_W_target;
   row << h.t0_ns << "," << h.t1_ns << "," << q.w() << "," << q.x() << "," << q.y() << "," << q.z() << "\n";
-  AppendRow(fs::path(SensorDir(sequence, sensor)) / "data.csv", kTargetHeader, row.str());
+  std::lock_guard lock(mutex_);
+  Csv(sequence, sensor, kTargetHeader).Append(row.str());
 }
 
-void DatasetWriter::Finish() { WriteDatasetYaml((fs::path(dir_) / "dataset.yaml").string(), description_); }
+void DatasetWriter::Flush() {
+  std::lock_guard lock(mutex_);
+  for (auto& [path, f] : csv_) f->Flush();
+}
+
+void DatasetWriter::Finish() {
+  Flush();
+  std::lock_guard lock(mutex_);
+  if (!description_.sequences.empty()) WriteDatasetYaml((fs::path(dir_) / "dataset.yaml").string(), description_);
+}
 
 void WriteEurocImuCsv(const std::string& path, const std::vector<rig::ImuSample>& samples, bool append) {
-  const bool fresh = !append || !fs::exists(path);
-  std::ofstream f(path, append ? std::ios::app : std::ios::trunc);
-  PANOPTES_INPUT_CHECK(f.good(), path, "cannot write file");
-  if (fresh) f << kImuHeader << "\n";
-  f.precision(17);
-  for (const auto& s : samples)
-    f << s.t_ns << "," << s.gyro.x() << "," << s.gyro.y() << "," << s.gyro.z() << "," << s.accel.x() << "," << s.accel.y()
-      << "," << s.accel.z() << "\n";
-  PANOPTES_INPUT_CHECK(f.good(), path, "write failed");
+  if (!append) {
+    std::error_code ignored;
+    fs::remove(path, ignored);
+  }
+  AppendFile f(path, kImuHeader, size_t(-1), std::chrono::hours(1));
+  std::string rows;
+  for (const auto& s : samples) {
+    rows += EurocImuRow(s);
+    if (rows.size() > (1 << 20)) f.Append(rows), f.Flush(), rows.clear();
+  }
+  f.Append(rows);
+  f.Flush();
 }
 
 }  // namespace panoptes::io

@@ -16,12 +16,16 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
+#include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
 
 #include "core/geometry/pose.h"
+#include "core/io/files.h"
 #include "core/rig/measurements.h"
 
 namespace panoptes::io {
@@ -85,10 +89,12 @@ struct TargetHold {
   Eigen::Quaterniond q_W_target = Eigen::Quaterniond::Identity();
 };
 
-// One frame or scan file listed by a data.csv.
+// One frame or scan file listed by a data.csv, with what the camera reported (a recording's
+// extra columns; empty for a simulated dataset).
 struct StreamFile {
   int64_t t_ns = 0;
   std::string path;  // absolute or relative to the working directory, as opened
+  rig::FrameMetadata meta;
 };
 
 DatasetDescription ReadDatasetYaml(const std::string& path);
@@ -118,13 +124,21 @@ class DatasetReader {
   DatasetDescription description_;
 };
 
-// Writes a dataset: dataset.yaml on Finish(), each sensor's sensor.yaml on AddSensor, each
-// measurement appended to its data.csv as it comes (a recording can stop at any time and keep
-// what it wrote).
+// Writes a dataset so that it can be read at any moment, an interrupted recording included:
+// dataset.yaml is written (temp + rename) with the first sequence and rewritten with each one
+// added; each data.csv is appended in whole batches (io::AppendFile: at most 256 rows or 0.5 s
+// pending; Flush() forces them); a frame's file is written (temp + rename) before its row is
+// queued, so every listed file exists; frame names stay unique when timestamps repeat
+// (<t_ns>.png, <t_ns>_1.png, ...). Safe to call from several threads: frames are encoded
+// outside the writer's lock, so callers may encode in parallel.
 class DatasetWriter {
  public:
   // Creates `dir`; refuses (InputError) a directory that already holds a dataset.yaml.
   DatasetWriter(std::string dir, DatasetDescription description);
+  ~DatasetWriter();  // flushes every data.csv
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
+  // InputError on a sequence added twice.
   void AddSequence(const DatasetSequence& sequence);
   void AddSensor(const std::string& sequence, const std::string& sensor, const SensorYaml& info);
   void Write(const std::string& sequence, const rig::ImageFrame& frame);
@@ -133,12 +147,20 @@ class DatasetWriter {
   void Write(const std::string& sequence, const std::string& sensor, const std::vector<rig::ImuSample>& samples);
   void Write(const std::string& sequence, const std::string& sensor, const TargetHold& hold);
   std::string SensorDir(const std::string& sequence, const std::string& sensor) const;
-  // Writes dataset.yaml (the description with every sequence added).
+  // Every pending row on disk.
+  void Flush();
+  // Flush(), and dataset.yaml once more.
   void Finish();
 
  private:
+  AppendFile& Csv(const std::string& sequence, const std::string& sensor, const char* header);
+  std::string ReserveName(const std::string& sequence, const std::string& sensor, int64_t t_ns, const char* ext);
   std::string dir_;
   DatasetDescription description_;
+  mutable std::mutex mutex_;
+  std::map<std::string, std::unique_ptr<AppendFile>> csv_;  // by path
+  std::map<std::string, std::set<std::string>> names_;      // file names used, by sensor dir
+  std::map<std::string, bool> frame_meta_;                  // a camera's data.csv has the metadata columns
 };
 
 // EuRoC's imu0/data.csv: t [ns], w_xyz [rad/s], a_xyz [m/s^2], header first (appending to an

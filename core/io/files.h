@@ -2,7 +2,9 @@
 // InputError naming the file and the system's reason (one line), never a silently short file.
 #pragma once
 
+#include <chrono>
 #include <string>
+#include <string_view>
 
 namespace panoptes::io {
 
@@ -15,5 +17,31 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes);
 
 // Creates the output folder `dir` (and its parents); InputError naming it when that fails.
 void CreateOutputDirectory(const std::string& dir);
+
+// An append-only file written in whole batches (a recording's data.csv): rows are buffered and
+// each Flush() hands the batch to one write(2) loop, so after a crash (SIGKILL, power) the file
+// ends at the last flushed batch, never inside a row. Append flushes by itself once `max_rows`
+// rows or `max_age` have accumulated. Every failure (a full disk, RLIMIT_FSIZE) is an
+// InputError naming the file with the system's reason; a file that failed refuses more rows.
+// Not thread-safe (the caller serialises).
+class AppendFile {
+ public:
+  AppendFile(std::string path, const std::string& header_if_new, size_t max_rows = 256,
+             std::chrono::milliseconds max_age = std::chrono::milliseconds(500));
+  ~AppendFile();  // flushes; a failure there is printed, never thrown
+  AppendFile(const AppendFile&) = delete;
+  AppendFile& operator=(const AppendFile&) = delete;
+  void Append(std::string_view row);  // one or more whole lines, '\n'-terminated
+  void Flush();
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_, buffer_;
+  int fd_ = -1;
+  size_t rows_ = 0, max_rows_;
+  std::chrono::milliseconds max_age_;
+  std::chrono::steady_clock::time_point oldest_;
+  bool failed_ = false;
+};
 
 }  // namespace panoptes::io

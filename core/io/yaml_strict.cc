@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "core/common/error.h"
+#include "core/io/files.h"
 
 namespace panoptes::io::yaml {
 
@@ -58,10 +59,8 @@ void EmitNestedMatrix(YAML::Emitter& out, const geometry::Pose& T) {
 }
 
 void Write(const std::string& path, const YAML::Emitter& out) {
-  std::ofstream f(path);
-  PANOPTES_INPUT_CHECK(f.good(), path, "cannot write file");
-  f << out.c_str() << "\n";
-  PANOPTES_INPUT_CHECK(f.good(), path, "write failed");
+  PANOPTES_INPUT_CHECK(out.good(), path, "cannot emit YAML: " << out.GetLastError());
+  WriteFileAtomically(path, std::string(out.c_str()) + "\n");
 }
 
 }  // namespace panoptes::io::yaml

@@ -15,7 +15,8 @@ namespace panoptes::io::yaml {
 
 // The parsed file; InputError(path) when it cannot be opened or is not YAML.
 YAML::Node Load(const std::string& path);
-// Writes the emitter's document; InputError(path) on failure.
+// Writes the emitter's document atomically (temp + rename: a reader never sees a part of it);
+// InputError(path) on failure.
 void Write(const std::string& path, const YAML::Emitter& out);
 // InputError(where) unless `map` is a mapping whose keys all lie in `allowed`.
 void CheckKeys(const YAML::Node& map, const std::set<std::string>& allowed, const std::string& where);

@@ -3,7 +3,9 @@
 // reader). Time is int64 nanoseconds on the rig's clock (docs/conventions.md); SI units.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -12,11 +14,26 @@
 
 namespace panoptes::rig {
 
+// What a camera reports with a frame; NaN or -1 where it reports nothing.
+struct FrameMetadata {
+  int64_t device_t_ns = -1;  // the camera's own timestamp, on its clock
+  int64_t host_t_ns = -1;    // when the host received the frame (CLOCK_REALTIME)
+  double exposure_us = std::numeric_limits<double>::quiet_NaN();
+  double gain_db = std::numeric_limits<double>::quiet_NaN();
+  double temperature_c = std::numeric_limits<double>::quiet_NaN();  // the sensor's
+  int64_t frame_counter = -1;  // the device's, gaps show lost frames
+  bool Empty() const {
+    return device_t_ns < 0 && host_t_ns < 0 && std::isnan(exposure_us) && std::isnan(gain_db) && std::isnan(temperature_c) &&
+           frame_counter < 0;
+  }
+};
+
 // One camera frame: 8/16-bit, 1 or 3 channels as the camera delivers it.
 struct ImageFrame {
-  int64_t t_ns = 0;
+  int64_t t_ns = 0;    // rig time
   std::string sensor;  // the rig's name of the camera, e.g. "cam0"
   cv::Mat image;
+  FrameMetadata meta;
 };
 
 // One IMU sample in the IMU frame: angular rate (rad/s) and specific force (m/s^2), or raw

@@ -10,10 +10,15 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/common/error.h"
+#include "core/io/dataset_check.h"
 
 namespace panoptes::io {
 namespace {
@@ -178,7 +183,7 @@ TEST_F(DatasetTest, MalformedInputsAreNamed) {
       {"ext/mav0/cam0/sensor.yaml", "sensor_type: camera", "sensor_type: sonar", "'sonar' is not one of camera"},
       {"ext/mav0/cam0/data.csv", std::to_string(kT0) + ",", "12x,", "data.csv:2: '12x' is not an integer nanosecond"},
       {"ext/mav0/cam0/data.csv", ".png", ".jpg", "data.csv:2: file"},
-      {"ext/mav0/cam0/data.csv", ".png", ".png,extra", "data.csv:2: expected 2 comma-separated fields, got 3"},
+      {"ext/mav0/cam0/data.csv", ".png", ".png,extra", "data.csv:2: expected 2 or 8 comma-separated fields, got 3"},
       {"ci/mav0/target0/data.csv", ",0.", ",1.", "data.csv:2: the quaternion's norm"},
       {"ci/mav0/imu0/data.csv", "9.8066", "abc", "data.csv:"},
       {"lrf/mav0/range0/data.csv", "no_return", "lost", "data.csv:3: status 'lost' is not ok or no_return"},
@@ -256,6 +261,137 @@ TEST_F(DatasetTest, FuzzedTextFilesNeverCrash) {
     Spit(path, original);
   }
   EXPECT_GT(refused, total / 2);  // most corruptions are caught, not read as data
+}
+
+
+// A fresh dataset with one camera sequence (no Finish: what a recorder leaves while it runs).
+DatasetDescription OneCameraDescription() {
+  DatasetDescription d;
+  d.reference = "cam0";
+  return d;
+}
+SensorYaml SmallCamera() {
+  SensorYaml cam;
+  cam.width = 16;
+  cam.height = 16;
+  cam.band = "vis";
+  cam.rate_hz = 30;
+  return cam;
+}
+
+// Two frames with one timestamp keep two files (never one over the other); the reader and the
+// check refuse the repeated timestamp naming the line; what the camera reported round-trips.
+TEST_F(DatasetTest, RepeatedTimestampsKeepEveryFrameAndAreFlagged) {
+  const std::string dir = dir_ + "_dup";
+  fs::remove_all(dir);
+  {
+    DatasetWriter w(dir, OneCameraDescription());
+    w.AddSequence({"s", SequenceKind::kIntrinsics, ""});
+    EXPECT_THROW(w.AddSequence({"s", SequenceKind::kIntrinsics, ""}), InputError);
+    w.AddSensor("s", "cam0", SmallCamera());
+    rig::ImageFrame f{kT0, "cam0", cv::Mat(16, 16, CV_8U, cv::Scalar(1)), {}};
+    f.meta.device_t_ns = 123456789;
+    f.meta.host_t_ns = kT0 - 5;
+    f.meta.exposure_us = 812.5;
+    f.meta.frame_counter = 41;
+    w.Write("s", f);
+    f.meta.frame_counter = 42;
+    f.image.setTo(2);
+    w.Write("s", f);  // the same t_ns
+  }
+  EXPECT_TRUE(fs::exists(dir + "/s/mav0/cam0/data/" + std::to_string(kT0) + ".png"));
+  EXPECT_TRUE(fs::exists(dir + "/s/mav0/cam0/data/" + std::to_string(kT0) + "_1.png"));
+  try {
+    CheckDataset(dir);
+    ADD_FAILURE() << "a repeated timestamp was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cam0/data.csv:3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("increase strictly"), std::string::npos) << e.what();
+  }
+  // Fixed by hand (the second frame 1 ns later), the metadata read back as written.
+  std::string csv = Slurp(dir + "/s/mav0/cam0/data.csv");
+  const auto at = csv.rfind(std::to_string(kT0) + ",");
+  csv.replace(at, std::to_string(kT0).size(), std::to_string(kT0 + 1));
+  Spit(dir + "/s/mav0/cam0/data.csv", csv);
+  const auto frames = DatasetReader(dir).Frames("s", "cam0");
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].meta.device_t_ns, 123456789);
+  EXPECT_EQ(frames[0].meta.host_t_ns, kT0 - 5);
+  EXPECT_EQ(frames[0].meta.exposure_us, 812.5);
+  EXPECT_TRUE(std::isnan(frames[0].meta.gain_db));
+  EXPECT_EQ(frames[1].meta.frame_counter, 42);
+  EXPECT_EQ(cv::imread(frames[1].path, cv::IMREAD_UNCHANGED).at<uint8_t>(0, 0), 2);
+  EXPECT_EQ(CheckDataset(dir).streams.at(0).lost_frames, 0);
+  fs::remove_all(dir);
+}
+
+// SIGKILL in the middle of a recording: dataset.yaml is there from the first sequence, data.csv
+// ends at the last flushed batch (every row whole, every listed file present), and the check
+// counts the frames written but not yet listed.
+TEST_F(DatasetTest, KilledWriterLeavesAReadableDataset) {
+  const std::string dir = dir_ + "_killed";
+  fs::remove_all(dir);
+  constexpr int kFrames = 300;  // one automatic batch of 256 rows, then 44 pending
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    DatasetWriter w(dir, OneCameraDescription());
+    w.AddSequence({"s", SequenceKind::kIntrinsics, ""});
+    w.AddSensor("s", "cam0", SmallCamera());
+    for (int k = 0; k < kFrames; ++k) w.Write("s", rig::ImageFrame{kT0 + int64_t(k) * 33'333'333, "cam0", cv::Mat(16, 16, CV_8U, cv::Scalar(k % 256)), {}});
+    ::raise(SIGKILL);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+  const auto frames = DatasetReader(dir).Frames("s", "cam0");
+  EXPECT_GE(frames.size(), 256u);
+  EXPECT_LT(frames.size(), size_t(kFrames));
+  for (size_t k = 0; k < frames.size(); ++k) EXPECT_EQ(cv::imread(frames[k].path, cv::IMREAD_UNCHANGED).at<uint8_t>(0, 0), k % 256);
+  const auto summary = CheckDataset(dir, /*decode_images=*/true);
+  EXPECT_EQ(summary.streams.at(0).unlisted_files, int64_t(kFrames - frames.size()));
+  fs::remove_all(dir);
+}
+
+// A full disk (here RLIMIT_FSIZE): one InputError naming the file and the system's reason, and
+// the file keeps every whole batch written before it (no torn row).
+TEST_F(DatasetTest, FullDiskIsOneErrorAndKeepsWhatWasWritten) {
+  const std::string dir = dir_ + "_full";
+  fs::remove_all(dir);
+  const std::string message_file = dir + ".message";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::signal(SIGXFSZ, SIG_IGN);
+    DatasetWriter w(dir, OneCameraDescription());
+    w.AddSequence({"s", SequenceKind::kAccel, ""});
+    SensorYaml imu;
+    imu.type = SensorType::kImu;
+    w.AddSensor("s", "imu0", imu);
+    const rlimit limit{100'000, 100'000};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    try {
+      for (int k = 0; k < 100'000; ++k)
+        w.Write("s", "imu0", {rig::ImuSample{kT0 + int64_t(k) * 5'000'000, Eigen::Vector3d(1e-3, 2e-3, 3e-3 * k), Eigen::Vector3d(0.1, 0.2, 9.8)}});
+    } catch (const InputError& e) {
+      std::ofstream(message_file) << e.what();
+      ::_exit(3);
+    }
+    ::_exit(1);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 3) << "no InputError";
+  const std::string message = Slurp(message_file);
+  EXPECT_NE(message.find("imu0/data.csv"), std::string::npos) << message;
+  EXPECT_NE(message.find("File too large"), std::string::npos) << message;
+  const auto samples = DatasetReader(dir).Imu("s", "imu0");
+  EXPECT_GT(samples.size(), 256u);
+  for (size_t k = 0; k < samples.size(); ++k) ASSERT_EQ(samples[k].t_ns, kT0 + int64_t(k) * 5'000'000);
+  EXPECT_LE(fs::file_size(dir + "/s/mav0/imu0/data.csv"), 100'000u);
+  fs::remove_all(dir);
+  fs::remove(message_file);
 }
 
 }  // namespace

@@ -78,8 +78,22 @@ PY
 check "no true value among the inputs of calibrate rig and pano" python3 "$src/tests/e2e/no_truth_in_inputs.py" "$ds/truth/rig.yaml" -- \
   "$ds" "$tmp/flight" "$tmp/rig.yaml" "$tmp/rig.json"
 
+# `dataset check`: every stream of the simulated dataset read, with the rates it was simulated at.
+"$bin" dataset check "$ds" >"$tmp/check.txt"
+check "dataset check: 25 streams, the IMU at 200 Hz, no gaps" python3 - "$tmp/check.txt" <<'PY'
+import re, sys
+lines = open(sys.argv[1]).read().splitlines()
+assert lines[-1].endswith(": 25 streams read"), lines[-1]
+imu = [l for l in lines if l.startswith("accel/imu0 (imu)")]
+assert imu and re.search(r", 200 Hz$", imu[0]), imu
+assert not any("gaps" in l for l in lines), [l for l in lines if "gaps" in l]
+PY
 # Bad datasets: one line naming the file (and line).
 cp -r "$ds" "$tmp/bad"
+row3=$(sed -n 3p "$tmp/bad/front/mav0/cam1_swir/data.csv")
+sed -i "3s/^[0-9]*,/$(sed -n 2p "$tmp/bad/front/mav0/cam1_swir/data.csv" | cut -d, -f1),/" "$tmp/bad/front/mav0/cam1_swir/data.csv"
+expect_error "front/mav0/cam1_swir/data.csv:3: timestamps must increase strictly" "$bin" dataset check "$tmp/bad"
+sed -i "3s/.*/$row3/" "$tmp/bad/front/mav0/cam1_swir/data.csv"
 expect_error "none: is not a directory" "$bin" calibrate rig --dataset "$tmp/none" --out "$tmp/x.yaml"
 sed -i 's/kind: lidar}/kind: sonar}/' "$tmp/bad/dataset.yaml"
 expect_error "dataset.yaml: sequences\[9\]: kind: 'sonar' is not one of" "$bin" calibrate rig --dataset "$tmp/bad" --out "$tmp/x.yaml"

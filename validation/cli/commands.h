@@ -47,6 +47,7 @@ void RegisterAllan(CLI::App& app);
 void RegisterSimulate(CLI::App& app);
 void RegisterRig(CLI::App& app);
 void RegisterPano(CLI::App& app);
+void RegisterDataset(CLI::App& app);
 void RegisterCampaign(CLI::App& app);
 
 }  // namespace panoptes::cli

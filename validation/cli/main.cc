@@ -32,6 +32,9 @@ void PrintBacktraceAndDie(int sig) {
 
 int main(int argc, char** argv) {
   for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, PrintBacktraceAndDie);
+  // A file-size limit (RLIMIT_FSIZE) makes write(2) fail with EFBIG, reported as a one-line
+  // error naming the file, instead of killing the process mid-file.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"panoptes — simulation and validation testbed for distributed-aperture panoramic vision "
                "(multispectral cameras, IMU, range sensors). See README.md and docs/."};
   app.require_subcommand(1);
@@ -48,6 +51,7 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterAllan(app);
   panoptes::cli::RegisterRig(app);
   panoptes::cli::RegisterPano(app);
+  panoptes::cli::RegisterDataset(app);
 #ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterSimulate(app);
   panoptes::cli::RegisterCampaign(app);
