@@ -35,6 +35,7 @@ panoptes_add_library(core
     io/dataset.cc
     io/dataset_check.cc
     rig/rig.cc
+    rig/clock.cc
     pano/fusion.cc
     pano/registration.cc
     pano/replay.cc

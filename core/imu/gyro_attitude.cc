@@ -106,51 +106,83 @@ Eigen::Vector2d MahonyFilter::RollPitch() const {
   return LevelFromGravity(q_.conjugate() * Eigen::Vector3d::UnitZ());
 }
 
-std::vector<AttitudeSample> TrackAttitude(const std::vector<rig::ImuSample>& samples, double rest_s, double g0,
-                                          const std::string& source, const MahonyOptions& options) {
+AttitudeTracker::AttitudeTracker(double rest_s, double g0, std::string source, MahonyOptions options)
+    : rest_s_(rest_s), g0_(g0), source_(std::move(source)), filter_(options) {
+  PANOPTES_INPUT_CHECK(g0 > 0 && rest_s > 0, source_, "gravity and the rest must be > 0");
+}
+
+void AttitudeTracker::Feed(const rig::ImuSample& s) {
+  PANOPTES_INPUT_CHECK(s.gyro.allFinite() && s.accel.allFinite(), source_, "recording: sample " << fed_ << " is not finite");
+  if (fed_ == 0) t0_ns_ = s.t_ns;
+  const double t = rig::NsToSeconds(s.t_ns - t0_ns_);
+  PANOPTES_INPUT_CHECK(fed_ == 0 || t > t_last_s_, source_,
+                       "recording: timestamps not strictly increasing at sample " << fed_ << " (" << t_last_s_ << " then " << t << ")");
+  ++fed_;
+  if (started_) {
+    filter_.Update(s.gyro - gyro_bias_, s.accel, g0_, t - t_last_s_);
+    track_.push_back({s.t_ns, filter_.q_world_imu()});
+  } else {
+    pending_.push_back(s);
+    if (t > rest_s_) Start();
+  }
+  t_last_s_ = t;
+}
+
+void AttitudeTracker::Finish() {
+  if (!started_) Start();
+}
+
+void AttitudeTracker::Start() {
   std::vector<double> t;
   std::vector<Eigen::Vector3d> w, f;
-  for (const auto& s : samples) t.push_back(rig::NsToSeconds(s.t_ns - samples.front().t_ns)), w.push_back(s.gyro), f.push_back(s.accel);
-  try {
-    CheckRecord(t, w);
-    CheckRecord(t, f);
-  } catch (const InputError& e) {
-    throw InputError(source, e.what());
-  }
-  PANOPTES_INPUT_CHECK(g0 > 0 && rest_s > 0, source, "gravity and the rest must be > 0");
+  for (const auto& s : pending_) t.push_back(rig::NsToSeconds(s.t_ns - t0_ns_)), w.push_back(s.gyro), f.push_back(s.accel);
+  PANOPTES_INPUT_CHECK(t.size() >= 3, source_, "recording: needs >= 3 samples with timestamps, got " << t.size());
   RestStatistics gyro, force;
   try {
-    gyro = StatisticsAtRest(t, w, rest_s);
-    force = StatisticsAtRest(t, f, rest_s);
+    gyro = StatisticsAtRest(t, w, rest_s_);
+    force = StatisticsAtRest(t, f, rest_s_);
   } catch (const InputError& e) {
-    throw InputError(source, std::string("the first ") + std::to_string(rest_s) + " s (the rest): " + e.what());
+    throw InputError(source_, std::string("the first ") + std::to_string(rest_s_) + " s (the rest): " + e.what());
   }
   // Motion shows as spread: a still sensor's specific force and rate scatter by noise alone
   // (0.05 g0 and 0.02 rad/s are far above a MEMS IMU's). Its mean is only checked against a
   // unit mistake (counts, or g for m/s^2): an uncalibrated MEMS accelerometer reads g0 to within
   // its scale tolerance and zero-g offset (MPU-9150: 3 % and up to 150 mg), so 25 %.
-  PANOPTES_INPUT_CHECK(std::abs(force.mean.norm() / g0 - 1) < 0.25, source,
-                       "the specific force at rest is " << force.mean.norm() << " against gravity " << g0
+  PANOPTES_INPUT_CHECK(std::abs(force.mean.norm() / g0_ - 1) < 0.25, source_,
+                       "the specific force at rest is " << force.mean.norm() << " against gravity " << g0_
                                                         << " m/s^2: not m/s^2 (or calibrate the accelerometer)");
-  PANOPTES_INPUT_CHECK(force.sigma.maxCoeff() < 0.05 * g0 && gyro.sigma.maxCoeff() < 0.02,
-                       source, "the IMU is not at rest in the first " << rest_s << " s (specific force " << force.mean.norm()
-                                   << " m/s^2 against " << g0 << ", spread " << force.sigma.maxCoeff() << " m/s^2, gyro spread "
-                                   << gyro.sigma.maxCoeff() << " rad/s)");
-  MahonyFilter filter(options);
-  filter.Initialise(force.mean);
-  std::vector<AttitudeSample> out(samples.size());
-  for (size_t k = 0; k < samples.size(); ++k) {
-    if (k) filter.Update(samples[k].gyro - gyro.mean, samples[k].accel, g0, t[k] - t[k - 1]);
-    out[k] = {samples[k].t_ns, filter.q_world_imu()};
+  PANOPTES_INPUT_CHECK(force.sigma.maxCoeff() < 0.05 * g0_ && gyro.sigma.maxCoeff() < 0.02, source_,
+                       "the IMU is not at rest in the first " << rest_s_ << " s (specific force " << force.mean.norm() << " m/s^2 against "
+                                                              << g0_ << ", spread " << force.sigma.maxCoeff() << " m/s^2, gyro spread "
+                                                              << gyro.sigma.maxCoeff() << " rad/s)");
+  started_ = true;
+  gyro_bias_ = gyro.mean;
+  filter_.Initialise(force.mean);
+  for (size_t k = 0; k < pending_.size(); ++k) {
+    if (k) filter_.Update(pending_[k].gyro - gyro_bias_, pending_[k].accel, g0_, t[k] - t[k - 1]);
+    track_.push_back({pending_[k].t_ns, filter_.q_world_imu()});
   }
-  return out;
+  pending_.clear();
+  pending_.shrink_to_fit();
 }
 
-const AttitudeSample* AttitudeAt(const std::vector<AttitudeSample>& track, int64_t t_ns, int64_t max_gap_ns) {
-  auto it = std::upper_bound(track.begin(), track.end(), t_ns, [](int64_t t, const AttitudeSample& a) { return t < a.t_ns; });
-  if (it == track.begin()) return nullptr;
-  --it;
-  return t_ns - it->t_ns <= max_gap_ns ? &*it : nullptr;
+std::optional<Eigen::Quaterniond> AttitudeTracker::At(int64_t t_ns, int64_t max_gap_ns) const {
+  auto it = std::upper_bound(track_.begin(), track_.end(), t_ns, [](int64_t t, const AttitudeSample& a) { return t < a.t_ns; });
+  if (it == track_.begin()) return std::nullopt;
+  const auto& a = *(it - 1);
+  if (t_ns == a.t_ns) return a.q_world_imu;
+  if (it == track_.end()) return t_ns - a.t_ns <= max_gap_ns ? std::optional(a.q_world_imu) : std::nullopt;
+  const auto& b = *it;
+  if (b.t_ns - a.t_ns > max_gap_ns) return std::nullopt;
+  return a.q_world_imu.slerp(double(t_ns - a.t_ns) / double(b.t_ns - a.t_ns), b.q_world_imu);
+}
+
+std::vector<AttitudeSample> TrackAttitude(const std::vector<rig::ImuSample>& samples, double rest_s, double g0,
+                                          const std::string& source, const MahonyOptions& options) {
+  AttitudeTracker tracker(rest_s, g0, source, options);
+  for (const auto& s : samples) tracker.Feed(s);
+  tracker.Finish();
+  return tracker.track();
 }
 
 }  // namespace panoptes::imu

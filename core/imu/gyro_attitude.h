@@ -7,6 +7,7 @@
 //  - Mahony complementary filter on SO(3) for roll and pitch over time.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -87,9 +88,36 @@ struct AttitudeSample {
   int64_t t_ns = 0;
   Eigen::Quaterniond q_world_imu = Eigen::Quaterniond::Identity();
 };
+// The same, incrementally (a live rig's IMU, or a recording streamed through rig::Source): Feed
+// the samples in time order; the rest is collected until the first sample after `rest_s`, then
+// checked, and the filter starts on it and runs over every sample from then on. Finish() starts
+// a record that never left its rest. The batch TrackAttitude is a loop over it (same numbers).
+class AttitudeTracker {
+ public:
+  AttitudeTracker(double rest_s, double g0, std::string source, MahonyOptions options = {});
+  void Feed(const rig::ImuSample& sample);  // InputError(source) on a disordered or non-finite sample
+  void Finish();
+  bool Started() const { return started_; }
+  const std::vector<AttitudeSample>& track() const { return track_; }
+  // The attitude at t_ns, interpolated on SO(3) (slerp) between the tracked samples around it;
+  // null before the first, past the last by more than `max_gap_ns`, or inside a gap between two
+  // samples wider than `max_gap_ns`.
+  std::optional<Eigen::Quaterniond> At(int64_t t_ns, int64_t max_gap_ns) const;
+
+ private:
+  void Start();
+  double rest_s_, g0_;
+  std::string source_;
+  MahonyFilter filter_;
+  bool started_ = false;
+  std::vector<rig::ImuSample> pending_;  // the rest, until it is over
+  Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
+  int64_t t0_ns_ = 0;
+  double t_last_s_ = 0;
+  size_t fed_ = 0;
+  std::vector<AttitudeSample> track_;
+};
 std::vector<AttitudeSample> TrackAttitude(const std::vector<rig::ImuSample>& samples, double rest_s, double g0,
                                           const std::string& source, const MahonyOptions& options = {});
-// The attitude at t_ns: the sample at or before it, if within `max_gap_ns`; null beyond.
-const AttitudeSample* AttitudeAt(const std::vector<AttitudeSample>& track, int64_t t_ns, int64_t max_gap_ns);
 
 }  // namespace panoptes::imu

@@ -83,7 +83,9 @@ DatasetReplay::DatasetReplay(const io::DatasetReader& d, rig::Rig rig, ReplayOpt
     const double to_mps2 = d.description().gravity_mps2 / o_.accel_gravity;
     for (auto& s : samples) s.accel = o_.accel_calibration->Apply(s.accel) * to_mps2;
   }
-  attitude_ = imu::TrackAttitude(samples, o_.rest_s, d.description().gravity_mps2, d.SensorDir(o_.sequence, imu_->name) + "/data.csv");
+  attitude_.emplace(o_.rest_s, d.description().gravity_mps2, d.SensorDir(o_.sequence, imu_->name) + "/data.csv");
+  for (const auto& s : samples) attitude_->Feed(s);
+  attitude_->Finish();
   const double rate = sensors.at(imu_->name).rate_hz;
   attitude_gap_ns_ = int64_t(2e9 / (rate > 0 ? rate : 100));  // two sample periods
 
@@ -111,9 +113,10 @@ ReplayFrame DatasetReplay::Render(int64_t t) const {
   info["warnings"] = nlohmann::json::array();
 
   // Horizon (METHOD.md 7 step 1).
-  const imu::AttitudeSample* a = imu::AttitudeAt(attitude_, t, attitude_gap_ns_);
-  PANOPTES_INPUT_CHECK(a, d_.SensorDir(o_.sequence, imu_->name) + "/data.csv", "has no sample within 2 periods before the frame at " << t << " ns");
-  const Eigen::Matrix3d R_world_imu = a->q_world_imu.toRotationMatrix();
+  const auto q_world_imu = attitude_->At(t, attitude_gap_ns_);
+  PANOPTES_INPUT_CHECK(q_world_imu, d_.SensorDir(o_.sequence, imu_->name) + "/data.csv",
+                       "has no samples within 2 periods around the frame at " << t << " ns");
+  const Eigen::Matrix3d R_world_imu = q_world_imu->toRotationMatrix();
   const Eigen::Matrix3d R_ref_H = HorizonToReference(R_world_imu, imu_->T_rig_sensor.linear());
   const Eigen::Vector2d rp = imu::LevelFromGravity(R_world_imu.transpose() * Eigen::Vector3d::UnitZ());
   info["imu_roll_deg"] = rp.x() / kDeg;

@@ -74,7 +74,7 @@ class DatasetReplay {
   ReplayOptions o_;
   std::vector<Camera> cameras_;
   std::vector<int64_t> times_;
-  std::vector<imu::AttitudeSample> attitude_;
+  std::optional<imu::AttitudeTracker> attitude_;  // interpolated at each frame
   int64_t attitude_gap_ns_ = 0;
   const rig::Sensor* imu_ = nullptr;
   const rig::Sensor* range_sensor_ = nullptr;

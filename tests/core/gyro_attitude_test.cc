@@ -140,8 +140,26 @@ TEST(TrackAttitude, LevelsFromTheRestAndRefusesBadRecords) {
   const Eigen::Vector2d rp = LevelFromGravity(track.back().q_world_imu.conjugate() * Eigen::Vector3d::UnitZ());
   EXPECT_NEAR(rp.x(), roll, 1e-3);  // the bias removed, the filter holds the level
   EXPECT_NEAR(rp.y(), pitch, 1e-3);
-  EXPECT_EQ(AttitudeAt(track, samples[10].t_ns + 1, 10'000'000), &track[10]);
-  EXPECT_EQ(AttitudeAt(track, samples.back().t_ns + 50'000'000, 10'000'000), nullptr);
+  // Fed one sample at a time, the tracker gives the batch's numbers bit for bit; between two
+  // samples the attitude is interpolated on SO(3); nothing past the last sample by more than the gap.
+  AttitudeTracker tracker(1.0, g0, "test");
+  for (const auto& s : samples) tracker.Feed(s);
+  tracker.Finish();
+  ASSERT_EQ(tracker.track().size(), track.size());
+  for (size_t k = 0; k < track.size(); ++k) ASSERT_EQ(tracker.track()[k].q_world_imu.coeffs(), track[k].q_world_imu.coeffs()) << k;
+  const auto mid = tracker.At(samples[10].t_ns + 2'500'000, 10'000'000);
+  ASSERT_TRUE(mid);
+  const Eigen::Quaterniond expect = track[10].q_world_imu.slerp(0.5, track[11].q_world_imu);
+  EXPECT_LT(mid->angularDistance(expect), 1e-12);
+  EXPECT_LT(mid->angularDistance(track[10].q_world_imu), track[11].q_world_imu.angularDistance(track[10].q_world_imu));
+  EXPECT_EQ(tracker.At(samples[10].t_ns, 10'000'000)->coeffs(), track[10].q_world_imu.coeffs());
+  EXPECT_FALSE(tracker.At(samples.front().t_ns - 1, 10'000'000));
+  EXPECT_FALSE(tracker.At(samples.back().t_ns + 50'000'000, 10'000'000));
+  EXPECT_FALSE(tracker.At(samples[10].t_ns + 2'500'000, 1'000'000));  // a gap wider than allowed
+  // Out of order: refused naming the source.
+  AttitudeTracker disordered(1.0, g0, "late.csv");
+  disordered.Feed(samples[1]);
+  EXPECT_THROW(disordered.Feed(samples[0]), InputError);
   auto in_g = samples;
   for (auto& s : in_g) s.accel /= g0;
   try {
