@@ -34,6 +34,7 @@ panoptes_add_library(core
     io/yaml_strict.cc
     io/dataset.cc
     io/dataset_check.cc
+    io/dataset_source.cc
     rig/rig.cc
     rig/clock.cc
     pano/fusion.cc

@@ -1,2 +1,10 @@
-# hw: real-rig drivers (UVC/V4L2 cameras, MPU-9150, laser rangefinder, VLP-16) and the recorder.
-# No driver has landed yet; see hw/README.md. The folder is kept so the layering is visible.
+# hw: real-rig drivers, each on its device's own protocol, and the emulators their tests (and
+# `panoptes emulate`) run them against. Builds in the rig-side build: no simulator, Embree, VTK or
+# tinygltf. Only what is listed in hw/README.md has landed.
+panoptes_add_library(hw
+  SOURCES
+    serial/serial_port.cc
+    rangefinder/dimetix.cc
+    emulators/dimetix_emulator.cc
+  PUBLIC_LINKS panoptes::core
+  PRIVATE_LINKS Threads::Threads)

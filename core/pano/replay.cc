@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/common/error.h"
+#include "core/io/dataset_source.h"
 #include "core/io/images.h"
 #include "core/io/pcd.h"
 
@@ -15,6 +16,13 @@ namespace panoptes::pano {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// A sensor's listed files on the rig clock (rig::Sensor: sensor clock + time_offset_ns), the
+// offset applied here, where its timestamps enter (core/rig/source.h).
+std::vector<io::StreamFile> InRigTime(std::vector<io::StreamFile> files, const rig::Sensor& sensor) {
+  for (auto& f : files) f.t_ns += sensor.time_offset_ns;
+  return files;
+}
 
 // The entry of `files` nearest t_ns, if within tol_ns.
 const io::StreamFile* Nearest(const std::vector<io::StreamFile>& files, int64_t t_ns, int64_t tol_ns) {
@@ -66,25 +74,28 @@ DatasetReplay::DatasetReplay(const io::DatasetReader& d, rig::Rig rig, ReplayOpt
   for (const rig::Sensor* c : rig_.Cameras()) {
     if (!sensors.count(c->name)) continue;
     PANOPTES_INPUT_CHECK(c->intrinsics, "rig", "camera " << c->name << " has no intrinsics");
-    cameras_.push_back({c, d.Frames(o_.sequence, c->name)});
+    cameras_.push_back({c, InRigTime(d.Frames(o_.sequence, c->name), *c)});
   }
   PANOPTES_INPUT_CHECK(!cameras_.empty(), where, "records none of the rig's cameras");
   PANOPTES_INPUT_CHECK(sensors.count(ref) && rig_.Find(ref), where, "has no frames of the reference camera " << ref << " (or the rig lacks it)");
-  for (const auto& f : d.Frames(o_.sequence, ref)) times_.push_back(f.t_ns);
+  for (const auto& f : InRigTime(d.Frames(o_.sequence, ref), *rig_.Find(ref))) times_.push_back(f.t_ns);
   PANOPTES_INPUT_CHECK(!times_.empty(), where, "has no frames of the reference camera " << ref);
 
   // The attitude filter over the whole IMU record, from its rest.
   imu_ = OnlyOfKind(rig_, rig::SensorKind::kImu);
   PANOPTES_INPUT_CHECK(imu_, "rig", "has no IMU (the horizon needs its attitude)");
   PANOPTES_INPUT_CHECK(sensors.count(imu_->name), where, "has no record of the rig's IMU " << imu_->name);
-  auto samples = d.Imu(o_.sequence, imu_->name);
-  if (o_.accel_calibration) {  // into m/s^2 (the dataset's gravity) through the calibration
-    PANOPTES_INPUT_CHECK(o_.accel_gravity > 0, "pano options", "the accelerometer calibration's gravity must be > 0");
-    const double to_mps2 = d.description().gravity_mps2 / o_.accel_gravity;
-    for (auto& s : samples) s.accel = o_.accel_calibration->Apply(s.accel) * to_mps2;
-  }
+  PANOPTES_INPUT_CHECK(!o_.accel_calibration || o_.accel_gravity > 0, "pano options", "the accelerometer calibration's gravity must be > 0");
+  const double to_mps2 = d.description().gravity_mps2 / o_.accel_gravity;
   attitude_.emplace(o_.rest_s, d.description().gravity_mps2, d.SensorDir(o_.sequence, imu_->name) + "/data.csv");
-  for (const auto& s : samples) attitude_->Feed(s);
+  io::DatasetSourceOptions imu_only;
+  imu_only.sensors = {imu_->name};
+  io::DatasetSource imu_stream(d, o_.sequence, &rig_, imu_only);  // the IMU as a live rig's filter sees it
+  while (auto m = imu_stream.Next()) {
+    auto s = std::get<rig::ImuSample>(m->data);
+    if (o_.accel_calibration) s.accel = o_.accel_calibration->Apply(s.accel) * to_mps2;  // into m/s^2 (the dataset's gravity)
+    attitude_->Feed(s);
+  }
   attitude_->Finish();
   const double rate = sensors.at(imu_->name).rate_hz;
   attitude_gap_ns_ = int64_t(2e9 / (rate > 0 ? rate : 100));  // two sample periods
@@ -93,13 +104,14 @@ DatasetReplay::DatasetReplay(const io::DatasetReader& d, rig::Rig rig, ReplayOpt
     range_sensor_ = OnlyOfKind(rig_, rig::SensorKind::kLidar);
     PANOPTES_INPUT_CHECK(range_sensor_, "rig", "has no lidar (--range lidar)");
     PANOPTES_INPUT_CHECK(sensors.count(range_sensor_->name), where, "has no scans of the lidar " << range_sensor_->name);
-    scans_ = d.Frames(o_.sequence, range_sensor_->name);
+    scans_ = InRigTime(d.Frames(o_.sequence, range_sensor_->name), *range_sensor_);
     if (sensors.at(range_sensor_->name).rate_hz > 0) lidar_rate_hz_ = sensors.at(range_sensor_->name).rate_hz;
   } else if (o_.range == RangeSource::kRangefinder) {
     range_sensor_ = OnlyOfKind(rig_, rig::SensorKind::kRangefinder);
     PANOPTES_INPUT_CHECK(range_sensor_, "rig", "has no rangefinder (--range lrf)");
     PANOPTES_INPUT_CHECK(sensors.count(range_sensor_->name), where, "has no readings of the rangefinder " << range_sensor_->name);
     ranges_ = d.Ranges(o_.sequence, range_sensor_->name);
+    for (auto& r : ranges_) r.t_ns += range_sensor_->time_offset_ns;
   }
 }
 

@@ -1,6 +1,7 @@
 // The measurement types every source emits alike — the simulator, a recorded dataset, a live
-// driver — so that they are siblings behind one interface (OpenVINS simulator vs its ROS
-// reader). Time is int64 nanoseconds on the rig's clock (docs/conventions.md); SI units.
+// driver — behind one interface, rig::MeasurementSource (core/rig/source.h; OpenVINS's
+// simulator vs its ROS reader). Time is int64 nanoseconds on the rig's clock
+// (docs/conventions.md); SI units.
 #pragma once
 
 #include <cmath>

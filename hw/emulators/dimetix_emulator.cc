@@ -1,0 +1,96 @@
+#include "hw/emulators/dimetix_emulator.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <stdlib.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "core/common/error.h"
+
+namespace panoptes::hw {
+
+DimetixEmulator::DimetixEmulator(DimetixEmulatorOptions options) : o_(std::move(options)) {
+  master_ = ::posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
+  PANOPTES_INPUT_CHECK(master_ >= 0 && ::grantpt(master_) == 0 && ::unlockpt(master_) == 0, "dimetix emulator",
+                       "cannot open a pty: " << std::strerror(errno));
+  slave_ = ::ptsname(master_);
+  termios t{};  // the master side raw too: no echo of the driver's commands back to it
+  ::tcgetattr(master_, &t);
+  ::cfmakeraw(&t);
+  ::tcsetattr(master_, TCSANOW, &t);
+  ::fcntl(master_, F_SETFL, ::fcntl(master_, F_GETFL) | O_NONBLOCK);
+  thread_ = std::thread([this] { Run(); });
+}
+
+DimetixEmulator::~DimetixEmulator() {
+  stop_ = true;
+  thread_.join();
+  ::close(master_);
+}
+
+void DimetixEmulator::Reply(char command) {
+  const int64_t n = replies_ + 1;
+  if (o_.silent_after >= 0 && replies_ >= o_.silent_after) return;
+  std::string out;
+  if (o_.garbage_every > 0 && n % o_.garbage_every == 0) {
+    for (int i = 0; i < 12; ++i) {
+      noise_ = noise_ * 6364136223846793005ull + 1442695040888963407ull;
+      const char c = char(32 + (noise_ >> 33) % 95);
+      out += c;
+    }
+    out += "\r\n";
+  }
+  char line[64];
+  if (o_.error_every > 0 && n % o_.error_every == 0) {
+    std::snprintf(line, sizeof line, "g%d@E255", o_.module);
+  } else {
+    const int64_t tenths = std::llround(o_.distance_m(readings_++) * 1e4);
+    std::snprintf(line, sizeof line, "g%d%c+%08lld", o_.module, command, static_cast<long long>(tenths));
+  }
+  std::string l = line;
+  if (o_.truncate_every > 0 && n % o_.truncate_every == 0) l = l.substr(0, 6);
+  out += l + "\r\n";
+  if (::write(master_, out.data(), out.size()) < 0) {}  // the driver's side may be closed
+  ++replies_;
+}
+
+void DimetixEmulator::Run() {
+  std::string in;
+  bool tracking = false;
+  auto next_tracking = std::chrono::steady_clock::now();
+  const auto period = std::chrono::nanoseconds(int64_t(1e9 / o_.tracking_hz));
+  while (!stop_) {
+    pollfd p{master_, POLLIN, 0};
+    ::poll(&p, 1, 10);
+    char buf[128];
+    const ssize_t n = ::read(master_, buf, sizeof buf);
+    if (n > 0) in.append(buf, size_t(n));
+    for (size_t nl; (nl = in.find('\n')) != std::string::npos;) {
+      std::string cmd = in.substr(0, nl);
+      in.erase(0, nl + 1);
+      if (!cmd.empty() && cmd.back() == '\r') cmd.pop_back();
+      ++commands_;
+      const std::string me = "s" + std::to_string(o_.module);
+      if (cmd == me + "g") Reply('g');
+      if (cmd == me + "h") tracking = true, next_tracking = std::chrono::steady_clock::now();
+      if (cmd == me + "c") {
+        tracking = false;
+        const std::string ack = "g" + std::to_string(o_.module) + "?\r\n";
+        if (::write(master_, ack.data(), ack.size()) < 0) {}
+      }
+    }
+    if (in.size() > 4096) in.clear();  // a flood without line ends: dropped, as a module's buffer would
+    if (tracking && std::chrono::steady_clock::now() >= next_tracking) {
+      Reply('h');
+      next_tracking += period;
+    }
+  }
+}
+
+}  // namespace panoptes::hw
