@@ -102,7 +102,7 @@ std::string EurocImuRow(const rig::ImuSample& s) {
 // Optional metadata fields: empty when unknown.
 std::string Field(int64_t v) { return v < 0 ? "" : std::to_string(v); }
 std::string Field(double v) {
-  if (std::isnan(v)) return "";
+  if (!std::isfinite(v)) return "";  // unknown (the reader refuses inf)
   std::ostringstream f;
   f.precision(17);
   f << v;
@@ -398,8 +398,8 @@ std::vector<TargetHold> DatasetReader::TargetHolds(const std::string& sequence, 
 
 // ---------------------------------------------------------------------------------- writer
 
-DatasetWriter::DatasetWriter(std::string dir, DatasetDescription description)
-    : dir_(std::move(dir)), description_(std::move(description)) {
+DatasetWriter::DatasetWriter(std::string dir, DatasetDescription description, DatasetWriterOptions options)
+    : dir_(std::move(dir)), description_(std::move(description)), options_(options) {
   PANOPTES_INPUT_CHECK(!fs::exists(fs::path(dir_) / "dataset.yaml"), dir_, "already holds a dataset (dataset.yaml); choose another directory");
   description_.sequences.clear();
   CreateOutputDirectory(dir_);
@@ -435,9 +435,10 @@ void DatasetWriter::AddSensor(const std::string& sequence, const std::string& se
 
 AppendFile& DatasetWriter::Csv(const std::string& sequence, const std::string& sensor, const char* header) {
   const std::string path = (fs::path(SensorDir(sequence, sensor)) / "data.csv").string();
-  auto& f = csv_[path];
-  if (!f) f = std::make_unique<AppendFile>(path, header);
-  return *f;
+  auto it = csv_.find(path);
+  if (it == csv_.end())  // opened before it is listed: a file that cannot be opened leaves no entry
+    it = csv_.emplace(path, std::make_unique<AppendFile>(path, header, options_.flush_rows, options_.flush_age)).first;
+  return *it->second;
 }
 
 std::string DatasetWriter::ReserveName(const std::string& sequence, const std::string& sensor, int64_t t_ns, const char* ext) {

@@ -14,6 +14,7 @@
 // the sync tolerance of each other show the same board pose.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -124,17 +125,25 @@ class DatasetReader {
   DatasetDescription description_;
 };
 
+// How often a data.csv's pending rows go to disk (io::AppendFile): after `flush_rows` rows, or
+// at the first row that comes `flush_age` after the oldest pending one; Flush() forces them.
+struct DatasetWriterOptions {
+  size_t flush_rows = 256;
+  std::chrono::milliseconds flush_age{500};
+};
+
 // Writes a dataset so that it can be read at any moment, an interrupted recording included:
 // dataset.yaml is written (temp + rename) with the first sequence and rewritten with each one
-// added; each data.csv is appended in whole batches (io::AppendFile: at most 256 rows or 0.5 s
-// pending; Flush() forces them); a frame's file is written (temp + rename) before its row is
-// queued, so every listed file exists; frame names stay unique when timestamps repeat
-// (<t_ns>.png, <t_ns>_1.png, ...). Safe to call from several threads: frames are encoded
-// outside the writer's lock, so callers may encode in parallel.
+// added; each data.csv is appended in whole batches (DatasetWriterOptions); a frame's file is
+// written (temp + rename) before its row is queued, so every listed file exists; frame names
+// stay unique when timestamps repeat (<t_ns>.png, <t_ns>_1.png, ...). Safe to call from several
+// threads, and frames are encoded outside the writer's lock; rows are appended in the order the
+// calls finish, so one thread per sensor keeps a sensor's rows in time order. Whether a camera's
+// data.csv has the metadata columns is decided by its first frame.
 class DatasetWriter {
  public:
   // Creates `dir`; refuses (InputError) a directory that already holds a dataset.yaml.
-  DatasetWriter(std::string dir, DatasetDescription description);
+  DatasetWriter(std::string dir, DatasetDescription description, DatasetWriterOptions options = {});
   ~DatasetWriter();  // flushes every data.csv
   DatasetWriter(const DatasetWriter&) = delete;
   DatasetWriter& operator=(const DatasetWriter&) = delete;
@@ -157,6 +166,7 @@ class DatasetWriter {
   std::string ReserveName(const std::string& sequence, const std::string& sensor, int64_t t_ns, const char* ext);
   std::string dir_;
   DatasetDescription description_;
+  DatasetWriterOptions options_;
   mutable std::mutex mutex_;
   std::map<std::string, std::unique_ptr<AppendFile>> csv_;  // by path
   std::map<std::string, std::set<std::string>> names_;      // file names used, by sensor dir

@@ -56,22 +56,27 @@ DatasetSummary CheckDataset(const std::string& dir, bool decode_images) {
           const auto& f = files[i];
           t.push_back(f.t_ns);
           listed.insert(fs::path(f.path).filename().string());
-          PANOPTES_INPUT_CHECK(fs::file_size(f.path) > 0, f.path, "is empty");
+          std::error_code ec;
+          const auto bytes = fs::file_size(f.path, ec);
+          PANOPTES_INPUT_CHECK(!ec && bytes > 0, f.path, (ec ? "cannot be read: " + ec.message() : std::string("is empty")));
           if (decode_images && info.type == SensorType::kCamera)
             PANOPTES_INPUT_CHECK(!cv::imread(f.path, cv::IMREAD_UNCHANGED).empty(), f.path, "cannot read or decode image");
           if (decode_images && info.type == SensorType::kLidar) ReadPcd(f.path);
           if (i > 0 && f.meta.frame_counter >= 0 && files[i - 1].meta.frame_counter >= 0) {
             const int64_t step = f.meta.frame_counter - files[i - 1].meta.frame_counter;
-            PANOPTES_INPUT_CHECK(step > 0, r.SensorDir(seq.name, name) + "/data.csv",
-                                 "the frame counter goes from " << files[i - 1].meta.frame_counter << " to " << f.meta.frame_counter
-                                                                << " at t_ns " << f.t_ns);
-            lost += step - 1;
+            if (step > 0)
+              lost += step - 1;
+            else
+              ++s.counter_resets;
             counted = true;
           }
         }
         if (counted) s.lost_frames = lost;
-        for (const auto& e : fs::directory_iterator(fs::path(r.SensorDir(seq.name, name)) / "data"))
-          if (!listed.count(e.path().filename().string())) ++s.unlisted_files;
+        std::error_code ec;
+        const fs::path data = fs::path(r.SensorDir(seq.name, name)) / "data";
+        for (fs::directory_iterator it(data, ec), end; !ec && it != end; it.increment(ec))
+          if (!listed.count(it->path().filename().string())) ++s.unlisted_files;
+        PANOPTES_INPUT_CHECK(!ec, data.string(), "cannot be listed: " << ec.message());
       } else if (info.type == SensorType::kImu) {
         for (const auto& x : r.Imu(seq.name, name)) t.push_back(x.t_ns);
       } else if (info.type == SensorType::kRangefinder) {
@@ -102,6 +107,7 @@ std::string FormatSummary(const DatasetSummary& summary) {
       o << line;
     }
     if (s.lost_frames > 0) o << ", " << s.lost_frames << " frames lost (counter)";
+    if (s.counter_resets > 0) o << ", " << s.counter_resets << " frame counter resets";
     if (s.unlisted_files > 0) o << ", " << s.unlisted_files << " files in data/ not listed";
     o << "\n";
   }

@@ -24,6 +24,7 @@ struct StreamSummary {
   double longest_gap_s = 0;
   std::vector<std::pair<int64_t, int64_t>> first_gaps;
   int64_t lost_frames = -1;     // cameras with a frame counter: counter steps beyond 1; -1 unknown
+  int64_t counter_resets = 0;   // the counter did not increase (a wrap, a camera reconnected)
   int64_t unlisted_files = 0;   // files in data/ no row lists (temporaries of an interrupted write included)
 };
 

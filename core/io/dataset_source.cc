@@ -9,7 +9,7 @@
 namespace panoptes::io {
 
 bool DatasetSourceOptions::IsValid(std::string* why) const {
-  if (!(speed > 0) || speed > 1e6) return *why = "speed must be in (0, 1e6]", false;
+  if (!(speed >= 1e-3) || speed > 1e6) return *why = "speed must be in [0.001, 1e6]", false;
   return true;
 }
 

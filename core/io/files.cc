@@ -62,7 +62,12 @@ AppendFile::AppendFile(std::string path, const std::string& header_if_new, size_
   PANOPTES_INPUT_CHECK(fd_ >= 0, path_, "cannot open for appending: " << std::strerror(errno));
   if (::lseek(fd_, 0, SEEK_END) == 0 && !header_if_new.empty()) {
     buffer_ = header_if_new + "\n";
-    Flush();
+    try {
+      Flush();
+    } catch (...) {
+      ::close(fd_);  // the destructor does not run for a constructor that throws
+      throw;
+    }
   }
 }
 

@@ -19,9 +19,11 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes);
 void CreateOutputDirectory(const std::string& dir);
 
 // An append-only file written in whole batches (a recording's data.csv): rows are buffered and
-// each Flush() hands the batch to one write(2) loop, so after a crash (SIGKILL, power) the file
-// ends at the last flushed batch, never inside a row. Append flushes by itself once `max_rows`
-// rows or `max_age` have accumulated. Every failure (a full disk, RLIMIT_FSIZE) is an
+// each Flush() hands the batch to one write(2) loop, so after the process is killed the file
+// ends at the last flushed batch (a kill inside the write(2) of a large batch can still leave a
+// partial last row, which the reader refuses naming its line; nothing is fsync'ed, so a power
+// cut keeps what the kernel had written). Append flushes by itself after `max_rows` rows, or at
+// the first row that comes `max_age` after the oldest pending one. Every failure (a full disk, RLIMIT_FSIZE) is an
 // InputError naming the file with the system's reason; a file that failed refuses more rows.
 // Not thread-safe (the caller serialises).
 class AppendFile {

@@ -26,51 +26,60 @@ ClockSync::ClockSync(ClockSyncOptions options) : o_(options) {
 void ClockSync::Add(int64_t device_ns, int64_t host_ns) {
   PANOPTES_INPUT_CHECK(pairs_.empty() || device_ns >= pairs_.back().first, "clock sync",
                        "device time went backwards (" << pairs_.back().first << " then " << device_ns << " ns)");
-  pairs_.push_back({device_ns, host_ns - device_ns});
+  if (pairs_.empty()) base_ns_ = host_ns - device_ns;  // offsets relative to it: a double keeps the ns
+  pairs_.push_back({device_ns, host_ns - device_ns - base_ns_});
+  try {
+    Fit();  // commits only a fit it accepts
+  } catch (...) {
+    pairs_.pop_back();
+    throw;
+  }
   while (pairs_.front().first < device_ns - o_.window_ns) pairs_.pop_front();
-  Fit();
 }
 
 void ClockSync::Fit() {
-  const int64_t t0 = pairs_.front().first, t1 = pairs_.back().first;
-  device_ref_ns_ = t1;
+  const int64_t t1 = pairs_.back().first, t0 = std::max(pairs_.front().first, t1 - o_.window_ns);
+  const int64_t ref = t1;
   // Envelope points: per bucket the pair with the least host - device.
   const int n = o_.buckets;
-  std::vector<std::pair<double, double>> env;  // (device - ref in s, offset in ns)
+  std::vector<std::pair<double, double>> env;  // (device - ref in s, offset - base in ns)
   std::vector<std::pair<int64_t, int64_t>> best(size_t(n), {0, std::numeric_limits<int64_t>::max()});
   const double span = double(t1 - t0);
   for (const auto& [d, off] : pairs_) {
+    if (d < t1 - o_.window_ns) continue;  // older than the window (trimmed after this fit)
     const int b = span > 0 ? std::min(n - 1, int(double(d - t0) / span * n)) : 0;
     if (off < best[size_t(b)].second) best[size_t(b)] = {d, off};
   }
   for (const auto& [d, off] : best)
-    if (off != std::numeric_limits<int64_t>::max()) env.push_back({double(d - device_ref_ns_) * 1e-9, double(off)});
-  ready_ = env.size() >= 2 && t1 - t0 >= o_.min_span_ns;
-  if (!ready_) {
-    offset_ns_ = std::min_element(env.begin(), env.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->second;
-    drift_ = 0;
-    residual_ns_ = 0;
-    return;
+    if (off != std::numeric_limits<int64_t>::max()) env.push_back({double(d - ref) * 1e-9, double(off)});
+  const bool ready = env.size() >= 2 && t1 - t0 >= o_.min_span_ns;
+  double offset = 0, slope = 0, residual = 0;
+  if (!ready) {
+    offset = std::min_element(env.begin(), env.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->second;
+  } else {
+    // Least squares offset + slope * x over the envelope points (x in s, slope in ns per s).
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (const auto& [x, y] : env) sx += x, sy += y, sxx += x * x, sxy += x * y;
+    const double m = double(env.size()), den = m * sxx - sx * sx;
+    slope = den > 0 ? (m * sxy - sx * sy) / den : 0;
+    offset = (sy - slope * sx) / m;
+    PANOPTES_INPUT_CHECK(std::abs(slope) / 1e3 <= o_.max_drift_ppm, "clock sync",
+                         "the device clock drifts " << slope / 1e3 << " ppm against the host's (limit " << o_.max_drift_ppm
+                                                    << " ppm): a clock reset or the wrong time unit");
+    double ss = 0;
+    for (const auto& [x, y] : env) ss += (y - offset - slope * x) * (y - offset - slope * x);
+    residual = std::sqrt(ss / m);
   }
-  // Least squares offset + slope * x over the envelope points (x in s, slope in ns per s).
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (const auto& [x, y] : env) sx += x, sy += y, sxx += x * x, sxy += x * y;
-  const double m = double(env.size()), den = m * sxx - sx * sx;
-  const double slope = den > 0 ? (m * sxy - sx * sy) / den : 0;
-  const double intercept = (sy - slope * sx) / m;
-  PANOPTES_INPUT_CHECK(std::abs(slope) / 1e9 * 1e6 <= o_.max_drift_ppm, "clock sync",
-                       "the device clock drifts " << slope / 1e3 << " ppm against the host's (limit " << o_.max_drift_ppm
-                                                  << " ppm): a clock reset or the wrong time unit");
-  offset_ns_ = intercept;
+  ready_ = ready;
+  device_ref_ns_ = ref;
+  offset_rel_ns_ = offset;
   drift_ = slope * 1e-9;
-  double ss = 0;
-  for (const auto& [x, y] : env) ss += (y - intercept - slope * x) * (y - intercept - slope * x);
-  residual_ns_ = std::sqrt(ss / m);
+  residual_ns_ = residual;
 }
 
 int64_t ClockSync::ToHost(int64_t device_ns) const {
   PANOPTES_CHECK_MSG(!pairs_.empty(), "ClockSync::ToHost before any pair");
-  return device_ns + std::llround(offset_ns_ + drift_ * double(device_ns - device_ref_ns_));
+  return device_ns + base_ns_ + std::llround(offset_rel_ns_ + drift_ * double(device_ns - device_ref_ns_));
 }
 
 }  // namespace panoptes::rig

@@ -29,13 +29,13 @@ class ClockSync {
  public:
   explicit ClockSync(ClockSyncOptions options = {});
   // One pair; device times must not go backwards (InputError otherwise: a device clock reset
-  // is a new stream). Refits the line.
+  // is a new stream). Refits the line; a pair the fit refuses (InputError) is not kept.
   void Add(int64_t device_ns, int64_t host_ns);
   // A line needs pairs over min_span_ns in at least two buckets; before that ToHost uses the
   // smallest host - device seen (offset only, drift 0).
   bool Ready() const { return ready_; }
   int64_t ToHost(int64_t device_ns) const;
-  double offset_ns() const { return offset_ns_; }      // at device_ref_ns()
+  double offset_ns() const { return double(base_ns_) + offset_rel_ns_; }  // at device_ref_ns() (to a double's precision)
   int64_t device_ref_ns() const { return device_ref_ns_; }
   double drift_ppm() const { return drift_ * 1e6; }
   double residual_ns() const { return residual_ns_; }  // RMS of the envelope points about the line
@@ -44,10 +44,11 @@ class ClockSync {
  private:
   void Fit();
   ClockSyncOptions o_;
-  std::deque<std::pair<int64_t, int64_t>> pairs_;  // (device, host - device)
+  std::deque<std::pair<int64_t, int64_t>> pairs_;  // (device, host - device - base)
   bool ready_ = false;
+  int64_t base_ns_ = 0;  // the first pair's host - device: a realtime host and a boot-time device differ by ~1.7e18 ns
   int64_t device_ref_ns_ = 0;
-  double offset_ns_ = 0, drift_ = 0, residual_ns_ = 0;
+  double offset_rel_ns_ = 0, drift_ = 0, residual_ns_ = 0;
 };
 
 // A sensor without its own timestamps: the host's receive time less the sensor's latency.

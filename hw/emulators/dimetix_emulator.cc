@@ -17,9 +17,14 @@ namespace panoptes::hw {
 
 DimetixEmulator::DimetixEmulator(DimetixEmulatorOptions options) : o_(std::move(options)) {
   master_ = ::posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
-  PANOPTES_INPUT_CHECK(master_ >= 0 && ::grantpt(master_) == 0 && ::unlockpt(master_) == 0, "dimetix emulator",
-                       "cannot open a pty: " << std::strerror(errno));
-  slave_ = ::ptsname(master_);
+  PANOPTES_INPUT_CHECK(master_ >= 0, "dimetix emulator", "cannot open a pty: " << std::strerror(errno));
+  char name[128];
+  if (::grantpt(master_) != 0 || ::unlockpt(master_) != 0 || ::ptsname_r(master_, name, sizeof name) != 0) {
+    const int err = errno;
+    ::close(master_);
+    throw InputError("dimetix emulator", std::string("cannot open a pty: ") + std::strerror(err));
+  }
+  slave_ = name;
   termios t{};  // the master side raw too: no echo of the driver's commands back to it
   ::tcgetattr(master_, &t);
   ::cfmakeraw(&t);
@@ -68,6 +73,8 @@ void DimetixEmulator::Run() {
   while (!stop_) {
     pollfd p{master_, POLLIN, 0};
     ::poll(&p, 1, 10);
+    if ((p.revents & POLLHUP) && !(p.revents & POLLIN))  // no driver has the slave open yet (or any more)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     char buf[128];
     const ssize_t n = ::read(master_, buf, sizeof buf);
     if (n > 0) in.append(buf, size_t(n));

@@ -90,6 +90,7 @@ std::optional<rig::RangeReading> DimetixRangefinder::Await(char command, std::ch
     ++stats_.readings;
     r.range_m = double(p.tenths_mm) * 1e-4;
     r.valid = r.range_m > 0;
+    last_error_ = r.valid ? 0 : -1;  // -1: the module answered 0 m
     return r;
   }
 }

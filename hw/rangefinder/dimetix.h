@@ -48,8 +48,10 @@ struct DimetixStats {
 class DimetixRangefinder {
  public:
   explicit DimetixRangefinder(DimetixOptions options);
-  // One measurement: a valid reading, a reading with valid = false (the module's error, in
-  // last_error()), or nullopt when the module stayed silent for the timeout.
+  // One measurement: a valid reading, a reading with valid = false (the module's error code in
+  // last_error(); -1 for a distance of 0), or nullopt when the module stayed silent for the
+  // timeout. Stamped when its line is taken from the port (the poll wakes on arrival; lines
+  // that queue behind a slow caller share a late stamp).
   std::optional<rig::RangeReading> Measure();
   void StartTracking();
   // The next tracking reading within `timeout` (nullopt: none came).

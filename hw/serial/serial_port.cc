@@ -5,6 +5,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -102,10 +103,10 @@ bool SerialPort::ReadLine(std::string* line, std::chrono::milliseconds timeout, 
     const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
     if (left <= 0) return false;
     pollfd p{fd_, POLLIN, 0};
-    const int r = ::poll(&p, 1, int(left));
+    const int r = ::poll(&p, 1, int(std::min<int64_t>(left, 1000)));  // re-checked every second: no overflow, no endless wait
     if (r < 0 && errno == EINTR) continue;
     PANOPTES_INPUT_CHECK(r >= 0, o_.port, "cannot poll: " << std::strerror(errno));
-    if (r == 0) return false;
+    if (r == 0) continue;  // the deadline is checked above
     PANOPTES_INPUT_CHECK(!(p.revents & (POLLERR | POLLNVAL)), o_.port, "the port failed (device unplugged?)");
     char buf[256];
     const ssize_t n = ::read(fd_, buf, sizeof buf);

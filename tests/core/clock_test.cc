@@ -16,10 +16,16 @@ namespace {
 // is the floor plus the least of ~37 exponential draws per bucket (expected 1 ms / 37 = 27 us),
 // so the mapped time is the truth plus the floor to within 100 us, and the drift is found to
 // about the envelope's scatter over the span (27 us / 20 s ~ 1.4 ppm).
-TEST(ClockSync, FindsOffsetAndDriftFromTheLatencyEnvelope) {
+// Offsets of 5 s and of a realtime host against a boot-time device clock (1.7e18 ns: where a
+// double's step is 256 ns, so the fit must work relative to the first pair).
+class ClockSyncOffsets : public ::testing::TestWithParam<int64_t> {};
+INSTANTIATE_TEST_SUITE_P(Offsets, ClockSyncOffsets, ::testing::Values(int64_t{5'000'000'000}, int64_t{1'700'000'000'000'000'000}));
+
+TEST_P(ClockSyncOffsets, FindsOffsetAndDriftFromTheLatencyEnvelope) {
   std::mt19937_64 rng(7);
   std::exponential_distribution<double> tail(1.0 / 1e6);  // ns
-  constexpr int64_t kOffset = 5'000'000'000, kFloor = 200'000;
+  const int64_t kOffset = GetParam();
+  constexpr int64_t kFloor = 200'000;
   constexpr double kDrift = 40e-6;
   auto true_host = [&](int64_t d) { return d + kOffset + int64_t(std::llround(kDrift * double(d))); };
   ClockSync sync;
@@ -45,6 +51,14 @@ TEST(ClockSync, RefusesAClockResetAndAnImpossibleDrift) {
   ClockSync sync;
   sync.Add(2'000'000'000, 5'000'000'000);
   EXPECT_THROW(sync.Add(1'000'000'000, 5'100'000'000), InputError);
+  // A pair the drift check refuses is not kept: the model is as before and the next good pair fits.
+  sync.Add(4'000'000'000, 7'000'000'000);
+  const int64_t before = sync.ToHost(5'000'000'000);
+  EXPECT_THROW(sync.Add(6'000'000'000, 60'000'000'000), InputError);
+  EXPECT_EQ(sync.ToHost(5'000'000'000), before);
+  EXPECT_EQ(sync.pairs(), 2u);
+  sync.Add(6'000'000'000, 9'000'000'000);
+  EXPECT_EQ(sync.ToHost(7'000'000'000), 10'000'000'000);
   ClockSync us;  // microseconds taken for nanoseconds: the host advances 1000 times faster
   us.Add(1'000'000, 0);
   try {

@@ -331,11 +331,11 @@ TEST_F(DatasetTest, RepeatedTimestampsKeepEveryFrameAndAreFlagged) {
 TEST_F(DatasetTest, KilledWriterLeavesAReadableDataset) {
   const std::string dir = dir_ + "_killed";
   fs::remove_all(dir);
-  constexpr int kFrames = 300;  // one automatic batch of 256 rows, then 44 pending
+  constexpr int kFrames = 300;  // one batch of 256 rows, then 44 pending (no age flush: timing-free)
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    DatasetWriter w(dir, OneCameraDescription());
+    DatasetWriter w(dir, OneCameraDescription(), DatasetWriterOptions{256, std::chrono::hours(1)});
     w.AddSequence({"s", SequenceKind::kIntrinsics, ""});
     w.AddSensor("s", "cam0", SmallCamera());
     for (int k = 0; k < kFrames; ++k) w.Write("s", rig::ImageFrame{kT0 + int64_t(k) * 33'333'333, "cam0", cv::Mat(16, 16, CV_8U, cv::Scalar(k % 256)), {}});
@@ -345,8 +345,7 @@ TEST_F(DatasetTest, KilledWriterLeavesAReadableDataset) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
   const auto frames = DatasetReader(dir).Frames("s", "cam0");
-  EXPECT_GE(frames.size(), 256u);
-  EXPECT_LT(frames.size(), size_t(kFrames));
+  EXPECT_EQ(frames.size(), 256u);
   for (size_t k = 0; k < frames.size(); ++k) EXPECT_EQ(cv::imread(frames[k].path, cv::IMREAD_UNCHANGED).at<uint8_t>(0, 0), k % 256);
   const auto summary = CheckDataset(dir, /*decode_images=*/true);
   EXPECT_EQ(summary.streams.at(0).unlisted_files, int64_t(kFrames - frames.size()));

@@ -140,10 +140,23 @@ TEST(TrackAttitude, LevelsFromTheRestAndRefusesBadRecords) {
   const Eigen::Vector2d rp = LevelFromGravity(track.back().q_world_imu.conjugate() * Eigen::Vector3d::UnitZ());
   EXPECT_NEAR(rp.x(), roll, 1e-3);  // the bias removed, the filter holds the level
   EXPECT_NEAR(rp.y(), pitch, 1e-3);
-  // Fed one sample at a time, the tracker gives the batch's numbers bit for bit; between two
-  // samples the attitude is interpolated on SO(3); nothing past the last sample by more than the gap.
+  // The batch procedure written out (the rest's means, the filter levelled on them, every sample
+  // after): what the tracker, fed one sample at a time, must give bit for bit.
+  Eigen::Vector3d w_mean = Eigen::Vector3d::Zero(), f_mean = Eigen::Vector3d::Zero();
+  size_t rest = 0;
+  for (; rest < samples.size() && rig::NsToSeconds(samples[rest].t_ns - samples[0].t_ns) <= 1.0; ++rest)
+    w_mean += samples[rest].gyro, f_mean += samples[rest].accel;
+  w_mean /= double(rest), f_mean /= double(rest);
+  MahonyFilter reference;
+  reference.Initialise(f_mean);
   AttitudeTracker tracker(1.0, g0, "test");
-  for (const auto& s : samples) tracker.Feed(s);
+  for (size_t k = 0; k < samples.size(); ++k) {
+    tracker.Feed(samples[k]);
+    if (k)
+      reference.Update(samples[k].gyro - w_mean, samples[k].accel, g0,
+                       rig::NsToSeconds(samples[k].t_ns - samples[0].t_ns) - rig::NsToSeconds(samples[k - 1].t_ns - samples[0].t_ns));
+    if (tracker.Started()) ASSERT_EQ(tracker.track()[k].q_world_imu.coeffs(), reference.q_world_imu().coeffs()) << k;
+  }
   tracker.Finish();
   ASSERT_EQ(tracker.track().size(), track.size());
   for (size_t k = 0; k < track.size(); ++k) ASSERT_EQ(tracker.track()[k].q_world_imu.coeffs(), track[k].q_world_imu.coeffs()) << k;
