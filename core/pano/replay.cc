@@ -78,7 +78,9 @@ DatasetReplay::DatasetReplay(const io::DatasetReader& d, rig::Rig rig, ReplayOpt
   }
   PANOPTES_INPUT_CHECK(!cameras_.empty(), where, "records none of the rig's cameras");
   PANOPTES_INPUT_CHECK(sensors.count(ref) && rig_.Find(ref), where, "has no frames of the reference camera " << ref << " (or the rig lacks it)");
-  for (const auto& f : InRigTime(d.Frames(o_.sequence, ref), *rig_.Find(ref))) times_.push_back(f.t_ns);
+  for (const auto& c : cameras_)  // the reference's frames, as listed above (data.csv read once)
+    if (c.sensor->name == ref)
+      for (const auto& f : c.frames) times_.push_back(f.t_ns);
   PANOPTES_INPUT_CHECK(!times_.empty(), where, "has no frames of the reference camera " << ref);
 
   // The attitude filter over the whole IMU record, from its rest.
