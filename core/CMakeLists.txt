@@ -28,6 +28,8 @@ panoptes_add_library(core
     io/files.cc
     io/images.cc
     io/pcd.cc
+    io/pcap.cc
+    io/vlp16_packets.cc
     io/vlp16_pcap.cc
     io/results_json.cc
     io/rig_yaml.cc

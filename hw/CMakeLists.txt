@@ -6,5 +6,8 @@ panoptes_add_library(hw
     serial/serial_port.cc
     rangefinder/dimetix.cc
     emulators/dimetix_emulator.cc
+    net/udp_socket.cc
+    lidar/vlp16_udp.cc
+    emulators/udp_replay.cc
   PUBLIC_LINKS panoptes::core
   PRIVATE_LINKS Threads::Threads)
