@@ -275,6 +275,7 @@ bool Vlp16Assembler::Feed(const uint8_t* payload, size_t size, int64_t host_ns, 
   }
   have_clock_ = true;
   last_device_ns_ = device_ns, last_host_ns_ = host_ns;
+  stats_.clock_pair = {device_ns, host_ns};
   while (int(pending_.size()) > o_.reorder_window) {
     Release(pending_.begin()->first, pending_.begin()->second, done);
     pending_.erase(pending_.begin());

@@ -75,6 +75,9 @@ struct Vlp16Stats {
   int64_t late = 0;           // a packet older than one already released, dropped
   int64_t other_product = 0;  // decoded although the product byte is not 0x22
   int64_t scans = 0;
+  // The last packet taken: its device time (first firing) and its receive time, for the
+  // sensor's clock model.
+  std::pair<int64_t, int64_t> clock_pair{-1, -1};
   std::string last_foreign;            // why the last foreign payload was refused
   std::vector<std::string> warnings;   // each kind once
 };

@@ -1,0 +1,154 @@
+#include "hw/device.h"
+
+#include <deque>
+#include <sstream>
+#include <thread>
+
+#include "core/common/error.h"
+
+namespace panoptes::hw {
+
+rig::Stamp Device::FromDevice(int64_t device_ns, int64_t host_ns) {
+  clock_.Add(device_ns, host_ns);
+  return {device_ns, host_ns, clock_.ToHost(device_ns) + offset_ns_};
+}
+
+std::string Device::ClockHealth() const {
+  std::ostringstream s;
+  s.precision(3);
+  if (clock_.pairs() == 0) return "clock: host time";
+  s << "clock: offset " << clock_.offset_ns() * 1e-6 << " ms, drift " << clock_.drift_ppm() << " ppm, residual "
+    << clock_.residual_ns() * 1e-3 << " us" << (clock_.Ready() ? "" : " (settling)");
+  return s.str();
+}
+
+namespace {
+
+class CameraDevice : public Device {
+ public:
+  CameraDevice(const AravisCameraOptions& o, const rig::Sensor& s) : Device(s.name, s.time_offset_ns), camera_(o) {}
+  void Start() override { camera_.Start(); }
+  void Stop() override { camera_.Stop(); }
+  std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) override {
+    auto frame = camera_.Next(timeout);
+    if (!frame) return std::nullopt;
+    const rig::Stamp stamp = FromDevice(frame->meta.device_t_ns, frame->meta.host_t_ns);
+    frame->t_ns = stamp.rig_ns;
+    return rig::Measurement{sensor(), stamp, std::move(*frame)};
+  }
+  std::string Health() const override {
+    const auto st = camera_.stats();
+    int64_t incomplete = 0;
+    for (const auto& [status, n] : st.incomplete) incomplete += n;
+    std::ostringstream s;
+    s << st.frames << " frames, " << incomplete << " incomplete, " << st.lost << " lost, " << st.timeouts << " timeouts; " << ClockHealth();
+    return s.str();
+  }
+
+ private:
+  AravisCamera camera_;
+};
+
+class ImuDevice : public Device {
+ public:
+  ImuDevice(const Mpu9150Device& o, const rig::Sensor& s, I2cBus* bus)
+      : Device(s.name, s.time_offset_ns), own_bus_(bus ? nullptr : std::make_unique<LinuxI2cBus>(o.bus)), imu_(bus ? *bus : *own_bus_, o.options),
+        period_(std::chrono::microseconds(1'000'000 / o.options.sample_rate_hz)) {}
+  void Start() override { imu_.Read(); }  // drops what queued during set-up
+  void Stop() override {}
+  std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) override {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (queue_.empty()) {
+      for (auto& smp : imu_.Read().imu) queue_.push_back(smp);
+      if (!queue_.empty()) break;
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      std::this_thread::sleep_for(4 * period_);  // a few records per read, far from the FIFO's 1024 bytes
+    }
+    rig::ImuSample smp = queue_.front();
+    queue_.pop_front();
+    const rig::Stamp stamp = FromHost(smp.t_ns);
+    smp.t_ns = stamp.rig_ns;
+    return rig::Measurement{sensor(), stamp, smp};
+  }
+  std::string Health() const override {
+    const auto& st = imu_.stats();
+    std::ostringstream s;
+    s << st.samples << " samples, " << st.overflows << " FIFO overflows, " << st.bad_counts << " bad counts; FIFO period "
+      << imu_.clock().period_ns() * 1e-3 << " us";
+    return s.str();
+  }
+
+ private:
+  std::unique_ptr<LinuxI2cBus> own_bus_;
+  Mpu9150 imu_;
+  std::chrono::microseconds period_;
+  std::deque<rig::ImuSample> queue_;
+};
+
+class RangefinderDevice : public Device {
+ public:
+  RangefinderDevice(const DimetixOptions& o, const rig::Sensor& s) : Device(s.name, s.time_offset_ns), range_(o) {}
+  void Start() override { range_.StartTracking(); }
+  void Stop() override { range_.StopTracking(); }
+  std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) override {
+    auto r = range_.NextTracking(timeout);
+    if (!r) return std::nullopt;
+    const rig::Stamp stamp = FromHost(r->t_ns);
+    r->t_ns = stamp.rig_ns;
+    return rig::Measurement{sensor(), stamp, std::move(*r)};
+  }
+  std::string Health() const override {
+    const auto& st = range_.stats();
+    std::ostringstream s;
+    s << st.readings << " readings, " << st.errors << " module errors, " << st.invalid_lines << " invalid lines, " << st.timeouts << " timeouts";
+    return s.str();
+  }
+
+ private:
+  DimetixRangefinder range_;
+};
+
+class LidarDevice : public Device {
+ public:
+  LidarDevice(const Vlp16UdpOptions& o, const rig::Sensor& s) : Device(s.name, s.time_offset_ns), lidar_(o) {}
+  void Start() override {}
+  void Stop() override {}
+  std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) override {
+    auto scan = lidar_.NextScan(timeout);
+    if (!scan) return std::nullopt;
+    // The device clock (resolved past-the-hour) to the host's, through the last packet's pair.
+    const auto [device_ns, host_ns] = lidar_.assembler_stats().clock_pair;
+    const rig::Stamp at = FromDevice(device_ns, host_ns);
+    const int64_t shift = at.rig_ns - device_ns;
+    const rig::Stamp stamp{scan->t_ns, host_ns, scan->t_ns + shift};
+    for (auto& p : scan->points) p.t_ns += shift;
+    scan->t_ns = stamp.rig_ns;
+    return rig::Measurement{sensor(), stamp, std::move(*scan)};
+  }
+  std::string Health() const override {
+    const auto& a = lidar_.assembler_stats();
+    const auto& st = lidar_.stats();
+    std::ostringstream s;
+    s << a.scans << " revolutions, " << a.packets << " packets, " << a.foreign << " foreign, " << a.duplicates << " duplicates, "
+      << a.late << " late, " << st.other_senders << " from other senders, PPS " << st.pps_status << "; " << ClockHealth();
+    return s.str();
+  }
+
+ private:
+  Vlp16Udp lidar_;
+};
+
+}  // namespace
+
+std::unique_ptr<Device> OpenDevice(const DeviceOptions& options, const rig::Sensor& sensor, I2cBus* bus) {
+  PANOPTES_INPUT_CHECK(sensor.kind == DriverKind(options), sensor.name, "is not of the kind the " << DriverName(options) << " driver serves");
+  return std::visit([&](const auto& o) -> std::unique_ptr<Device> {
+    using T = std::decay_t<decltype(o)>;
+    if constexpr (std::is_same_v<T, AravisCameraOptions>) return std::make_unique<CameraDevice>(o, sensor);
+    else if constexpr (std::is_same_v<T, Mpu9150Device>) return std::make_unique<ImuDevice>(o, sensor, bus);
+    else if constexpr (std::is_same_v<T, DimetixOptions>) return std::make_unique<RangefinderDevice>(o, sensor);
+    else return std::make_unique<LidarDevice>(o, sensor);
+  }, options);
+}
+
+}  // namespace panoptes::hw

@@ -1,0 +1,46 @@
+// devices.yaml: which driver serves each of the rig file's sensors, and where it is (docs/
+// formats.md). Read strictly: an unknown key, driver or value is an InputError naming the file
+// and the device; `panoptes emulate` writes one for its emulated devices, `record` and `live`
+// read it.
+//   format_version: 1
+//   devices:
+//     cam0_vis: {driver: aravis, id: 127.0.0.2, pixel_format: Mono8, exposure_us: 5000}
+//     imu0:     {driver: mpu9150, bus: /dev/i2c-1, address: 0x68, sample_rate_hz: 200}
+//     range0:   {driver: dimetix, port: /dev/ttyUSB0, baud: 19200}
+//     lidar0:   {driver: vlp16, bind: 192.168.1.100, device: 192.168.1.201, port: 2368}
+#pragma once
+
+#include <map>
+#include <string>
+#include <variant>
+
+#include "core/rig/rig.h"
+#include "hw/camera/aravis_camera.h"
+#include "hw/imu/mpu9150.h"
+#include "hw/lidar/vlp16_udp.h"
+#include "hw/rangefinder/dimetix.h"
+
+namespace panoptes::hw {
+
+struct Mpu9150Device {
+  std::string bus;  // /dev/i2c-N
+  Mpu9150Options options;
+};
+
+using DeviceOptions = std::variant<AravisCameraOptions, Mpu9150Device, DimetixOptions, Vlp16UdpOptions>;
+
+struct Devices {
+  std::map<std::string, DeviceOptions> by_sensor;  // the rig file's sensor name -> its driver
+};
+
+// The driver's name in devices.yaml ("aravis", "mpu9150", "dimetix", "vlp16") and the kind of
+// sensor it serves.
+std::string DriverName(const DeviceOptions& d);
+rig::SensorKind DriverKind(const DeviceOptions& d);
+
+Devices ReadDevicesYaml(const std::string& path);
+void WriteDevicesYaml(const std::string& path, const Devices& devices);
+// InputError(source) unless every device names a sensor of the rig of its driver's kind.
+void CheckDevicesAgainstRig(const Devices& devices, const rig::Rig& rig, const std::string& source);
+
+}  // namespace panoptes::hw

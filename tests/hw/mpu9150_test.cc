@@ -1,0 +1,327 @@
+// The MPU-9150 / MPU-6050 driver against its register-level emulator in virtual time (no sleeps):
+// registers set as configured, samples equal to the emulator's truth within one LSB, sample times
+// against the true ones with a chip clock off nominal and jittered reads, the AK8975's sensitivity
+// adjustment, overflow (counted, reset, never bridged), saturation, the MPU-6050, a wrong
+// WHO_AM_I, glitching FIFO counts and bus errors; and LinuxI2cBus's errors.
+#include "hw/imu/mpu9150.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/common/error.h"
+#include "hw/emulators/mpu9150_emulator.h"
+
+namespace panoptes::hw {
+namespace {
+
+using namespace mpu9150;
+
+constexpr int64_t kT0 = 1'700'000'000'000'000'000;  // a CLOCK_REALTIME-like origin
+constexpr int64_t kMs = 1'000'000;
+constexpr double kGyroLsb = M_PI / 180 / 65.5;          // rad/s at 500 dps
+constexpr double kAccelLsb = kStandardGravity / 8192;  // m/s^2 at 4 g
+
+// Every look at the clock finds a bus transfer's worth of time gone (20 us at 400 kHz).
+struct VirtualClock {
+  int64_t t = kT0;
+  int64_t Now() { return t += 20'000; }
+};
+
+rig::ImuSample Motion(int64_t t_ns) {
+  const double s = double(t_ns - kT0) * 1e-9, w = 2 * M_PI;
+  rig::ImuSample m;
+  m.t_ns = t_ns;
+  m.gyro = {0.5 * std::sin(w * 0.7 * s), 0.3 * std::cos(w * 1.1 * s), -0.2 + 0.1 * std::sin(w * 0.3 * s)};
+  m.accel = {0.5 * std::sin(w * 0.5 * s), -0.3, kStandardGravity + 0.4 * std::cos(w * 0.9 * s)};
+  return m;
+}
+
+struct Bench {
+  explicit Bench(Mpu9150EmulatorOptions e = {}, Mpu9150Options d = {}) : emu(Emu(std::move(e))), imu(emu, Driver(std::move(d))) {}
+  Mpu9150EmulatorOptions Emu(Mpu9150EmulatorOptions e) {
+    e.now_ns = [this] { return clock.Now(); };
+    if (!e.truth) e.truth = Motion;
+    return e;
+  }
+  Mpu9150Options Driver(Mpu9150Options d) {
+    d.now_ns = [this] { return clock.Now(); };
+    d.sleep_ns = [this](int64_t ns) { clock.t += ns; };
+    return d;
+  }
+  // `reads` reads, `interval_ms` +- `jitter_ms` (uniform) apart; everything they returned.
+  Mpu9150Reading ReadFor(int reads, double interval_ms, double jitter_ms, uint32_t seed = 1) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> jitter(-jitter_ms, jitter_ms);
+    Mpu9150Reading all;
+    for (int i = 0; i < reads; ++i) {
+      clock.t += int64_t((interval_ms + jitter(rng)) * kMs);
+      Append(imu.Read(), &all);
+    }
+    return all;
+  }
+  static void Append(const Mpu9150Reading& r, Mpu9150Reading* all) {
+    all->imu.insert(all->imu.end(), r.imu.begin(), r.imu.end());
+    all->temperature_c.insert(all->temperature_c.end(), r.temperature_c.begin(), r.temperature_c.end());
+    all->mag.insert(all->mag.end(), r.mag.begin(), r.mag.end());
+  }
+  VirtualClock clock;
+  Mpu9150Emulator emu;
+  Mpu9150 imu;
+};
+
+// Each sample against the truth at the time the emulator sampled it.
+void ExpectTruth(const std::vector<rig::ImuSample>& got, const std::vector<int64_t>& true_t, size_t first_true = 0) {
+  ASSERT_LE(got.size() + first_true, true_t.size());
+  for (size_t i = 0; i < got.size(); ++i) {
+    const rig::ImuSample want = Motion(true_t[first_true + i]);
+    for (int a = 0; a < 3; ++a) {
+      ASSERT_NEAR(got[i].gyro[a], want.gyro[a], kGyroLsb) << i;
+      ASSERT_NEAR(got[i].accel[a], want.accel[a], kAccelLsb) << i;
+    }
+    ASSERT_FALSE(got[i].saturated) << i;
+  }
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Mpu9150, ConfiguresTheRegistersAsAsked) {
+  Bench b;
+  EXPECT_EQ(b.emu.reg(kPwrMgmt1), 0x01);  // awake, CLKSEL = PLL on gyro X
+  EXPECT_EQ(b.emu.reg(kConfig), 3);       // DLPF_CFG 3: 42 Hz
+  EXPECT_EQ(b.emu.reg(kSmplrtDiv), 4);    // 1 kHz / 5 = 200 Hz
+  EXPECT_EQ(b.emu.reg(kGyroConfig), 1 << 3);
+  EXPECT_EQ(b.emu.reg(kAccelConfig), 1 << 3);
+  EXPECT_EQ(b.emu.reg(kFifoEn), 0x78);    // XG, YG, ZG, ACCEL
+  EXPECT_EQ(b.emu.reg(kUserCtrl), 0x40);  // FIFO_EN, I2C master off
+  EXPECT_EQ(b.emu.reg(kIntPinCfg), kI2cBypassEn);
+  EXPECT_DOUBLE_EQ(b.emu.period_ns(), 5e6);
+  EXPECT_EQ(b.imu.record_bytes(), 12);
+
+  Mpu9150Options d;
+  d.sample_rate_hz = 100, d.dlpf_hz = 20, d.gyro_fs_dps = 2000, d.accel_fs_g = 16, d.fifo_temperature = true;
+  Bench c({}, d);
+  EXPECT_EQ(c.emu.reg(kConfig), 4);
+  EXPECT_EQ(c.emu.reg(kSmplrtDiv), 9);
+  EXPECT_EQ(c.emu.reg(kGyroConfig), 3 << 3);
+  EXPECT_EQ(c.emu.reg(kAccelConfig), 3 << 3);
+  EXPECT_EQ(c.emu.reg(kFifoEn), 0xF8);
+  EXPECT_EQ(c.imu.record_bytes(), 14);
+  const Mpu9150Reading r = c.ReadFor(10, 20, 0);
+  ASSERT_EQ(r.temperature_c.size(), r.imu.size());
+  ASSERT_GT(r.imu.size(), 15u);
+  for (double t : r.temperature_c) EXPECT_NEAR(t, 25, 1.0 / 340);
+  for (size_t i = 0; i < r.imu.size(); ++i)  // 2000 dps, 16 g scales
+    EXPECT_NEAR(r.imu[i].accel.z(), Motion(c.emu.read_times()[i]).accel.z(), kStandardGravity / 2048);
+
+  std::string why;
+  for (auto bad : {&Mpu9150Options::sample_rate_hz, &Mpu9150Options::dlpf_hz, &Mpu9150Options::gyro_fs_dps, &Mpu9150Options::accel_fs_g}) {
+    Mpu9150Options o;
+    o.*bad = 333;
+    EXPECT_FALSE(o.IsValid(&why));
+    EXPECT_NE(ErrorOf([&] { Bench x({}, o); }).find("imu0: "), std::string::npos);
+  }
+}
+
+TEST(Mpu9150, SamplesEqualTheTruthWithinOneLsb) {
+  Bench b;
+  const Mpu9150Reading r = b.ReadFor(100, 20, 5);  // 2 s
+  EXPECT_EQ(r.imu.size(), b.emu.read_times().size());
+  EXPECT_GT(r.imu.size(), 390u);
+  ExpectTruth(r.imu, b.emu.read_times());
+  EXPECT_EQ(b.imu.stats().samples, int64_t(r.imu.size()));
+  EXPECT_EQ(b.imu.stats().overflows + b.imu.stats().bad_counts + b.imu.stats().fifo_resets, 0);
+}
+
+// The chip's clock 1.5 % fast, reads 20 +- 9 ms apart with 20 us per bus transfer: the period
+// estimate converges to the true period; every stamp is within a period of the truth (a first
+// read knows its newest record only to a period), within 2.5 % of one after 2 s of reads (100
+// reads) and 1.5 % after 4 s (0.1 ms and 74 us at 203 Hz; stamping the newest record with the
+// read time, as Linux's interrupt-driven formula would here, is up to a whole period late).
+TEST(Mpu9150, SampleTimesFollowThePeriodEstimate) {
+  Mpu9150EmulatorOptions e;
+  e.clock_error = 0.015;
+  Bench b(e);
+  const Mpu9150Reading r = b.ReadFor(400, 20, 9, 7);  // 8 s
+  const auto& truth = b.emu.read_times();
+  ASSERT_EQ(r.imu.size(), truth.size());
+  const double p = b.emu.period_ns();
+  EXPECT_NEAR(b.imu.clock().period_ns(), p, 2e-4 * p);
+  double after2 = 0, after4 = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const double err = std::abs(double(r.imu[i].t_ns - truth[i]));
+    ASSERT_LT(err, p) << i;
+    if (i > 0) {
+      ASSERT_GT(r.imu[i].t_ns, r.imu[i - 1].t_ns);
+    }
+    if (truth[i] - kT0 > 2'000 * kMs) after2 = std::max(after2, err);
+    if (truth[i] - kT0 > 4'000 * kMs) after4 = std::max(after4, err);
+  }
+  EXPECT_LT(after2, 0.025 * p);
+  EXPECT_LT(after4, 0.015 * p);
+  std::printf("period %.1f ns (true %.1f); worst stamp error after 2 s %.1f us, after 4 s %.1f us\n",
+              b.imu.clock().period_ns(), p, after2 * 1e-3, after4 * 1e-3);
+}
+
+TEST(Mpu9150, MagnetometerAppliesTheSensitivityAdjustmentExactly) {
+  Mpu9150EmulatorOptions e;
+  e.asa = {150, 100, 128};
+  e.field_ut = [](int64_t) { return Eigen::Vector3d(20.3, -35.1, 42.7); };
+  Bench b(e);
+  EXPECT_EQ(b.imu.asa(), e.asa);
+  EXPECT_EQ(b.emu.reg(kIntPinCfg), kI2cBypassEn);
+  const Mpu9150Reading r = b.ReadFor(20, 20, 0);
+  ASSERT_GE(r.mag.size(), 18u);  // every read but the first finds the 7.3 ms conversion done
+  auto adj = [&](int i) { return (e.asa[i] - 128) * 0.5 / 128 + 1; };
+  const auto& raw = b.emu.ak_raw();
+  const Eigen::Vector3d ak(raw[0] * kAkUtPerLsb * adj(0), raw[1] * kAkUtPerLsb * adj(1), raw[2] * kAkUtPerLsb * adj(2));
+  int64_t last = 0;
+  for (const MagReading& m : r.mag) {
+    EXPECT_EQ(m.field_ut, Eigen::Vector3d(ak.y(), ak.x(), -ak.z()));  // the AK8975's y, x, -z
+    EXPECT_NEAR(m.field_ut.x(), 20.3, 0.15 * adj(1));
+    EXPECT_NEAR(m.field_ut.y(), -35.1, 0.15 * adj(0));
+    EXPECT_NEAR(m.field_ut.z(), 42.7, 0.15 * adj(2));
+    EXPECT_FALSE(m.overflow);
+    EXPECT_GT(m.t_ns, last);
+    last = m.t_ns;
+  }
+  EXPECT_EQ(b.imu.stats().mag_readings, int64_t(r.mag.size()));
+
+  e.field_ut = [](int64_t) { return Eigen::Vector3d(2000, 900, 0); };  // beyond 2400 uT summed: HOFL
+  Bench o(e);
+  const Mpu9150Reading h = o.ReadFor(3, 20, 0);
+  ASSERT_FALSE(h.mag.empty());
+  EXPECT_TRUE(h.mag.back().overflow);
+}
+
+// Reading 1 s late (200 records into an 85-record FIFO): counted, the FIFO reset, nothing
+// returned from it; the samples before and after are true and a gap of >= 100 periods apart.
+TEST(Mpu9150, AnOverflowIsCountedResetAndNeverBridged) {
+  Bench b;
+  Mpu9150Reading all = b.ReadFor(25, 20, 5);
+  const size_t before = all.imu.size();
+  b.clock.t += 1000 * kMs;
+  const Mpu9150Reading late = b.imu.Read();
+  EXPECT_TRUE(late.imu.empty());
+  EXPECT_GT(b.emu.overflows(), 0);
+  EXPECT_EQ(b.imu.stats().overflows, 1);
+  EXPECT_EQ(b.imu.stats().fifo_resets, 1);
+  Bench::Append(b.ReadFor(25, 20, 5, 2), &all);
+  ASSERT_GT(all.imu.size(), before + 80);
+  ExpectTruth(all.imu, b.emu.read_times());
+  const double p = b.emu.period_ns();
+  EXPECT_GT(double(all.imu[before].t_ns - all.imu[before - 1].t_ns), 100 * p);
+  for (size_t i = 1; i < all.imu.size(); ++i) {
+    ASSERT_LT(std::abs(double(all.imu[i].t_ns - b.emu.read_times()[i])), p) << i;
+    if (i != before) {
+      ASSERT_LT(double(all.imu[i].t_ns - all.imu[i - 1].t_ns), 2 * p) << i;  // contiguous
+    }
+  }
+  EXPECT_EQ(b.imu.stats().overflows, 1);
+}
+
+TEST(Mpu9150, SaturationIsFlagged) {
+  Mpu9150EmulatorOptions e;
+  e.truth = [](int64_t t) {
+    rig::ImuSample m = Motion(t);
+    if ((t - kT0) / (100 * kMs) % 2 == 1) m.gyro.x() = 20, m.accel.y() = -50;  // beyond 500 dps, 4 g
+    return m;
+  };
+  Bench b(e);
+  const Mpu9150Reading r = b.ReadFor(50, 20, 0);
+  int saturated = 0;
+  for (size_t i = 0; i < r.imu.size(); ++i) {
+    const bool over = (b.emu.read_times()[i] - kT0) / (100 * kMs) % 2 == 1;
+    ASSERT_EQ(r.imu[i].saturated, over) << i;
+    if (!over) continue;
+    ++saturated;
+    EXPECT_DOUBLE_EQ(r.imu[i].gyro.x(), 32767 * kGyroLsb);
+    EXPECT_DOUBLE_EQ(r.imu[i].accel.y(), -32768 * kAccelLsb);
+  }
+  EXPECT_GT(saturated, 50);
+}
+
+TEST(Mpu9150, Mpu6050HasNoMagnetometer) {
+  Mpu9150EmulatorOptions e;
+  e.magnetometer = false;
+  Mpu9150Options d;
+  d.magnetometer = false;
+  Bench b(e, d);
+  EXPECT_EQ(b.emu.reg(kIntPinCfg), 0);
+  const Mpu9150Reading r = b.ReadFor(20, 20, 5);
+  EXPECT_TRUE(r.mag.empty());
+  ExpectTruth(r.imu, b.emu.read_times());
+  const std::string err = ErrorOf([&] { Bench x(e); });  // asking for the AK8975 of an MPU-6050
+  EXPECT_NE(err.find("0x0c"), std::string::npos) << err;
+}
+
+TEST(Mpu9150, AWrongWhoAmIIsAOneLineInputError) {
+  Mpu9150EmulatorOptions e;
+  e.who_am_i = 0x70;
+  const std::string err = ErrorOf([&] { Bench b(e); });
+  EXPECT_EQ(err, "mpu9150 emulator: imu0 at 0x68: WHO_AM_I (0x75) reads 0x70, expected 0x68 (an MPU-6050 / MPU-9150)");
+  Mpu9150EmulatorOptions slow;
+  slow.reset_ns = 2'000'000'000;  // DEVICE_RESET never clears within the driver's 200 ms
+  EXPECT_EQ(ErrorOf([&] { Bench b(slow); }), "mpu9150 emulator: imu0 at 0x68: PWR_MGMT_1 DEVICE_RESET did not clear");
+}
+
+// Every 3rd FIFO_COUNT 5 bytes more or fewer than the FIFO holds: whole records only, none lost
+// or read twice, the times still within a period.
+TEST(Mpu9150, GlitchingFifoCountsLoseNoRecord) {
+  Mpu9150EmulatorOptions e;
+  e.glitch_count_every = 3;
+  Bench b(e);
+  const Mpu9150Reading r = b.ReadFor(100, 20, 5);
+  EXPECT_GE(b.imu.stats().bad_counts, 30);
+  EXPECT_EQ(b.imu.stats().fifo_resets, 0);
+  ASSERT_EQ(r.imu.size(), b.emu.read_times().size());
+  ExpectTruth(r.imu, b.emu.read_times());
+  for (size_t i = 0; i < r.imu.size(); ++i) EXPECT_LT(std::abs(double(r.imu[i].t_ns - b.emu.read_times()[i])), b.emu.period_ns()) << i;
+}
+
+TEST(Mpu9150, BusErrorsPropagateAndTheFifoRestarts) {
+  Bench b;
+  Mpu9150Reading all = b.ReadFor(5, 20, 0);
+  b.emu.FailReads(0x68, kIntStatus, 1);  // before any FIFO byte: nothing to recover
+  b.clock.t += 20 * kMs;
+  EXPECT_NE(ErrorOf([&] { b.imu.Read(); }).find("0x68: read of register 0x3a failed: Remote I/O error"), std::string::npos);
+  Bench::Append(b.ReadFor(5, 20, 0), &all);
+  EXPECT_EQ(b.imu.stats().fifo_resets, 0);
+  ASSERT_EQ(all.imu.size(), b.emu.read_times().size());  // none lost
+  ExpectTruth(all.imu, b.emu.read_times());
+
+  b.emu.FailReads(0x68, kFifoRw, 1);  // cut short mid-FIFO: the next Read() resets first
+  b.clock.t += 20 * kMs;
+  EXPECT_THROW(b.imu.Read(), InputError);
+  const Mpu9150Reading after = b.ReadFor(10, 20, 0);
+  EXPECT_EQ(b.imu.stats().fifo_resets, 1);
+  ASSERT_GT(after.imu.size(), 30u);
+  ExpectTruth(after.imu, b.emu.read_times(), b.emu.read_times().size() - after.imu.size());
+
+  Mpu9150EmulatorOptions e;
+  Bench ok(e);
+  ok.emu.FailReads(kAkAddress, kAkSt1, 1);
+  ok.clock.t += 20 * kMs;
+  EXPECT_THROW(ok.imu.Read(), InputError);
+  EXPECT_FALSE(ok.ReadFor(3, 20, 0).mag.empty());  // the magnetometer carries on
+}
+
+TEST(Mpu9150Bus, LinuxI2cBusErrorsNameThePathAndAddress) {
+  EXPECT_NE(ErrorOf([] { LinuxI2cBus bus("/dev/panoptes-no-such-i2c"); }).find("/dev/panoptes-no-such-i2c: cannot open"), std::string::npos);
+  LinuxI2cBus null("/dev/null");  // not an i2c adapter: the transfer fails
+  uint8_t v = 0;
+  const std::string err = ErrorOf([&] { null.Read(0x68, kWhoAmI, &v, 1); });
+  EXPECT_NE(err.find("/dev/null: address 0x68: read of 1 bytes from register 0x75 failed"), std::string::npos) << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos);
+}
+
+}  // namespace
+}  // namespace panoptes::hw
