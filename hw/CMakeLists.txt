@@ -14,6 +14,7 @@ panoptes_add_library(hw
     emulators/udp_replay.cc
     devices.cc
     device.cc
+    recorder.cc
     i2c/i2c_bus.cc
     imu/mpu9150.cc
     emulators/mpu9150_emulator.cc

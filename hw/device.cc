@@ -1,10 +1,13 @@
 #include "hw/device.h"
 
+#include <algorithm>
 #include <deque>
 #include <sstream>
 #include <thread>
 
 #include "core/common/error.h"
+#include "core/io/columns.h"
+#include "hw/emulators/mpu9150_emulator.h"
 
 namespace panoptes::hw {
 
@@ -49,10 +52,44 @@ class CameraDevice : public Device {
   AravisCamera camera_;
 };
 
+int64_t RealtimeNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// bus "emulated": the register-level emulator in this process, its truth the IMU record
+// interpolated at (realtime - offset), held at its ends.
+std::unique_ptr<I2cBus> EmulatedBus(const Mpu9150Device& o) {
+  io::ImuRecordOptions ro;
+  ro.has_time_unit = true, ro.time_unit = io::TimeUnit::kNanoseconds;
+  auto record = io::ReadImuRecord(o.emulated_imu_csv, ro);
+  PANOPTES_INPUT_CHECK(record.euroc && record.samples.size() >= 2, o.emulated_imu_csv, "is not a EuRoC IMU record of 2 samples or more");
+  Mpu9150EmulatorOptions e;
+  e.now_ns = RealtimeNs;
+  e.magnetometer = o.options.magnetometer;
+  e.truth = [samples = std::move(record.samples), offset = o.emulated_offset_ns](int64_t t_ns) {
+    const int64_t t = t_ns - offset;
+    auto it = std::lower_bound(samples.begin(), samples.end(), t, [](const rig::ImuSample& s, int64_t v) { return s.t_ns < v; });
+    if (it == samples.begin() || it == samples.end()) return it == samples.end() ? samples.back() : samples.front();
+    const auto& a = *(it - 1);
+    const double f = double(t - a.t_ns) / double(it->t_ns - a.t_ns);
+    rig::ImuSample s;
+    s.t_ns = t_ns;
+    s.gyro = a.gyro + f * (it->gyro - a.gyro), s.accel = a.accel + f * (it->accel - a.accel);
+    return s;
+  };
+  return std::make_unique<Mpu9150Emulator>(e);
+}
+
+std::unique_ptr<I2cBus> OwnBus(const Mpu9150Device& o, I2cBus* given) {
+  if (given) return nullptr;
+  if (o.bus == "emulated") return EmulatedBus(o);
+  return std::make_unique<LinuxI2cBus>(o.bus);
+}
+
 class ImuDevice : public Device {
  public:
   ImuDevice(const Mpu9150Device& o, const rig::Sensor& s, I2cBus* bus)
-      : Device(s.name, s.time_offset_ns), own_bus_(bus ? nullptr : std::make_unique<LinuxI2cBus>(o.bus)), imu_(bus ? *bus : *own_bus_, o.options),
+      : Device(s.name, s.time_offset_ns), own_bus_(OwnBus(o, bus)), imu_(bus ? *bus : *own_bus_, o.options),
         period_(std::chrono::microseconds(1'000'000 / o.options.sample_rate_hz)) {}
   void Start() override { imu_.Read(); }  // drops what queued during set-up
   void Stop() override {}
@@ -79,7 +116,7 @@ class ImuDevice : public Device {
   }
 
  private:
-  std::unique_ptr<LinuxI2cBus> own_bus_;
+  std::unique_ptr<I2cBus> own_bus_;
   Mpu9150 imu_;
   std::chrono::microseconds period_;
   std::deque<rig::ImuSample> queue_;

@@ -36,9 +36,16 @@ AravisCameraOptions ReadAravis(const YAML::Node& n, const std::string& sensor, c
 }
 
 Mpu9150Device ReadMpu(const YAML::Node& n, const std::string& sensor, const std::string& where) {
-  CheckKeys(n, {"driver", "bus", "address", "sample_rate_hz", "dlpf_hz", "gyro_fs_dps", "accel_fs_g", "magnetometer", "fifo_temperature"}, where);
+  CheckKeys(n, {"driver", "bus", "address", "sample_rate_hz", "dlpf_hz", "gyro_fs_dps", "accel_fs_g", "magnetometer", "fifo_temperature",
+                "emulated_imu_csv", "emulated_offset_ns"}, where);
   Mpu9150Device d;
   d.bus = Required<std::string>(n, "bus", where);
+  if (d.bus == "emulated") {
+    d.emulated_imu_csv = Required<std::string>(n, "emulated_imu_csv", where);
+    d.emulated_offset_ns = Required<int64_t>(n, "emulated_offset_ns", where);
+  } else {
+    PANOPTES_INPUT_CHECK(!n["emulated_imu_csv"] && !n["emulated_offset_ns"], where, "emulated_* keys need bus: emulated");
+  }
   Mpu9150Options& o = d.options;
   o.sensor = sensor;
   const int address = Optional(n, "address", int(o.address), where);
@@ -148,6 +155,7 @@ void WriteDevicesYaml(const std::string& path, const Devices& devices) {
       kv("bus", m->bus), kv("address", int(m->options.address)), kv("sample_rate_hz", m->options.sample_rate_hz);
       kv("dlpf_hz", m->options.dlpf_hz), kv("gyro_fs_dps", m->options.gyro_fs_dps), kv("accel_fs_g", m->options.accel_fs_g);
       kv("magnetometer", m->options.magnetometer);
+      if (m->bus == "emulated") kv("emulated_imu_csv", m->emulated_imu_csv), kv("emulated_offset_ns", m->emulated_offset_ns);
     } else if (const auto* r = std::get_if<DimetixOptions>(&d)) {
       kv("port", r->serial.port), kv("baud", r->serial.baud), kv("data_bits", r->serial.data_bits);
       kv("parity", std::string(1, r->serial.parity)), kv("stop_bits", r->serial.stop_bits), kv("module", r->module);

@@ -23,8 +23,13 @@
 namespace panoptes::hw {
 
 struct Mpu9150Device {
-  std::string bus;  // /dev/i2c-N
+  std::string bus;  // /dev/i2c-N, or "emulated": no kernel i2c device can be made without one,
+                    // so `emulate` has the recorder run the register-level emulator in-process
   Mpu9150Options options;
+  // bus "emulated" only: the IMU record (EuRoC data.csv) the emulator's truth interpolates, and
+  // the realtime clock's lead on that record's times (realtime = record time + offset).
+  std::string emulated_imu_csv;
+  int64_t emulated_offset_ns = 0;
 };
 
 using DeviceOptions = std::variant<AravisCameraOptions, Mpu9150Device, DimetixOptions, Vlp16UdpOptions>;

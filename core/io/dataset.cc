@@ -115,6 +115,10 @@ double ParseOptionalNumber(const std::string& s, const std::string& at) {
 
 }  // namespace
 
+SequenceKind ParseSequenceKind(const std::string& name, const std::string& where) {
+  return FromName(name, kKinds, SequenceKindName, where);
+}
+
 const char* SequenceKindName(SequenceKind k) {
   switch (k) {
     case SequenceKind::kIntrinsics: return "intrinsics";
@@ -400,8 +404,20 @@ std::vector<TargetHold> DatasetReader::TargetHolds(const std::string& sequence, 
 
 DatasetWriter::DatasetWriter(std::string dir, DatasetDescription description, DatasetWriterOptions options)
     : dir_(std::move(dir)), description_(std::move(description)), options_(options) {
-  PANOPTES_INPUT_CHECK(!fs::exists(fs::path(dir_) / "dataset.yaml"), dir_, "already holds a dataset (dataset.yaml); choose another directory");
+  const std::string yaml_path = (fs::path(dir_) / "dataset.yaml").string();
   description_.sequences.clear();
+  if (fs::exists(yaml_path)) {
+    PANOPTES_INPUT_CHECK(options_.add_to_existing, dir_, "already holds a dataset (dataset.yaml); choose another directory");
+    DatasetDescription existing = ReadDatasetYaml(yaml_path);
+    const auto& d = description_;
+    PANOPTES_INPUT_CHECK(existing.cols == d.cols && existing.rows == d.rows && existing.square_m == d.square_m, yaml_path,
+                         "its board " << existing.cols << "x" << existing.rows << " of " << existing.square_m << " m is not the "
+                                      << d.cols << "x" << d.rows << " of " << d.square_m << " m asked for");
+    PANOPTES_INPUT_CHECK(existing.reference == d.reference && existing.auxiliary == d.auxiliary, yaml_path,
+                         "its reference / auxiliary cameras (" << existing.reference << " / " << existing.auxiliary << ") are not the rig's ("
+                                                               << d.reference << " / " << d.auxiliary << ")");
+    description_ = std::move(existing);
+  }
   CreateOutputDirectory(dir_);
 }
 

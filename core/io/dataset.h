@@ -43,6 +43,8 @@ namespace panoptes::io {
 //              calibration reads it. Its IMU record starts at rest (the attitude filter's start).
 enum class SequenceKind { kIntrinsics, kExtrinsics, kAccel, kCameraImu, kRangefinder, kLidar, kFlight };
 const char* SequenceKindName(SequenceKind kind);
+// The kind of a name; InputError(where) listing the names otherwise.
+SequenceKind ParseSequenceKind(const std::string& name, const std::string& where);
 
 struct DatasetSequence {
   std::string name;  // its directory under DIR
@@ -130,6 +132,10 @@ class DatasetReader {
 struct DatasetWriterOptions {
   size_t flush_rows = 256;
   std::chrono::milliseconds flush_age{500};
+  // Add sequences to a dataset already in `dir` (a recorder run once per sequence): its
+  // dataset.yaml is kept, and the description given must agree with it on the board and the
+  // reference and auxiliary cameras.
+  bool add_to_existing = false;
 };
 
 // Writes a dataset so that it can be read at any moment, an interrupted recording included:
@@ -142,7 +148,8 @@ struct DatasetWriterOptions {
 // data.csv has the metadata columns is decided by its first frame.
 class DatasetWriter {
  public:
-  // Creates `dir`; refuses (InputError) a directory that already holds a dataset.yaml.
+  // Creates `dir`; refuses (InputError) a directory that already holds a dataset.yaml, unless
+  // options.add_to_existing.
   DatasetWriter(std::string dir, DatasetDescription description, DatasetWriterOptions options = {});
   ~DatasetWriter();  // flushes every data.csv
   DatasetWriter(const DatasetWriter&) = delete;

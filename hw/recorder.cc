@@ -1,0 +1,275 @@
+#include "hw/recorder.h"
+
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "core/common/error.h"
+
+namespace panoptes::hw {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string Seconds(Clock::duration d) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%.1f s", std::chrono::duration<double>(d).count());
+  return s;
+}
+
+// The shared stop: the caller's, the duration's, or a write error's.
+struct Shared {
+  Shared(const std::atomic<bool>& s, Clock::time_point e) : stop(s), end(e) {}
+  const std::atomic<bool>& stop;
+  Clock::time_point end;
+  std::atomic<bool> failed{false};
+  std::mutex mutex;
+  std::string write_error;
+  bool Done() const { return stop || failed || Clock::now() >= end; }
+  void Fail(const std::string& why) {
+    std::lock_guard lock(mutex);
+    if (write_error.empty()) write_error = why;
+    failed = true;
+  }
+};
+
+// One camera's frames, encoded and written off the capture thread, in arrival order.
+class FrameWriter {
+ public:
+  FrameWriter(io::DatasetWriter& w, const std::string& sequence, size_t capacity, Shared& shared)
+      : w_(w), sequence_(sequence), capacity_(capacity), shared_(shared), thread_([this] { Run(); }) {}
+  ~FrameWriter() {
+    {
+      std::lock_guard lock(mutex_);
+      closing_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  bool Push(rig::ImageFrame frame) {  // false: the queue is full
+    {
+      std::lock_guard lock(mutex_);
+      if (queue_.size() >= capacity_) return false;
+      queue_.push_back(std::move(frame));
+    }
+    cv_.notify_one();
+    return true;
+  }
+
+ private:
+  void Run() {
+    for (;;) {
+      std::unique_lock lock(mutex_);
+      cv_.wait(lock, [&] { return closing_ || !queue_.empty(); });
+      if (queue_.empty()) return;
+      rig::ImageFrame f = std::move(queue_.front());
+      queue_.pop_front();
+      lock.unlock();
+      if (shared_.failed) continue;  // drain without writing after a write error
+      try {
+        w_.Write(sequence_, f);
+      } catch (const std::exception& e) {
+        shared_.Fail(e.what());
+      }
+    }
+  }
+  io::DatasetWriter& w_;
+  std::string sequence_;
+  size_t capacity_;
+  Shared& shared_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<rig::ImageFrame> queue_;
+  bool closing_ = false;
+  std::thread thread_;
+};
+
+class Capture {
+ public:
+  Capture(Device& d, io::DatasetWriter& w, const RecorderOptions& o, Shared& shared) : d_(d), w_(w), o_(o), shared_(shared) {
+    s_.sensor = d.sensor();
+  }
+  void Run();
+  const SensorSummary& summary() const { return s_; }
+  int64_t recorded() const { return recorded_; }
+
+ private:
+  void Take(rig::Measurement& m);
+  void FlushImu();
+  void Describe(const rig::Measurement* first);  // sensor.yaml: at the first measurement, then at the end (nullptr)
+  void WriteOrFail(const std::function<void()>& write);
+  Device& d_;
+  io::DatasetWriter& w_;
+  const RecorderOptions& o_;
+  Shared& shared_;
+  SensorSummary s_;
+  std::atomic<int64_t> recorded_{0};
+  std::unique_ptr<FrameWriter> frames_;
+  std::vector<rig::ImuSample> imu_;
+  Clock::time_point imu_since_;
+  bool back_episode_ = false, drop_episode_ = false;
+  io::SensorYaml info_;
+};
+
+void Capture::WriteOrFail(const std::function<void()>& write) {
+  try {
+    write();
+  } catch (const std::exception& e) {
+    shared_.Fail(e.what());
+  }
+}
+
+void Capture::FlushImu() {
+  if (imu_.empty()) return;
+  WriteOrFail([&] { w_.Write(o_.sequence, s_.sensor, imu_); });
+  imu_.clear();
+}
+
+void Capture::Describe(const rig::Measurement* first) {
+  const auto it = o_.sensors.find(s_.sensor);
+  io::SensorYaml info = it != o_.sensors.end() ? it->second : io::SensorYaml{};
+  if (first) {
+    if (const auto* f = std::get_if<rig::ImageFrame>(&first->data)) info.width = f->image.cols, info.height = f->image.rows;
+    info_ = info;
+  } else {
+    info = info_;
+    if (s_.recorded > 1 && s_.last_rig_ns > s_.first_rig_ns) info.rate_hz = double(s_.recorded - 1) * 1e9 / double(s_.last_rig_ns - s_.first_rig_ns);
+  }
+  WriteOrFail([&] { w_.AddSensor(o_.sequence, s_.sensor, info); });
+}
+
+void Capture::Take(rig::Measurement& m) {
+  const int64_t t = m.stamp.rig_ns;
+  if (s_.recorded == 0) Describe(&m);
+  if (s_.last_rig_ns >= 0 && t <= s_.last_rig_ns) {
+    ++s_.backwards;
+    if (!back_episode_)
+      o_.log(s_.sensor + ": time went back " + std::to_string((s_.last_rig_ns - t) / 1000) + " us (device " + std::to_string(m.stamp.device_ns) +
+             " ns): dropped, never reordered");
+    back_episode_ = true;
+    return;
+  }
+  back_episode_ = false;
+  if (auto* f = std::get_if<rig::ImageFrame>(&m.data)) {
+    if (!frames_) frames_ = std::make_unique<FrameWriter>(w_, o_.sequence, o_.frame_queue, shared_);
+    if (!frames_->Push(std::move(*f))) {
+      ++s_.queue_drops;
+      if (!drop_episode_) o_.log(s_.sensor + ": frames dropped: the writer is " + std::to_string(o_.frame_queue) + " frames behind");
+      drop_episode_ = true;
+      return;
+    }
+    drop_episode_ = false;
+  } else if (auto* i = std::get_if<rig::ImuSample>(&m.data)) {
+    if (imu_.empty()) imu_since_ = Clock::now();
+    imu_.push_back(*i);
+    if (imu_.size() >= 200 || Clock::now() - imu_since_ > std::chrono::milliseconds(250)) FlushImu();
+  } else if (auto* l = std::get_if<rig::LidarScan>(&m.data)) {
+    l->sensor = s_.sensor;
+    WriteOrFail([&] { w_.Write(o_.sequence, *l); });
+  } else if (auto* r = std::get_if<rig::RangeReading>(&m.data)) {
+    r->sensor = s_.sensor;
+    WriteOrFail([&] { w_.Write(o_.sequence, *r); });
+  }
+  if (s_.first_rig_ns < 0) s_.first_rig_ns = t;
+  s_.last_rig_ns = t;
+  ++s_.recorded, ++recorded_;
+}
+
+void Capture::Run() {
+  try {
+    d_.Start();
+  } catch (const std::exception& e) {
+    s_.failure = e.what();
+    o_.log(s_.sensor + ": cannot start: " + s_.failure);
+    return;
+  }
+  auto last = Clock::now();
+  bool silent = false;
+  int errors_in_a_row = 0;
+  while (!shared_.Done()) {
+    std::optional<rig::Measurement> m;
+    try {
+      m = d_.Next(std::chrono::milliseconds(100));
+      errors_in_a_row = 0;
+    } catch (const std::exception& e) {
+      ++s_.errors;
+      o_.log(s_.sensor + ": " + e.what());
+      if (++errors_in_a_row >= o_.max_errors) {
+        s_.failure = e.what();
+        o_.log(s_.sensor + ": given up after " + std::to_string(errors_in_a_row) + " errors in a row; the other devices go on");
+        break;
+      }
+      continue;
+    }
+    const auto now = Clock::now();
+    if (!m) {
+      if (!silent && now - last >= o_.silence) {
+        silent = true;
+        ++s_.silences;
+        o_.log(s_.sensor + ": silent for " + Seconds(now - last) + "; the other devices go on");
+      }
+      continue;
+    }
+    if (silent) o_.log(s_.sensor + ": answering again after " + Seconds(now - last));
+    silent = false;
+    last = now;
+    Take(*m);
+  }
+  FlushImu();
+  frames_.reset();  // every queued frame written
+  if (s_.recorded > 0 && !shared_.failed) Describe(nullptr);
+  try {
+    d_.Stop();
+  } catch (const std::exception& e) {
+    o_.log(s_.sensor + ": stop: " + e.what());
+  }
+  s_.health = d_.Health();
+}
+
+}  // namespace
+
+RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWriter& writer, const RecorderOptions& o,
+                    const std::atomic<bool>& stop) {
+  Shared shared(stop, o.duration_s > 0 ? Clock::now() + std::chrono::microseconds(int64_t(o.duration_s * 1e6)) : Clock::time_point::max());
+  std::vector<std::unique_ptr<Capture>> captures;
+  for (auto& d : devices) captures.push_back(std::make_unique<Capture>(*d, writer, o, shared));
+  std::vector<std::thread> threads;
+  std::atomic<size_t> running{captures.size()};
+  for (auto& c : captures)
+    threads.emplace_back([&, c = c.get()] {
+      c->Run();
+      --running;
+    });
+  // Progress: one line per sensor, its rate over the last interval.
+  std::vector<int64_t> before(captures.size(), 0);
+  auto tick = Clock::now();
+  while (running > 0 && !shared.Done()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const auto now = Clock::now();
+    if (now - tick < o.progress_every) continue;
+    const double dt = std::chrono::duration<double>(now - tick).count();
+    for (size_t i = 0; i < captures.size(); ++i) {
+      const int64_t n = captures[i]->recorded();
+      char line[160];
+      std::snprintf(line, sizeof line, "%s: %.1f Hz, %lld recorded", captures[i]->summary().sensor.c_str(), double(n - before[i]) / dt,
+                    static_cast<long long>(n));
+      o.log(line);
+      before[i] = n;
+    }
+    tick = now;
+  }
+  for (auto& t : threads) t.join();
+  RecordResult r;
+  for (auto& c : captures) r.sensors.push_back(c->summary());
+  r.write_error = shared.write_error;
+  try {
+    writer.Finish();
+  } catch (const std::exception& e) {
+    if (r.write_error.empty()) r.write_error = e.what();
+  }
+  return r;
+}
+
+}  // namespace panoptes::hw
