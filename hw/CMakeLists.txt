@@ -20,5 +20,6 @@ panoptes_add_library(hw
     emulators/mpu9150_emulator.cc
     camera/aravis_camera.cc
     emulators/gv_fake_camera.cc
+    emulators/rig_emulator.cc
   PUBLIC_LINKS panoptes::core
   PRIVATE_LINKS Threads::Threads PkgConfig::ARAVIS yaml-cpp)

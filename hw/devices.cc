@@ -124,8 +124,12 @@ Devices ReadDevicesYaml(const std::string& path) {
   Devices out;
   for (const auto& kv : devices) {
     const std::string sensor = kv.first.as<std::string>(), where = path + ": " + sensor;
-    const YAML::Node& n = kv.second;
+    YAML::Node n = kv.second;
     PANOPTES_INPUT_CHECK(n.IsMap(), where, "is not a mapping");
+    if (n["sensor_yaml"]) {
+      out.sensor_yaml[sensor] = Required<std::string>(n, "sensor_yaml", where);
+      n.remove("sensor_yaml");
+    }
     const std::string driver = Required<std::string>(n, "driver", where);
     DeviceOptions d;
     if (driver == "aravis") d = ReadAravis(n, sensor, where);
@@ -146,6 +150,7 @@ void WriteDevicesYaml(const std::string& path, const Devices& devices) {
   for (const auto& [sensor, d] : devices.by_sensor) {
     e << YAML::Key << sensor << YAML::Value << YAML::BeginMap << YAML::Key << "driver" << YAML::Value << DriverName(d);
     auto kv = [&](const char* k, const auto& v) { e << YAML::Key << k << YAML::Value << v; };
+    if (const auto it = devices.sensor_yaml.find(sensor); it != devices.sensor_yaml.end()) kv("sensor_yaml", it->second);
     if (const auto* o = std::get_if<AravisCameraOptions>(&d)) {
       kv("id", o->id), kv("pixel_format", o->pixel_format), kv("trigger", o->trigger_software ? "software" : "free");
       if (!std::isnan(o->exposure_us)) kv("exposure_us", o->exposure_us);

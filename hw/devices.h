@@ -36,6 +36,9 @@ using DeviceOptions = std::variant<AravisCameraOptions, Mpu9150Device, DimetixOp
 
 struct Devices {
   std::map<std::string, DeviceOptions> by_sensor;  // the rig file's sensor name -> its driver
+  // Optional, per sensor (`sensor_yaml:`): the EuRoC sensor.yaml that describes it (a datasheet's
+  // noise densities, range sigma, model) and that `record` writes for it.
+  std::map<std::string, std::string> sensor_yaml;
 };
 
 // The driver's name in devices.yaml ("aravis", "mpu9150", "dimetix", "vlp16") and the kind of

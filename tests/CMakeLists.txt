@@ -3,7 +3,7 @@ panoptes_add_test(core_tests
   SOURCES core/brown_conrady_test.cc core/intrinsics_test.cc core/planar_target_test.cc core/camera_yaml_test.cc core/allan_test.cc core/accel_calibration_test.cc core/gyro_attitude_test.cc core/large_buffer_test.cc core/counter_rng_test.cc core/columns_test.cc core/board_fit_test.cc core/real_chessboard_test.cc core/thermal_like_chessboard_test.cc core/estimation_test.cc core/rig_test.cc core/cam_imu_rotation_test.cc core/rig_yaml_test.cc core/camera_pair_test.cc core/rig_extrinsics_test.cc core/rangefinder_calibration_test.cc core/lidar_camera_test.cc core/pcd_test.cc core/vlp16_pcap_test.cc core/dataset_test.cc core/clock_test.cc core/dataset_source_test.cc core/roi_test.cc core/pano_display_test.cc
   LINKS panoptes::core Ceres::ceres)
 panoptes_add_test(hw_tests
-  SOURCES hw/dimetix_test.cc hw/vlp16_udp_test.cc hw/devices_test.cc hw/device_test.cc hw/recorder_test.cc hw/mpu9150_test.cc hw/aravis_camera_test.cc
+  SOURCES hw/dimetix_test.cc hw/vlp16_udp_test.cc hw/devices_test.cc hw/device_test.cc hw/recorder_test.cc hw/mpu9150_test.cc hw/aravis_camera_test.cc hw/rig_emulator_test.cc
   LINKS panoptes::hw)
 # Two fake GigE Vision cameras need two loopback addresses: in a private network namespace (a user
 # namespace maps root where the runner is not), lo gets 127.0.0.2 beside 127.0.0.1; the machine's
@@ -11,8 +11,14 @@ panoptes_add_test(hw_tests
 add_test(NAME hw_two_cameras_netns COMMAND unshare --map-root-user --net sh -c
   "ip link set lo up && ip addr add 127.0.0.2/8 dev lo && exec $<TARGET_FILE:hw_tests> --gtest_filter=AravisCamera.ASecondCamera*")
 set_tests_properties(hw_two_cameras_netns PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT PANOPTES_REQUIRE_SECOND_LOOPBACK=1)
+# RigEmulator's two cameras on 127.0.0.2 and .3 (and the lidar on .4, bindable anywhere in 127/8).
+add_test(NAME hw_rig_emulator_netns COMMAND unshare --map-root-user --net sh -c
+  "ip link set lo up && ip addr add 127.0.0.2/8 dev lo && ip addr add 127.0.0.3/8 dev lo && exec $<TARGET_FILE:hw_tests> --gtest_filter=RigEmulator*")
+set_tests_properties(hw_rig_emulator_netns PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT PANOPTES_REQUIRE_RIG_LOOPBACK=1)
 add_test(NAME e2e_cli_rig COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_rig_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_rig PROPERTIES LABELS e2e TIMEOUT 300)
+add_test(NAME cli_record COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_record_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_record PROPERTIES LABELS unit TIMEOUT 120)
 if(NOT PANOPTES_WITH_SIM)
   return()
 endif()
@@ -37,6 +43,8 @@ add_test(NAME e2e_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_test.sh $<TARG
 set_tests_properties(e2e_cli PROPERTIES LABELS e2e TIMEOUT 600)
 add_test(NAME e2e_cli_rig_dataset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_rig_dataset_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_rig_dataset PROPERTIES LABELS e2e TIMEOUT 900)
+add_test(NAME e2e_cli_emulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_emulate_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
+set_tests_properties(e2e_cli_emulate PROPERTIES LABELS e2e TIMEOUT 300 SKIP_RETURN_CODE 77)
 add_test(NAME e2e_cli_pano COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_pano_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_pano PROPERTIES LABELS e2e TIMEOUT 600)
 find_program(XVFB_RUN xvfb-run)

@@ -54,8 +54,10 @@ void DimetixEmulator::Reply(char command) {
   char line[64];
   if (o_.error_every > 0 && n % o_.error_every == 0) {
     std::snprintf(line, sizeof line, "g%d@E255", o_.module);
+  } else if (const double d = o_.distance_m(readings_++); std::isnan(d)) {
+    std::snprintf(line, sizeof line, "g%d@E%03d", o_.module, o_.no_return_error);
   } else {
-    const int64_t tenths = std::llround(o_.distance_m(readings_++) * 1e4);
+    const int64_t tenths = std::llround(d * 1e4);
     std::snprintf(line, sizeof line, "g%d%c+%08lld", o_.module, command, static_cast<long long>(tenths));
   }
   std::string l = line;

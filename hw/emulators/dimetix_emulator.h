@@ -20,6 +20,7 @@ struct DimetixEmulatorOptions {
   int truncate_every = 0;   // every k-th reply cut after 6 characters (0: never)
   int error_every = 0;      // every k-th reply g<N>@E255 instead of a distance (0: never)
   int64_t silent_after = -1;  // after this many replies, none (-1: never)
+  int no_return_error = 255;  // a NaN distance_m(k) is answered g<N>@E<this> (no target)
 };
 
 class DimetixEmulator {

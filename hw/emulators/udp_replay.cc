@@ -51,10 +51,17 @@ void UdpReplay::Run() {
   try {
     UdpSocket socket(o_.source_address, 0);
     const in_addr to = ParseIpv4(o_.destination_address, "udp replay");
-    const auto start = std::chrono::steady_clock::now();
+    // The time map's origin on the steady clock (sleeps never jump with the realtime clock).
+    auto start = std::chrono::steady_clock::now();
+    int64_t origin = items_.empty() ? 0 : items_.front().t_ns;
+    if (o_.start_realtime_ns != 0) {
+      const int64_t now_rt = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+      start += std::chrono::nanoseconds(o_.start_realtime_ns - now_rt);
+      origin = o_.start_record_ns;
+    }
     for (const Item& item : items_) {
       if (o_.speed > 0) {
-        const auto due = start + std::chrono::nanoseconds(int64_t(double(item.t_ns - items_.front().t_ns) / o_.speed));
+        const auto due = start + std::chrono::nanoseconds(int64_t(double(item.t_ns - origin) / o_.speed));
         while (!stop_ && std::chrono::steady_clock::now() < due)
           std::this_thread::sleep_for(std::min<std::chrono::nanoseconds>(due - std::chrono::steady_clock::now(), std::chrono::milliseconds(20)));
       }

@@ -21,6 +21,10 @@ struct UdpReplayOptions {
   std::string destination_address = "127.0.0.1";  // the host's listener
   std::map<uint16_t, uint16_t> ports;  // capture's destination port -> port sent to
   double speed = 1;      // recorded timing / speed; 0: as fast as the socket takes them
+  // A shared time map (`emulate`): record time t is due at CLOCK_REALTIME start_realtime_ns +
+  // (t - start_record_ns) / speed; late datagrams go at once. 0: the first goes at once, the
+  // rest relative to it.
+  int64_t start_realtime_ns = 0, start_record_ns = 0;
   double drop = 0, duplicate = 0, reorder = 0;  // per-datagram probabilities
   uint64_t seed = 1;
 };

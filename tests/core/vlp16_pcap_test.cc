@@ -20,35 +20,15 @@
 #include "core/common/error.h"
 #include "core/io/pcap.h"
 #include "core/rig/vlp16.h"
+#include "tests/common/vlp16_revolution.h"
 
 namespace panoptes::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-// A revolution at 10 Hz of a room-like scene: ranges 2-30 m varying with azimuth and laser;
-// one firing in seven returns nothing. t0 is 20 ms before the top of an hour, so the
-// revolution crosses it.
-rig::LidarScan Revolution(int64_t t0_ns) {
-  rig::LidarScan s;
-  s.t_ns = t0_ns;
-  s.sensor = "lidar0";
-  const int seqs = int(1e6 / (10 * rig::kVlp16CyclePeriodUs));
-  for (int c = 0; c < seqs; ++c)
-    for (int k = 0; k < 16; ++k) {
-      if ((c * 16 + k) % 7 == 3) continue;
-      const double t_us = c * rig::kVlp16CyclePeriodUs + k * rig::kVlp16FiringPeriodUs;
-      const double az = 2 * M_PI * 10 * t_us * 1e-6, el = rig::kVlp16ElevationDeg[k] * M_PI / 180;
-      const double r = 2 + 28 * (0.5 + 0.5 * std::sin(3 * az + k));
-      rig::LidarPoint p;
-      p.xyz = Eigen::Vector3f(float(r * std::cos(el) * std::sin(az)), float(r * std::cos(el) * std::cos(az)), float(r * std::sin(el)));
-      p.intensity = float((c + k) % 101);
-      p.ring = uint16_t(rig::Vlp16Ring(k));
-      p.t_ns = t0_ns + std::llround(t_us * 1e3);
-      s.points.push_back(p);
-    }
-  return s;
-}
+
+rig::LidarScan Revolution(int64_t t0_ns) { return testing::SyntheticVlp16Revolution(t0_ns); }
 
 constexpr int64_t kHour = 3600LL * 1'000'000'000LL;
 

@@ -14,6 +14,7 @@
 #include "hw/emulators/dimetix_emulator.h"
 #include "hw/emulators/mpu9150_emulator.h"
 #include "hw/emulators/udp_replay.h"
+#include "tests/common/vlp16_revolution.h"
 
 namespace panoptes::hw {
 namespace {
@@ -98,20 +99,7 @@ TEST(Device, ImuSamplesFromTheRegisterEmulator) {
 TEST(Device, LidarRevolutionsOnTheHostClock) {
   const std::string pcap = (fs::temp_directory_path() / ("panoptes_device_" + std::to_string(::getpid()) + ".pcap")).string();
   std::vector<rig::LidarScan> scans;
-  for (int r = 0; r < 4; ++r) {
-    rig::LidarScan s;
-    s.t_ns = 3600LL * 1'000'000'000 * 5 + r * 100'000'000LL;
-    for (int c = 0; c < 1808; c += 2)
-      for (int k = 0; k < 16; k += 3) {
-        rig::LidarPoint p;
-        const double t_us = c * rig::kVlp16CyclePeriodUs + k * rig::kVlp16FiringPeriodUs, az = 2 * M_PI * 10 * t_us * 1e-6;
-        const double el = rig::kVlp16ElevationDeg[k] * M_PI / 180;
-        p.xyz = Eigen::Vector3f(float(8 * std::cos(el) * std::sin(az)), float(8 * std::cos(el) * std::cos(az)), float(8 * std::sin(el)));
-        p.t_ns = s.t_ns + std::llround(t_us * 1e3);
-        s.points.push_back(p);
-      }
-    scans.push_back(s);
-  }
+  for (int r = 0; r < 4; ++r) scans.push_back(testing::SyntheticVlp16Revolution(3600LL * 1'000'000'000 * 5 + r * 100'000'000LL));
   io::WriteVlp16Pcap(pcap, scans, 10, rig::LidarReturnMode::kStrongest);
   Vlp16UdpOptions o;
   o.device_address = "127.0.0.2";

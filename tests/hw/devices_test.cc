@@ -24,7 +24,7 @@ constexpr char kExample[] = R"(format_version: 1
 devices:
   cam0_vis: {driver: aravis, id: 127.0.0.2, pixel_format: Mono16, exposure_us: 5000, gain_db: 3, trigger: software}
   imu0: {driver: mpu9150, bus: /dev/i2c-1, address: 0x69, sample_rate_hz: 100, gyro_fs_dps: 1000}
-  range0: {driver: dimetix, port: /dev/ttyUSB0, baud: 115200, data_bits: 8, parity: N, latency_ms: 2.5}
+  range0: {driver: dimetix, port: /dev/ttyUSB0, baud: 115200, data_bits: 8, parity: N, latency_ms: 2.5, sensor_yaml: /etc/dls-c.yaml}
   lidar0: {driver: vlp16, bind: 127.0.0.1, device: 127.0.0.5, port: 2368, cut_azimuth_deg: 90}
 )";
 
@@ -46,6 +46,8 @@ TEST(DevicesYaml, ReadsEveryDriverAndRoundTrips) {
   EXPECT_EQ(range.serial.baud, 115200);
   EXPECT_EQ(range.serial.parity, 'N');
   EXPECT_EQ(range.latency_ns, 2'500'000);
+  EXPECT_EQ(d.sensor_yaml.at("range0"), "/etc/dls-c.yaml");
+  EXPECT_EQ(d.sensor_yaml.size(), 1u);
   const auto& lidar = std::get<Vlp16UdpOptions>(d.by_sensor.at("lidar0"));
   EXPECT_EQ(lidar.device_address, "127.0.0.5");
   EXPECT_EQ(lidar.assembler.cut_azimuth_deg, 90);
@@ -60,6 +62,7 @@ TEST(DevicesYaml, ReadsEveryDriverAndRoundTrips) {
   EXPECT_EQ(std::get<Mpu9150Device>(e.by_sensor.at("imu0")).options.address, 0x69);
   EXPECT_EQ(std::get<DimetixOptions>(e.by_sensor.at("range0")).latency_ns, 2'500'000);
   EXPECT_EQ(std::get<Vlp16UdpOptions>(e.by_sensor.at("lidar0")).data_port, 2368);
+  EXPECT_EQ(e.sensor_yaml, d.sensor_yaml);
 }
 
 TEST(DevicesYaml, MalformedEntriesAreNamed) {

@@ -16,6 +16,7 @@
 #include "core/io/pcap.h"
 #include "core/io/vlp16_pcap.h"
 #include "core/rig/vlp16.h"
+#include "tests/common/vlp16_revolution.h"
 #include "hw/emulators/udp_replay.h"
 
 namespace panoptes::hw {
@@ -24,26 +25,8 @@ namespace {
 namespace fs = std::filesystem;
 constexpr int64_t kHour = 3600LL * 1'000'000'000LL;
 
-// A 10 Hz revolution: ranges 2-30 m varying with azimuth and laser; one firing in five empty.
-rig::LidarScan Revolution(int64_t t0_ns) {
-  rig::LidarScan s;
-  s.t_ns = t0_ns;
-  const int seqs = int(1e6 / (10 * rig::kVlp16CyclePeriodUs));
-  for (int c = 0; c < seqs; ++c)
-    for (int k = 0; k < 16; ++k) {
-      if ((c * 16 + k) % 5 == 2) continue;
-      const double t_us = c * rig::kVlp16CyclePeriodUs + k * rig::kVlp16FiringPeriodUs;
-      const double az = 2 * M_PI * 10 * t_us * 1e-6, el = rig::kVlp16ElevationDeg[k] * M_PI / 180;
-      const double r = 2 + 28 * (0.5 + 0.5 * std::sin(2 * az + k));
-      rig::LidarPoint p;
-      p.xyz = Eigen::Vector3f(float(r * std::cos(el) * std::sin(az)), float(r * std::cos(el) * std::cos(az)), float(r * std::sin(el)));
-      p.intensity = float((c + 3 * k) % 200);
-      p.ring = uint16_t(rig::Vlp16Ring(k));
-      p.t_ns = t0_ns + std::llround(t_us * 1e3);
-      s.points.push_back(p);
-    }
-  return s;
-}
+
+rig::LidarScan Revolution(int64_t t0_ns) { return testing::SyntheticVlp16Revolution(t0_ns); }
 
 std::string SyntheticCapture(int revolutions) {
   const std::string path = (fs::temp_directory_path() / ("panoptes_vlp16_udp_" + std::to_string(::getpid()) + ".pcap")).string();

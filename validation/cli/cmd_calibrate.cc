@@ -26,7 +26,6 @@
 #include "validation/cli/progress.h"
 
 namespace panoptes::cli {
-namespace {
 
 void ParseBoard(const std::string& s, int* cols, int* rows) {
   const auto x = s.find_first_of("xX");
@@ -41,6 +40,8 @@ void ParseBoard(const std::string& s, int* cols, int* rows) {
   }
   PANOPTES_INPUT_CHECK(*cols >= 2 && *rows >= 2, "--board", "'" << s << "' needs at least 2x2 inner corners");
 }
+
+namespace {
 
 // Detection's warnings on stderr: images without the board, corners dropped, board defects.
 void ReportDetections(const calib::BoardDetections& det, int cols) {

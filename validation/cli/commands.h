@@ -19,6 +19,9 @@ void RequireValid(const Options& options, const std::string& from) {
   if (!options.IsValid(&why)) throw InputError(from, why);
 }
 
+// `--board <cols>x<rows>` (inner corners, at least 2x2); InputError("--board") otherwise.
+void ParseBoard(const std::string& s, int* cols, int* rows);
+
 // Number checks with a short message ("must be > 0"): CLI11's own PositiveNumber prints the
 // range up to DBL_MAX in 300 digits.
 inline CLI::Validator Positive() {
@@ -48,6 +51,8 @@ void RegisterSimulate(CLI::App& app);
 void RegisterRig(CLI::App& app);
 void RegisterPano(CLI::App& app);
 void RegisterDataset(CLI::App& app);
+void RegisterRecord(CLI::App& app);  // cmd_record.cc: real-rig mode, both builds
+void RegisterEmulate(CLI::App& app);  // cmd_emulate.cc: real-rig mode, both builds
 void RegisterCampaign(CLI::App& app);
 
 }  // namespace panoptes::cli

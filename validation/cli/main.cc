@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterRig(app);
   panoptes::cli::RegisterPano(app);
   panoptes::cli::RegisterDataset(app);
+  panoptes::cli::RegisterRecord(app);
+  panoptes::cli::RegisterEmulate(app);
 #ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterSimulate(app);
   panoptes::cli::RegisterCampaign(app);
