@@ -20,6 +20,8 @@ panoptes_add_library(hw
     emulators/mpu9150_emulator.cc
     camera/aravis_camera.cc
     emulators/gv_fake_camera.cc
+    camera/v4l2_camera.cc
+    emulators/v4l2_fake.cc
     emulators/rig_emulator.cc
   PUBLIC_LINKS panoptes::core
   PRIVATE_LINKS Threads::Threads PkgConfig::ARAVIS yaml-cpp)

@@ -12,6 +12,7 @@
 namespace panoptes::hw {
 
 rig::Stamp Device::FromDevice(int64_t device_ns, int64_t host_ns) {
+  if (host_clock_) return {device_ns, host_ns, device_ns + offset_ns_};
   clock_.Add(device_ns, host_ns);
   return {device_ns, host_ns, clock_.ToHost(device_ns) + offset_ns_};
 }
@@ -19,6 +20,7 @@ rig::Stamp Device::FromDevice(int64_t device_ns, int64_t host_ns) {
 std::string Device::ClockHealth() const {
   std::ostringstream s;
   s.precision(3);
+  if (host_clock_) return "clock: the device's, on the host's";
   if (clock_.pairs() == 0) return "clock: host time";
   s << "clock: offset " << clock_.offset_ns() * 1e-6 << " ms, drift " << clock_.drift_ppm() << " ppm, residual "
     << clock_.residual_ns() * 1e-3 << " us" << (clock_.Ready() ? "" : " (settling)");
@@ -186,6 +188,16 @@ std::unique_ptr<Device> OpenDevice(const DeviceOptions& options, const rig::Sens
     else if constexpr (std::is_same_v<T, DimetixOptions>) return std::make_unique<RangefinderDevice>(o, sensor);
     else return std::make_unique<LidarDevice>(o, sensor);
   }, options);
+}
+
+std::vector<std::unique_ptr<Device>> OpenDevices(const Devices& devices, const rig::Rig& rig, const std::string& source) {
+  CheckDevicesAgainstRig(devices, rig, source);
+  std::vector<std::unique_ptr<Device>> out;
+  for (const auto& [name, options] : devices.by_sensor) {
+    out.push_back(OpenDevice(options, rig.Get(name, source)));
+    if (devices.host_clock.count(name)) out.back()->UseHostClock();
+  }
+  return out;
 }
 
 }  // namespace panoptes::hw

@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/rig/clock.h"
 #include "core/rig/rig.h"
@@ -29,16 +30,20 @@ class Device {
   virtual void Stop() = 0;
   // One line of the driver's counts (drops, errors, foreign packets) and its clock model.
   virtual std::string Health() const = 0;
+  // The device's timestamps are on the host's realtime clock already (devices.yaml `clock: host`).
+  void UseHostClock() { host_clock_ = true; }
 
  protected:
   Device(std::string sensor, int64_t time_offset_ns) : sensor_(std::move(sensor)), offset_ns_(time_offset_ns) {}
-  // A measurement with a device clock: the pair feeds the clock model, the rig time is mapped.
+  // A measurement with a device clock: the pair feeds the clock model, the rig time is mapped
+  // (or taken as it is, with a host clock: UseHostClock()).
   rig::Stamp FromDevice(int64_t device_ns, int64_t host_ns);
   // One with host time only.
   rig::Stamp FromHost(int64_t host_ns) const { return {-1, host_ns, host_ns + offset_ns_}; }
   std::string ClockHealth() const;
 
  private:
+  bool host_clock_ = false;
   std::string sensor_;
   int64_t offset_ns_;
   rig::ClockSync clock_;
@@ -48,5 +53,7 @@ class Device {
 // bus where it is not a Linux i2c-dev (the emulator in tests and `emulate`); it must outlive
 // the device.
 std::unique_ptr<Device> OpenDevice(const DeviceOptions& options, const rig::Sensor& sensor, I2cBus* bus = nullptr);
+// Every device of devices.yaml (a sensor's `clock: host` applied), in sensor-name order.
+std::vector<std::unique_ptr<Device>> OpenDevices(const Devices& devices, const rig::Rig& rig, const std::string& source);
 
 }  // namespace panoptes::hw

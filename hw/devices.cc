@@ -130,6 +130,12 @@ Devices ReadDevicesYaml(const std::string& path) {
       out.sensor_yaml[sensor] = Required<std::string>(n, "sensor_yaml", where);
       n.remove("sensor_yaml");
     }
+    if (n["clock"]) {
+      const std::string clock = Required<std::string>(n, "clock", where);
+      PANOPTES_INPUT_CHECK(clock == "host" || clock == "model", where + ": clock", "'" << clock << "' is not host or model");
+      if (clock == "host") out.host_clock.insert(sensor);
+      n.remove("clock");
+    }
     const std::string driver = Required<std::string>(n, "driver", where);
     DeviceOptions d;
     if (driver == "aravis") d = ReadAravis(n, sensor, where);
@@ -151,6 +157,7 @@ void WriteDevicesYaml(const std::string& path, const Devices& devices) {
     e << YAML::Key << sensor << YAML::Value << YAML::BeginMap << YAML::Key << "driver" << YAML::Value << DriverName(d);
     auto kv = [&](const char* k, const auto& v) { e << YAML::Key << k << YAML::Value << v; };
     if (const auto it = devices.sensor_yaml.find(sensor); it != devices.sensor_yaml.end()) kv("sensor_yaml", it->second);
+    if (devices.host_clock.count(sensor)) kv("clock", "host");
     if (const auto* o = std::get_if<AravisCameraOptions>(&d)) {
       kv("id", o->id), kv("pixel_format", o->pixel_format), kv("trigger", o->trigger_software ? "software" : "free");
       if (!std::isnan(o->exposure_us)) kv("exposure_us", o->exposure_us);

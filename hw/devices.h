@@ -11,6 +11,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <string>
 #include <variant>
 
@@ -39,6 +40,10 @@ struct Devices {
   // Optional, per sensor (`sensor_yaml:`): the EuRoC sensor.yaml that describes it (a datasheet's
   // noise densities, range sigma, model) and that `record` writes for it.
   std::map<std::string, std::string> sensor_yaml;
+  // Sensors whose own timestamps are already on the host's realtime clock (`clock: host`: a
+  // PTP- or GPS-disciplined device, or an emulated one on this host); the others (`clock:
+  // model`, the default) are mapped through their rig::ClockSync.
+  std::set<std::string> host_clock;
 };
 
 // The driver's name in devices.yaml ("aravis", "mpu9150", "dimetix", "vlp16") and the kind of

@@ -186,6 +186,7 @@ void Capture::Run() {
     return;
   }
   auto last = Clock::now();
+  Clock::duration interval{0};  // between the last two measurements: a 1 Hz camera is not silent after 1 s
   bool silent = false;
   int errors_in_a_row = 0;
   while (!shared_.Done()) {
@@ -205,7 +206,7 @@ void Capture::Run() {
     }
     const auto now = Clock::now();
     if (!m) {
-      if (!silent && now - last >= o_.silence) {
+      if (!silent && now - last >= std::max<Clock::duration>(o_.silence, 3 * interval)) {
         silent = true;
         ++s_.silences;
         o_.log(s_.sensor + ": silent for " + Seconds(now - last) + "; the other devices go on");
@@ -214,6 +215,7 @@ void Capture::Run() {
     }
     if (silent) o_.log(s_.sensor + ": answering again after " + Seconds(now - last));
     silent = false;
+    if (s_.recorded > 0) interval = now - last;
     last = now;
     Take(*m);
   }

@@ -3,7 +3,8 @@
 // waits for PNG encoding: each camera's frames go through a bounded queue to its own writer
 // thread (a full queue drops the frame, counted and named, rather than stalling the device);
 // IMU samples are written in batches. Faults are named on one line each and never hidden: a
-// device silent for `silence` (the others go on; the gap stays in the data), a rig time that goes
+// device silent for `silence` or three of its intervals (the others go on; the gap stays in the
+// data), a rig time that goes
 // back (the measurement dropped and counted, never reordered), a device error (counted; after
 // `max_errors` in a row the device is given up), a write error such as a full disk (the whole
 // recording stops; what was written before it stays readable).
@@ -29,7 +30,7 @@ struct RecorderOptions {
   // folder, so the dataset reads back whatever failed.
   std::map<std::string, io::SensorYaml> sensors;
   double duration_s = 0;  // 0: until stopped
-  std::chrono::milliseconds silence{1000};
+  std::chrono::milliseconds silence{1000};  // or 3 intervals of the device's, if longer
   std::chrono::milliseconds progress_every{1000};
   size_t frame_queue = 64;  // per camera
   int max_errors = 20;

@@ -14,6 +14,7 @@ bool ClockSyncOptions::IsValid(std::string* why) const {
   if (window_ns <= 0) return *why = "window_ns must be > 0", false;
   if (buckets < 2) return *why = "buckets must be >= 2", false;
   if (!(max_drift_ppm > 0)) return *why = "max_drift_ppm must be > 0", false;
+  if (latency_jitter_ns < 0) return *why = "latency_jitter_ns must be >= 0", false;
   if (min_span_ns <= 0 || min_span_ns > window_ns) return *why = "min_span_ns must be in (0, window_ns]", false;
   return true;
 }
@@ -63,12 +64,15 @@ void ClockSync::Fit() {
     const double m = double(env.size()), den = m * sxx - sx * sx;
     slope = den > 0 ? (m * sxy - sx * sy) / den : 0;
     offset = (sy - slope * sx) / m;
-    PANOPTES_INPUT_CHECK(std::abs(slope) / 1e3 <= o_.max_drift_ppm, "clock sync",
-                         "the device clock drifts " << slope / 1e3 << " ppm against the host's (limit " << o_.max_drift_ppm
-                                                    << " ppm): a clock reset or the wrong time unit");
     double ss = 0;
     for (const auto& [x, y] : env) ss += (y - offset - slope * x) * (y - offset - slope * x);
     residual = std::sqrt(ss / m);
+    // Latency jitter J over a short span S fakes a slope of up to J / S (a 1 Hz camera's first
+    // seconds): refused beyond the drift limit plus that.
+    const double limit = o_.max_drift_ppm * 1e3 + double(o_.latency_jitter_ns) / (span * 1e-9);
+    PANOPTES_INPUT_CHECK(std::abs(slope) <= limit, "clock sync",
+                         "the device clock drifts " << slope / 1e3 << " ppm against the host's (limit " << limit / 1e3
+                                                    << " ppm over this span): a clock reset or the wrong time unit");
   }
   ready_ = ready;
   device_ref_ns_ = ref;

@@ -22,6 +22,9 @@ struct ClockSyncOptions {
   int64_t min_span_ns = 2'000'000'000;  // the drift is fitted once the pairs span this much
   // A drift beyond this is refused: a clock reset or a unit mistake, not a crystal (< 100 ppm).
   double max_drift_ppm = 10'000;
+  // The receive latency's spread that a fit over a short span may show as slope (a camera frame's
+  // transfer and the host's scheduling): the drift limit is widened by it / the span.
+  int64_t latency_jitter_ns = 100'000'000;
   bool IsValid(std::string* why) const;
 };
 

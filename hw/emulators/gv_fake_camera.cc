@@ -94,6 +94,7 @@ void GvFakeCamera::Fill(ArvBuffer* buffer, void* self_data, uint32_t, uint32_t, 
   auto* self = static_cast<GvFakeCamera*>(self_data);
   const int64_t k = self->frames_++;
   if (k == 0) self->first_id_ = int64_t(arv_buffer_get_frame_id(buffer));
+  if (self->o_.retime) arv_buffer_set_timestamp(buffer, uint64_t(self->o_.retime(int64_t(arv_buffer_get_timestamp(buffer)))));
   const size_t payload = arv_fake_camera_get_payload(arv_gv_fake_camera_get_fake_camera(self->cam_));
   auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
   const int type = pixel_format == ARV_PIXEL_FORMAT_MONO_8 ? CV_8UC1 : pixel_format == ARV_PIXEL_FORMAT_MONO_16 ? CV_16UC1 : -1;

@@ -29,6 +29,9 @@ struct GvFakeCameraOptions {
   // The k-th frame: CV_8UC1 for Mono8, CV_16UC1 for Mono16 (whichever the driver selects), of
   // the camera's size. A frame of the wrong size or depth goes out as zeros (fill_errors()).
   std::function<cv::Mat(int64_t frame_index)> frame;
+  // Optional: the frame's device timestamp from the one the fake camera took when its timer woke
+  // (a trigger's time instead of the thread's wake-up, a few ms late on a busy host).
+  std::function<int64_t(int64_t stamp_ns)> retime;
   int width = 0, height = 0;  // 0: the size of frame(0)
   double gvsp_lost_packet_ratio = 0;  // [0, 1]: each GVSP packet dropped with this probability
   uint32_t loss_seed = 0;             // seeds GLib's global g_random (the drop draws); 0: not

@@ -1,6 +1,7 @@
 #include "hw/emulators/rig_emulator.h"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
@@ -42,6 +43,16 @@ size_t LatestAt(const std::vector<int64_t>& t, int64_t s) {
   return it == t.begin() ? 0 : size_t(it - t.begin() - 1);
 }
 
+// The index of the frame nearest s, if within half a period of it; none before the sequence's
+// first frame and after its last (the camera sees nothing then).
+std::optional<size_t> NearestAt(const std::vector<int64_t>& t, int64_t s, int64_t half_period_ns) {
+  const auto it = std::lower_bound(t.begin(), t.end(), s);
+  size_t k = size_t(it - t.begin());
+  if (k == t.size() || (k > 0 && s - t[k - 1] < t[k] - s)) --k;
+  if (std::llabs(t[k] - s) > half_period_ns) return std::nullopt;
+  return k;
+}
+
 // The range the MPU must cover: the smallest full scale above 1.1 x the record's peak.
 int FullScale(double peak, std::initializer_list<int> scales) {
   for (int fs : scales)
@@ -74,6 +85,8 @@ struct RigEmulator::Camera {
   std::mutex mutex;
   std::map<size_t, cv::Mat> cache;  // decoded frames, the latest few
   std::unique_ptr<GvFakeCamera> fake;
+  int64_t half_period_ns = 0;
+  cv::Mat blank;  // outside the sequence: the camera sees nothing
 
   // Frame k, decoded once (the emulated time only moves forward).
   cv::Mat At(size_t k) {
@@ -109,7 +122,7 @@ RigEmulator::RigEmulator(const io::DatasetReader& dataset, std::string sequence,
   PANOPTES_INPUT_CHECK(dataset.description().Find(sequence_), dataset.dir(), "no sequence '" << sequence_ << "'");
   const auto sensors = dataset.Sensors(sequence_);
   Bounds(dataset, sensors);
-  start_realtime_ns_ = RealtimeNs() + std::chrono::nanoseconds(o_.lead).count();
+  start_realtime_ns_ = AlignedStart(dataset, sensors, RealtimeNs() + std::chrono::nanoseconds(o_.lead).count());
   offset_ns_ = start_realtime_ns_ - first_ns_;
   try {
     int octet = o_.first_host_octet;
@@ -133,6 +146,22 @@ RigEmulator::RigEmulator(const io::DatasetReader& dataset, std::string sequence,
 RigEmulator::~RigEmulator() { Stop(); }
 
 // The sequence's first and last source times, over every stream (the lidar's capture too).
+// A fake camera sends its frames at whole multiples of its period on the host's clock: the start
+// is delayed (less than a period) so that the first camera's first frame falls on one of them,
+// and every frame of a periodic sequence is sent once, at its own time.
+int64_t RigEmulator::AlignedStart(const io::DatasetReader& dataset, const std::map<std::string, io::SensorYaml>& sensors, int64_t start) const {
+  for (const auto& [name, info] : sensors) {
+    if (info.type != io::SensorType::kCamera) continue;
+    std::vector<int64_t> times;
+    for (const auto& f : dataset.Frames(sequence_, name)) times.push_back(f.t_ns);
+    if (times.empty()) return start;
+    const int64_t period = std::llround(1e9 / (RateHz(info, times, name) * o_.speed));
+    const int64_t w0 = start + std::llround(double(times.front() - first_ns_) / o_.speed);
+    return start + (period - w0 % period) % period;
+  }
+  return start;
+}
+
 void RigEmulator::Bounds(const io::DatasetReader& dataset, const std::map<std::string, io::SensorYaml>& sensors) {
   first_ns_ = INT64_MAX, last_ns_ = INT64_MIN;
   auto add = [&](int64_t t) { first_ns_ = std::min(first_ns_, t), last_ns_ = std::max(last_ns_, t); };
@@ -190,7 +219,17 @@ void RigEmulator::StartCamera(const io::DatasetReader& dataset, const std::strin
   g.gvsp_lost_packet_ratio = o_.gvsp_lost_packet_ratio;
   g.width = first.cols, g.height = first.rows;
   Camera* c = cam.get();
-  g.frame = [this, c](int64_t) { return c->At(LatestAt(c->times, ToSource(RealtimeNs()))); };
+  c->half_period_ns = std::llround(0.5e9 / RateHz(info, c->times, name));  // in source time
+  c->blank = cv::Mat::zeros(first.size(), first.type());
+  // The cameras run as if triggered together: each frame stamped with its tick (a multiple of the
+  // period on the host's clock, as the fake camera's timer aims for), the frame of that time shown.
+  const int64_t period = std::llround(1e9 / rate);
+  auto tick = [period](int64_t t) { return (t + period / 2) / period * period; };
+  g.retime = tick;
+  g.frame = [this, c, tick](int64_t) {
+    const auto k = NearestAt(c->times, ToSource(tick(RealtimeNs())), c->half_period_ns);
+    return k ? c->At(*k) : c->blank;
+  };
   cam->fake = std::make_unique<GvFakeCamera>(g);
   AravisCameraOptions d;
   d.id = g.address;
@@ -198,6 +237,7 @@ void RigEmulator::StartCamera(const io::DatasetReader& dataset, const std::strin
   d.pixel_format = first.type() == CV_8UC1 ? "Mono8" : "Mono16";
   d.frame_rate_hz = rate;
   devices_.by_sensor.emplace(name, d);
+  devices_.host_clock.insert(name);  // the fake camera stamps its frames with this host's clock
   std::ostringstream s;
   s << name << ": aravis " << g.address << " (" << d.pixel_format << " " << first.cols << "x" << first.rows << ", " << rate << " Hz, "
     << cam->files.size() << " frames)";

@@ -61,6 +61,7 @@ class RigEmulator {
   struct Camera;
   struct Range;
   void Bounds(const io::DatasetReader& dataset, const std::map<std::string, io::SensorYaml>& sensors);
+  int64_t AlignedStart(const io::DatasetReader& dataset, const std::map<std::string, io::SensorYaml>& sensors, int64_t start) const;
   void StartCamera(const io::DatasetReader& dataset, const std::string& name, const io::SensorYaml& info, int octet);
   void StartLidar(const io::DatasetReader& dataset, const std::string& name, int octet);
   void StartRange(const io::DatasetReader& dataset, const std::string& name, const io::SensorYaml& info);

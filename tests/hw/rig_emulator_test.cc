@@ -111,21 +111,23 @@ bool Identical(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a.reshape(1) != b.reshape(1)) == 0;
 }
 
+// Each frame is stamped with its tick, and shows the source frame of that time, or nothing
+// (zeros) before the first and after the last; every source frame is shown.
 void CheckFrames(const RigEmulator& emu, int cam, const std::vector<rig::Measurement>& got) {
   ASSERT_GE(got.size(), size_t(kFrames) / 2) << "cam" << cam;
-  std::set<int> seen;
+  std::set<int64_t> seen;
   for (const auto& m : got) {
     const auto& f = std::get<rig::ImageFrame>(m.data);
-    // The frame at the fake camera's stamp; one period either way for the fill's moment.
     const int64_t s = emu.ToSource(f.meta.device_t_ns);
-    const int k = int(std::clamp<int64_t>((s - kT0) / kFramePeriod - (s < kT0 ? 1 : 0), 0, kFrames - 1));
-    int match = -1;
-    for (int j : {k, k - 1, k + 1})
-      if (j >= 0 && j < kFrames && Identical(f.image, Frame(cam, j))) match = j;
-    EXPECT_GE(match, 0) << "cam" << cam << " frame at source time " << s - kT0 << " ns is none of frames " << k - 1 << ".." << k + 1;
-    seen.insert(match);
+    const int64_t k = int64_t(std::floor(double(s - kT0) / double(kFramePeriod) + 0.5));
+    if (k < 0 || k >= kFrames) {
+      EXPECT_EQ(cv::countNonZero(f.image.reshape(1)), 0) << "cam" << cam << " frame at source time " << s - kT0 << " ns is not blank";
+      continue;
+    }
+    EXPECT_TRUE(Identical(f.image, Frame(cam, int(k)))) << "cam" << cam << " frame at source time " << s - kT0 << " ns is not frame " << k;
+    seen.insert(k);
   }
-  EXPECT_GE(seen.size(), size_t(kFrames) * 2 / 3) << "cam" << cam << ": the frames did not follow the record";
+  EXPECT_GE(seen.size(), size_t(kFrames) - 1) << "cam" << cam << ": frames of the record were not shown";
 }
 
 void CheckRanges(const RigEmulator& emu, const std::vector<rig::Measurement>& got) {

@@ -158,6 +158,11 @@ void Emulate(const EmulateOptions& o) {
               static_cast<long long>(emu->offset_ns()), double(emu->end_realtime_ns() - RealtimeNs()) * 1e-9);
   int code = 0;
   if (!o.command.empty()) {
+    // For COMMAND: the time map, and the seconds until the sequence's end (a recorder's duration).
+    ::setenv("PANOPTES_EMULATE_OFFSET_NS", std::to_string(emu->offset_ns()).c_str(), 1);
+    char left[32];
+    std::snprintf(left, sizeof left, "%.3f", double(emu->end_realtime_ns() - RealtimeNs()) * 1e-9 + 0.5);
+    ::setenv("PANOPTES_EMULATE_SECONDS_LEFT", left, 1);
     code = RunCommand(o.command);
   } else {
     const int64_t until = emu->end_realtime_ns() + 500'000'000;
@@ -176,7 +181,9 @@ void RegisterEmulate(CLI::App& app) {
                                             "`bus: emulated`), write the devices.yaml `record` opens them by, then run COMMAND in the "
                                             "same network namespace and exit with its code; without COMMAND, serve to the sequence's "
                                             "end (+0.5 s) or SIGINT/SIGTERM. Re-runs itself under `unshare --map-root-user --net` "
-                                            "where lo does not hold the cameras' addresses.");
+                                            "where lo does not hold the cameras' addresses. COMMAND gets PANOPTES_EMULATE_OFFSET_NS "
+                                            "(realtime = source time + it) and PANOPTES_EMULATE_SECONDS_LEFT (to the sequence's end "
+                                            "+ 0.5 s) in its environment.");
   auto o = std::make_shared<EmulateOptions>();
   cmd->add_option("--dataset", o->dataset, "dataset directory (docs/formats.md)")->required();
   cmd->add_option("--sequence", o->sequence, "sequence to serve (default: the only one)");

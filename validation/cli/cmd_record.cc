@@ -49,22 +49,19 @@ io::DatasetDescription Description(const RecordCli& c, const rig::Rig& r) {
 void Run(const RecordCli& c) {
   const rig::Rig r = io::ReadRigYaml(c.rig);
   const hw::Devices devices = hw::ReadDevicesYaml(c.devices);
-  hw::CheckDevicesAgainstRig(devices, r, c.devices);
-  io::DatasetWriterOptions wo;
-  wo.add_to_existing = true;
-  io::DatasetWriter writer(c.out, Description(c, r), wo);
-  writer.AddSequence({c.sequence, io::ParseSequenceKind(c.kind, "--kind"), c.placement});
+  // Every device opened before the dataset is touched: one that cannot be leaves nothing behind.
+  std::vector<std::unique_ptr<hw::Device>> opened = hw::OpenDevices(devices, r, c.devices);
+  for (const auto& [name, options] : devices.by_sensor) std::fprintf(stderr, "%s: %s opened\n", name.c_str(), hw::DriverName(options).c_str());
   hw::RecorderOptions o;
   o.sequence = c.sequence;
   o.duration_s = c.duration_s;
   o.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
-  std::vector<std::unique_ptr<hw::Device>> opened;
-  for (const auto& [name, options] : devices.by_sensor) {
-    const rig::Sensor& s = r.Get(name, c.rig);
-    o.sensors[name] = Describe(s, devices);
-    opened.push_back(hw::OpenDevice(options, s));
-    std::fprintf(stderr, "%s: %s opened\n", name.c_str(), hw::DriverName(options).c_str());
-  }
+  for (const auto& [name, options] : devices.by_sensor) o.sensors[name] = Describe(r.Get(name, c.rig), devices);
+  const io::DatasetSequence sequence{c.sequence, io::ParseSequenceKind(c.kind, "--kind"), c.placement};
+  io::DatasetWriterOptions wo;
+  wo.add_to_existing = true;
+  io::DatasetWriter writer(c.out, Description(c, r), wo);
+  writer.AddSequence(sequence);
   g_stop = false;
   std::signal(SIGINT, OnStopSignal);
   std::signal(SIGTERM, OnStopSignal);
