@@ -29,9 +29,18 @@ std::string Device::ClockHealth() const {
 
 namespace {
 
+int64_t Incomplete(const AravisCameraStats& st) {
+  int64_t n = 0;
+  for (const auto& [status, count] : st.incomplete) n += count;
+  return n;
+}
+int64_t Incomplete(const V4l2CameraStats& st) { return st.Errors(); }
+
+// A camera driver (AravisCamera, V4l2Camera): frames with the device's stamp and the host's.
+template <class Camera, class Options>
 class CameraDevice : public Device {
  public:
-  CameraDevice(const AravisCameraOptions& o, const rig::Sensor& s) : Device(s.name, s.time_offset_ns), camera_(o) {}
+  CameraDevice(const Options& o, const rig::Sensor& s) : Device(s.name, s.time_offset_ns), camera_(o) {}
   void Start() override { camera_.Start(); }
   void Stop() override { camera_.Stop(); }
   std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) override {
@@ -43,15 +52,13 @@ class CameraDevice : public Device {
   }
   std::string Health() const override {
     const auto st = camera_.stats();
-    int64_t incomplete = 0;
-    for (const auto& [status, n] : st.incomplete) incomplete += n;
     std::ostringstream s;
-    s << st.frames << " frames, " << incomplete << " incomplete, " << st.lost << " lost, " << st.timeouts << " timeouts; " << ClockHealth();
+    s << st.frames << " frames, " << Incomplete(st) << " incomplete, " << st.lost << " lost, " << st.timeouts << " timeouts; " << ClockHealth();
     return s.str();
   }
 
  private:
-  AravisCamera camera_;
+  Camera camera_;
 };
 
 int64_t RealtimeNs() {
@@ -183,10 +190,14 @@ std::unique_ptr<Device> OpenDevice(const DeviceOptions& options, const rig::Sens
   PANOPTES_INPUT_CHECK(sensor.kind == DriverKind(options), sensor.name, "is not of the kind the " << DriverName(options) << " driver serves");
   return std::visit([&](const auto& o) -> std::unique_ptr<Device> {
     using T = std::decay_t<decltype(o)>;
-    if constexpr (std::is_same_v<T, AravisCameraOptions>) return std::make_unique<CameraDevice>(o, sensor);
+    if constexpr (std::is_same_v<T, AravisCameraOptions>) return std::make_unique<CameraDevice<AravisCamera, T>>(o, sensor);
+    else if constexpr (std::is_same_v<T, V4l2CameraOptions>) return std::make_unique<CameraDevice<V4l2Camera, T>>(o, sensor);
     else if constexpr (std::is_same_v<T, Mpu9150Device>) return std::make_unique<ImuDevice>(o, sensor, bus);
     else if constexpr (std::is_same_v<T, DimetixOptions>) return std::make_unique<RangefinderDevice>(o, sensor);
-    else return std::make_unique<LidarDevice>(o, sensor);
+    else {
+      static_assert(std::is_same_v<T, Vlp16UdpOptions>, "a driver without a Device");
+      return std::make_unique<LidarDevice>(o, sensor);
+    }
   }, options);
 }
 

@@ -94,6 +94,20 @@ Vlp16UdpOptions ReadVlp16(const YAML::Node& n, const std::string& sensor, const 
   return o;
 }
 
+V4l2CameraOptions ReadV4l2(const YAML::Node& n, const std::string& sensor, const std::string& where) {
+  CheckKeys(n, {"driver", "device", "pixel_format", "width", "height", "frame_rate_hz", "buffers", "timeout_ms"}, where);
+  V4l2CameraOptions o;
+  o.sensor = sensor;
+  o.device = Required<std::string>(n, "device", where);
+  o.pixel_format = Optional<std::string>(n, "pixel_format", o.pixel_format, where);
+  o.width = Optional(n, "width", o.width, where);
+  o.height = Optional(n, "height", o.height, where);
+  o.frame_rate_hz = Optional(n, "frame_rate_hz", o.frame_rate_hz, where);
+  o.buffers = Optional(n, "buffers", o.buffers, where);
+  o.timeout = Ms(Optional(n, "timeout_ms", double(o.timeout.count()), where));
+  return o;
+}
+
 // Each driver's own IsValid, so a bad value is named before any device is opened.
 bool Valid(const DeviceOptions& d, std::string* why) {
   return std::visit([&](const auto& o) {
@@ -105,13 +119,13 @@ bool Valid(const DeviceOptions& d, std::string* why) {
 }  // namespace
 
 std::string DriverName(const DeviceOptions& d) {
-  static const char* kNames[] = {"aravis", "mpu9150", "dimetix", "vlp16"};
+  static const char* kNames[] = {"aravis", "mpu9150", "dimetix", "vlp16", "v4l2"};
   return kNames[d.index()];
 }
 
 rig::SensorKind DriverKind(const DeviceOptions& d) {
   static const rig::SensorKind kKinds[] = {rig::SensorKind::kCamera, rig::SensorKind::kImu, rig::SensorKind::kRangefinder,
-                                           rig::SensorKind::kLidar};
+                                           rig::SensorKind::kLidar, rig::SensorKind::kCamera};
   return kKinds[d.index()];
 }
 
@@ -142,7 +156,8 @@ Devices ReadDevicesYaml(const std::string& path) {
     else if (driver == "mpu9150") d = ReadMpu(n, sensor, where);
     else if (driver == "dimetix") d = ReadDimetix(n, sensor, where);
     else if (driver == "vlp16") d = ReadVlp16(n, sensor, where);
-    else throw InputError(where, "driver '" + driver + "' is not aravis, mpu9150, dimetix or vlp16");
+    else if (driver == "v4l2") d = ReadV4l2(n, sensor, where);
+    else throw InputError(where, "driver '" + driver + "' is not aravis, v4l2, mpu9150, dimetix or vlp16");
     std::string why;
     PANOPTES_INPUT_CHECK(Valid(d, &why), where, why);
     out.by_sensor.emplace(sensor, std::move(d));
@@ -172,6 +187,10 @@ void WriteDevicesYaml(const std::string& path, const Devices& devices) {
       kv("port", r->serial.port), kv("baud", r->serial.baud), kv("data_bits", r->serial.data_bits);
       kv("parity", std::string(1, r->serial.parity)), kv("stop_bits", r->serial.stop_bits), kv("module", r->module);
       kv("latency_ms", double(r->latency_ns) * 1e-6);
+    } else if (const auto* v = std::get_if<V4l2CameraOptions>(&d)) {
+      kv("device", v->device), kv("pixel_format", v->pixel_format), kv("width", v->width), kv("height", v->height);
+      if (!std::isnan(v->frame_rate_hz)) kv("frame_rate_hz", v->frame_rate_hz);
+      kv("buffers", v->buffers);
     } else if (const auto* l = std::get_if<Vlp16UdpOptions>(&d)) {
       kv("bind", l->bind_address), kv("device", l->device_address), kv("port", int(l->data_port));
       kv("position_port", int(l->position_port)), kv("cut_azimuth_deg", l->assembler.cut_azimuth_deg);

@@ -5,6 +5,7 @@
 //   format_version: 1
 //   devices:
 //     cam0_vis: {driver: aravis, id: 127.0.0.2, pixel_format: Mono8, exposure_us: 5000}
+//     cam2_lwir: {driver: v4l2, device: /dev/video0, pixel_format: Y16, width: 640, height: 512}
 //     imu0:     {driver: mpu9150, bus: /dev/i2c-1, address: 0x68, sample_rate_hz: 200}
 //     range0:   {driver: dimetix, port: /dev/ttyUSB0, baud: 19200}
 //     lidar0:   {driver: vlp16, bind: 192.168.1.100, device: 192.168.1.201, port: 2368}
@@ -17,6 +18,7 @@
 
 #include "core/rig/rig.h"
 #include "hw/camera/aravis_camera.h"
+#include "hw/camera/v4l2_camera.h"
 #include "hw/imu/mpu9150.h"
 #include "hw/lidar/vlp16_udp.h"
 #include "hw/rangefinder/dimetix.h"
@@ -33,7 +35,7 @@ struct Mpu9150Device {
   int64_t emulated_offset_ns = 0;
 };
 
-using DeviceOptions = std::variant<AravisCameraOptions, Mpu9150Device, DimetixOptions, Vlp16UdpOptions>;
+using DeviceOptions = std::variant<AravisCameraOptions, Mpu9150Device, DimetixOptions, Vlp16UdpOptions, V4l2CameraOptions>;
 
 struct Devices {
   std::map<std::string, DeviceOptions> by_sensor;  // the rig file's sensor name -> its driver
@@ -46,7 +48,7 @@ struct Devices {
   std::set<std::string> host_clock;
 };
 
-// The driver's name in devices.yaml ("aravis", "mpu9150", "dimetix", "vlp16") and the kind of
+// The driver's name in devices.yaml ("aravis", "mpu9150", "dimetix", "vlp16", "v4l2") and the kind of
 // sensor it serves.
 std::string DriverName(const DeviceOptions& d);
 rig::SensorKind DriverKind(const DeviceOptions& d);

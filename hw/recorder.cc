@@ -94,6 +94,10 @@ class Capture {
   void Run();
   const SensorSummary& summary() const { return s_; }
   int64_t recorded() const { return recorded_; }
+  int64_t dropped() const { return dropped_; }
+  // The host's receive time less the rig time of the last measurement: the latency the clock
+  // model puts between them (INT64_MIN: none yet, or no host time).
+  int64_t lag_ns() const { return lag_ns_; }
 
  private:
   void Take(rig::Measurement& m);
@@ -105,7 +109,7 @@ class Capture {
   const RecorderOptions& o_;
   Shared& shared_;
   SensorSummary s_;
-  std::atomic<int64_t> recorded_{0};
+  std::atomic<int64_t> recorded_{0}, dropped_{0}, lag_ns_{INT64_MIN};
   std::unique_ptr<FrameWriter> frames_;
   std::vector<rig::ImuSample> imu_;
   Clock::time_point imu_since_;
@@ -143,8 +147,9 @@ void Capture::Describe(const rig::Measurement* first) {
 void Capture::Take(rig::Measurement& m) {
   const int64_t t = m.stamp.rig_ns;
   if (s_.recorded == 0) Describe(&m);
+  if (m.stamp.host_ns >= 0) lag_ns_ = m.stamp.host_ns - t;
   if (s_.last_rig_ns >= 0 && t <= s_.last_rig_ns) {
-    ++s_.backwards;
+    ++s_.backwards, ++dropped_;
     if (!back_episode_)
       o_.log(s_.sensor + ": time went back " + std::to_string((s_.last_rig_ns - t) / 1000) + " us (device " + std::to_string(m.stamp.device_ns) +
              " ns): dropped, never reordered");
@@ -155,7 +160,7 @@ void Capture::Take(rig::Measurement& m) {
   if (auto* f = std::get_if<rig::ImageFrame>(&m.data)) {
     if (!frames_) frames_ = std::make_unique<FrameWriter>(w_, o_.sequence, o_.frame_queue, shared_);
     if (!frames_->Push(std::move(*f))) {
-      ++s_.queue_drops;
+      ++s_.queue_drops, ++dropped_;
       if (!drop_episode_) o_.log(s_.sensor + ": frames dropped: the writer is " + std::to_string(o_.frame_queue) + " frames behind");
       drop_episode_ = true;
       return;
@@ -244,7 +249,7 @@ RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWr
       c->Run();
       --running;
     });
-  // Progress: one line per sensor, its rate over the last interval.
+  // Progress: one line per sensor: its rate over the last interval, counts, the clock's lag.
   std::vector<int64_t> before(captures.size(), 0);
   auto tick = Clock::now();
   while (running > 0 && !shared.Done()) {
@@ -253,11 +258,17 @@ RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWr
     if (now - tick < o.progress_every) continue;
     const double dt = std::chrono::duration<double>(now - tick).count();
     for (size_t i = 0; i < captures.size(); ++i) {
-      const int64_t n = captures[i]->recorded();
+      const Capture& c = *captures[i];
+      const int64_t n = c.recorded(), lag = c.lag_ns();
       char line[160];
-      std::snprintf(line, sizeof line, "%s: %.1f Hz, %lld recorded", captures[i]->summary().sensor.c_str(), double(n - before[i]) / dt,
-                    static_cast<long long>(n));
-      o.log(line);
+      std::snprintf(line, sizeof line, "%s: %.1f Hz, %lld recorded, %lld dropped", c.summary().sensor.c_str(), double(n - before[i]) / dt,
+                    static_cast<long long>(n), static_cast<long long>(c.dropped()));
+      std::string text = line;
+      if (lag != INT64_MIN) {
+        std::snprintf(line, sizeof line, ", host - rig %.3f ms", double(lag) * 1e-6);
+        text += line;
+      }
+      o.log(text);
       before[i] = n;
     }
     tick = now;

@@ -224,6 +224,12 @@ ChessboardDetection DetectChessboard(const cv::Mat& image, const ChessboardOptio
     det.message = "empty image";
     return det;
   }
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(image.reshape(1), &lo, &hi);
+  if (lo == hi) {  // no contrast, no board (a capped lens, a camera before its scene): no search
+    det.message = "a uniform image (every pixel " + std::to_string(int(lo)) + ")";
+    return det;
+  }
   const cv::Size pattern(options.cols, options.rows);
   if (image.channels() >= 3) {
     cv::Mat planes[4];

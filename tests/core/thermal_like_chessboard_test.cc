@@ -3,6 +3,7 @@
 // a corner off the board model is dropped and named, the view kept; a corner off in many views
 // is reported once as a property of the board; a view whose grid is inconsistent as a whole is
 // refused.
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <string>
@@ -165,6 +166,19 @@ TEST(ThermalLikeChessboard, CornerOutliersAreDroppedAndInconsistentGridsRefused)
   ASSERT_EQ(det.failures.size(), 1u);
   EXPECT_NE(det.failures[0].find("many_off"), std::string::npos) << det.failures[0];
   EXPECT_NE(det.failures[0].find("inconsistent"), std::string::npos) << det.failures[0];
+}
+
+// A frame without contrast (a capped lens, an emulated camera before its sequence) has no board:
+// refused at once by name, 8- and 16-bit, without the detector's searches.
+TEST(ThermalLikeChessboard, AUniformFrameIsNoBoardAtOnce) {
+  ChessboardOptions co;
+  for (const cv::Mat& img : {cv::Mat(1024, 1280, CV_8UC1, cv::Scalar(0)), cv::Mat(512, 640, CV_16UC1, cv::Scalar(31000))}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto det = DetectChessboard(img, co);
+    EXPECT_FALSE(det.found);
+    EXPECT_NE(det.message.find("uniform"), std::string::npos) << det.message;
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(50));
+  }
 }
 
 }  // namespace

@@ -26,11 +26,18 @@ devices:
   imu0: {driver: mpu9150, bus: /dev/i2c-1, address: 0x69, sample_rate_hz: 100, gyro_fs_dps: 1000}
   range0: {driver: dimetix, port: /dev/ttyUSB0, baud: 115200, data_bits: 8, parity: N, latency_ms: 2.5, sensor_yaml: /etc/dls-c.yaml}
   lidar0: {driver: vlp16, bind: 127.0.0.1, device: 127.0.0.5, port: 2368, cut_azimuth_deg: 90}
+  cam2_lwir: {driver: v4l2, device: /dev/video2, pixel_format: Y16, width: 640, height: 512, frame_rate_hz: 30, clock: host}
 )";
 
 TEST(DevicesYaml, ReadsEveryDriverAndRoundTrips) {
   const auto d = ReadDevicesYaml(Temp("devices.yaml", kExample));
-  ASSERT_EQ(d.by_sensor.size(), 4u);
+  ASSERT_EQ(d.by_sensor.size(), 5u);
+  const auto& lwir = std::get<V4l2CameraOptions>(d.by_sensor.at("cam2_lwir"));
+  EXPECT_EQ(lwir.device, "/dev/video2");
+  EXPECT_EQ(lwir.pixel_format, "Y16");
+  EXPECT_EQ(lwir.width, 640);
+  EXPECT_EQ(lwir.frame_rate_hz, 30);
+  EXPECT_EQ(d.host_clock, std::set<std::string>{"cam2_lwir"});
   const auto& cam = std::get<AravisCameraOptions>(d.by_sensor.at("cam0_vis"));
   EXPECT_EQ(cam.id, "127.0.0.2");
   EXPECT_EQ(cam.sensor, "cam0_vis");
@@ -56,7 +63,9 @@ TEST(DevicesYaml, ReadsEveryDriverAndRoundTrips) {
   const std::string again = Temp("devices_again.yaml");
   WriteDevicesYaml(again, d);
   const auto e = ReadDevicesYaml(again);
-  ASSERT_EQ(e.by_sensor.size(), 4u);
+  ASSERT_EQ(e.by_sensor.size(), 5u);
+  EXPECT_EQ(std::get<V4l2CameraOptions>(e.by_sensor.at("cam2_lwir")).height, 512);
+  EXPECT_EQ(e.host_clock, d.host_clock);
   for (const auto& [name, opt] : d.by_sensor) EXPECT_EQ(DriverName(e.by_sensor.at(name)), DriverName(opt));
   EXPECT_EQ(std::get<AravisCameraOptions>(e.by_sensor.at("cam0_vis")).gain_db, 3);
   EXPECT_EQ(std::get<Mpu9150Device>(e.by_sensor.at("imu0")).options.address, 0x69);
@@ -78,6 +87,8 @@ TEST(DevicesYaml, MalformedEntriesAreNamed) {
       {"format_version: 1\ndevices:\n  lidar0: {driver: vlp16, bind: 127.0.0.1, device: localhost}\n", "localhost"},
       {"format_version: 1\ndevices:\n  lidar0: {driver: vlp16, bind: 127.0.0.1, device: 127.0.0.2, port: 70000}\n", "port"},
       {"format_version: 1\ndevices:\n  lidar0: {driver: vlp16, bind: 127.0.0.1, device: 127.0.0.2, port: [1]}\n", "port"},
+      {"format_version: 1\ndevices:\n  cam0: {driver: v4l2, device: /dev/video0, pixel_format: RGB3}\n", "RGB3"},
+      {"format_version: 1\ndevices:\n  cam0: {driver: v4l2, device: /dev/video0, clock: ptp}\n", "clock"},
   };
   for (const auto& [text, why] : cases) {
     const std::string path = Temp("bad_devices.yaml", text);
@@ -95,7 +106,8 @@ TEST(DevicesYaml, CheckedAgainstTheRig) {
   const auto d = ReadDevicesYaml(Temp("devices_rig.yaml", kExample));
   rig::Rig r;
   for (const auto& [name, kind] : std::vector<std::pair<std::string, rig::SensorKind>>{
-           {"cam0_vis", rig::SensorKind::kCamera}, {"imu0", rig::SensorKind::kImu}, {"range0", rig::SensorKind::kRangefinder}, {"lidar0", rig::SensorKind::kLidar}}) {
+           {"cam0_vis", rig::SensorKind::kCamera}, {"imu0", rig::SensorKind::kImu}, {"range0", rig::SensorKind::kRangefinder}, {"lidar0", rig::SensorKind::kLidar},
+           {"cam2_lwir", rig::SensorKind::kCamera}}) {
     rig::Sensor s;
     s.name = name, s.kind = kind;
     r.sensors.push_back(s);

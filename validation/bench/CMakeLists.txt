@@ -7,6 +7,10 @@ add_executable(allan_bench allan_bench.cc)
 target_link_libraries(allan_bench PRIVATE panoptes::core benchmark::benchmark)
 add_executable(roi_bench roi_bench.cc)
 target_link_libraries(roi_bench PRIVATE panoptes::core benchmark::benchmark)
+# Issue 19: hw::Record of 5 emulated GigE cameras + IMU + VLP-16 against DatasetWriter alone (run it in a
+# network namespace with 127.0.0.2..6 on lo: the command is in record_bench.cc and README.md).
+add_executable(record_bench record_bench.cc)
+target_link_libraries(record_bench PRIVATE panoptes::hw benchmark::benchmark)
 if(PANOPTES_WITH_SIM)
   add_executable(campaign_bench campaign_bench.cc)
   target_link_libraries(campaign_bench PRIVATE benchmark::benchmark)
