@@ -1,5 +1,6 @@
 #include "validation/flight_dataset.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
 #include "core/io/dataset.h"
+#include "core/io/files.h"
 #include "core/io/rig_yaml.h"
 #include "scenes/gltf_loader.h"
 #include "sim/embree_scene.h"
@@ -58,11 +60,78 @@ bool FlightDatasetOptions::IsValid(std::string* why) const {
   return false;
 }
 
+struct FlightSource::Impl {
+  Impl(const Scenario& s, const sim::ImuModel& imu, const FlightDatasetOptions& o)
+      : city(scenes::LoadGltf(o.city_gltf.empty() ? DefaultCityGltf() : o.city_gltf).scene),
+        body(o.ground_s + o.flight_s + 0.5, imu.gravity, o.ground_s, o.speed_mps),
+        mounted(body, BodyFromLevelRig() * s.rig.T_rig_imu.linear()) {}
+  const sim::EmbreeScene city;
+  // The body flies the weave; the rig is fixed to it looking ahead; the IMU at its mounting.
+  const sim::FlightTrajectory body;
+  const MountedImu mounted;
+};
+
+FlightSource::FlightSource(const Scenario& s, const sim::ImuModel& imu, const FlightDatasetOptions& o) : s_(s), o_(o) {
+  FlightDatasetOptions checked = o;
+  if (checked.dir.empty()) checked.dir = "(stream)";
+  std::string why;
+  PANOPTES_INPUT_CHECK(checked.IsValid(&why), "flight", why);
+  impl_ = std::make_unique<Impl>(s, imu, o);
+  imu_ = Shifted(sim::SimulateImu(impl_->mounted, imu, StreamSeed(s.seed, "flight/imu")).samples, kDatasetEpochNs);
+  for (const auto& c : s.cameras)
+    if (s.rig.T_rig_camera.count(c.name)) cameras_.push_back(&c);
+  const int n = std::max(1, int(std::floor(o.flight_s * o.camera_rate_hz + 1e-9)));
+  for (int k = 0; k < n; ++k) {
+    const int64_t trig_ns = int64_t(std::llround((o.ground_s + k / o.camera_rate_hz) * 1e9));
+    triggers_.push_back(kDatasetEpochNs + trig_ns);
+    for (const SimCamera* c : cameras_) {
+      const CounterRng jitter(s.seed, CounterRng::StreamId("flight/trigger/" + c->name));
+      frames_.push_back({kDatasetEpochNs + trig_ns + int64_t(std::lround((2 * jitter.Uniform(uint64_t(k)) - 1) * kTriggerJitterNs)), k, c});
+    }
+  }
+  std::stable_sort(frames_.begin(), frames_.end(), [](const Frame& a, const Frame& b) { return a.t_ns < b.t_ns; });
+}
+
+FlightSource::~FlightSource() = default;
+
+geometry::Pose FlightSource::T_city_rig(int64_t t_ns) const {
+  const sim::ImuTruth b = impl_->body.At(rig::NsToSeconds(t_ns - kDatasetEpochNs));
+  geometry::Pose T = geometry::Pose::Identity();
+  T.linear() = ZupFromCity().transpose() * b.R_world_imu * BodyFromLevelRig();
+  T.translation() = ZupFromCity().transpose() * (b.p_world + Eigen::Vector3d(o_.start_along_m, 0, o_.altitude_m));
+  return T;
+}
+
+std::optional<rig::Measurement> FlightSource::Next() {
+  const int64_t half_rev = int64_t(0.5e9 / o_.lidar.rotation_hz);
+  constexpr int64_t kNone = INT64_MAX;
+  const int64_t t_imu = next_imu_ < imu_.size() ? imu_[next_imu_].t_ns : kNone;
+  const int64_t t_scan = next_scan_ < triggers_.size() ? triggers_[next_scan_] - half_rev : kNone;
+  const int64_t t_frame = next_frame_ < frames_.size() ? frames_[next_frame_].t_ns : kNone;
+  if (t_imu == kNone && t_scan == kNone && t_frame == kNone) return std::nullopt;
+  if (t_imu <= t_scan && t_imu <= t_frame) {
+    const rig::ImuSample& smp = imu_[next_imu_++];
+    return rig::Measurement{"imu0", {-1, -1, smp.t_ns}, smp};
+  }
+  if (t_scan <= t_frame) {
+    // The revolution centred on the trigger, cast from the rig's pose there.
+    const int k = int(next_scan_++);
+    const auto simulated = sim::SimulateVlp16Scan(impl_->city, T_city_rig(triggers_[size_t(k)]) * s_.rig.T_rig_lidar, o_.lidar,
+                                                  StreamSeed(s_.seed, "flight/lidar"), uint64_t(k), t_scan, "lidar0");
+    return rig::Measurement{"lidar0", {-1, -1, t_scan}, ThroughVlp16Packets(simulated, o_.lidar)};
+  }
+  const Frame& f = frames_[next_frame_++];
+  const geometry::Pose T_city_cam = T_city_rig(f.t_ns) * s_.rig.T_rig_camera.at(f.camera->name);
+  rig::ImageFrame frame{f.t_ns, f.camera->name,
+                        RenderCityFrame(s_, *f.camera, impl_->city, T_city_cam, "flight/" + std::to_string(f.trigger) + "/" + f.camera->name)};
+  return rig::Measurement{f.camera->name, {-1, -1, f.t_ns}, std::move(frame)};
+}
+
 int SimulateFlightDataset(const Scenario& s, const sim::ImuModel& imu, const FlightDatasetOptions& o) {
   std::string why;
   PANOPTES_INPUT_CHECK(o.IsValid(&why), "flight dataset", why);
+  FlightSource source(s, imu, o);
   const auto& R = s.rig;
-  const sim::EmbreeScene city(scenes::LoadGltf(o.city_gltf.empty() ? DefaultCityGltf() : o.city_gltf).scene);
   io::DatasetDescription desc;
   desc.cols = s.target.cols, desc.rows = s.target.rows, desc.square_m = s.target.square_m;
   desc.reference = R.reference;
@@ -71,54 +140,36 @@ int SimulateFlightDataset(const Scenario& s, const sim::ImuModel& imu, const Fli
   io::DatasetWriter w(o.dir, desc);
   const std::string seq = "flight";
   w.AddSequence({seq, io::SequenceKind::kFlight, ""});
-
-  // The body flies the weave; the rig is fixed to it looking ahead; the IMU at its mounting.
-  const sim::FlightTrajectory body(o.ground_s + o.flight_s + 0.5, imu.gravity, o.ground_s, o.speed_mps);
-  const Eigen::Matrix3d R_body_rig = BodyFromLevelRig();
-  auto T_city_rig = [&](double t_s) {
-    const sim::ImuTruth b = body.At(t_s);
-    geometry::Pose T = geometry::Pose::Identity();
-    T.linear() = ZupFromCity().transpose() * b.R_world_imu * R_body_rig;
-    T.translation() = ZupFromCity().transpose() * (b.p_world + Eigen::Vector3d(o.start_along_m, 0, o.altitude_m));
-    return T;
-  };
-  const MountedImu mounted(body, R_body_rig * R.T_rig_imu.linear());
-  const int64_t t0 = kDatasetEpochNs;
   w.AddSensor(seq, "imu0", ImuSensorYaml(s, imu));
-  w.Write(seq, "imu0", Shifted(sim::SimulateImu(mounted, imu, StreamSeed(s.seed, "flight/imu")).samples, t0));
-
-  std::vector<const SimCamera*> cams;
-  for (const auto& c : s.cameras)
-    if (R.T_rig_camera.count(c.name)) cams.push_back(&c), w.AddSensor(seq, c.name, CameraSensorYaml(c, o.camera_rate_hz));
+  for (const SimCamera* c : source.cameras()) w.AddSensor(seq, c->name, CameraSensorYaml(*c, o.camera_rate_hz));
   w.AddSensor(seq, "lidar0", LidarSensorYaml(o.lidar));
+  std::vector<rig::ImuSample> imu_batch;
+  int rendered = 0;
+  while (auto m = source.Next()) {
+    if (auto* smp = std::get_if<rig::ImuSample>(&m->data)) {
+      imu_batch.push_back(*smp);
+      if (imu_batch.size() >= 4096) w.Write(seq, "imu0", imu_batch), imu_batch.clear();
+    } else if (auto* scan = std::get_if<rig::LidarScan>(&m->data)) {
+      w.Write(seq, *scan);
+    } else if (auto* frame = std::get_if<rig::ImageFrame>(&m->data)) {
+      w.Write(seq, *frame);
+      if (o.progress) o.progress(++rendered, int(source.frames()), "flight " + frame->sensor);
+    }
+  }
+  if (!imu_batch.empty()) w.Write(seq, "imu0", imu_batch);
+  // The truth: the rig's pose in the city at each trigger.
   fs::create_directories(fs::path(o.dir) / "truth");
-  std::ofstream truth(fs::path(o.dir) / "truth" / "flight.csv");
-  PANOPTES_INPUT_CHECK(truth.good(), (fs::path(o.dir) / "truth" / "flight.csv").string(), "cannot write");
+  const std::string truth_path = (fs::path(o.dir) / "truth" / "flight.csv").string();
+  std::ostringstream truth;
   truth << "#timestamp [ns],p_city_rig_x [m],p_city_rig_y [m],p_city_rig_z [m],q_city_rig_w,q_city_rig_x,q_city_rig_y,q_city_rig_z\n"
         << std::setprecision(12);
-
-  const int triggers = std::max(1, int(std::floor(o.flight_s * o.camera_rate_hz + 1e-9)));
-  const int total = triggers * int(cams.size());
-  int rendered = 0;
-  for (int k = 0; k < triggers; ++k) {
-    const int64_t trig_ns = int64_t(std::llround((o.ground_s + k / o.camera_rate_hz) * 1e9));
-    for (const SimCamera* c : cams) {
-      const CounterRng jitter(s.seed, CounterRng::StreamId("flight/trigger/" + c->name));
-      const int64_t t = trig_ns + int64_t(std::lround((2 * jitter.Uniform(uint64_t(k)) - 1) * kTriggerJitterNs));
-      const geometry::Pose T_city_cam = T_city_rig(rig::NsToSeconds(t)) * R.T_rig_camera.at(c->name);
-      w.Write(seq, rig::ImageFrame{t0 + t, c->name, RenderCityFrame(s, *c, city, T_city_cam, "flight/" + std::to_string(k) + "/" + c->name)});
-      if (o.progress) o.progress(++rendered, total, "flight " + c->name);
-    }
-    // The revolution centred on the trigger, cast from the rig's pose there.
-    const int64_t half_rev = int64_t(0.5e9 / o.lidar.rotation_hz);
-    const auto simulated = sim::SimulateVlp16Scan(city, T_city_rig(rig::NsToSeconds(trig_ns)) * R.T_rig_lidar, o.lidar,
-                                                  StreamSeed(s.seed, "flight/lidar"), uint64_t(k), t0 + trig_ns - half_rev, "lidar0");
-    w.Write(seq, ThroughVlp16Packets(simulated, o.lidar));
-    const geometry::Pose T = T_city_rig(rig::NsToSeconds(trig_ns));
+  for (const int64_t t : source.triggers()) {
+    const geometry::Pose T = source.T_city_rig(t);
     const Eigen::Quaterniond q(T.linear());
-    truth << t0 + trig_ns << "," << T.translation().x() << "," << T.translation().y() << "," << T.translation().z() << "," << q.w()
-          << "," << q.x() << "," << q.y() << "," << q.z() << "\n";
+    truth << t << "," << T.translation().x() << "," << T.translation().y() << "," << T.translation().z() << "," << q.w() << "," << q.x()
+          << "," << q.y() << "," << q.z() << "\n";
   }
+  io::WriteTextFile(truth_path, truth.str());
   io::WriteRigYaml((fs::path(o.dir) / "truth" / "rig.yaml").string(), s.TruthRig());
   w.Finish();
   return rendered;

@@ -12,8 +12,12 @@
 #pragma once
 
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
+#include "core/rig/source.h"
 #include "sim/imu_simulator.h"
 #include "sim/lidar.h"
 #include "validation/scenario.h"
@@ -35,7 +39,42 @@ struct FlightDatasetOptions {
   bool IsValid(std::string* why) const;
 };
 
-// Writes the dataset (sequence "flight"); `imu` is the simulated device. Returns the frames rendered.
+// The flight as a measurement stream: the simulator beside the dataset reader (io::DatasetSource)
+// and the drivers (hw::Device) behind rig::MeasurementSource. The IMU's samples, every camera's
+// frame at its (jittered) trigger, rendered only when the stream reaches it, and the revolution
+// centred on each trigger, in rig-time order (ties: IMU, lidar, cameras in rig order). Each
+// measurement's rig time is the simulated truth; it has no device or host time (-1).
+class FlightSource : public rig::MeasurementSource {
+ public:
+  // `scenario` and `imu` must outlive the source. InputError for invalid options (dir unused).
+  FlightSource(const Scenario& scenario, const sim::ImuModel& imu, const FlightDatasetOptions& options);
+  ~FlightSource() override;
+  std::optional<rig::Measurement> Next() override;
+  // The rig's pose in the city at rig time t_ns (the truth), and the trigger times (rig clock).
+  geometry::Pose T_city_rig(int64_t t_ns) const;
+  const std::vector<int64_t>& triggers() const { return triggers_; }
+  size_t frames() const { return frames_.size(); }  // camera frames in the stream
+  const std::vector<const SimCamera*>& cameras() const { return cameras_; }
+
+ private:
+  struct Impl;
+  const Scenario& s_;
+  FlightDatasetOptions o_;
+  std::unique_ptr<Impl> impl_;
+  std::vector<int64_t> triggers_;
+  std::vector<const SimCamera*> cameras_;
+  struct Frame {
+    int64_t t_ns;
+    int trigger;
+    const SimCamera* camera;
+  };
+  std::vector<Frame> frames_;  // in time order
+  std::vector<rig::ImuSample> imu_;
+  size_t next_imu_ = 0, next_frame_ = 0, next_scan_ = 0;
+};
+
+// Writes the dataset (sequence "flight") from FlightSource, with the truth; `imu` is the simulated
+// device. Returns the frames rendered.
 int SimulateFlightDataset(const Scenario& scenario, const sim::ImuModel& imu, const FlightDatasetOptions& options);
 
 }  // namespace panoptes::validation
