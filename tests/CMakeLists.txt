@@ -45,6 +45,10 @@ add_test(NAME e2e_cli_rig_dataset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_ri
 set_tests_properties(e2e_cli_rig_dataset PROPERTIES LABELS e2e TIMEOUT 900)
 add_test(NAME e2e_cli_emulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_emulate_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_emulate PROPERTIES LABELS e2e TIMEOUT 300 SKIP_RETURN_CODE 77)
+# Issue 19's acceptance: simulate rig -> emulate -> record every sequence -> calibrate rig (about
+# 15 min: the sequences are recorded at their own pace, 5 min of it the IMU's accel sequence).
+add_test(NAME e2e_rig_chain COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/rig_chain_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
+set_tests_properties(e2e_rig_chain PROPERTIES LABELS e2e TIMEOUT 1800)
 add_test(NAME e2e_cli_pano COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_pano_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_pano PROPERTIES LABELS e2e TIMEOUT 600)
 find_program(XVFB_RUN xvfb-run)

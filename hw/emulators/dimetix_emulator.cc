@@ -6,6 +6,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -67,14 +68,25 @@ void DimetixEmulator::Reply(char command) {
   ++replies_;
 }
 
+namespace {
+int64_t RealtimeNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
 void DimetixEmulator::Run() {
   std::string in;
   bool tracking = false;
   auto next_tracking = std::chrono::steady_clock::now();
   const auto period = std::chrono::nanoseconds(int64_t(1e9 / o_.tracking_hz));
+  int64_t next_scheduled = INT64_MAX;  // with next_tracking_ns: the next reply's realtime
   while (!stop_) {
+    // Waits at most 10 ms, less when a scheduled reply is due sooner (a reply on time to ~0.1 ms).
+    int wait_ms = 10;
+    if (tracking && o_.next_tracking_ns && next_scheduled != INT64_MAX)
+      wait_ms = int(std::clamp<int64_t>((next_scheduled - RealtimeNs()) / 1'000'000, 0, 10));
     pollfd p{master_, POLLIN, 0};
-    ::poll(&p, 1, 10);
+    ::poll(&p, 1, wait_ms);
     if ((p.revents & POLLHUP) && !(p.revents & POLLIN))  // no driver has the slave open yet (or any more)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     char buf[128];
@@ -87,7 +99,10 @@ void DimetixEmulator::Run() {
       ++commands_;
       const std::string me = "s" + std::to_string(o_.module);
       if (cmd == me + "g") Reply('g');
-      if (cmd == me + "h") tracking = true, next_tracking = std::chrono::steady_clock::now();
+      if (cmd == me + "h") {
+        tracking = true, next_tracking = std::chrono::steady_clock::now();
+        if (o_.next_tracking_ns) next_scheduled = o_.next_tracking_ns(RealtimeNs());
+      }
       if (cmd == me + "c") {
         tracking = false;
         const std::string ack = "g" + std::to_string(o_.module) + "?\r\n";
@@ -95,7 +110,17 @@ void DimetixEmulator::Run() {
       }
     }
     if (in.size() > 4096) in.clear();  // a flood without line ends: dropped, as a module's buffer would
-    if (tracking && std::chrono::steady_clock::now() >= next_tracking) {
+    if (tracking && o_.next_tracking_ns) {
+      const int64_t now = RealtimeNs();
+      if (next_scheduled != INT64_MAX && now < next_scheduled && next_scheduled - now < 1'000'000) {
+        std::this_thread::sleep_for(std::chrono::nanoseconds(next_scheduled - now));  // the last < 1 ms
+        continue;
+      }
+      if (now >= next_scheduled) {
+        Reply('h');
+        next_scheduled = o_.next_tracking_ns(RealtimeNs());
+      }
+    } else if (tracking && std::chrono::steady_clock::now() >= next_tracking) {
       Reply('h');
       next_tracking += period;
     }

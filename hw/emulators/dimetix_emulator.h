@@ -16,6 +16,9 @@ struct DimetixEmulatorOptions {
   int module = 0;
   std::function<double(int64_t)> distance_m = [](int64_t) { return 10.0; };
   double tracking_hz = 50;
+  // Optional: tracking replies at these times instead (CLOCK_REALTIME ns): given now, the time of
+  // the next reply after it (INT64_MAX: none) — a recorded sequence's readings at their own times.
+  std::function<int64_t(int64_t now_ns)> next_tracking_ns;
   int garbage_every = 0;    // before every k-th reply, a line of random bytes (0: never)
   int truncate_every = 0;   // every k-th reply cut after 6 characters (0: never)
   int error_every = 0;      // every k-th reply g<N>@E255 instead of a distance (0: never)

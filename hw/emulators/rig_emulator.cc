@@ -275,6 +275,13 @@ void RigEmulator::StartRange(const io::DatasetReader& dataset, const std::string
   e.tracking_hz = RateHz(info, r->times, name) * o_.speed;
   PANOPTES_INPUT_CHECK(e.tracking_hz > 0 && e.tracking_hz <= 1000, name, "rate " << e.tracking_hz << " Hz is outside 0..1000 Hz");
   Range* p = r.get();
+  // Tracking replies at the readings' own times through the time map, so that a reading and the
+  // reference camera's frame of one instant are recorded together (calibrate rig pairs them
+  // within its sync tolerance).
+  e.next_tracking_ns = [this, p](int64_t now) {
+    const auto it = std::upper_bound(p->times.begin(), p->times.end(), ToSource(now));
+    return it == p->times.end() ? INT64_MAX : ToRealtime(*it);
+  };
   e.distance_m = [this, p](int64_t) {  // the reading nearest the emulated time; no_return: NaN
     const int64_t s = ToSource(RealtimeNs());
     size_t k = LatestAt(p->times, s);

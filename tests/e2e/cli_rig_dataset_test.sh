@@ -13,24 +13,11 @@ check "simulate rig: the dataset's files" test -f "$ds/dataset.yaml" -a -f "$ds/
 "$bin" calibrate rig --dataset "$ds" --out "$tmp/rig.yaml" --json "$tmp/rig.json" >"$tmp/cal.log" 2>&1 || { cat "$tmp/cal.log"; exit 1; }
 "$bin" rig compare --rig "$tmp/rig.yaml" --reference "$ds/truth/rig.yaml" --json "$tmp/cmp.json" >"$tmp/cmp.log" 2>&1 || { cat "$tmp/cmp.log"; exit 1; }
 cat "$tmp/cmp.log"
-check "calibrate rig from the data alone: every estimate within 4 sd of the truth" python3 - "$tmp/rig.json" "$tmp/cmp.json" <<'PY'
-import json, math, sys
+check "calibrate rig from the data alone: every estimate within 4 sd of the truth" python3 "$E2E_DIR/rig_within.py" "$tmp/rig.json" "$tmp/cmp.json" 4
+check "calibrate rig: every sensor, camera-IMU within 0.05 deg, refinement lowers the RMS, no warning" python3 - "$tmp/rig.json" "$tmp/cmp.json" <<'PY'
+import json, sys
 est, cmp = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-norm = lambda v: math.sqrt(sum(x * x for x in v))
-ok = True
-def within(name, err, sd, unit):
-    global ok
-    good = err < 4 * sd
-    print(f"  {name}: error {err:.4f} {unit}, 4 sd {4 * sd:.4f} {unit}: {'ok' if good else 'FAIL'}")
-    ok &= good
-assert set(est["intrinsics"]) == {"cam0_vis", "cam1_swir", "cam2_lwir", "cam3_vis", "cam4_vis", "aux0_vis"}, est["intrinsics"].keys()
-for cam, c in est["cameras"].items():
-    within(cam + " rotation", cmp[cam]["rot_deg"], norm(c["joint"]["std"]["rot_deg"]), "deg")
-    within(cam + " translation", cmp[cam]["trans_mm"], norm(c["joint"]["std"]["t_mm"]), "mm")
-within("lidar0 rotation", cmp["lidar0"]["rot_deg"], norm(est["lidar_cam"]["std"]["rot_deg"]), "deg")
-within("lidar0 translation", cmp["lidar0"]["trans_mm"], norm(est["lidar_cam"]["std"]["t_mm"]), "mm")
-within("range0 direction", cmp["range0"]["rot_deg"], est["lrf_cam"]["direction_std_deg"], "deg")
-within("range0 origin", cmp["range0"]["trans_mm"], norm(est["lrf_cam"]["origin_std_mm"]), "mm")
+ok = set(est["intrinsics"]) == {"cam0_vis", "cam1_swir", "cam2_lwir", "cam3_vis", "cam4_vis", "aux0_vis"}
 print(f"  imu0 rotation {cmp['imu0']['rot_deg']:.4f} deg (bound 0.05)")
 ok &= cmp["imu0"]["rot_deg"] < 0.05 and est["cam_imu"]["positions"] == 10
 ok &= est["refinement"]["rms_px_after"] <= est["refinement"]["rms_px_before"] and est["warnings"] == []
