@@ -162,14 +162,22 @@ class LidarDevice : public Device {
   std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) override {
     auto scan = lidar_.NextScan(timeout);
     if (!scan) return std::nullopt;
-    // The device clock (resolved past-the-hour) to the host's, through the last packet's pair.
+    return Stamped(std::move(*scan));
+  }
+  std::vector<rig::Measurement> Finish() override {
+    std::vector<rig::Measurement> out;
+    for (auto& scan : lidar_.Finish()) out.push_back(Stamped(std::move(scan)));
+    return out;
+  }
+  // The device clock (resolved past-the-hour) to the host's, through the last packet's pair.
+  rig::Measurement Stamped(rig::LidarScan scan) {
     const auto [device_ns, host_ns] = lidar_.assembler_stats().clock_pair;
     const rig::Stamp at = FromDevice(device_ns, host_ns);
     const int64_t shift = at.rig_ns - device_ns;
-    const rig::Stamp stamp{scan->t_ns, host_ns, scan->t_ns + shift};
-    for (auto& p : scan->points) p.t_ns += shift;
-    scan->t_ns = stamp.rig_ns;
-    return rig::Measurement{sensor(), stamp, std::move(*scan)};
+    const rig::Stamp stamp{scan.t_ns, host_ns, scan.t_ns + shift};
+    for (auto& p : scan.points) p.t_ns += shift;
+    scan.t_ns = stamp.rig_ns;
+    return rig::Measurement{sensor(), stamp, std::move(scan)};
   }
   std::string Health() const override {
     const auto& a = lidar_.assembler_stats();

@@ -28,6 +28,8 @@ class Device {
   // The next measurement within `timeout`; nullopt when none came in it.
   virtual std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) = 0;
   virtual void Stop() = 0;
+  // After Stop(): what the driver still holds (a lidar's revolution in progress), stamped.
+  virtual std::vector<rig::Measurement> Finish() { return {}; }
   // One line of the driver's counts (drops, errors, foreign packets) and its clock model.
   virtual std::string Health() const = 0;
   // The device's timestamps are on the host's realtime clock already (devices.yaml `clock: host`).

@@ -224,14 +224,15 @@ void Capture::Run() {
     last = now;
     Take(*m);
   }
-  FlushImu();
-  frames_.reset();  // every queued frame written
-  if (s_.recorded > 0 && !shared_.failed) Describe(nullptr);
   try {
     d_.Stop();
+    for (auto& m : d_.Finish()) Take(m);  // a lidar's last revolution
   } catch (const std::exception& e) {
     o_.log(s_.sensor + ": stop: " + e.what());
   }
+  FlushImu();
+  frames_.reset();  // every queued frame written
+  if (s_.recorded > 0 && !shared_.failed) Describe(nullptr);
   s_.health = d_.Health();
 }
 

@@ -86,6 +86,9 @@ for b in bad[:5]: print(b)
 PY
 cat "$tmp/frames_check"
 check "every source frame recorded bit for bit, on time" grep -q "compared \([0-9]*\) of \1 source frames, [0-9]* others (blank), 0 bad" "$tmp/frames_check"
+rows() { grep -vc '^#' "$1"; }
+check "every lidar revolution and range reading recorded" test "$(rows "$rec/lidar/mav0/lidar0/data.csv")" -eq "$(rows "$ds/lidar/mav0/lidar0/data.csv")" \
+  -a "$(rows "$rec/lrf/mav0/range0/data.csv")" -eq "$(rows "$ds/lrf/mav0/range0/data.csv")"
 
 "$bin" calibrate rig --dataset "$ds" --out "$tmp/rig_sim.yaml" --json "$tmp/sim.json" >"$tmp/cal_sim.log" 2>&1 || { tail "$tmp/cal_sim.log"; exit 1; }
 "$bin" calibrate rig --dataset "$rec" --out "$tmp/rig_rec.yaml" --json "$tmp/rec.json" >"$tmp/cal_rec.log" 2>&1

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -122,6 +123,13 @@ TEST(Device, LidarRevolutionsOnTheHostClock) {
     }
   ASSERT_EQ(got.size(), 3u);  // the fourth is held until the stream ends
   EXPECT_NEAR(double(got[2].stamp.rig_ns - got[1].stamp.rig_ns), 1e8, 2e6);
+  replay.Wait();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the last datagrams in flight
+  dev->Stop();
+  const auto rest = dev->Finish();  // the end of the stream: the fourth, on the same clock
+  ASSERT_EQ(rest.size(), 1u);
+  EXPECT_EQ(std::get<rig::LidarScan>(rest[0].data).points.size(), scans[3].points.size());
+  EXPECT_NEAR(double(rest[0].stamp.rig_ns - got[2].stamp.rig_ns), 1e8, 2e6);
   EXPECT_NE(dev->Health().find("0 foreign"), std::string::npos) << dev->Health();
   fs::remove(pcap);
 }

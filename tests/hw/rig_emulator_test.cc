@@ -104,6 +104,7 @@ std::vector<rig::Measurement> Collect(Device& dev, int64_t until, size_t max) {
   while (RealtimeNs() < until && out.size() < max)
     if (auto m = dev.Next(std::chrono::milliseconds(50))) out.push_back(std::move(*m));
   dev.Stop();
+  for (auto& m : dev.Finish()) out.push_back(std::move(m));  // a lidar's last revolution
   return out;
 }
 
@@ -171,9 +172,8 @@ void CheckImu(const RigEmulator& emu, const Mpu9150Device& d, const std::vector<
 }
 
 void CheckLidar(const std::vector<rig::LidarScan>& want, const std::vector<rig::Measurement>& got) {
-  // The last revolution completes only when a next one starts: the first two of three.
-  ASSERT_GE(got.size(), want.size() - 1);
-  ASSERT_LE(got.size(), want.size());
+  // The last revolution comes with Finish() at the end of the stream: all three.
+  ASSERT_EQ(got.size(), want.size());
   for (size_t k = 0; k < got.size(); ++k) EXPECT_EQ(std::get<rig::LidarScan>(got[k].data).points.size(), want[k].points.size()) << k;
 }
 
