@@ -46,7 +46,10 @@ class CameraDevice : public Device {
   std::optional<rig::Measurement> Next(std::chrono::milliseconds timeout) override {
     auto frame = camera_.Next(timeout);
     if (!frame) return std::nullopt;
-    const rig::Stamp stamp = FromDevice(frame->meta.device_t_ns, frame->meta.host_t_ns);
+    // A camera that gives no timestamp (V4L2 without a monotonic stamp, a GigE camera's 0): the
+    // host's receive time.
+    const rig::Stamp stamp = frame->meta.device_t_ns > 0 ? FromDevice(frame->meta.device_t_ns, frame->meta.host_t_ns)
+                                                         : FromHost(frame->meta.host_t_ns);
     frame->t_ns = stamp.rig_ns;
     return rig::Measurement{sensor(), stamp, std::move(*frame)};
   }
@@ -107,8 +110,10 @@ class ImuDevice : public Device {
     while (queue_.empty()) {
       for (auto& smp : imu_.Read().imu) queue_.push_back(smp);
       if (!queue_.empty()) break;
-      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
-      std::this_thread::sleep_for(4 * period_);  // a few records per read, far from the FIFO's 1024 bytes
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= deadline) return std::nullopt;
+      // A few records per read, far from the FIFO's 1024 bytes; never past the caller's deadline.
+      std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(4 * period_, deadline - now));
     }
     rig::ImuSample smp = queue_.front();
     queue_.pop_front();

@@ -175,22 +175,23 @@ void WriteDevicesYaml(const std::string& path, const Devices& devices) {
     if (devices.host_clock.count(sensor)) kv("clock", "host");
     if (const auto* o = std::get_if<AravisCameraOptions>(&d)) {
       kv("id", o->id), kv("pixel_format", o->pixel_format), kv("trigger", o->trigger_software ? "software" : "free");
+      kv("buffers", o->buffers), kv("timeout_ms", double(o->timeout.count())), kv("packet_resend", o->gv_packet_resend);
       if (!std::isnan(o->exposure_us)) kv("exposure_us", o->exposure_us);
       if (!std::isnan(o->gain_db)) kv("gain_db", o->gain_db);
       if (!std::isnan(o->frame_rate_hz)) kv("frame_rate_hz", o->frame_rate_hz);
     } else if (const auto* m = std::get_if<Mpu9150Device>(&d)) {
       kv("bus", m->bus), kv("address", int(m->options.address)), kv("sample_rate_hz", m->options.sample_rate_hz);
       kv("dlpf_hz", m->options.dlpf_hz), kv("gyro_fs_dps", m->options.gyro_fs_dps), kv("accel_fs_g", m->options.accel_fs_g);
-      kv("magnetometer", m->options.magnetometer);
+      kv("magnetometer", m->options.magnetometer), kv("fifo_temperature", m->options.fifo_temperature);
       if (m->bus == "emulated") kv("emulated_imu_csv", m->emulated_imu_csv), kv("emulated_offset_ns", m->emulated_offset_ns);
     } else if (const auto* r = std::get_if<DimetixOptions>(&d)) {
       kv("port", r->serial.port), kv("baud", r->serial.baud), kv("data_bits", r->serial.data_bits);
       kv("parity", std::string(1, r->serial.parity)), kv("stop_bits", r->serial.stop_bits), kv("module", r->module);
-      kv("latency_ms", double(r->latency_ns) * 1e-6);
+      kv("latency_ms", double(r->latency_ns) * 1e-6), kv("timeout_ms", double(r->timeout.count()));
     } else if (const auto* v = std::get_if<V4l2CameraOptions>(&d)) {
       kv("device", v->device), kv("pixel_format", v->pixel_format), kv("width", v->width), kv("height", v->height);
       if (!std::isnan(v->frame_rate_hz)) kv("frame_rate_hz", v->frame_rate_hz);
-      kv("buffers", v->buffers);
+      kv("buffers", v->buffers), kv("timeout_ms", double(v->timeout.count()));
     } else if (const auto* l = std::get_if<Vlp16UdpOptions>(&d)) {
       kv("bind", l->bind_address), kv("device", l->device_address), kv("port", int(l->data_port));
       kv("position_port", int(l->position_port)), kv("cut_azimuth_deg", l->assembler.cut_azimuth_deg);

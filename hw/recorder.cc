@@ -100,6 +100,7 @@ class Capture {
   int64_t lag_ns() const { return lag_ns_; }
 
  private:
+  void Loop();  // Run's body
   void Take(rig::Measurement& m);
   void FlushImu();
   void Describe(const rig::Measurement* first);  // sensor.yaml: at the first measurement, then at the end (nullptr)
@@ -184,6 +185,15 @@ void Capture::Take(rig::Measurement& m) {
 
 void Capture::Run() {
   try {
+    Loop();
+  } catch (const std::exception& e) {  // never through the thread: the device is given up, named
+    s_.failure = e.what();
+    o_.log(s_.sensor + ": given up: " + s_.failure);
+  }
+}
+
+void Capture::Loop() {
+  try {
     d_.Start();
   } catch (const std::exception& e) {
     s_.failure = e.what();
@@ -240,7 +250,9 @@ void Capture::Run() {
 
 RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWriter& writer, const RecorderOptions& o,
                     const std::atomic<bool>& stop) {
-  Shared shared(stop, o.duration_s > 0 ? Clock::now() + std::chrono::microseconds(int64_t(o.duration_s * 1e6)) : Clock::time_point::max());
+  // A duration beyond ~30 years is "until stopped" (and no overflow).
+  const bool timed = o.duration_s > 0 && o.duration_s < 1e9;
+  Shared shared(stop, timed ? Clock::now() + std::chrono::microseconds(int64_t(o.duration_s * 1e6)) : Clock::time_point::max());
   std::vector<std::unique_ptr<Capture>> captures;
   for (auto& d : devices) captures.push_back(std::make_unique<Capture>(*d, writer, o, shared));
   std::vector<std::thread> threads;

@@ -201,18 +201,22 @@ std::optional<int64_t> GprmcUtcNs(const std::string& s) {
   if (s.rfind("$GPRMC,", 0) != 0 || star == std::string::npos || star + 3 > s.size()) return std::nullopt;
   uint8_t sum = 0;
   for (size_t i = 1; i < star; ++i) sum ^= uint8_t(s[i]);
-  if (std::strtoul(s.substr(star + 1, 2).c_str(), nullptr, 16) != sum) return std::nullopt;
+  if (!std::isxdigit(static_cast<unsigned char>(s[star + 1])) || !std::isxdigit(static_cast<unsigned char>(s[star + 2])) ||
+      std::strtoul(s.substr(star + 1, 2).c_str(), nullptr, 16) != sum)
+    return std::nullopt;
   std::vector<std::string> f(1);
   for (size_t i = 0; i < star; ++i) {
     if (s[i] == ',') f.emplace_back();
     else f.back().push_back(s[i]);
   }
   if (f.size() < 10 || f[2] != "A" || f[1].size() < 6 || f[9].size() != 6) return std::nullopt;
-  auto digits = [](const std::string& t, size_t i) { return std::isdigit(t[i]) && std::isdigit(t[i + 1]) ? (t[i] - '0') * 10 + (t[i + 1] - '0') : -1; };
+  auto digit = [](char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; };
+  auto digits = [&](const std::string& t, size_t i) { return digit(t[i]) && digit(t[i + 1]) ? (t[i] - '0') * 10 + (t[i + 1] - '0') : -1; };
   const int hh = digits(f[1], 0), mm = digits(f[1], 2), ss = digits(f[1], 4), dd = digits(f[9], 0), mo = digits(f[9], 2), yy = digits(f[9], 4);
   if (hh < 0 || hh > 23 || mm < 0 || mm > 59 || ss < 0 || ss > 60 || dd < 1 || dd > 31 || mo < 1 || mo > 12 || yy < 0) return std::nullopt;
-  double frac = 0;
-  if (f[1].size() > 7 && f[1][6] == '.') frac = std::strtod(f[1].c_str() + 6, nullptr);
+  double frac = 0, unit = 0.1;  // the fraction of a second: decimal digits only
+  if (f[1].size() > 7 && f[1][6] == '.')
+    for (size_t i = 7; i < f[1].size() && i < 16 && digit(f[1][i]); ++i, unit *= 0.1) frac += (f[1][i] - '0') * unit;
   const int64_t days = DaysFromCivil(yy < 80 ? 2000 + yy : 1900 + yy, mo, dd);
   return ((days * 24 + hh) * 60 + mm) * 60'000'000'000LL + ss * 1'000'000'000LL + std::llround(frac * 1e9);
 }
@@ -275,7 +279,7 @@ bool Vlp16Assembler::Feed(const uint8_t* payload, size_t size, int64_t host_ns, 
   }
   have_clock_ = true;
   last_device_ns_ = device_ns, last_host_ns_ = host_ns;
-  stats_.clock_pair = {device_ns, host_ns};
+  if (device_ns > stats_.clock_pair.first) stats_.clock_pair = {device_ns, host_ns};  // a reordered packet never steps it back
   while (int(pending_.size()) > o_.reorder_window) {
     Release(pending_.begin()->first, pending_.begin()->second, done);
     pending_.erase(pending_.begin());
@@ -294,7 +298,10 @@ void Vlp16Assembler::Release(int64_t t0_ns, const Vlp16Packet& packet, std::vect
     // A wrap is the azimuth relative to the cut falling by more than half a turn: dual returns
     // and reordered firings step back a little, never that far.
     const double azimuth = std::fmod(azimuths[i] - o_.cut_azimuth_deg + 720.0, 360.0);
-    const bool cut = !scan_.points.empty() && (azimuth < last_azimuth_ - 180 || points[i].t_ns - scan_.points.back().t_ns > 200'000'000);
+    // Or after 200 ms without a return, or 250 ms into one (no revolution at 5 Hz or faster is
+    // longer: a stuck azimuth never makes one scan of the whole stream).
+    const bool cut = !scan_.points.empty() && (azimuth < last_azimuth_ - 180 || points[i].t_ns - scan_.points.back().t_ns > 200'000'000 ||
+                                               points[i].t_ns - scan_.t_ns > 250'000'000);
     if (cut) {
       done.push_back(std::move(scan_));
       ++stats_.scans;

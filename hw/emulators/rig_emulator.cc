@@ -29,12 +29,17 @@ std::string Loopback(int octet) { return "127.0.0." + std::to_string(octet); }
 
 // The sensor's rate: sensor.yaml's rate_hz, else from the median interval of its times.
 double RateHz(const io::SensorYaml& info, std::vector<int64_t> t, const std::string& where) {
-  if (info.rate_hz > 0) return info.rate_hz;
+  if (info.rate_hz > 0) {
+    PANOPTES_INPUT_CHECK(info.rate_hz <= 1000, where, "rate_hz " << info.rate_hz << " is above 1000 Hz");
+    return info.rate_hz;
+  }
   PANOPTES_INPUT_CHECK(t.size() >= 2, where, "no rate_hz in sensor.yaml and fewer than 2 measurements to take it from");
   std::vector<int64_t> dt;
   for (size_t i = 1; i < t.size(); ++i) dt.push_back(t[i] - t[i - 1]);
   std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-  return 1e9 / double(dt[dt.size() / 2]);
+  const double hz = dt[dt.size() / 2] > 0 ? 1e9 / double(dt[dt.size() / 2]) : 0;
+  PANOPTES_INPUT_CHECK(hz >= 0.01 && hz <= 1000, where, "its measurements' median rate " << hz << " Hz is outside 0.01..1000 Hz");
+  return hz;
 }
 
 // The last index with t[k] <= s (0 before the first: held at the ends).

@@ -69,7 +69,7 @@ void UdpReplay::Run() {
       socket.SendTo(item.payload.data(), item.payload.size(), to, item.port);
       ++sent_;
     }
-  } catch (const InputError& e) {
+  } catch (const std::exception& e) {  // never through the thread
     error_ = e.what();
   }
   done_ = true;

@@ -39,7 +39,8 @@ void Vlp16Udp::Drain() {
   std::array<uint8_t, 2048> buffer;
   UdpSocket::Datagram d;
   std::vector<rig::LidarScan> done;
-  while (data_.Receive(buffer.data(), buffer.size(), d)) {
+  // At most 1024 datagrams a call: a flood cannot keep the caller from its deadline (or a stop).
+  for (int n = 0; n < 1024 && data_.Receive(buffer.data(), buffer.size(), d); ++n) {
     if (d.sender.s_addr != device_.s_addr) {
       ++stats_.other_senders;
       continue;
@@ -49,7 +50,7 @@ void Vlp16Udp::Drain() {
     // d.size is the datagram's full length: one beyond the buffer is foreign by its length.
     assembler_.Feed(buffer.data(), d.size, d.receive_ns, done);
   }
-  while (position_ && position_->Receive(buffer.data(), buffer.size(), d)) {
+  for (int n = 0; n < 1024 && position_ && position_->Receive(buffer.data(), buffer.size(), d); ++n) {
     if (d.sender.s_addr != device_.s_addr) {
       ++stats_.other_senders;
       continue;

@@ -306,6 +306,25 @@ TEST(Vlp16Position, RealPacketsAndAGprmcSentence) {
   EXPECT_EQ(*p->gprmc_utc_ns, 764426119'500'000'000LL);  // 1994-03-23 12:35:19.5 UTC
   b[207] = 'X';  // checksum no longer matches
   EXPECT_FALSE(DecodeVlp16Position(b.data(), b.size())->gprmc_utc_ns);
+  // Untrusted bytes, each with a valid checksum: an exponent in the seconds gives the decimal
+  // digits before it only; a byte above 0x7F in the time, or a checksum that is not hex, gives none.
+  auto sentence_of = [](const std::string& body, bool hex_checksum = true) {
+    uint8_t x = 0;
+    for (char c : body) x ^= uint8_t(c);
+    char cs[4];
+    std::snprintf(cs, sizeof cs, "%02X", x);
+    return "$" + body + "*" + (hex_checksum ? std::string(cs) : std::string("zz"));
+  };
+  auto utc_of = [&](const std::string& sentence) {
+    b.fill(0);
+    std::memcpy(b.data() + 206, sentence.data(), sentence.size());
+    const auto q = DecodeVlp16Position(b.data(), b.size());
+    EXPECT_TRUE(q);
+    return q ? q->gprmc_utc_ns : std::nullopt;
+  };
+  EXPECT_EQ(utc_of(sentence_of("GPRMC,123519.5e300,A,1,N,1,E,0,0,230394,0,W")), 764426119'500'000'000LL);
+  EXPECT_FALSE(utc_of(sentence_of("GPRMC,12\xb9" "19,A,1,N,1,E,0,0,230394,0,W")));
+  EXPECT_FALSE(utc_of(sentence_of("GPRMC,123519.50,A,1,N,1,E,0,0,230394,0,W", false)));
   std::string why;
   EXPECT_FALSE(DecodeVlp16Position(b.data(), 100, &why));
   EXPECT_NE(why.find("512"), std::string::npos);

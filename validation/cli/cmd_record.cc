@@ -15,7 +15,11 @@ namespace panoptes::cli {
 namespace {
 
 std::atomic<bool> g_stop{false};
-extern "C" void OnStopSignal(int) { g_stop = true; }
+// The first SIGINT / SIGTERM ends the recording cleanly; a second one kills as usual.
+extern "C" void OnStopSignal(int sig) {
+  g_stop = true;
+  std::signal(sig, SIG_DFL);
+}
 
 struct RecordCli {
   std::string devices, rig, out, sequence, kind = "flight", placement, board = "9x6";
