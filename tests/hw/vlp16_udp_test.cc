@@ -161,6 +161,7 @@ TEST(Vlp16Udp, ForeignSendersAndPayloads) {
   EXPECT_EQ(n, Revolution(kHour).points.size());
 }
 
+// The replay refuses the broadcast and a sensor's factory address before it opens any socket.
 TEST(Vlp16Udp, NothingLeavesLoopbackAndBadOptionsAreNamed) {
   UdpReplayOptions o;
   o.pcap = std::string(PANOPTES_TEST_DATA_DIR) + "/vlp16-real/vlp16_capture.pcap";
@@ -176,9 +177,15 @@ TEST(Vlp16Udp, NothingLeavesLoopbackAndBadOptionsAreNamed) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("device address"), std::string::npos) << e.what();
   }
+  UdpSocket taken("127.0.0.1", 0);  // a port another socket holds: the bind fails, named
   l = Listener();
-  l.bind_address = "10.1.2.3";  // not an address of this machine
-  EXPECT_THROW(Vlp16Udp{l}, InputError);
+  l.data_port = taken.port();
+  try {
+    Vlp16Udp{l};
+    ADD_FAILURE() << "bound a port already taken";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("127.0.0.1:" + std::to_string(taken.port())), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
