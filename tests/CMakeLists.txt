@@ -14,7 +14,8 @@ set_tests_properties(hw_two_cameras_netns PROPERTIES LABELS unit TIMEOUT 60 ENVI
 # RigEmulator's two cameras on 127.0.0.2 and .3 (and the lidar on .4, bindable anywhere in 127/8).
 add_test(NAME hw_rig_emulator_netns COMMAND unshare --map-root-user --net sh -c
   "ip link set lo up && ip addr add 127.0.0.2/8 dev lo && ip addr add 127.0.0.3/8 dev lo && exec $<TARGET_FILE:hw_tests> --gtest_filter=RigEmulator*")
-set_tests_properties(hw_rig_emulator_netns PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT PANOPTES_REQUIRE_RIG_LOOPBACK=1)
+# Real-time: every stamp within a few ms of its send, so alone (RUN_SERIAL), not beside core_tests.
+set_tests_properties(hw_rig_emulator_netns PROPERTIES LABELS unit TIMEOUT 60 RUN_SERIAL ON ENVIRONMENT PANOPTES_REQUIRE_RIG_LOOPBACK=1)
 add_test(NAME e2e_cli_rig COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_rig_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e_cli_rig PROPERTIES LABELS e2e TIMEOUT 300)
 add_test(NAME cli_record COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_record_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})

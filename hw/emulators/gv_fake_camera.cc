@@ -53,7 +53,7 @@ GvFakeCamera::GvFakeCamera(GvFakeCameraOptions options) : o_(std::move(options))
   std::string why;
   PANOPTES_INPUT_CHECK(o_.IsValid(&why), source, why);
   if (o_.width == 0 || o_.height == 0) {
-    const cv::Mat first = o_.frame(0);
+    const cv::Mat first = o_.frame(0, 0);
     o_.width = first.cols, o_.height = first.rows;
     PANOPTES_INPUT_CHECK(o_.width > 0 && o_.height > 0 && o_.width <= ARV_FAKE_CAMERA_SENSOR_WIDTH && o_.height <= ARV_FAKE_CAMERA_SENSOR_HEIGHT,
                          source, "frame(0) is " << o_.width << "x" << o_.height << ", not within 2048x2048");
@@ -102,7 +102,7 @@ void GvFakeCamera::Fill(ArvBuffer* buffer, void* self_data, uint32_t, uint32_t, 
   if (type >= 0 && size_t(w) * size_t(h) * CV_ELEM_SIZE(type) == payload) {
     cv::Mat out(h, w, type, data);
     try {  // never throw through Aravis's C thread
-      const cv::Mat img = self->o_.frame(k);
+      const cv::Mat img = self->o_.frame(k, int64_t(arv_buffer_get_timestamp(buffer)));
       if (img.rows == h && img.cols == w && img.type() == type) return img.copyTo(out);
     } catch (...) {
     }

@@ -26,9 +26,10 @@ namespace panoptes::hw {
 struct GvFakeCameraOptions {
   std::string address = "127.0.0.1";  // an IPv4 address in 127.0.0.0/8 held by an interface
   std::string serial = "GV01";        // the device id is then "Aravis-<serial>"
-  // The k-th frame: CV_8UC1 for Mono8, CV_16UC1 for Mono16 (whichever the driver selects), of
-  // the camera's size. A frame of the wrong size or depth goes out as zeros (fill_errors()).
-  std::function<cv::Mat(int64_t frame_index)> frame;
+  // The k-th frame, with the device timestamp it goes out with (after retime; 0 for the size
+  // probe): CV_8UC1 for Mono8, CV_16UC1 for Mono16 (whichever the driver selects), of the
+  // camera's size. A frame of the wrong size or depth goes out as zeros (fill_errors()).
+  std::function<cv::Mat(int64_t frame_index, int64_t stamp_ns)> frame;
   // Optional: the frame's device timestamp from the one the fake camera took when its timer woke
   // (a trigger's time instead of the thread's wake-up, a few ms late on a busy host).
   std::function<int64_t(int64_t stamp_ns)> retime;

@@ -1,10 +1,11 @@
 #include "hw/emulators/rig_emulator.h"
 
 #include <algorithm>
-#include <optional>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -92,6 +93,18 @@ struct RigEmulator::Camera {
   std::unique_ptr<GvFakeCamera> fake;
   int64_t half_period_ns = 0;
   cv::Mat blank;  // outside the sequence: the camera sees nothing
+  std::optional<size_t> last_shown;
+  std::atomic<int64_t> skipped{0};  // source frames between two shown ones, never shown
+
+  // The frame of source time s (blank outside the sequence); a tick the fake camera's timer
+  // missed (it woke a period late) leaves a source frame out, counted.
+  cv::Mat Shown(int64_t s) {
+    const auto k = NearestAt(times, s, half_period_ns);
+    if (!k) return blank;
+    if (last_shown && *k > *last_shown + 1) skipped += int64_t(*k - *last_shown - 1);
+    if (!last_shown || *k > *last_shown) last_shown = k;
+    return At(*k);
+  }
 
   // Frame k, decoded once (the emulated time only moves forward).
   cv::Mat At(size_t k) {
@@ -231,10 +244,7 @@ void RigEmulator::StartCamera(const io::DatasetReader& dataset, const std::strin
   const int64_t period = std::llround(1e9 / rate);
   auto tick = [period](int64_t t) { return (t + period / 2) / period * period; };
   g.retime = tick;
-  g.frame = [this, c, tick](int64_t) {
-    const auto k = NearestAt(c->times, ToSource(tick(RealtimeNs())), c->half_period_ns);
-    return k ? c->At(*k) : c->blank;
-  };
+  g.frame = [this, c](int64_t, int64_t stamp_ns) { return c->Shown(ToSource(stamp_ns)); };  // the frame its stamp says
   cam->fake = std::make_unique<GvFakeCamera>(g);
   AravisCameraOptions d;
   d.id = g.address;
@@ -326,6 +336,12 @@ void RigEmulator::StartImu(const io::DatasetReader& dataset, const std::string& 
   s << name << ": mpu9150 bus emulated (" << samples.size() << " samples, " << d.options.sample_rate_hz << " Hz, +-"
     << d.options.gyro_fs_dps << " dps, +-" << d.options.accel_fs_g << " g; the recorder runs the chip)";
   served_.push_back(s.str());
+}
+
+std::map<std::string, int64_t> RigEmulator::SkippedFrames() const {
+  std::map<std::string, int64_t> out;
+  for (const auto& c : cameras_) out[c->sensor] = c->skipped;
+  return out;
 }
 
 void RigEmulator::Stop() {

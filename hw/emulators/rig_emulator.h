@@ -55,6 +55,9 @@ class RigEmulator {
   int64_t ToSource(int64_t realtime_ns) const;
   // One line per device served: "<sensor>: <driver> <where> (<what>)".
   const std::vector<std::string>& served() const { return served_; }
+  // Per camera: source frames its fake camera never showed (its timer woke a period late, on a
+  // busy host, and the next tick showed the next frame). A recording lacks exactly these.
+  std::map<std::string, int64_t> SkippedFrames() const;
   void Stop();  // every device, within ~100 ms; idempotent
 
  private:

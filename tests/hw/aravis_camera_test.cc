@@ -36,7 +36,7 @@ cv::Mat Generated(int64_t k, int type) {
 
 GvFakeCameraOptions Fake(int type, double loss = 0) {
   GvFakeCameraOptions o;
-  o.frame = [type](int64_t k) { return Generated(k, type); };
+  o.frame = [type](int64_t k, int64_t) { return Generated(k, type); };
   o.gvsp_lost_packet_ratio = loss;
   o.loss_seed = 7;
   return o;

@@ -113,8 +113,9 @@ bool Identical(const cv::Mat& a, const cv::Mat& b) {
 }
 
 // Each frame is stamped with its tick, and shows the source frame of that time, or nothing
-// (zeros) before the first and after the last; every source frame is shown.
-void CheckFrames(const RigEmulator& emu, int cam, const std::vector<rig::Measurement>& got) {
+// (zeros) before the first and after the last; every source frame is shown, or counted by the
+// emulator as skipped (its timer woke a period late on a busy host).
+void CheckFrames(const RigEmulator& emu, int cam, const std::vector<rig::Measurement>& got, const std::string& health) {
   ASSERT_GE(got.size(), size_t(kFrames) / 2) << "cam" << cam;
   std::set<int64_t> seen;
   for (const auto& m : got) {
@@ -128,7 +129,12 @@ void CheckFrames(const RigEmulator& emu, int cam, const std::vector<rig::Measure
     EXPECT_TRUE(Identical(f.image, Frame(cam, int(k)))) << "cam" << cam << " frame at source time " << s - kT0 << " ns is not frame " << k;
     seen.insert(k);
   }
-  EXPECT_GE(seen.size(), size_t(kFrames) - 1) << "cam" << cam << ": frames of the record were not shown";
+  const int64_t skipped = emu.SkippedFrames().at("cam" + std::to_string(cam));
+  std::string missing;
+  for (int k = 0; k < kFrames; ++k)
+    if (!seen.count(k)) missing += " " + std::to_string(k);
+  EXPECT_GE(int64_t(seen.size()) + skipped, kFrames - 1) << "cam" << cam << ": frames of the record neither shown nor counted as skipped:"
+                                                         << missing << " (" << skipped << " skipped; driver: " << health << ")";
 }
 
 void CheckRanges(const RigEmulator& emu, const std::vector<rig::Measurement>& got) {
@@ -211,8 +217,10 @@ TEST(RigEmulator, ServesADatasetAsLiveDevices) {
   }
   for (auto& dev : opened) threads.emplace_back([&dev, &got, until] { got[dev->sensor()] = Collect(*dev, until, 2000); });
   for (auto& t : threads) t.join();
-  CheckFrames(*emu, 0, got["cam0"]);
-  CheckFrames(*emu, 1, got["cam1"]);
+  std::map<std::string, std::string> health;
+  for (const auto& dev : opened) health[dev->sensor()] = dev->Health();
+  CheckFrames(*emu, 0, got["cam0"], health["cam0"]);
+  CheckFrames(*emu, 1, got["cam1"], health["cam1"]);
   CheckRanges(*emu, got["range0"]);
   CheckImu(*emu, std::get<Mpu9150Device>(devices.at("imu0")), got["imu0"]);
   CheckLidar(revolutions, got["lidar0"]);

@@ -233,7 +233,7 @@ std::vector<std::unique_ptr<hw::GvFakeCamera>> FakeCameras(std::string* why, std
       g.address = Address(cam);
       g.serial = CamName(cam);
       g.width = kWidth, g.height = kHeight;
-      g.frame = [&scene, cam](int64_t k) { return scene.Frame(cam, k); };
+      g.frame = [&scene, cam](int64_t k, int64_t) { return scene.Frame(cam, k); };
       // Its thread: the GVSP sender (the frame's copy, the packets, the kernel's loopback delivery).
       fakes.push_back(BornDuring("fake_cameras", labels, [&] { return std::make_unique<hw::GvFakeCamera>(g); }));
     }

@@ -168,6 +168,9 @@ void Emulate(const EmulateOptions& o) {
     const int64_t until = emu->end_realtime_ns() + 500'000'000;
     while (!g_signal && RealtimeNs() < until) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  emu->Stop();
+  for (const auto& [camera, n] : emu->SkippedFrames())
+    if (n > 0) std::printf("%s: %lld source frames never shown (the fake camera's timer woke a period late)\n", camera.c_str(), static_cast<long long>(n));
   emu.reset();  // every emulator stopped before the exit
   std::fflush(nullptr);
   if (code != 0) std::exit(code);
