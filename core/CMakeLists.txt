@@ -42,6 +42,7 @@ panoptes_add_library(core
     pano/fusion.cc
     pano/registration.cc
     pano/replay.cc
+    pano/roi_pipeline.cc
     pano/roi.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_flann opencv_video
   PRIVATE_LINKS TBB::tbb yaml-cpp)

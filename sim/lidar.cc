@@ -36,14 +36,17 @@ bool Vlp16Model::IsValid(std::string* why) const {
 
 rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const geometry::Pose& T_world_lidar, const Vlp16Model& m,
                                  uint64_t seed, uint64_t scan_index, int64_t t0_ns, const std::string& sensor) {
+  return SimulateVlp16Scan(scene, [&T_world_lidar](int64_t) { return T_world_lidar; }, m, seed, scan_index, t0_ns, sensor);
+}
+
+rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const std::function<geometry::Pose(int64_t t_ns)>& T_world_lidar_at,
+                                 const Vlp16Model& m, uint64_t seed, uint64_t scan_index, int64_t t0_ns, const std::string& sensor) {
   std::string why;
   PANOPTES_INPUT_CHECK(m.IsValid(&why), "lidar model", why);
   rig::LidarScan scan;
   scan.t_ns = t0_ns;
   scan.sensor = sensor;
   const CounterRng rng(seed, CounterRng::StreamId(sensor + "/vlp16_noise"));
-  const Eigen::Vector3f org = T_world_lidar.translation().cast<float>();
-  const Eigen::Matrix3d R = T_world_lidar.linear();
   const int cycles = int(std::floor(1e6 / (m.rotation_hz * kVlp16CyclePeriodUs)));
   const double omega = 2 * M_PI * m.rotation_hz;  // rad/s
   // Footprint: centre and the four edge midpoints of the divergence ellipse, equal energy.
@@ -53,7 +56,10 @@ rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const geometry::Pose&
     int mesh;
   };
   std::vector<Hit> hits;
-  for (int c = 0; c < cycles; ++c)
+  for (int c = 0; c < cycles; ++c) {
+    const geometry::Pose T_world_lidar = T_world_lidar_at(t0_ns + std::llround(c * kVlp16CyclePeriodUs * 1e3));
+    const Eigen::Vector3f org = T_world_lidar.translation().cast<float>();
+    const Eigen::Matrix3d R = T_world_lidar.linear();
     for (int k = 0; k < 16; ++k) {
       const double t_us = c * kVlp16CyclePeriodUs + k * kVlp16FiringPeriodUs;
       const double az = omega * t_us * 1e-6, el = kVlp16ElevationDeg[k] * kDeg;
@@ -112,6 +118,7 @@ rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const geometry::Pose&
         scan.points.push_back(p);
       }
     }
+  }
   return scan;
 }
 

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "core/geometry/pose.h"
@@ -46,5 +47,9 @@ using rig::Vlp16Ring;
 // `scan_index` key the noise (counter-based).
 rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const geometry::Pose& T_world_lidar, const Vlp16Model& model,
                                  uint64_t seed, uint64_t scan_index, int64_t t0_ns, const std::string& sensor);
+// The same from a moving sensor: each firing cycle (55.296 us) cast from T_world_lidar_at(its
+// time), its points in the lidar's frame at that time (as a real revolution from a moving rig).
+rig::LidarScan SimulateVlp16Scan(const EmbreeScene& scene, const std::function<geometry::Pose(int64_t t_ns)>& T_world_lidar_at,
+                                 const Vlp16Model& model, uint64_t seed, uint64_t scan_index, int64_t t0_ns, const std::string& sensor);
 
 }  // namespace panoptes::sim

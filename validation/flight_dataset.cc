@@ -54,7 +54,9 @@ bool FlightDatasetOptions::IsValid(std::string* why) const {
   else if (!(camera_rate_hz > 0 && camera_rate_hz <= 60)) os << "camera_rate_hz must be within (0, 60]";
   else if (!(speed_mps >= 0 && speed_mps <= 100)) os << "speed must be within 0..100 m/s";
   else if (!(altitude_m > 2 && altitude_m < 500)) os << "altitude must be within (2, 500) m";
-  else if (!lidar.IsValid(why)) return false;
+  else if (!(trigger_delay_s >= 0 && trigger_delay_s <= 600)) os << "trigger_delay_s must be within 0..600 s";
+  else if (!(rangefinder_rate_hz >= 0 && rangefinder_rate_hz <= 1000)) os << "rangefinder_rate_hz must be within 0..1000";
+  else if (!lidar.IsValid(why) || !rangefinder.IsValid(why)) return false;
   else return true;
   *why = os.str();
   return false;
@@ -63,7 +65,7 @@ bool FlightDatasetOptions::IsValid(std::string* why) const {
 struct FlightSource::Impl {
   Impl(const Scenario& s, const sim::ImuModel& imu, const FlightDatasetOptions& o)
       : city(scenes::LoadGltf(o.city_gltf.empty() ? DefaultCityGltf() : o.city_gltf).scene),
-        body(o.ground_s + o.flight_s + 0.5, imu.gravity, o.ground_s, o.speed_mps),
+        body(o.ground_s + o.trigger_delay_s + o.flight_s + 0.5, imu.gravity, o.ground_s, o.speed_mps),
         mounted(body, BodyFromLevelRig() * s.rig.T_rig_imu.linear()) {}
   const sim::EmbreeScene city;
   // The body flies the weave; the rig is fixed to it looking ahead; the IMU at its mounting.
@@ -82,7 +84,7 @@ FlightSource::FlightSource(const Scenario& s, const sim::ImuModel& imu, const Fl
     if (s.rig.T_rig_camera.count(c.name)) cameras_.push_back(&c);
   const int n = std::max(1, int(std::floor(o.flight_s * o.camera_rate_hz + 1e-9)));
   for (int k = 0; k < n; ++k) {
-    const int64_t trig_ns = int64_t(std::llround((o.ground_s + k / o.camera_rate_hz) * 1e9));
+    const int64_t trig_ns = int64_t(std::llround((o.ground_s + o.trigger_delay_s + k / o.camera_rate_hz) * 1e9));
     triggers_.push_back(kDatasetEpochNs + trig_ns);
     for (const SimCamera* c : cameras_) {
       const CounterRng jitter(s.seed, CounterRng::StreamId("flight/trigger/" + c->name));
@@ -90,6 +92,10 @@ FlightSource::FlightSource(const Scenario& s, const sim::ImuModel& imu, const Fl
     }
   }
   std::stable_sort(frames_.begin(), frames_.end(), [](const Frame& a, const Frame& b) { return a.t_ns < b.t_ns; });
+  if (o.rangefinder_rate_hz > 0)  // from take-off to half a revolution past the last trigger
+    for (int64_t t = int64_t(std::llround(o.ground_s * 1e9)); kDatasetEpochNs + t <= triggers_.back() + int64_t(0.5e9 / o.lidar.rotation_hz);
+         t += int64_t(std::llround(1e9 / o.rangefinder_rate_hz)))
+      readings_.push_back(kDatasetEpochNs + t);
 }
 
 FlightSource::~FlightSource() = default;
@@ -108,17 +114,23 @@ std::optional<rig::Measurement> FlightSource::Next() {
   const int64_t t_imu = next_imu_ < imu_.size() ? imu_[next_imu_].t_ns : kNone;
   const int64_t t_scan = next_scan_ < triggers_.size() ? triggers_[next_scan_] - half_rev : kNone;
   const int64_t t_frame = next_frame_ < frames_.size() ? frames_[next_frame_].t_ns : kNone;
-  if (t_imu == kNone && t_scan == kNone && t_frame == kNone) return std::nullopt;
-  if (t_imu <= t_scan && t_imu <= t_frame) {
+  const int64_t t_range = next_reading_ < readings_.size() ? readings_[next_reading_] : kNone;
+  if (t_imu == kNone && t_scan == kNone && t_frame == kNone && t_range == kNone) return std::nullopt;
+  if (t_imu <= t_scan && t_imu <= t_frame && t_imu <= t_range) {
     const rig::ImuSample& smp = imu_[next_imu_++];
     return rig::Measurement{"imu0", {-1, -1, smp.t_ns}, smp};
   }
-  if (t_scan <= t_frame) {
-    // The revolution centred on the trigger, cast from the rig's pose there.
+  if (t_scan <= t_frame && t_scan <= t_range) {
+    // The revolution centred on the trigger, each firing cast from the rig's pose at its time.
     const int k = int(next_scan_++);
-    const auto simulated = sim::SimulateVlp16Scan(impl_->city, T_city_rig(triggers_[size_t(k)]) * s_.rig.T_rig_lidar, o_.lidar,
-                                                  StreamSeed(s_.seed, "flight/lidar"), uint64_t(k), t_scan, "lidar0");
+    const auto T_city_lidar = [this](int64_t t) { return T_city_rig(t) * s_.rig.T_rig_lidar; };
+    const auto simulated = sim::SimulateVlp16Scan(impl_->city, T_city_lidar, o_.lidar, StreamSeed(s_.seed, "flight/lidar"), uint64_t(k), t_scan, "lidar0");
     return rig::Measurement{"lidar0", {-1, -1, t_scan}, ThroughVlp16Packets(simulated, o_.lidar)};
+  }
+  if (t_range <= t_frame) {
+    const uint64_t k = next_reading_++;
+    return rig::Measurement{"range0", {-1, -1, t_range}, sim::MeasureRange(impl_->city, T_city_rig(t_range) * s_.rig.T_rig_rangefinder, o_.rangefinder,
+                                                                          StreamSeed(s_.seed, "flight/lrf"), k, t_range, "range0")};
   }
   const Frame& f = frames_[next_frame_++];
   const geometry::Pose T_city_cam = T_city_rig(f.t_ns) * s_.rig.T_rig_camera.at(f.camera->name);
@@ -143,6 +155,7 @@ int SimulateFlightDataset(const Scenario& s, const sim::ImuModel& imu, const Fli
   w.AddSensor(seq, "imu0", ImuSensorYaml(s, imu));
   for (const SimCamera* c : source.cameras()) w.AddSensor(seq, c->name, CameraSensorYaml(*c, o.camera_rate_hz));
   w.AddSensor(seq, "lidar0", LidarSensorYaml(o.lidar));
+  if (o.rangefinder_rate_hz > 0) w.AddSensor(seq, "range0", RangefinderSensorYaml(o.rangefinder, o.rangefinder_rate_hz));
   std::vector<rig::ImuSample> imu_batch;
   int rendered = 0;
   while (auto m = source.Next()) {
@@ -151,6 +164,8 @@ int SimulateFlightDataset(const Scenario& s, const sim::ImuModel& imu, const Fli
       if (imu_batch.size() >= 4096) w.Write(seq, "imu0", imu_batch), imu_batch.clear();
     } else if (auto* scan = std::get_if<rig::LidarScan>(&m->data)) {
       w.Write(seq, *scan);
+    } else if (auto* reading = std::get_if<rig::RangeReading>(&m->data)) {
+      w.Write(seq, *reading);
     } else if (auto* frame = std::get_if<rig::ImageFrame>(&m->data)) {
       w.Write(seq, *frame);
       if (o.progress) o.progress(++rendered, int(source.frames()), "flight " + frame->sensor);

@@ -5,10 +5,10 @@
 // `flight` in the dataset layout (core/io/dataset.h) that `panoptes pano` reads, with the truth
 // in DIR/truth/: rig.yaml and flight.csv (the rig's pose in the city at each trigger).
 //
-// Simplifications, named: the rig's position comes from the trajectory, the IMU sits at the rig
-// origin (its 0.1 m lever arm's accelerations, below 3 mm/s^2 here, are left out), and each
-// lidar revolution is cast from the rig's pose at its trigger (a still rig for 0.1 s: its
-// points carry their firing times, but the motion within a revolution is not simulated).
+// Each lidar revolution is cast firing by firing from the rig's pose at the firing's time (the
+// motion within a revolution, as a real VLP-16 on a moving rig records it). Simplifications,
+// named: the rig's position comes from the trajectory, and the IMU sits at the rig origin (its
+// 0.1 m lever arm's accelerations, below 3 mm/s^2 here, are left out).
 #pragma once
 
 #include <functional>
@@ -20,6 +20,7 @@
 #include "core/rig/source.h"
 #include "sim/imu_simulator.h"
 #include "sim/lidar.h"
+#include "sim/rangefinder.h"
 #include "validation/scenario.h"
 
 namespace panoptes::validation {
@@ -33,7 +34,12 @@ struct FlightDatasetOptions {
   double speed_mps = 15;
   // Where the flight starts on the line and its mean height above the street.
   double start_along_m = 80, altitude_m = 12;
+  double trigger_delay_s = 0;  // the first trigger this long after take-off
   sim::Vlp16Model lidar;
+  // The rig's rangefinder (fixed along its beam, T_rig_rangefinder) in tracking mode from
+  // take-off; 0: none.
+  double rangefinder_rate_hz = 10;
+  sim::RangefinderModel rangefinder;
   std::function<void(int, int, const std::string&)> progress;
 
   bool IsValid(std::string* why) const;
@@ -41,8 +47,9 @@ struct FlightDatasetOptions {
 
 // The flight as a measurement stream: the simulator beside the dataset reader (io::DatasetSource)
 // and the drivers (hw::Device) behind rig::MeasurementSource. The IMU's samples, every camera's
-// frame at its (jittered) trigger, rendered only when the stream reaches it, and the revolution
-// centred on each trigger, in rig-time order (ties: IMU, lidar, cameras in rig order). Each
+// frame at its (jittered) trigger, rendered only when the stream reaches it, the revolution
+// centred on each trigger and the rangefinder's readings, in rig-time order (ties: IMU, lidar,
+// rangefinder, cameras in rig order). Each
 // measurement's rig time is the simulated truth; it has no device or host time (-1).
 class FlightSource : public rig::MeasurementSource {
  public:
@@ -70,7 +77,8 @@ class FlightSource : public rig::MeasurementSource {
   };
   std::vector<Frame> frames_;  // in time order
   std::vector<rig::ImuSample> imu_;
-  size_t next_imu_ = 0, next_frame_ = 0, next_scan_ = 0;
+  std::vector<int64_t> readings_;  // the rangefinder's times
+  size_t next_imu_ = 0, next_frame_ = 0, next_scan_ = 0, next_reading_ = 0;
 };
 
 // Writes the dataset (sequence "flight") from FlightSource, with the truth; `imu` is the simulated

@@ -120,6 +120,16 @@ io::SensorYaml LidarSensorYaml(const sim::Vlp16Model& m) {
   return lidar;
 }
 
+io::SensorYaml RangefinderSensorYaml(const sim::RangefinderModel& m, double rate_hz) {
+  io::SensorYaml lrf;
+  lrf.type = io::SensorType::kRangefinder;
+  lrf.comment = "laser rangefinder; T_BS not known before calibration";
+  lrf.model = "Disto D2 class";
+  lrf.rate_hz = rate_hz;
+  lrf.range_sigma_m = m.noise_sigma_m;
+  return lrf;
+}
+
 std::vector<rig::ImuSample> Shifted(std::vector<rig::ImuSample> samples, int64_t t0) {
   for (auto& smp : samples) smp.t_ns += t0;
   return samples;
@@ -249,12 +259,7 @@ int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDat
   // fix the hit's position across the beam, the origin).
   next_sequence("lrf", io::SequenceKind::kRangefinder);
   rec.AddCamera("lrf", ref);
-  io::SensorYaml lrf;
-  lrf.type = io::SensorType::kRangefinder;
-  lrf.comment = "laser rangefinder; T_BS not known before calibration";
-  lrf.model = "Disto D2 class";
-  lrf.range_sigma_m = o.rangefinder.noise_sigma_m;
-  w.AddSensor("lrf", "range0", lrf);
+  w.AddSensor("lrf", "range0", RangefinderSensorYaml(o.rangefinder, 0));
   sim::BeamViewOptions bo;
   bo.views = o.rangefinder_views;
   bo.range_min_m = 2.5;

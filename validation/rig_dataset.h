@@ -43,6 +43,7 @@ constexpr int64_t kDatasetEpochNs = 1'700'000'000'000'000'000;  // the recording
 io::SensorYaml CameraSensorYaml(const SimCamera& camera, double rate_hz);
 io::SensorYaml ImuSensorYaml(const Scenario& scenario, const sim::ImuModel& imu);
 io::SensorYaml LidarSensorYaml(const sim::Vlp16Model& lidar);
+io::SensorYaml RangefinderSensorYaml(const sim::RangefinderModel& rangefinder, double rate_hz);  // 0: on request
 std::vector<rig::ImuSample> Shifted(std::vector<rig::ImuSample> samples, int64_t t0_ns);
 // A simulated revolution as a capture gives it: through the VLP-16's UDP packets and the decoder
 // (2 mm ranges, 0.01 deg azimuths).

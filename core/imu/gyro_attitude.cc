@@ -177,6 +177,12 @@ std::optional<Eigen::Quaterniond> AttitudeTracker::At(int64_t t_ns, int64_t max_
   return a.q_world_imu.slerp(double(t_ns - a.t_ns) / double(b.t_ns - a.t_ns), b.q_world_imu);
 }
 
+void AttitudeTracker::Forget(int64_t t_ns) {
+  auto it = std::upper_bound(track_.begin(), track_.end(), t_ns, [](int64_t t, const AttitudeSample& a) { return t < a.t_ns; });
+  if (it - track_.begin() < 4096) return;  // in batches: erasing the front is linear
+  track_.erase(track_.begin(), it - 1);
+}
+
 std::vector<AttitudeSample> TrackAttitude(const std::vector<rig::ImuSample>& samples, double rest_s, double g0,
                                           const std::string& source, const MahonyOptions& options) {
   AttitudeTracker tracker(rest_s, g0, source, options);

@@ -103,6 +103,9 @@ class AttitudeTracker {
   // null before the first, past the last by more than `max_gap_ns`, or inside a gap between two
   // samples wider than `max_gap_ns`.
   std::optional<Eigen::Quaterniond> At(int64_t t_ns, int64_t max_gap_ns) const;
+  // Drops the tracked samples before t_ns but the last of them (a live view's bounded memory);
+  // At() earlier than that is then null.
+  void Forget(int64_t t_ns);
 
  private:
   void Start();

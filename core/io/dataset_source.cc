@@ -49,12 +49,18 @@ void DatasetSource::Push(size_t i) {
 }
 
 std::optional<rig::Measurement> DatasetSource::Next() {
-  if (heads_.empty()) return std::nullopt;
-  const Head h = heads_.top();
-  heads_.pop();
+  Head h;
+  size_t k = 0;
+  for (;;) {
+    if (heads_.empty()) return std::nullopt;
+    h = heads_.top();
+    heads_.pop();
+    k = streams_[h.stream].next++;
+    Push(h.stream);
+    const Stream& s = streams_[h.stream];
+    if (s.files.empty() || !o_.read_file || o_.read_file(s.sensor, h.rig_ns)) break;
+  }
   Stream& s = streams_[h.stream];
-  const size_t k = s.next++;
-  Push(h.stream);
   if (o_.recorded_pace) {
     if (!first_rig_ns_) first_rig_ns_ = h.rig_ns, start_ = std::chrono::steady_clock::now();
     std::this_thread::sleep_until(start_ + std::chrono::nanoseconds(int64_t(double(h.rig_ns - *first_rig_ns_) / o_.speed)));

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <queue>
@@ -24,6 +25,8 @@ struct DatasetSourceOptions {
   std::set<std::string> sensors;  // only these (empty: every sensor of the sequence but targets)
   bool recorded_pace = false;     // sleep so that measurements come at their recorded spacing
   double speed = 1;               // with recorded_pace: 2 = twice as fast
+  // Frames and revolutions for which this is false are passed over unread (null: all are read).
+  std::function<bool(const std::string& sensor, int64_t rig_ns)> read_file;
   bool IsValid(std::string* why) const;
 };
 

@@ -1,6 +1,8 @@
 // The simulator as a measurement stream (validation::FlightSource): what it streams is what the
 // dataset it writes reads back as through io::DatasetSource — the same sensors in the same
-// rig-time order, frames bit for bit, IMU samples and lidar returns to the files' precision.
+// rig-time order, frames bit for bit, IMU samples and lidar returns to the files' precision —
+// and the one ROI path (pano::RoiPipeline) gives the same ROI, bit for bit, on the live
+// simulator's stream and on its recording replayed (pano::ReplayDataset, what `pano` runs).
 #include "validation/flight_dataset.h"
 
 #include <filesystem>
@@ -11,21 +13,43 @@
 #include "core/common/counter_rng.h"
 #include "core/io/dataset.h"
 #include "core/io/dataset_source.h"
+#include "core/pano/replay.h"
 #include "sim/imu_simulator.h"
+#include "validation/rig_dataset.h"
 
 namespace panoptes::validation {
 namespace {
 
 namespace fs = std::filesystem;
 
-TEST(FlightSource, StreamsWhatItsDatasetReadsBackAs) {
-  auto scenario = DefaultScenario(DefaultScenesDir(), /*quick=*/true);
-  const sim::ImuModel imu = sim::ImuPreset("mpu9150", StreamSeed(scenario.seed, "imu/device"));
-  FlightDatasetOptions o;
-  o.dir = (fs::temp_directory_path() / ("panoptes_flight_source_" + std::to_string(::getpid()))).string();
-  fs::remove_all(o.dir);
-  o.ground_s = 1, o.flight_s = 0.2, o.camera_rate_hz = 5;
-  SimulateFlightDataset(scenario, imu, o);
+// One flight: 1 s of rest, one trigger 0.3 s after take-off, written once for the suite.
+class FlightSourceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scenario_ = new Scenario(DefaultScenario(DefaultScenesDir(), /*quick=*/true));
+    imu_ = new sim::ImuModel(sim::ImuPreset("mpu9150", StreamSeed(scenario_->seed, "imu/device")));
+    o_.dir = (fs::temp_directory_path() / ("panoptes_flight_source_" + std::to_string(::getpid()))).string();
+    fs::remove_all(o_.dir);
+    o_.ground_s = 1, o_.flight_s = 0.2, o_.camera_rate_hz = 5, o_.trigger_delay_s = 0.3;
+    SimulateFlightDataset(*scenario_, *imu_, o_);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(o_.dir);
+    delete scenario_;
+    delete imu_;
+  }
+  static Scenario* scenario_;
+  static sim::ImuModel* imu_;
+  static FlightDatasetOptions o_;
+};
+Scenario* FlightSourceTest::scenario_ = nullptr;
+sim::ImuModel* FlightSourceTest::imu_ = nullptr;
+FlightDatasetOptions FlightSourceTest::o_;
+
+TEST_F(FlightSourceTest, StreamsWhatItsDatasetReadsBackAs) {
+  const Scenario& scenario = *scenario_;
+  const sim::ImuModel& imu = *imu_;
+  const FlightDatasetOptions& o = o_;
   io::DatasetReader reader(o.dir);
   io::DatasetSource recorded(reader, "flight", nullptr);
   FlightSource simulated(scenario, imu, o);
@@ -60,9 +84,44 @@ TEST(FlightSource, StreamsWhatItsDatasetReadsBackAs) {
   }
   EXPECT_EQ(counts["lidar0"], 1);
   EXPECT_EQ(counts["cam0_vis"], 1);
-  EXPECT_GT(counts["imu0"], 200);  // 1.7 s at 200 Hz
+  EXPECT_EQ(counts["range0"], 4);  // 10 Hz from take-off (1.0 s) to 50 ms past the trigger (1.3 s)
+  EXPECT_GT(counts["imu0"], 300);  // 2 s at 200 Hz
   EXPECT_EQ(simulated.frames(), simulated.cameras().size());
-  fs::remove_all(o.dir);
+}
+
+TEST_F(FlightSourceTest, TheRoiPathGivesTheSameFramesLiveAndReplayed) {
+  const rig::Rig rig = scenario_->TruthRig();
+  pano::ReplayOptions replay;
+  pano::RoiPipelineOptions& p = replay.pipeline;
+  p.roi.width = 256, p.roi.height = 192, p.roi.look_az_deg = 22;
+  for (const auto range : {pano::RangeSource::kLidar, pano::RangeSource::kRangefinder}) {
+    p.range = range;
+    std::vector<pano::RoiFrame> replayed, live;
+    pano::ReplayDataset(io::DatasetReader(o_.dir), rig, replay, [&](pano::RoiFrame&& f) { replayed.push_back(std::move(f)); });
+    pano::RoiPipelineOptions lp = p;  // what ReplayDataset takes from the dataset's files
+    lp.gravity_mps2 = imu_->gravity;
+    lp.imu_rate_hz = ImuSensorYaml(*scenario_, *imu_).rate_hz;
+    lp.lidar_rate_hz = o_.lidar.rotation_hz;
+    pano::RoiPipeline pipeline(rig, scenario_->rig.reference, lp);
+    FlightSource source(*scenario_, *imu_, o_);
+    while (auto m = source.Next())
+      for (auto& f : pipeline.Feed(*m)) live.push_back(std::move(f));
+    for (auto& f : pipeline.Finish()) live.push_back(std::move(f));
+    ASSERT_EQ(live.size(), 1u) << pano::RangeSourceName(range);
+    ASSERT_EQ(replayed.size(), 1u);
+    EXPECT_EQ(live[0].t_ns, replayed[0].t_ns);
+    EXPECT_EQ(cv::norm(live[0].fused, replayed[0].fused, cv::NORM_INF), 0) << pano::RangeSourceName(range);
+    ASSERT_EQ(live[0].layers.size(), replayed[0].layers.size());
+    for (size_t l = 0; l < live[0].layers.size(); ++l)
+      EXPECT_EQ(cv::norm(live[0].layers[l].image, replayed[0].layers[l].image, cv::NORM_INF), 0) << live[0].layers[l].name;
+    auto a = live[0].info, b = replayed[0].info;
+    a.erase("seconds"), b.erase("seconds");
+    EXPECT_EQ(a, b);
+    if (range == pano::RangeSource::kLidar) {  // the revolution was deskewed, every point of it
+      EXPECT_GT(a["range_points"].get<int>(), 1000);
+      EXPECT_EQ(a["lidar_points_deskewed"], a["range_points"]);
+    }
+  }
 }
 
 }  // namespace

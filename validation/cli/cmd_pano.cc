@@ -38,6 +38,7 @@ void RegisterPano(CLI::App& app) {
     std::string range = "lidar", depth = "continuous", fusion = "thermal-priority", blend = "feather";
     std::string frames;
     double sync_ms = 5, rest_s = 1, fps = 0;
+    bool no_deskew = false;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("pano", "The paper's region of interest (METHOD.md 7) on a dataset sequence: horizon from the "
@@ -63,6 +64,8 @@ void RegisterPano(CLI::App& app) {
       ->check(CLI::IsMember({"vis", "thermal-priority", "alpha", "colormap"}));
   cmd->add_option("--blend", o->blend, "the visible layers: feather | multiband (5 Laplacian bands; no ghosting of fine detail)")
       ->capture_default_str()->check(CLI::IsMember({"feather", "multiband"}));
+  cmd->add_flag("--no-deskew", o->no_deskew, "use each lidar point as measured (default: turned to the frame's time with the "
+                                            "attitude at its firing time)");
   cmd->add_option("--sync-ms", o->sync_ms, "a camera's frame joins the reference's within this, ms")->capture_default_str()->check(Positive());
   cmd->add_option("--rest-s", o->rest_s, "the IMU record's rest at its start, seconds (the attitude filter starts there)")
       ->capture_default_str()->check(Positive());
@@ -73,8 +76,9 @@ void RegisterPano(CLI::App& app) {
   cmd->add_option("--out", o->out, "output directory")->required();
   cmd->callback([o] {
     const bool all = o->frames == "all";
-    pano::ReplayOptions r;
-    r.sequence = o->sequence;
+    pano::ReplayOptions replay;
+    replay.sequence = o->sequence;
+    pano::RoiPipelineOptions& r = replay.pipeline;
     double w = 0, h = 0;
     PANOPTES_INPUT_CHECK(ParsePair(o->size, 'x', &w, &h) && w == int(w) && h == int(h), "--size", "'" << o->size << "' is not WxH in pixels");
     r.roi.width = int(w), r.roi.height = int(h);
@@ -93,6 +97,7 @@ void RegisterPano(CLI::App& app) {
     r.depth = o->depth == "paper" ? pano::DepthMethod::kPaper : pano::DepthMethod::kContinuous;
     pano::ParseFusionMode(o->fusion, &r.fusion);
     r.sync_ms = o->sync_ms;
+    r.deskew = !o->no_deskew;
     r.blend_bands = o->blend == "multiband" ? 5 : 0;
     if (!o->imu_calibration.empty()) {
       const auto file = io::ReadAccelCalibrationJson(o->imu_calibration);
@@ -102,8 +107,8 @@ void RegisterPano(CLI::App& app) {
     r.rest_s = o->rest_s;
 
     const io::DatasetReader dataset(o->dataset);
-    pano::DatasetReplay replay(dataset, io::ReadRigYaml(o->rig), r);
-    std::vector<int64_t> times = replay.FrameTimes();
+    const rig::Rig rig = io::ReadRigYaml(o->rig);
+    std::vector<int64_t> times = pano::ReferenceFrameTimes(dataset, rig, replay);
     if (!all) {
       int64_t t = times.front();
       if (!o->frame.empty()) {
@@ -119,13 +124,14 @@ void RegisterPano(CLI::App& app) {
                                << " .. " << times.back() << ")");
       }
       times = {t};
+      r.wanted = [t](int64_t frame) { return frame == t; };
     }
     io::CreateOutputDirectory(o->out);
     nlohmann::json frames = nlohmann::json::array();
     cv::VideoWriter video;
     ProgressBar bar("pano");
-    for (size_t i = 0; i < times.size(); ++i) {
-      const auto f = replay.Render(times[i]);
+    size_t i = 0;
+    pano::ReplayDataset(dataset, rig, replay, [&](pano::RoiFrame&& f) {
       std::string png;
       if (all) {
         fs::create_directories(fs::path(o->out) / "frames");
@@ -141,14 +147,15 @@ void RegisterPano(CLI::App& app) {
         }
         video.write(f.fused);
       } else {
-        png = (fs::path(o->out) / ("roi_" + std::to_string(times[i]) + ".png")).string();
+        png = (fs::path(o->out) / ("roi_" + std::to_string(f.t_ns) + ".png")).string();
       }
       PANOPTES_INPUT_CHECK(cv::imwrite(png, f.fused), png, "cannot write PNG");
       auto info = f.info;
       info["png"] = fs::path(png).lexically_relative(o->out).string();
       frames.push_back(info);
-      bar.Update(int(i + 1), int(times.size()), std::to_string(times[i]));
-    }
+      ++i;
+      bar.Update(int(i), int(times.size()), std::to_string(f.t_ns));
+    });
     bar.Finish();
     const nlohmann::json j = {{"dataset", o->dataset}, {"rig", o->rig}, {"sequence", o->sequence},
                               {"roi", {{"width", r.roi.width}, {"height", r.roi.height}, {"fov_deg", {r.roi.fov_w_deg, r.roi.fov_h_deg}},
@@ -157,7 +164,8 @@ void RegisterPano(CLI::App& app) {
                               {"video", all ? nlohmann::json("roi.mp4") : nlohmann::json(nullptr)}, {"frames", frames}};
     const std::string jpath = (fs::path(o->out) / "pano.json").string();
     io::WriteTextFile(jpath, j.dump(2) + "\n");
-    std::printf("%zu ROI frame(s) written to %s\n", times.size(), o->out.c_str());
+    PANOPTES_INPUT_CHECK(i == times.size(), o->dataset, i << " of " << times.size() << " reference frames rendered (the rest passed over)");
+    std::printf("%zu ROI frame(s) written to %s\n", i, o->out.c_str());
   });
 }
 

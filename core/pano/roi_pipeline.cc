@@ -1,0 +1,311 @@
+#include "core/pano/roi_pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "core/common/error.h"
+#include "core/io/images.h"
+
+namespace panoptes::pano {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr size_t kMaxFramesPerCamera = 64, kMaxPending = 64, kMaxScans = 4;
+
+// The frame of `frames` nearest t_ns, if within tol_ns.
+const rig::ImageFrame* Nearest(const std::deque<rig::ImageFrame>& frames, int64_t t_ns, int64_t tol_ns) {
+  const rig::ImageFrame* best = nullptr;
+  for (const auto& f : frames)
+    if (std::llabs(f.t_ns - t_ns) <= tol_ns && (!best || std::llabs(f.t_ns - t_ns) < std::llabs(best->t_ns - t_ns))) best = &f;
+  return best;
+}
+
+const rig::Sensor* OnlyOfKind(const rig::Rig& rig, rig::SensorKind kind) {
+  for (const auto& s : rig.sensors)
+    if (s.kind == kind) return &s;
+  return nullptr;
+}
+
+nlohmann::json RegistrationJson(const PairRegistration& reg) {
+  nlohmann::json j = {{"a", reg.a}, {"b", reg.b}, {"tiles_in_overlap", reg.tiles_in_overlap}, {"tiles", reg.tiles.size()}};
+  auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  auto vec = [](const std::optional<cv::Point2d>& v) { return v ? nlohmann::json({v->x, v->y}) : nlohmann::json(nullptr); };
+  j["tile_arcmin_median"] = opt(reg.tile_arcmin_median);
+  j["tile_arcmin_p95"] = opt(reg.tile_arcmin_p95);
+  j["consistent_shift_px"] = vec(reg.consistent_shift_px);
+  j["consistent_shift_std_px"] = vec(reg.consistent_shift_std_px);
+  j["consistent_arcmin"] = opt(reg.consistent_arcmin);
+  if (!reg.consistent_arcmin) j["why_null"] = reg.why_null;
+  return j;
+}
+
+}  // namespace
+
+bool ParseRangeSource(const std::string& name, RangeSource* source) {
+  if (name == "lidar") *source = RangeSource::kLidar;
+  else if (name == "lrf") *source = RangeSource::kRangefinder;
+  else if (name == "none") *source = RangeSource::kNone;
+  else return false;
+  return true;
+}
+
+const char* RangeSourceName(RangeSource source) {
+  return source == RangeSource::kLidar ? "lidar" : source == RangeSource::kRangefinder ? "lrf" : "none";
+}
+
+bool RoiPipelineOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!roi.IsValid(why)) return false;
+  else if (!(max_edge_deg > 0 && max_edge_deg <= 180)) os << "max_edge_deg must be within (0, 180]";
+  else if (!(sync_ms > 0 && sync_ms < 1000)) os << "sync must be within (0, 1000) ms";
+  else if (!(rest_s > 0 && rest_s < 600)) os << "rest must be within (0, 600) s";
+  else if (!(gravity_mps2 > 0)) os << "gravity must be > 0";
+  else if (!(imu_rate_hz >= 0 && imu_rate_hz <= 1e5)) os << "the IMU rate must be within 0..1e5 Hz (0: from the samples)";
+  else if (!(lidar_rate_hz > 0 && lidar_rate_hz <= 100)) os << "the lidar rate must be within (0, 100] Hz";
+  else if (blend_bands < 0 || blend_bands > 12) os << "blend bands must be within 0..12";
+  else if (accel_calibration && !(accel_gravity > 0)) os << "the accelerometer calibration's gravity must be > 0";
+  else if (!registration_options.IsValid(why)) return false;
+  else return true;
+  *why = os.str();
+  return false;
+}
+
+const RoiPipelineOptions& RoiPipeline::Checked(const RoiPipelineOptions& o) {
+  std::string why;
+  PANOPTES_INPUT_CHECK(o.IsValid(&why), "pano options", why);
+  return o;
+}
+
+const rig::Sensor& RoiPipeline::TheImu(const rig::Rig& rig) {
+  const rig::Sensor* imu = OnlyOfKind(rig, rig::SensorKind::kImu);
+  PANOPTES_INPUT_CHECK(imu, "rig", "has no IMU (the horizon needs its attitude)");
+  return *imu;
+}
+
+RoiPipeline::RoiPipeline(rig::Rig rig, std::string reference, RoiPipelineOptions o)
+    : rig_(std::move(rig)), reference_(std::move(reference)), o_(Checked(o)), imu_(&TheImu(rig_)),
+      attitude_(o_.rest_s, o_.gravity_mps2, imu_->name) {
+  bool has_reference = false;
+  for (const rig::Sensor* c : rig_.Cameras()) {
+    PANOPTES_INPUT_CHECK(c->intrinsics, "rig", "camera " << c->name << " has no intrinsics");
+    cameras_.push_back({c, {}});
+    has_reference |= c->name == reference_;
+  }
+  PANOPTES_INPUT_CHECK(has_reference, "rig", "has no reference camera " << reference_);
+  if (o_.range == RangeSource::kLidar) {
+    range_sensor_ = OnlyOfKind(rig_, rig::SensorKind::kLidar);
+    PANOPTES_INPUT_CHECK(range_sensor_, "rig", "has no lidar (--range lidar)");
+  } else if (o_.range == RangeSource::kRangefinder) {
+    range_sensor_ = OnlyOfKind(rig_, rig::SensorKind::kRangefinder);
+    PANOPTES_INPUT_CHECK(range_sensor_, "rig", "has no rangefinder (--range lrf)");
+  }
+  if (o_.imu_rate_hz > 0) attitude_gap_ns_ = int64_t(2e9 / o_.imu_rate_hz);  // two sample periods
+}
+
+std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m) {
+  now_ns_ = std::max(now_ns_, m.stamp.rig_ns);
+  if (const auto* s = std::get_if<rig::ImuSample>(&m.data); s && m.sensor == imu_->name) {
+    rig::ImuSample x = *s;
+    if (o_.accel_calibration) x.accel = o_.accel_calibration->Apply(x.accel) * (o_.gravity_mps2 / o_.accel_gravity);
+    attitude_.Feed(x);
+    if (attitude_gap_ns_ == 0) {  // the rate from the median of the first 16 intervals
+      if (last_imu_ns_ >= 0) imu_intervals_.push_back(x.t_ns - last_imu_ns_);
+      if (imu_intervals_.size() == 16) {
+        std::nth_element(imu_intervals_.begin(), imu_intervals_.begin() + 8, imu_intervals_.end());
+        attitude_gap_ns_ = 2 * imu_intervals_[8];
+      }
+    }
+    last_imu_ns_ = x.t_ns;
+  } else if (const auto* f = std::get_if<rig::ImageFrame>(&m.data)) {
+    auto it = std::find_if(cameras_.begin(), cameras_.end(), [&](const Camera& c) { return c.sensor->name == m.sensor; });
+    if (it != cameras_.end()) {
+      const auto& K = *it->sensor->intrinsics;
+      PANOPTES_INPUT_CHECK(f->image.cols == K.width && f->image.rows == K.height, m.sensor + " frame at " + std::to_string(f->t_ns) + " ns",
+                           "is " << f->image.cols << "x" << f->image.rows << " but the rig's intrinsics are " << K.width << "x" << K.height);
+      auto& q = it->frames;
+      q.push_back(*f);
+      if (q.size() > kMaxFramesPerCamera) q.pop_front();
+      if (m.sensor == reference_) {
+        pending_.push_back(f->t_ns);
+        if (pending_.size() > kMaxPending) pending_.pop_front(), ++passed_over_;
+      }
+    }
+  } else if (const auto* scan = std::get_if<rig::LidarScan>(&m.data)) {
+    if (o_.range == RangeSource::kLidar && m.sensor == range_sensor_->name) {
+      scans_.push_back(*scan);
+      if (scans_.size() > kMaxScans) scans_.pop_front();
+    }
+  } else if (const auto* r = std::get_if<rig::RangeReading>(&m.data)) {
+    if (o_.range == RangeSource::kRangefinder && m.sensor == range_sensor_->name) readings_.push_back(*r);
+  }
+  return Ready(false);
+}
+
+std::vector<RoiFrame> RoiPipeline::Finish() {
+  attitude_.Finish();
+  return Ready(true);
+}
+
+std::vector<RoiFrame> RoiPipeline::Ready(bool all) {
+  std::vector<RoiFrame> out;
+  const int64_t hold = std::max(int64_t(o_.sync_ms * 1e6), attitude_gap_ns_);
+  while (!pending_.empty() && (all || (attitude_.Started() && attitude_gap_ns_ > 0 && now_ns_ > pending_.front() + hold &&
+                                        now_ns_ > ScanEnd(pending_.front()) + attitude_gap_ns_))) {
+    const int64_t t = pending_.front();
+    pending_.pop_front();
+    if (o_.wanted && !o_.wanted(t)) {
+      ++passed_over_;
+      continue;
+    }
+    out.push_back(Render(t));
+  }
+  Prune();
+  return out;
+}
+
+// Drops what no frame still to come can use: frames and readings more than the sync tolerance
+// before the oldest frame waiting (or the stream's time), attitude samples a second before it.
+void RoiPipeline::Prune() {
+  const int64_t sync = int64_t(o_.sync_ms * 1e6);
+  const int64_t oldest = pending_.empty() ? now_ns_ : std::min(pending_.front(), now_ns_);
+  if (oldest == INT64_MIN) return;
+  for (auto& c : cameras_)
+    while (!c.frames.empty() && c.frames.front().t_ns < oldest - 2 * sync) c.frames.pop_front();
+  while (!readings_.empty() && readings_.front().t_ns < oldest - 2 * sync) readings_.pop_front();
+  attitude_.Forget(oldest - 1'000'000'000);
+}
+
+const rig::LidarScan* RoiPipeline::ScanAt(int64_t t) const {
+  if (o_.range != RangeSource::kLidar) return nullptr;
+  // The revolution that contains the frame (its start within one period before it).
+  const int64_t period = int64_t(1e9 / o_.lidar_rate_hz);
+  const rig::LidarScan* scan = nullptr;
+  for (const auto& s : scans_)
+    if (s.t_ns <= t && t - s.t_ns <= period) scan = &s;
+  return scan;
+}
+
+// The last firing of the revolution that contains t (t where none does): its deskew needs the
+// attitude up to there.
+int64_t RoiPipeline::ScanEnd(int64_t t) const {
+  const rig::LidarScan* scan = ScanAt(t);
+  if (!scan) return t;
+  int64_t end = t;
+  for (const auto& p : scan->points) end = std::max(end, p.t_ns);
+  return end;
+}
+
+std::vector<Eigen::Vector3d> RoiPipeline::RangePoints(int64_t t, const Eigen::Matrix3d& R_ref_H, nlohmann::json* info) const {
+  std::vector<Eigen::Vector3d> points_H;
+  if (o_.range == RangeSource::kLidar) {
+    const rig::LidarScan* scan = ScanAt(t);
+    if (!scan) {
+      (*info)["lidar_scan_t_ns"] = nullptr;
+      (*info)["warnings"].push_back("no lidar revolution contains the frame: depth at the fallback");
+      return points_H;
+    }
+    (*info)["lidar_scan_t_ns"] = scan->t_ns;
+    // Rotational deskew: a point fired at t_p, in the rig at t_p, is R_rig(t)^T R_rig(t_p) x in
+    // the rig at t, with R_world_rig = R_world_imu R_imu_rig (the rig's translation within a
+    // revolution is not known from the IMU's attitude and is left in).
+    const Eigen::Matrix3d R_rig_imu = imu_->T_rig_sensor.linear();
+    const auto q_t = attitude_.At(t, attitude_gap_ns_);
+    int deskewed = 0;
+    for (const auto& p : scan->points) {
+      Eigen::Vector3d x = range_sensor_->T_rig_sensor * p.xyz.cast<double>();
+      if (o_.deskew && q_t && p.t_ns != t) {
+        if (const auto q_p = attitude_.At(p.t_ns, attitude_gap_ns_)) {
+          x = R_rig_imu * (q_t->conjugate() * *q_p).toRotationMatrix() * R_rig_imu.transpose() * x;
+          ++deskewed;
+        }
+      }
+      points_H.push_back(R_ref_H.transpose() * x);
+    }
+    (*info)["lidar_points_deskewed"] = deskewed;
+  } else if (o_.range == RangeSource::kRangefinder) {
+    const int64_t sync = int64_t(o_.sync_ms * 1e6);
+    for (const auto& r : readings_)
+      if (r.valid && std::llabs(r.t_ns - t) <= sync)
+        points_H.push_back(R_ref_H.transpose() * (range_sensor_->T_rig_sensor * Eigen::Vector3d(0, 0, r.range_m)));
+  }
+  return points_H;
+}
+
+RoiFrame RoiPipeline::Render(int64_t t) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const int64_t sync = int64_t(o_.sync_ms * 1e6);
+  RoiFrame out;
+  out.t_ns = t;
+  auto& info = out.info;
+  info["t_ns"] = t;
+  info["warnings"] = nlohmann::json::array();
+
+  // Horizon (METHOD.md 7 step 1).
+  const auto q_world_imu = attitude_.At(t, attitude_gap_ns_);
+  PANOPTES_INPUT_CHECK(q_world_imu, imu_->name, "has no samples within 2 periods around the frame at " << t << " ns");
+  const Eigen::Matrix3d R_world_imu = q_world_imu->toRotationMatrix();
+  out.R_ref_H = HorizonToReference(R_world_imu, imu_->T_rig_sensor.linear());
+  const Eigen::Vector2d rp = imu::LevelFromGravity(R_world_imu.transpose() * Eigen::Vector3d::UnitZ());
+  info["imu_roll_deg"] = rp.x() / kDeg;
+  info["imu_pitch_deg"] = rp.y() / kDeg;
+  const Eigen::Vector3d up_ref = out.R_ref_H * Eigen::Vector3d(0, -1, 0);  // H's y is down
+  info["up_ref"] = {up_ref.x(), up_ref.y(), up_ref.z()};
+
+  const std::vector<Eigen::Vector3d> points_H = RangePoints(t, out.R_ref_H, &info);
+  info["range_points"] = points_H.size();
+
+  // Each camera's frame within the sync tolerance.
+  std::vector<RoiSource> sources;
+  const rig::ImageFrame* first_vis = nullptr;
+  nlohmann::json missing = nlohmann::json::array();
+  for (const auto& c : cameras_) {
+    const std::string& name = c.sensor->name;
+    const rig::ImageFrame* f = Nearest(c.frames, t, sync);
+    if (!f) {
+      missing.push_back(name);
+      continue;
+    }
+    // The visible layers are blended pixel by pixel: their frames must agree in channels and depth.
+    if (c.sensor->band == rig::Band::kVis) {
+      if (!first_vis) first_vis = f;
+      PANOPTES_INPUT_CHECK(f->image.type() == first_vis->image.type(), name + " frame at " + std::to_string(f->t_ns) + " ns",
+                           "is " << io::DescribePixels(f->image) << " but " << first_vis->sensor << "'s is " << io::DescribePixels(first_vis->image)
+                                 << ": the visible cameras' frames must share channels and bit depth to be blended");
+    }
+    sources.push_back({name, *c.sensor->intrinsics, c.sensor->T_rig_sensor.inverse(), f->image});
+  }
+  info["cameras_missing"] = missing;
+  const cv::Mat depth = RoiDepth(o_.roi, points_H, o_.depth, kNoRangeDepthM, o_.max_edge_deg);
+  out.layers = RenderRoiLayers(o_.roi, out.R_ref_H, depth, sources);
+
+  // Fusion: the visible layers blended; the first LWIR layer.
+  std::vector<const RoiLayer*> vis;
+  const RoiLayer* lwir = nullptr;
+  for (const auto& L : out.layers) {
+    const auto band = rig_.Get(L.name, "rig").band;
+    if (band == rig::Band::kVis) vis.push_back(&L);
+    else if (band == rig::Band::kLwir && !lwir) lwir = &L;
+  }
+  cv::Mat vis_img, vis_cov;
+  if (!vis.empty()) vis_img = o_.blend_bands > 0 ? BlendLayersMultiBand(vis, o_.blend_bands, &vis_cov) : BlendLayers(vis, &vis_cov);
+  FusionMode mode = o_.fusion;
+  if (mode != FusionMode::kVisible && !lwir) mode = FusionMode::kVisible, info["warnings"].push_back("no LWIR layer in the ROI: visible only");
+  if (mode != FusionMode::kColormap && vis.empty()) mode = FusionMode::kColormap, info["warnings"].push_back("no visible layer in the ROI: LWIR only");
+  PANOPTES_INPUT_CHECK(!vis.empty() || lwir, "pano", "no camera sees the ROI at " << t << " ns");
+  out.fused = Fuse(vis_img, vis_cov, lwir ? lwir->image : cv::Mat(), lwir ? lwir->valid : cv::Mat(), mode);
+  info["fusion"] = FusionModeName(mode);
+
+  // The image-based registration estimate for every pair of layers that overlap.
+  nlohmann::json pairs = nlohmann::json::array();
+  for (size_t i = 0; i < out.layers.size() && o_.registration; ++i)
+    for (size_t k = i + 1; k < out.layers.size(); ++k)
+      if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) > 0)
+        pairs.push_back(RegistrationJson(EstimatePairRegistration(o_.roi, out.layers[i], out.layers[k], o_.registration_options)));
+  info["image_registration"] = pairs;
+  info["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return out;
+}
+
+}  // namespace panoptes::pano
