@@ -61,6 +61,7 @@ std::optional<rig::Measurement> DatasetSource::Next() {
     if (s.files.empty() || !o_.read_file || o_.read_file(s.sensor, h.rig_ns)) break;
   }
   Stream& s = streams_[h.stream];
+  if (!s.files.empty()) last_file_ = s.files[k].path;
   if (o_.recorded_pace) {
     if (!first_rig_ns_) first_rig_ns_ = h.rig_ns, start_ = std::chrono::steady_clock::now();
     std::this_thread::sleep_until(start_ + std::chrono::nanoseconds(int64_t(double(h.rig_ns - *first_rig_ns_) / o_.speed)));

@@ -37,6 +37,9 @@ class DatasetSource : public rig::MeasurementSource {
   // of the sequence up front (InputError naming the file and line).
   DatasetSource(const DatasetReader& dataset, const std::string& sequence, const rig::Rig* rig, DatasetSourceOptions options = {});
   std::optional<rig::Measurement> Next() override;
+  // The file the last frame or revolution came from (empty before the first): what an error
+  // about that measurement names.
+  const std::string& last_file() const { return last_file_; }
 
  private:
   struct Stream {
@@ -62,6 +65,7 @@ class DatasetSource : public rig::MeasurementSource {
   std::priority_queue<Head, std::vector<Head>, std::greater<Head>> heads_;
   std::optional<int64_t> first_rig_ns_;
   std::chrono::steady_clock::time_point start_;
+  std::string last_file_;
 };
 
 }  // namespace panoptes::io

@@ -73,8 +73,16 @@ void ReplayDataset(const io::DatasetReader& d, const rig::Rig& rig, const Replay
   }
   io::DatasetSource source(d, o.sequence, &rig, so);
   RoiPipeline pipeline(rig, d.description().reference, p);
-  while (auto m = source.Next())
-    for (auto& f : pipeline.Feed(*m)) sink(std::move(f));
+  while (auto m = source.Next()) {
+    std::vector<RoiFrame> done;
+    try {
+      done = pipeline.Feed(*m);
+    } catch (const InputError& e) {  // about the frame just read ("<camera> frame at ..."): name its file
+      if (std::holds_alternative<rig::ImageFrame>(m->data) && e.source().rfind(m->sensor + " frame at ", 0) == 0) throw InputError(source.last_file(), e.what());
+      throw;
+    }
+    for (auto& f : done) sink(std::move(f));
+  }
   for (auto& f : pipeline.Finish()) sink(std::move(f));
 }
 

@@ -124,6 +124,13 @@ std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m) {
       const auto& K = *it->sensor->intrinsics;
       PANOPTES_INPUT_CHECK(f->image.cols == K.width && f->image.rows == K.height, m.sensor + " frame at " + std::to_string(f->t_ns) + " ns",
                            "is " << f->image.cols << "x" << f->image.rows << " but the rig's intrinsics are " << K.width << "x" << K.height);
+      // The visible layers are blended pixel by pixel: their frames must agree in channels and depth.
+      if (it->sensor->band == rig::Band::kVis) {
+        if (vis_sensor_.empty()) vis_sensor_ = m.sensor, vis_type_ = f->image.type();
+        PANOPTES_INPUT_CHECK(f->image.type() == vis_type_, m.sensor + " frame at " + std::to_string(f->t_ns) + " ns",
+                             "is " << io::DescribePixels(f->image) << " but " << vis_sensor_ << "'s are " << io::DescribePixels(cv::Mat(1, 1, vis_type_))
+                                   << ": the visible cameras' frames must share channels and bit depth to be blended");
+      }
       auto& q = it->frames;
       q.push_back(*f);
       if (q.size() > kMaxFramesPerCamera) q.pop_front();
@@ -258,7 +265,6 @@ RoiFrame RoiPipeline::Render(int64_t t) {
 
   // Each camera's frame within the sync tolerance.
   std::vector<RoiSource> sources;
-  const rig::ImageFrame* first_vis = nullptr;
   nlohmann::json missing = nlohmann::json::array();
   for (const auto& c : cameras_) {
     const std::string& name = c.sensor->name;
@@ -266,13 +272,6 @@ RoiFrame RoiPipeline::Render(int64_t t) {
     if (!f) {
       missing.push_back(name);
       continue;
-    }
-    // The visible layers are blended pixel by pixel: their frames must agree in channels and depth.
-    if (c.sensor->band == rig::Band::kVis) {
-      if (!first_vis) first_vis = f;
-      PANOPTES_INPUT_CHECK(f->image.type() == first_vis->image.type(), name + " frame at " + std::to_string(f->t_ns) + " ns",
-                           "is " << io::DescribePixels(f->image) << " but " << first_vis->sensor << "'s is " << io::DescribePixels(first_vis->image)
-                                 << ": the visible cameras' frames must share channels and bit depth to be blended");
     }
     sources.push_back({name, *c.sensor->intrinsics, c.sensor->T_rig_sensor.inverse(), f->image});
   }

@@ -117,6 +117,8 @@ class RoiPipeline {
   std::deque<rig::LidarScan> scans_;
   std::deque<rig::RangeReading> readings_;
   int64_t passed_over_ = 0;
+  std::string vis_sensor_;  // the first visible frame's camera and type: every other must match
+  int vis_type_ = -1;
 };
 
 }  // namespace panoptes::pano

@@ -101,13 +101,25 @@ ok &= abs(dx - expected) <= 3 * sx + 0.05 * abs(expected) and abs(dy) <= 3 * sy 
 sys.exit(0 if ok else 1)
 PY
 
+# The rangefinder in flight (fixed along its beam, 10 Hz): each frame's range points are its
+# valid readings within --sync-ms (5) of the frame, as range0/data.csv lists them.
+"$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frames all --size 128x96 --range lrf --out "$tmp/lrf" >/dev/null 2>&1 || exit 1
+check "pano --range lrf: each frame's points are the readings within 5 ms" python3 - "$tmp/lrf/pano.json" "$ds/flight/mav0/range0/data.csv" <<'PY'
+import json, sys
+frames = json.load(open(sys.argv[1]))["frames"]
+rows = [l.split(",") for l in open(sys.argv[2]) if not l.startswith("#")]
+valid = [int(r[0]) for r in rows if r[2].strip() == "ok"]
+print(f"  {len(rows)} readings, {len(valid)} valid (the beam's street ahead is beyond the Disto's 60 m)")
+want = [sum(abs(t - f["t_ns"]) <= 5_000_000 for t in valid) for f in frames]
+sys.exit(0 if len(frames) == 5 and len(rows) >= 9 and [f["range_points"] for f in frames] == want else 1)
+PY
+
 # Bad input: one line naming what was wrong.
 expect_error "--frame: 123 is not a frame of the reference camera" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frame 123 --out "$tmp/e"
 expect_error "--frame: 'abc' is not a t_ns" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frame abc --out "$tmp/e"
 expect_error "size 8x8 must be within 16..16384" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --size 8x8 --out "$tmp/e"
 expect_error "--look: 'left' is not AZ,EL" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --look left --out "$tmp/e"
 expect_error "has no sequence 'front'" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --sequence front --out "$tmp/e"
-expect_error "has no readings of the rangefinder range0" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --range lrf --out "$tmp/e"
 expect_error "the IMU is not at rest in the first 3 s" "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --rest-s 3 --out "$tmp/e"
 awk '/^  - name: /{skip = ($3 == "lidar0")} !skip' "$ds/truth/rig.yaml" >"$tmp/nolidar.yaml"
 expect_error "rig: has no lidar (--range lidar)" "$bin" pano --dataset "$ds" --rig "$tmp/nolidar.yaml" --out "$tmp/e"
