@@ -4,7 +4,7 @@
 set(PANOPTES_CLI_SOURCES cli/main.cc cli/progress.cc cli/cmd_calibrate.cc cli/cmd_allan.cc cli/cmd_rig.cc cli/cmd_pano.cc cli/cmd_dataset.cc cli/cmd_record.cc cli/cmd_emulate.cc)
 if(PANOPTES_WITH_SIM)
   panoptes_add_library(validation
-    SOURCES scenario.cc intrinsics_stage.cc intrinsics_plots.cc plots.cc imu_stage.cc rig_dataset.cc rig_stage.cc pano_stage.cc city_views.cc flight_dataset.cc
+    SOURCES scenario.cc intrinsics_stage.cc intrinsics_plots.cc plots.cc imu_stage.cc rig_dataset.cc rig_stage.cc pano_stage.cc pano_scoring.cc city_views.cc flight_dataset.cc
             campaign.cc campaign_report.cc report.cc
     PUBLIC_LINKS panoptes::core panoptes::scenes panoptes::sim nlohmann_json::nlohmann_json
     PRIVATE_LINKS ${VTK_LIBRARIES} X11)

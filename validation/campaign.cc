@@ -108,6 +108,7 @@ TrialSetup MakeSetup(const CampaignConfig& c, int trial, const std::string& scra
   t.rig.write_images = t.rig.plots = false;
   t.pano.out_dir = scratch;
   t.pano.write_images = t.pano.plots = t.pano.experiments = false;
+  t.pano.flight = false;  // the still view with the true attitude (turned by the drawn error): the frames are cached
   if (c.quick) t.pano.roi.width = 512, t.pano.roi.height = 384;
   for (const auto& [name, value] : c.TrialParameters(trial)) Apply(name, value, &t);
   return t;

@@ -1,22 +1,30 @@
-// Demo / validation stage "pano" (issue 9; METHOD.md 7-8): the scenario's rig above the street
-// of the procedural city, every rig camera rendered from its true pose, the ROI built by core's
-// renderer (core/pano/roi.h) with the rig's *estimated* calibration, and its registration error
-// measured against the truth per ROI pixel: the angle, seen from the eye, between the scene
-// point the ROI pixel looks at and the scene point each layer shows there (the true camera's
-// ray through the pixel the layer samples, cast by Embree); between two layers, the angle
-// between their points. With the lidar's points (continuous depth), the paper's sparse
-// rangefinder points (its three-nearest method), and without range (10 km).
+// Demo / validation stage "pano" (issues 9, 20; METHOD.md 7-8) in three steps:
+//   1 (sim)        the flight's data: validation::FlightSource flies the scenario's rig over the
+//                  street of the procedural city (the IMU from its rest, every camera triggered,
+//                  each lidar firing from its own pose); and a still view for the experiments a
+//                  stream cannot give (readings aimed over the ROI, each pixel's true depth);
+//   2 (core)       the one ROI path a real rig runs (pano::RoiPipeline: the attitude filter's
+//                  horizon, the *estimated* rig, depth from the revolution, layers, fusion), one
+//                  pipeline per variant; the still view through the same renderer with the true
+//                  attitude (turned by attitude_error_rad: the error budget's diagnostic);
+//   3 (validation) the registration error against the truth (validation/pano_scoring.h).
+// Variants: the lidar's points (continuous depth and the paper's three-nearest method), without
+// range (10 km), the viewer offset (eq. 12 and eq. 11) on the flight; the paper's sparse
+// rangefinder points, the true depth and the readings sweep on the still view.
 #pragma once
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "core/imu/accel_calibration.h"
 #include "core/pano/roi.h"
 #include "core/rig/rig.h"
+#include "sim/imu_simulator.h"
 #include "sim/lidar.h"
 #include "sim/rangefinder.h"
 #include "validation/scenario.h"
@@ -40,8 +48,19 @@ struct PanoStageOptions {
     r.look_az_deg = 22;
     return r;
   }();
-  // The rig's true pose: above the street at `altitude_m`, `along_m` down the flight line,
-  // looking along it, pitched by `pitch_deg` (negative: down) and rolled by `roll_deg`.
+  // The headline variants on the simulated flight through the one ROI path (the filter's
+  // attitude); false: every variant from the still pose with the true attitude (the error
+  // budget's and campaigns' diagnostic, whose frames the cache keeps).
+  bool flight = true;
+  // The flight: `flight_ground_s` at rest (the filter's start: 1 s), take-off, the scored
+  // trigger `flight_delay_s` later, `along_m` down the line at `altitude_m` (the weave's roll
+  // and pitch).
+  double flight_ground_s = 1.5, flight_delay_s = 0.5, flight_speed_mps = 15;
+  std::optional<sim::ImuModel> imu;  // the flight's IMU (default: the mpu9150 preset of the scenario's seed)
+  // Applied to the flight's accelerometer before the filter (the IMU stage's; per imu->gravity).
+  std::optional<imu::AccelCalibration> accel_calibration;
+  // The still view: above the street at `altitude_m`, `along_m` down the flight line, looking
+  // along it, pitched by `pitch_deg` (negative: down) and rolled by `roll_deg`.
   double along_m = 150, altitude_m = 12, pitch_deg = -6, roll_deg = 4;
   sim::Vlp16Model lidar;
   sim::RangefinderModel rangefinder;
@@ -58,8 +77,8 @@ struct PanoStageOptions {
   // lidar through the paper's method, the rangefinder's continuous surface, the viewer offset,
   // the rangefinder sweep and the image-based registration estimate. A campaign trial skips them.
   bool experiments = true;
-  // The IMU attitude the horizon is levelled with is the truth turned by this rotation (rotation
-  // vector in the IMU frame, rad): the attitude filter's error, for error budgets.
+  // The still view's horizon is levelled with the true IMU attitude turned by this rotation
+  // (rotation vector in the IMU frame, rad): the attitude filter's error, for error budgets.
   Eigen::Vector3d attitude_error_rad = Eigen::Vector3d::Zero();
   PanoFrameCache* frame_cache = nullptr;  // optional
 
