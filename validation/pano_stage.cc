@@ -67,6 +67,8 @@ std::vector<Variant> Variants(const PanoStageOptions& o) {
                             {"true_depth", RangeSource::kNone, DepthMethod::kPaper, 180, false, false, false, true},
                             {"viewer_offset", RangeSource::kLidar, DepthMethod::kContinuous, o.max_edge_deg, f, true},
                             {"viewer_offset_ignored", RangeSource::kLidar, DepthMethod::kContinuous, o.max_edge_deg, f, true, true}};
+  // The still view without range: what its rangefinder variants compare with (like with like).
+  if (f) v.push_back({"still_no_range", RangeSource::kNone, DepthMethod::kPaper, 180, false});
   for (int n : o.rangefinder_sweep)
     if (o.experiments) v.push_back({"lrf_" + std::to_string(n), RangeSource::kRangefinder, DepthMethod::kPaper, 180, false, false, false, false, n});
   return v;
@@ -352,10 +354,11 @@ void WriteImages(const std::string& key, const Bands& b, const RoiScore& score, 
   }
 }
 
-// The near zone against the number of rangefinder readings (the paper's method).
+// The near zone against the number of rangefinder readings (the paper's method), beside the
+// still view without range.
 nlohmann::json LrfSweep(const nlohmann::json& m, const PanoStageOptions& o) {
   nlohmann::json sweep = nlohmann::json::array();
-  const auto& none = m["no_range"]["near_err_arcmin_median"];
+  const auto& none = m[o.flight ? "still_no_range" : "no_range"]["near_err_arcmin_median"];
   for (int n : o.rangefinder_sweep) {
     const auto& j = m["lrf_" + std::to_string(n)];
     const auto& near = j["near_err_arcmin_median"];

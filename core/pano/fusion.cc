@@ -1,6 +1,7 @@
 #include "core/pano/fusion.h"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <vector>
 
@@ -33,6 +34,27 @@ cv::Mat Gray(const cv::Mat& image) {
   return g;
 }
 
+// A Gaussian blur normalised over the pixels `m` (CV_32F, 0 or 1) marks: invalid ones do not pull the average.
+cv::Mat MaskedBlur(const cv::Mat& f, const cv::Mat& m, double sigma) {
+  cv::Mat num, den;
+  cv::GaussianBlur(f.mul(m), num, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(m, den, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  return num / cv::max(den, 1e-6);
+}
+
+// The robust std of an image's pixel noise: the median absolute difference of horizontal
+// neighbours (both valid) over 0.6745 sqrt(2). Structure inflates it (a conservative threshold).
+double NoiseStd(const cv::Mat& f, const cv::Mat& valid) {
+  std::vector<float> d;
+  d.reserve(f.total());
+  for (int r = 0; r < f.rows; ++r)
+    for (int c = 0; c + 1 < f.cols; ++c)
+      if (valid.at<uint8_t>(r, c) && valid.at<uint8_t>(r, c + 1)) d.push_back(std::abs(f.at<float>(r, c + 1) - f.at<float>(r, c)));
+  if (d.empty()) return 0;
+  std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
+  return d[d.size() / 2] / (0.6745 * std::sqrt(2.0));
+}
+
 cv::Mat ToBgr(const cv::Mat& image8) {
   if (image8.channels() == 3) return image8;
   cv::Mat c;
@@ -61,7 +83,11 @@ const char* FusionModeName(FusionMode mode) {
 bool FusionOptions::IsValid(std::string* why) const {
   std::ostringstream os;
   if (!(alpha >= 0 && alpha <= 1)) os << "alpha must be within 0..1";
-  else if (!(hot_fraction > 0 && hot_fraction < 1)) os << "hot_fraction must be within (0, 1)";
+  else if (!(denoise_px > 0 && denoise_px <= 20 && background_px > denoise_px && background_px <= 500))
+    os << "denoise_px must be within (0, 20] and background_px within (denoise_px, 500]";
+  else if (!(warm_sigma > 0 && hot_sigma >= warm_sigma && hot_sigma < 1e6)) os << "need 0 < warm_sigma <= hot_sigma";
+  else if (min_area_px < 1 || min_area_px > 1'000'000) os << "min_area_px must be within 1..1e6";
+  else if (!(blend_px >= 0 && blend_px <= 20)) os << "blend_px must be within 0..20";
   else if (!(clip >= 0 && clip < 0.5)) os << "clip must be within [0, 0.5)";
   else return true;
   *why = os.str();
@@ -78,6 +104,46 @@ cv::Mat StretchTo8Bit(const cv::Mat& image, const cv::Mat& mask, double clip) {
   image.convertTo(out, CV_8U, scale, -lo * scale);  // saturating
   out.setTo(cv::Scalar::all(0), mask == 0);
   return out;
+}
+
+cv::Mat HotRegionWeight(const cv::Mat& lwir, const cv::Mat& valid, const FusionOptions& o) {
+  std::string why;
+  PANOPTES_INPUT_CHECK(o.IsValid(&why), "fusion options", why);
+  PANOPTES_CHECK_EQ(lwir.channels(), 1);
+  PANOPTES_CHECK_EQ(valid.size(), lwir.size());
+  cv::Mat f, m;
+  lwir.convertTo(f, CV_32F);
+  valid.convertTo(m, CV_32F, 1.0 / 255);
+  m.setTo(1, m > 0);
+  const double sigma = NoiseStd(f, valid);
+  cv::Mat weight(lwir.size(), CV_32F, cv::Scalar(0));
+  if (!(sigma > 0)) return weight;  // no noise to scale by: a synthetic or empty layer shows nothing hot
+  const cv::Mat denoised = MaskedBlur(f, m, o.denoise_px);
+  const cv::Mat excess = (denoised - MaskedBlur(denoised, m, o.background_px)) / sigma;
+  // Hysteresis: the regions above warm_sigma that hold a pixel above hot_sigma, of min_area_px or more.
+  const cv::Mat warm = (excess >= o.warm_sigma) & valid, hot = (excess >= o.hot_sigma) & valid;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(warm, labels, stats, centroids, 8, CV_32S);
+  std::vector<uint8_t> keep(size_t(n), 0);
+  for (int r = 0; r < f.rows; ++r)
+    for (int c = 0; c < f.cols; ++c)
+      if (hot.at<uint8_t>(r, c)) keep[size_t(labels.at<int>(r, c))] = 1;
+  for (int k = 1; k < n; ++k)
+    if (stats.at<int>(k, cv::CC_STAT_AREA) < o.min_area_px) keep[size_t(k)] = 0;
+  keep[0] = 0;
+  for (int r = 0; r < f.rows; ++r)
+    for (int c = 0; c < f.cols; ++c)
+      if (keep[size_t(labels.at<int>(r, c))])
+        weight.at<float>(r, c) = float(std::clamp((excess.at<float>(r, c) - o.warm_sigma) / std::max(o.hot_sigma - o.warm_sigma, 1e-9), 0.0, 1.0));
+  if (o.blend_px > 0) {  // a soft fringe of 1 + 2 blend_px px outside each region; inside, the ramp stands
+    cv::Mat grown, fringe;
+    cv::dilate(weight, grown, cv::Mat());
+    const int k = 2 * int(std::ceil(2 * o.blend_px)) + 1;
+    cv::GaussianBlur(grown, fringe, cv::Size(k, k), o.blend_px, o.blend_px, cv::BORDER_REPLICATE);
+    weight = cv::max(weight, fringe);
+  }
+  weight.setTo(0, valid == 0);
+  return weight;
 }
 
 cv::Mat Fuse(const cv::Mat& vis, const cv::Mat& vis_cov, const cv::Mat& lwir, const cv::Mat& lwir_valid, FusionMode mode,
@@ -100,9 +166,15 @@ cv::Mat Fuse(const cv::Mat& vis, const cv::Mat& vis_cov, const cv::Mat& lwir, co
   const cv::Mat only_lwir = lwir_valid & (has_vis ? vis_cov == 0 : cv::Mat(size, CV_8U, cv::Scalar(255)));
   cv::Mat out = vis8.clone();
   if (mode == FusionMode::kThermalPriority) {
-    cv::Mat f;
-    lwir.convertTo(f, CV_32F);
-    thermal.copyTo(out, (f > Quantile(f, lwir_valid, 1 - o.hot_fraction)) & lwir_valid);
+    const cv::Mat w = HotRegionWeight(lwir, lwir_valid, o);
+    for (int r = 0; r < out.rows; ++r)
+      for (int c = 0; c < out.cols; ++c) {
+        const float a = w.at<float>(r, c);
+        if (a <= 0) continue;
+        cv::Vec3b& px = out.at<cv::Vec3b>(r, c);
+        const cv::Vec3b& t = thermal.at<cv::Vec3b>(r, c);
+        for (int k = 0; k < 3; ++k) px[k] = cv::saturate_cast<uint8_t>((1 - a) * px[k] + a * t[k]);
+      }
     ToBgr(lwir8).copyTo(out, only_lwir);
   } else {  // alpha
     cv::Mat mixed;

@@ -1,6 +1,6 @@
-// Multispectral fusion of the ROI's layers for display (issue 9): the blended visible layers
-// and the LWIR layer into one 8-bit BGR image. The paper's Fig. 7 overlays the thermal image's
-// hot regions on the visible one (thermal priority).
+// Multispectral fusion of the ROI's layers for display (issues 9, 20): the blended visible
+// layers and the LWIR layer into one 8-bit BGR image. The paper's Fig. 7 overlays the thermal
+// image's hot regions on the visible one (thermal priority).
 #pragma once
 
 #include <string>
@@ -12,7 +12,7 @@ namespace panoptes::pano {
 
 enum class FusionMode {
   kVisible,          // the visible layers only
-  kThermalPriority,  // visible, with LWIR (colour-mapped) on its hottest `hot_fraction` of pixels
+  kThermalPriority,  // visible, with LWIR (colour-mapped) blended in over its hot regions (HotRegionWeight)
   kAlpha,            // alpha * visible + (1 - alpha) * colour-mapped LWIR where both exist
   kColormap,         // the LWIR layer colour-mapped alone
 };
@@ -22,10 +22,15 @@ const char* FusionModeName(FusionMode mode);
 
 struct FusionOptions {
   double alpha = 0.5;
-  // Thermal priority: the hottest this fraction of the LWIR layer's pixels take priority (an
-  // uncalibrated LWIR camera gives no temperature to threshold; a fixed share of its hottest
-  // pixels shows what stands out: sun-heated roofs and asphalt, warm windows, engines, people).
-  double hot_fraction = 0.05;
+  // Thermal priority: regions warmer than their surroundings, found on the denoised layer (an
+  // uncalibrated LWIR camera gives counts, not kelvin, so every threshold is in units of the
+  // layer's own noise: its robust std from neighbour differences, the camera's NETD).
+  double denoise_px = 1;       // Gaussian sigma of the denoising
+  double background_px = 12;   // Gaussian sigma of the local background (normalised over the valid pixels)
+  double hot_sigma = 8;        // a region's seed: excess over the background >= this many noise stds
+  double warm_sigma = 4;       // ... grown by hysteresis down to this
+  int min_area_px = 9;         // smaller regions are dropped (no speckle)
+  double blend_px = 1;         // the soft fringe outside a region: 1 + 2 blend_px px of a Gaussian of this sigma
   // Display stretch: each band from its `clip` to its 1 - `clip` quantile inside its coverage.
   double clip = 0.01;
   int colormap = cv::COLORMAP_INFERNO;
@@ -36,6 +41,11 @@ struct FusionOptions {
 // An image (any depth, 1 or 3 channels) stretched to 8 bits between its clip quantiles inside
 // `mask` (CV_8U, non-zero where valid); 0 outside the mask.
 cv::Mat StretchTo8Bit(const cv::Mat& image, const cv::Mat& mask, double clip);
+
+// The LWIR layer's weight in thermal priority (CV_32F, 0..1): inside each hot region the excess
+// over the background ramps it from 0 at warm_sigma to 1 at hot_sigma; outside, the soft
+// fringe; 0 where `valid` is 0. `lwir`: 1 channel, any depth, hotter brighter.
+cv::Mat HotRegionWeight(const cv::Mat& lwir, const cv::Mat& valid, const FusionOptions& options = {});
 
 // `vis` / `vis_coverage`: BlendLayers' output (empty when the ROI has no visible layer);
 // `lwir` / `lwir_valid`: the LWIR layer (empty when none). CV_8UC3; black where nothing is seen.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -115,15 +116,19 @@ TEST(Fusion, ModesByName) {
   EXPECT_FALSE(ParseFusionMode("thermal", &m));
 }
 
+// How far a hot region's weight reaches beyond the object: the denoising's 3 sigma (a strong
+// edge blurred above warm_sigma), then the fringe (1 + 2 blend_px).
+int Reach(const FusionOptions& o) { return int(std::ceil(3 * o.denoise_px)) + 1 + int(std::ceil(2 * o.blend_px)); }
+
 // A visible gradient and an LWIR image with a hot square: thermal priority shows the colour-
-// mapped LWIR on its hottest pixels (all in the square), the visible elsewhere; alpha mixes
-// where both exist; where only one band sees, that band.
-TEST(Fusion, ThermalPriorityOverlaysTheHottestPixels) {
+// mapped LWIR over the whole square, the visible beyond its reach; alpha mixes where both
+// exist; where only one band sees, that band.
+TEST(Fusion, ThermalPriorityOverlaysHotRegions) {
   const cv::Size size(200, 100);
   cv::Mat vis(size, CV_32F), lwir(size, CV_32F, cv::Scalar(1000));
   for (int r = 0; r < size.height; ++r)
     for (int c = 0; c < size.width; ++c) vis.at<float>(r, c) = float(c);
-  const cv::Rect hot(20, 20, 30, 30);  // 4.5 % of the frame
+  const cv::Rect hot(20, 20, 30, 30);
   lwir(hot).setTo(5000);
   cv::Mat noise(size, CV_32F);
   cv::randn(noise, 0, 5);
@@ -132,20 +137,17 @@ TEST(Fusion, ThermalPriorityOverlaysTheHottestPixels) {
   vis_cov(cv::Rect(150, 0, 50, 100)).setTo(0);  // only LWIR sees the right edge
   FusionOptions o;
   o.clip = 0;
-  o.hot_fraction = 0.02;
   const cv::Mat visible = Fuse(vis, vis_cov, lwir, lwir_valid, FusionMode::kVisible, o);
   const cv::Mat fused = Fuse(vis, vis_cov, lwir, lwir_valid, FusionMode::kThermalPriority, o);
   const cv::Mat thermal = Fuse(vis, vis_cov, lwir, lwir_valid, FusionMode::kColormap, o);
   ASSERT_EQ(fused.type(), CV_8UC3);
-  int overlaid = 0;
+  const int d = Reach(o);
+  const cv::Rect fringe(hot.x - d, hot.y - d, hot.width + 2 * d, hot.height + 2 * d);
   for (int r = 0; r < size.height; ++r)
     for (int c = 0; c < 150; ++c) {
-      if (fused.at<cv::Vec3b>(r, c) == visible.at<cv::Vec3b>(r, c)) continue;
-      EXPECT_EQ(fused.at<cv::Vec3b>(r, c), thermal.at<cv::Vec3b>(r, c));
-      EXPECT_TRUE(hot.contains({c, r})) << r << "," << c;
-      ++overlaid;
+      if (hot.contains({c, r})) EXPECT_EQ(fused.at<cv::Vec3b>(r, c), thermal.at<cv::Vec3b>(r, c)) << r << "," << c;
+      else if (!fringe.contains({c, r})) EXPECT_EQ(fused.at<cv::Vec3b>(r, c), visible.at<cv::Vec3b>(r, c)) << r << "," << c;
     }
-  EXPECT_NEAR(overlaid, 0.02 * size.area(), 2);
   EXPECT_EQ(visible.at<cv::Vec3b>(70, 100)[0], visible.at<cv::Vec3b>(70, 100)[2]);  // grey
   EXPECT_EQ(visible.at<cv::Vec3b>(70, 175), cv::Vec3b(0, 0, 0));  // no visible there
   EXPECT_NE(fused.at<cv::Vec3b>(70, 175), cv::Vec3b(0, 0, 0));     // the LWIR instead
@@ -154,6 +156,56 @@ TEST(Fusion, ThermalPriorityOverlaysTheHottestPixels) {
   for (int k = 0; k < 3; ++k)
     EXPECT_NEAR(alpha.at<cv::Vec3b>(70, 100)[k], 0.25 * visible.at<cv::Vec3b>(70, 100)[k] + 0.75 * thermal.at<cv::Vec3b>(70, 100)[k], 1);
   EXPECT_THROW(Fuse(vis, vis_cov, cv::Mat(), cv::Mat(), FusionMode::kAlpha, o), InputError);
+}
+
+// An LWIR core in counts: 40 counts per kelvin, NETD 50 mK (2 counts of noise), its optics a
+// Gaussian blur of 0.7 px; a 16-bit layer at a large offset, as a raw thermal core gives it.
+constexpr double kCountsPerK = 40, kNetdK = 0.05;
+cv::Mat ThermalCore(const cv::Mat& kelvin, uint64_t seed) {
+  cv::Mat blurred, noise(kelvin.size(), CV_32F), counts;
+  cv::GaussianBlur(kelvin, blurred, cv::Size(), 0.7);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0, kNetdK);
+  cv::Mat(blurred + noise).convertTo(counts, CV_16U, kCountsPerK, 8000 - 290 * kCountsPerK);
+  return counts;
+}
+
+// The speckle the issue names: a uniformly warm road (and one warming by 5 K across the frame)
+// with the camera's NETD noise gives no hot region at all (the hottest-pixels rule it replaced
+// lit 5 % of them, pixel by pixel).
+TEST(Fusion, AUniformWarmSurfaceGivesNoSpeckle) {
+  const cv::Size size(320, 240);
+  cv::Mat flat(size, CV_32F, cv::Scalar(305)), ramp(size, CV_32F);
+  for (int r = 0; r < size.height; ++r)
+    for (int c = 0; c < size.width; ++c) ramp.at<float>(r, c) = float(303 + 5.0 * c / size.width);
+  const cv::Mat valid(size, CV_8U, cv::Scalar(255));
+  for (const auto& [name, kelvin] : {std::pair<const char*, cv::Mat>{"flat", flat}, {"ramp", ramp}})
+    for (uint64_t seed = 1; seed <= 5; ++seed)
+      EXPECT_EQ(cv::countNonZero(HotRegionWeight(ThermalCore(kelvin, seed), valid) > 0), 0) << name << " seed " << seed;
+}
+
+// A small hot object (5 x 5 px, 10 K above its background) on the same surface is shown whole:
+// every pixel of it at the LWIR's full weight, nothing beyond its reach, and no region below
+// the minimum area.
+TEST(Fusion, ASmallHotObjectIsShownWhole) {
+  const cv::Size size(320, 240);
+  const cv::Mat valid(size, CV_8U, cv::Scalar(255));
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    cv::Mat kelvin(size, CV_32F, cv::Scalar(305));
+    const cv::Rect object(100 + 20 * int(seed), 80 + 10 * int(seed), 5, 5);
+    kelvin(object).setTo(315);
+    const cv::Mat w = HotRegionWeight(ThermalCore(kelvin, seed), valid);
+    const int d = Reach(FusionOptions{});
+    const cv::Rect fringe(object.x - d, object.y - d, object.width + 2 * d, object.height + 2 * d);
+    for (int r = 0; r < size.height; ++r)
+      for (int c = 0; c < size.width; ++c) {
+        if (object.contains({c, r})) EXPECT_EQ(w.at<float>(r, c), 1.0f) << "seed " << seed << " at " << r << "," << c;
+        else if (!fringe.contains({c, r})) EXPECT_EQ(w.at<float>(r, c), 0.0f) << "seed " << seed << " at " << r << "," << c;
+      }
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(w > 0, labels, stats, centroids, 8);
+    for (int k = 1; k < n; ++k) EXPECT_GE(stats.at<int>(k, cv::CC_STAT_AREA), FusionOptions{}.min_area_px) << "seed " << seed;
+  }
 }
 
 TEST(Fusion, StretchIgnoresWhatTheMaskLeavesOut) {

@@ -79,9 +79,17 @@ assert os.path.exists(os.path.join(out, "calib", "rig.yaml"))
 pano = m["pano"]
 w = pano["with_range"]
 assert pano["no_range"]["near_err_arcmin_median"] >= 5 * w["near_err_arcmin_median"], pano["no_range"]
+# The headline variants come from the flight through the one ROI path (the filter's attitude);
+# the aimed rangefinder readings from the still view, compared with its own no-range variant.
+assert all(pano[k]["attitude"] == "filter" for k in ("with_range", "lidar_paper", "no_range", "viewer_offset")), pano["with_range"]
+assert all(pano[k]["attitude"] == "truth" for k in ("lrf", "lrf_continuous", "still_no_range", "true_depth")), pano["lrf"]
+# The flight's horizon, levelled by the filter with the IMU stage's accelerometer calibration:
+# within the filter's 1 deg RMS bound on a weaving flight (tests/e2e/imu_stage_test.cc), 3 sigma.
+assert pano["flight"]["horizon_err_arcmin"] <= 3 * 60, pano["flight"]
 # The rangefinder's 40 points improve the near zone (the 5 times is not reached: README).
-assert pano["lrf"]["near_err_arcmin_median"] < pano["no_range"]["near_err_arcmin_median"], pano["lrf"]
-assert pano["lrf_continuous"]["near_err_arcmin_median"] < pano["no_range"]["near_err_arcmin_median"], pano["lrf_continuous"]
+still = pano["still_no_range"]["near_err_arcmin_median"]
+assert pano["lrf"]["near_err_arcmin_median"] < still, pano["lrf"]
+assert pano["lrf_continuous"]["near_err_arcmin_median"] < still, pano["lrf_continuous"]
 # The paper's three-nearest method on the lidar's points does no better than no range (its
 # triangles along one scan line rarely hold a ray: README).
 assert pano["lidar_paper"]["near_err_arcmin_median"] > 0.8 * pano["no_range"]["near_err_arcmin_median"], pano["lidar_paper"]

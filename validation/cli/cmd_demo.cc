@@ -80,6 +80,7 @@ void RegisterDemo(CLI::App& app) {
     po.write_images = !o->no_images;
     po.plots = !o->no_plots;
     if (o->quick) po.roi.width = 512, po.roi.height = 384;
+    po.imu = imu.model, po.accel_calibration = imu.accel;  // the flight's IMU: the IMU stage's device, levelled with its calibration
     RequireValid(po, "demo");
     const auto pano = validation::RunPanoStage(scenario, rig.calibration.rig, po);
     const double secs_pano =
