@@ -41,6 +41,7 @@ panoptes_add_library(core
     rig/clock.cc
     pano/fusion.cc
     pano/registration.cc
+    pano/registration_monitor.cc
     pano/replay.cc
     pano/roi_pipeline.cc
     pano/roi.cc

@@ -50,7 +50,7 @@ std::vector<int64_t> ReferenceFrameTimes(const io::DatasetReader& d, const rig::
   return times;
 }
 
-void ReplayDataset(const io::DatasetReader& d, const rig::Rig& rig, const ReplayOptions& o, const std::function<void(RoiFrame&&)>& sink) {
+RegistrationMonitor ReplayDataset(const io::DatasetReader& d, const rig::Rig& rig, const ReplayOptions& o, const std::function<void(RoiFrame&&)>& sink) {
   io::DatasetSourceOptions so;
   so.sensors = Streams(d, rig, o);
   const auto sensors = d.Sensors(o.sequence);
@@ -84,6 +84,7 @@ void ReplayDataset(const io::DatasetReader& d, const rig::Rig& rig, const Replay
     for (auto& f : done) sink(std::move(f));
   }
   for (auto& f : pipeline.Finish()) sink(std::move(f));
+  return pipeline.monitor();
 }
 
 }  // namespace panoptes::pano

@@ -24,8 +24,9 @@ struct ReplayOptions {
 std::vector<int64_t> ReferenceFrameTimes(const io::DatasetReader& dataset, const rig::Rig& rig, const ReplayOptions& options);
 
 // Streams the sequence through the ROI path; `sink` gets each frame as it completes (in time
-// order). Frames and revolutions no wanted frame can use are not read.
-void ReplayDataset(const io::DatasetReader& dataset, const rig::Rig& rig, const ReplayOptions& options,
+// order). Frames and revolutions no wanted frame can use are not read. Returns the calibration
+// monitor as it ended.
+RegistrationMonitor ReplayDataset(const io::DatasetReader& dataset, const rig::Rig& rig, const ReplayOptions& options,
                    const std::function<void(RoiFrame&&)>& sink);
 
 }  // namespace panoptes::pano

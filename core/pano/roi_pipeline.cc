@@ -66,7 +66,7 @@ bool RoiPipelineOptions::IsValid(std::string* why) const {
   else if (!(lidar_rate_hz > 0 && lidar_rate_hz <= 100)) os << "the lidar rate must be within (0, 100] Hz";
   else if (blend_bands < 0 || blend_bands > 12) os << "blend bands must be within 0..12";
   else if (accel_calibration && !(accel_gravity > 0)) os << "the accelerometer calibration's gravity must be > 0";
-  else if (!registration_options.IsValid(why)) return false;
+  else if (!registration_options.IsValid(why) || !monitor.IsValid(why)) return false;
   else return true;
   *why = os.str();
   return false;
@@ -86,7 +86,7 @@ const rig::Sensor& RoiPipeline::TheImu(const rig::Rig& rig) {
 
 RoiPipeline::RoiPipeline(rig::Rig rig, std::string reference, RoiPipelineOptions o)
     : rig_(std::move(rig)), reference_(std::move(reference)), o_(Checked(o)), imu_(&TheImu(rig_)),
-      attitude_(o_.rest_s, o_.gravity_mps2, imu_->name) {
+      attitude_(o_.rest_s, o_.gravity_mps2, imu_->name), monitor_(o_.monitor) {
   bool has_reference = false;
   for (const rig::Sensor* c : rig_.Cameras()) {
     PANOPTES_INPUT_CHECK(c->intrinsics, "rig", "camera " << c->name << " has no intrinsics");
@@ -298,10 +298,14 @@ RoiFrame RoiPipeline::Render(int64_t t) {
 
   // The image-based registration estimate for every pair of layers that overlap.
   nlohmann::json pairs = nlohmann::json::array();
+  const double arcmin_per_px = 1 / o_.roi.fx() / (kDeg / 60);  // at the ROI centre
   for (size_t i = 0; i < out.layers.size() && o_.registration; ++i)
-    for (size_t k = i + 1; k < out.layers.size(); ++k)
-      if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) > 0)
-        pairs.push_back(RegistrationJson(EstimatePairRegistration(o_.roi, out.layers[i], out.layers[k], o_.registration_options)));
+    for (size_t k = i + 1; k < out.layers.size(); ++k) {
+      if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) == 0) continue;
+      const auto reg = EstimatePairRegistration(o_.roi, out.layers[i], out.layers[k], o_.registration_options);
+      pairs.push_back(RegistrationJson(reg));
+      if (const auto w = monitor_.Add(t, reg, arcmin_per_px)) info["warnings"].push_back(w->message);
+    }
   info["image_registration"] = pairs;
   info["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return out;

@@ -9,7 +9,8 @@
 //   layers   every camera's frame within the sync tolerance of the reference's, through its
 //            calibration in the rig file (eq. 10-12);
 //   fusion   the visible layers blended, the first LWIR layer fused (core/pano/fusion.h);
-//   registration  the image-based estimate per overlapping pair (core/pano/registration.h).
+//   registration  the image-based estimate per overlapping pair (core/pano/registration.h),
+//            watched by the calibration monitor (core/pano/registration_monitor.h).
 // A reference frame is rendered once the stream has passed it by the hold (the sync tolerance
 // and two IMU periods: every camera's frame and the IMU sample after it are in), and its
 // revolution's last firing by two IMU periods (its deskew), and the filter has left its rest. Everything buffered is bounded (frames, readings, revolutions, the track).
@@ -28,6 +29,7 @@
 #include "core/imu/gyro_attitude.h"
 #include "core/pano/fusion.h"
 #include "core/pano/registration.h"
+#include "core/pano/registration_monitor.h"
 #include "core/pano/roi.h"
 #include "core/rig/rig.h"
 #include "core/rig/source.h"
@@ -51,8 +53,9 @@ struct RoiPipelineOptions {
   double gravity_mps2 = 9.80665;  // the IMU's specific force at rest, in its units
   double imu_rate_hz = 0;         // 0: from the first samples' median interval
   double lidar_rate_hz = 10;      // a revolution contains a frame within one period of its start
-  bool registration = true;       // the image-based estimate per pair (pano.json)
+  bool registration = true;       // the image-based estimate per pair (pano.json), watched by the monitor
   RegistrationOptions registration_options;
+  RegistrationMonitorOptions monitor;
   // The accelerometer's calibration (calibrate accel / calibrate rig), applied to each sample
   // before the attitude filter; `accel_gravity`: the gravity its scale is per. None: the
   // readings as recorded (an uncalibrated MEMS accelerometer tilts the horizon by its bias).
@@ -88,6 +91,7 @@ class RoiPipeline {
   std::vector<RoiFrame> Finish();
   const rig::Rig& rig() const { return rig_; }
   int64_t frames_passed_over() const { return passed_over_; }  // buffers full, or not `wanted`
+  const RegistrationMonitor& monitor() const { return monitor_; }
 
  private:
   struct Camera {
@@ -117,6 +121,7 @@ class RoiPipeline {
   std::deque<rig::LidarScan> scans_;
   std::deque<rig::RangeReading> readings_;
   int64_t passed_over_ = 0;
+  RegistrationMonitor monitor_;
   std::string vis_sensor_;  // the first visible frame's camera and type: every other must match
   int vis_type_ = -1;
 };

@@ -101,6 +101,25 @@ ok &= abs(dx - expected) <= 3 * sx + 0.05 * abs(expected) and abs(dy) <= 3 * sy 
 sys.exit(0 if ok else 1)
 PY
 
+# The calibration monitor (core/pano/registration_monitor.h): with the true rig no pair warns
+# over the flight; with the SWIR camera turned by 5 arcmin (beyond the 3 arcmin bound) the
+# VIS-SWIR pair warns within 3 frames, naming the pair and the direction (its layer to the right).
+python3 "$src/tests/e2e/rotate_cam.py" "$ds/truth/rig.yaml" "$tmp/rot.yaml" cam1_swir 5 || exit 1
+"$bin" pano --dataset "$ds" --rig "$tmp/rot.yaml" --frames all --size 512x384 --look 22,0 --out "$tmp/rot" >"$tmp/rot.log" 2>&1 || { cat "$tmp/rot.log"; exit 1; }
+check "the monitor: the true rig warns about no pair, the turned SWIR camera's pair within 3 frames" python3 - "$tmp/all/pano.json" "$tmp/rot/pano.json" "$tmp/rot.log" <<'PY'
+import json, sys
+true, rot = (json.load(open(p)) for p in sys.argv[1:3])
+log = open(sys.argv[3]).read()
+ok = true["registration_monitor"]["warnings"] == [] and all(w == [] or not any("calibration" in x for x in w) for w in (f["warnings"] for f in true["frames"]))
+ws = rot["registration_monitor"]["warnings"]
+print(f"  true rig: {len(true['registration_monitor']['warnings'])} warnings; turned: {[w['message'] for w in ws]}")
+third = rot["frames"][2]["t_ns"]
+ok &= len(ws) >= 1 and all("cam1_swir" in (w["a"], w["b"]) for w in ws)
+ok &= any(w["a"] == "cam0_vis" and w["b"] == "cam1_swir" and w["t_ns"] <= third and w["right_arcmin"] > 3 for w in ws)
+ok &= "panoptes: warning: pano: cam0_vis-cam1_swir" in log
+sys.exit(0 if ok else 1)
+PY
+
 # The rangefinder in flight (fixed along its beam, 10 Hz): each frame's range points are its
 # valid readings within --sync-ms (5) of the frame, as range0/data.csv lists them.
 "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frames all --size 128x96 --range lrf --out "$tmp/lrf" >/dev/null 2>&1 || exit 1

@@ -37,7 +37,8 @@ void RegisterPano(CLI::App& app) {
     std::string dataset, rig, out, imu_calibration, sequence = "flight", frame, size = "1024x768", fov = "40x30", look = "0,0", eye = "0,0,0";
     std::string range = "lidar", depth = "continuous", fusion = "thermal-priority", blend = "feather";
     std::string frames;
-    double sync_ms = 5, rest_s = 1, fps = 0;
+    double sync_ms = 5, rest_s = 1, fps = 0, monitor_arcmin = 3;
+    int monitor_frames = 3;
     bool no_deskew = false;
   };
   auto o = std::make_shared<Opts>();
@@ -72,6 +73,11 @@ void RegisterPano(CLI::App& app) {
   cmd->add_option("--imu-calibration", o->imu_calibration, "the accelerometer's calibration: `calibrate accel --json` or "
                                                            "`calibrate rig --json` output (default: the readings as recorded)")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--monitor-arcmin", o->monitor_arcmin, "the calibration monitor warns when a pair's consistent shift stays beyond "
+                                                       "this, its std a third of it or less, over --monitor-frames estimates")
+      ->capture_default_str()->check(Positive());
+  cmd->add_option("--monitor-frames", o->monitor_frames, "consecutive estimates beyond the bound before the monitor warns")
+      ->capture_default_str()->check(CLI::Range(1, 10000));
   cmd->add_option("--fps", o->fps, "the MP4's frame rate (default: the reference camera's rate_hz)")->check(Positive());
   cmd->add_option("--out", o->out, "output directory")->required();
   cmd->callback([o] {
@@ -98,6 +104,7 @@ void RegisterPano(CLI::App& app) {
     pano::ParseFusionMode(o->fusion, &r.fusion);
     r.sync_ms = o->sync_ms;
     r.deskew = !o->no_deskew;
+    r.monitor.bound_arcmin = o->monitor_arcmin, r.monitor.frames = o->monitor_frames;
     r.blend_bands = o->blend == "multiband" ? 5 : 0;
     if (!o->imu_calibration.empty()) {
       const auto file = io::ReadAccelCalibrationJson(o->imu_calibration);
@@ -131,7 +138,7 @@ void RegisterPano(CLI::App& app) {
     cv::VideoWriter video;
     ProgressBar bar("pano");
     size_t i = 0;
-    pano::ReplayDataset(dataset, rig, replay, [&](pano::RoiFrame&& f) {
+    const auto monitor = pano::ReplayDataset(dataset, rig, replay, [&](pano::RoiFrame&& f) {
       std::string png;
       if (all) {
         fs::create_directories(fs::path(o->out) / "frames");
@@ -161,7 +168,9 @@ void RegisterPano(CLI::App& app) {
                               {"roi", {{"width", r.roi.width}, {"height", r.roi.height}, {"fov_deg", {r.roi.fov_w_deg, r.roi.fov_h_deg}},
                                        {"look_deg", {r.roi.look_az_deg, r.roi.look_el_deg}}, {"eye_m", {r.roi.eye_H.x(), r.roi.eye_H.y(), r.roi.eye_H.z()}}}},
                               {"range", o->range}, {"depth", o->depth}, {"fusion", o->fusion}, {"blend", o->blend},
-                              {"video", all ? nlohmann::json("roi.mp4") : nlohmann::json(nullptr)}, {"frames", frames}};
+                              {"video", all ? nlohmann::json("roi.mp4") : nlohmann::json(nullptr)}, {"frames", frames},
+                              {"registration_monitor", monitor.ToJson()}};
+    for (const auto& w : monitor.warnings()) std::fprintf(stderr, "panoptes: warning: pano: %s\n", w.message.c_str());
     const std::string jpath = (fs::path(o->out) / "pano.json").string();
     io::WriteTextFile(jpath, j.dump(2) + "\n");
     PANOPTES_INPUT_CHECK(i == times.size(), o->dataset, i << " of " << times.size() << " reference frames rendered (the rest passed over)");
