@@ -14,6 +14,8 @@ panoptes_add_library(hw
     emulators/udp_replay.cc
     devices.cc
     device.cc
+    live_source.cc
+    tracker/opentrack.cc
     recorder.cc
     i2c/i2c_bus.cc
     imu/mpu9150.cc

@@ -3,7 +3,7 @@ panoptes_add_test(core_tests
   SOURCES core/brown_conrady_test.cc core/intrinsics_test.cc core/planar_target_test.cc core/camera_yaml_test.cc core/allan_test.cc core/accel_calibration_test.cc core/gyro_attitude_test.cc core/large_buffer_test.cc core/counter_rng_test.cc core/columns_test.cc core/board_fit_test.cc core/real_chessboard_test.cc core/thermal_like_chessboard_test.cc core/estimation_test.cc core/rig_test.cc core/cam_imu_rotation_test.cc core/rig_yaml_test.cc core/camera_pair_test.cc core/rig_extrinsics_test.cc core/rangefinder_calibration_test.cc core/lidar_camera_test.cc core/pcd_test.cc core/vlp16_pcap_test.cc core/dataset_test.cc core/clock_test.cc core/dataset_source_test.cc core/roi_test.cc core/pano_display_test.cc core/registration_monitor_test.cc
   LINKS panoptes::core Ceres::ceres)
 panoptes_add_test(hw_tests
-  SOURCES hw/dimetix_test.cc hw/vlp16_udp_test.cc hw/devices_test.cc hw/device_test.cc hw/recorder_test.cc hw/mpu9150_test.cc hw/aravis_camera_test.cc hw/v4l2_camera_test.cc hw/rig_emulator_test.cc
+  SOURCES hw/dimetix_test.cc hw/vlp16_udp_test.cc hw/devices_test.cc hw/device_test.cc hw/recorder_test.cc hw/mpu9150_test.cc hw/aravis_camera_test.cc hw/v4l2_camera_test.cc hw/rig_emulator_test.cc hw/live_source_test.cc
   LINKS panoptes::hw)
 # Two fake GigE Vision cameras need two loopback addresses: in a private network namespace (a user
 # namespace maps root where the runner is not), lo gets 127.0.0.2 beside 127.0.0.1; the machine's
@@ -56,6 +56,9 @@ find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
   add_test(NAME plots_under_xvfb COMMAND ${XVFB_RUN} -a $<TARGET_FILE:validation_tests> --gtest_filter=Plots.*)
   set_tests_properties(plots_under_xvfb PROPERTIES LABELS unit TIMEOUT 300)
+  # Issue 20: emulate a simulated flight, `live` on it in a window under Xvfb (about 1 min).
+  add_test(NAME e2e_cli_live COMMAND ${XVFB_RUN} -a ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_live_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(e2e_cli_live PROPERTIES LABELS e2e TIMEOUT 600 SKIP_RETURN_CODE 77)
   if(PANOPTES_SANITIZE)
     # Mesa's llvmpipe (the renderer under Xvfb) leaves allocations made from its JIT-compiled
     # shaders, which LeakSanitizer cannot attribute (<unknown module>) and so cannot suppress:

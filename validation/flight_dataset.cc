@@ -7,11 +7,14 @@
 #include <iomanip>
 #include <sstream>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
 #include "core/io/dataset.h"
 #include "core/io/files.h"
 #include "core/io/rig_yaml.h"
+#include "core/io/vlp16_pcap.h"
 #include "scenes/gltf_loader.h"
 #include "sim/embree_scene.h"
 #include "sim/imu_trajectory.h"
@@ -25,13 +28,20 @@ namespace {
 constexpr int64_t kSecond = 1'000'000'000;
 constexpr int64_t kTriggerJitterNs = 500'000;
 
-// The flight's body motion seen by an IMU mounted at R_body_imu (rates and specific force in
-// its frame; the lever arm left out, see the header).
+// The flight's body motion seen by an IMU mounted at R_body_imu, `r_body` from the body's
+// origin (the rig's): rates and specific force in its frame, the lever arm's accelerations in,
+// f = f_body + alpha x r + omega x (omega x r) (alpha by a central difference over 1 ms).
 class MountedImu : public sim::ImuTrajectory {
  public:
-  MountedImu(const sim::FlightTrajectory& body, const Eigen::Matrix3d& R_body_imu) : body_(body), R_(R_body_imu) {}
+  MountedImu(const sim::FlightTrajectory& body, const Eigen::Matrix3d& R_body_imu, const Eigen::Vector3d& r_body)
+      : body_(body), R_(R_body_imu), r_(r_body) {}
   sim::ImuTruth At(double t_s) const override {
     sim::ImuTruth b = body_.At(t_s);
+    constexpr double h = 5e-4;
+    const Eigen::Vector3d alpha = (body_.At(t_s + h).omega_imu - body_.At(t_s - h).omega_imu) / (2 * h);
+    const Eigen::Vector3d& w = b.omega_imu;
+    b.f_imu += alpha.cross(r_) + w.cross(w.cross(r_));
+    b.p_world += b.R_world_imu * r_;
     b.R_world_imu = b.R_world_imu * R_;
     b.omega_imu = R_.transpose() * b.omega_imu;
     b.f_imu = R_.transpose() * b.f_imu;
@@ -42,6 +52,7 @@ class MountedImu : public sim::ImuTrajectory {
  private:
   const sim::FlightTrajectory& body_;
   Eigen::Matrix3d R_;
+  Eigen::Vector3d r_;
 };
 
 }  // namespace
@@ -66,9 +77,10 @@ struct FlightSource::Impl {
   Impl(const Scenario& s, const sim::ImuModel& imu, const FlightDatasetOptions& o)
       : city(scenes::LoadGltf(o.city_gltf.empty() ? DefaultCityGltf() : o.city_gltf).scene),
         body(o.ground_s + o.trigger_delay_s + o.flight_s + 0.5, imu.gravity, o.ground_s, o.speed_mps),
-        mounted(body, BodyFromLevelRig() * s.rig.T_rig_imu.linear()) {}
+        mounted(body, BodyFromLevelRig() * s.rig.T_rig_imu.linear(), BodyFromLevelRig() * s.rig.T_rig_imu.translation()) {}
   const sim::EmbreeScene city;
-  // The body flies the weave; the rig is fixed to it looking ahead; the IMU at its mounting.
+  // The body flies the weave; the rig is fixed to it looking ahead; the IMU at its mounting
+  // (rotation and lever arm).
   const sim::FlightTrajectory body;
   const MountedImu mounted;
 };
@@ -125,6 +137,7 @@ std::optional<rig::Measurement> FlightSource::Next() {
     const int k = int(next_scan_++);
     const auto T_city_lidar = [this](int64_t t) { return T_city_rig(t) * s_.rig.T_rig_lidar; };
     const auto simulated = sim::SimulateVlp16Scan(impl_->city, T_city_lidar, o_.lidar, StreamSeed(s_.seed, "flight/lidar"), uint64_t(k), t_scan, "lidar0");
+    revolutions_sent_.push_back(simulated);
     return rig::Measurement{"lidar0", {-1, -1, t_scan}, ThroughVlp16Packets(simulated, o_.lidar)};
   }
   if (t_range <= t_frame) {
@@ -134,8 +147,9 @@ std::optional<rig::Measurement> FlightSource::Next() {
   }
   const Frame& f = frames_[next_frame_++];
   const geometry::Pose T_city_cam = T_city_rig(f.t_ns) * s_.rig.T_rig_camera.at(f.camera->name);
-  rig::ImageFrame frame{f.t_ns, f.camera->name,
-                        RenderCityFrame(s_, *f.camera, impl_->city, T_city_cam, "flight/" + std::to_string(f.trigger) + "/" + f.camera->name)};
+  cv::Mat image = RenderCityFrame(s_, *f.camera, impl_->city, T_city_cam, "flight/" + std::to_string(f.trigger) + "/" + f.camera->name);
+  if (o_.vis_mono && image.channels() == 3) cv::cvtColor(image, image, cv::COLOR_BGR2GRAY);
+  rig::ImageFrame frame{f.t_ns, f.camera->name, image};
   return rig::Measurement{f.camera->name, {-1, -1, f.t_ns}, std::move(frame)};
 }
 
@@ -172,6 +186,8 @@ int SimulateFlightDataset(const Scenario& s, const sim::ImuModel& imu, const Fli
     }
   }
   if (!imu_batch.empty()) w.Write(seq, "imu0", imu_batch);
+  // The revolutions' packets as the sensor sent them (what `emulate` replays over UDP).
+  io::WriteVlp16Pcap((fs::path(w.SensorDir(seq, "lidar0")) / "capture.pcap").string(), source.revolutions_sent(), o.lidar.rotation_hz, o.lidar.mode);
   // The truth: the rig's pose in the city at each trigger.
   fs::create_directories(fs::path(o.dir) / "truth");
   const std::string truth_path = (fs::path(o.dir) / "truth" / "flight.csv").string();

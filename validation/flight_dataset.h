@@ -6,9 +6,9 @@
 // in DIR/truth/: rig.yaml and flight.csv (the rig's pose in the city at each trigger).
 //
 // Each lidar revolution is cast firing by firing from the rig's pose at the firing's time (the
-// motion within a revolution, as a real VLP-16 on a moving rig records it). Simplifications,
-// named: the rig's position comes from the trajectory, and the IMU sits at the rig origin (its
-// 0.1 m lever arm's accelerations, below 3 mm/s^2 here, are left out).
+// motion within a revolution, as a real VLP-16 on a moving rig records it); the IMU at its
+// mounting, its lever arm's accelerations in its specific force. Simplification, named: the
+// rig's position comes from the trajectory.
 #pragma once
 
 #include <functional>
@@ -35,6 +35,7 @@ struct FlightDatasetOptions {
   // Where the flight starts on the line and its mean height above the street.
   double start_along_m = 80, altitude_m = 12;
   double trigger_delay_s = 0;  // the first trigger this long after take-off
+  bool vis_mono = false;       // the VIS cameras as monochrome machine-vision cameras (8-bit grey; what `emulate` serves)
   sim::Vlp16Model lidar;
   // The rig's rangefinder (fixed along its beam, T_rig_rangefinder) in tracking mode from
   // take-off; 0: none.
@@ -62,6 +63,9 @@ class FlightSource : public rig::MeasurementSource {
   const std::vector<int64_t>& triggers() const { return triggers_; }
   size_t frames() const { return frames_.size(); }  // camera frames in the stream
   const std::vector<const SimCamera*>& cameras() const { return cameras_; }
+  // The revolutions streamed so far as the sensor fired them (before its packets' quantisation):
+  // what the dataset's capture.pcap encodes.
+  const std::vector<rig::LidarScan>& revolutions_sent() const { return revolutions_sent_; }
 
  private:
   struct Impl;
@@ -78,6 +82,7 @@ class FlightSource : public rig::MeasurementSource {
   std::vector<Frame> frames_;  // in time order
   std::vector<rig::ImuSample> imu_;
   std::vector<int64_t> readings_;  // the rangefinder's times
+  std::vector<rig::LidarScan> revolutions_sent_;
   size_t next_imu_ = 0, next_frame_ = 0, next_scan_ = 0, next_reading_ = 0;
 };
 

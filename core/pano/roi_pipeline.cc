@@ -66,6 +66,7 @@ bool RoiPipelineOptions::IsValid(std::string* why) const {
   else if (!(lidar_rate_hz > 0 && lidar_rate_hz <= 100)) os << "the lidar rate must be within (0, 100] Hz";
   else if (blend_bands < 0 || blend_bands > 12) os << "blend bands must be within 0..12";
   else if (accel_calibration && !(accel_gravity > 0)) os << "the accelerometer calibration's gravity must be > 0";
+  else if (registration_every < 1 || registration_every > 100000) os << "registration_every must be within 1..100000";
   else if (!registration_options.IsValid(why) || !monitor.IsValid(why)) return false;
   else return true;
   *why = os.str();
@@ -150,6 +151,14 @@ std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m) {
   return Ready(false);
 }
 
+void RoiPipeline::SetLook(double az_deg, double el_deg) {
+  RoiSpec r = o_.roi;
+  r.look_az_deg = az_deg, r.look_el_deg = el_deg;
+  std::string why;
+  PANOPTES_INPUT_CHECK(r.IsValid(&why), "line of sight", why);
+  o_.roi = r;
+}
+
 std::vector<RoiFrame> RoiPipeline::Finish() {
   attitude_.Finish();
   return Ready(true);
@@ -162,7 +171,9 @@ std::vector<RoiFrame> RoiPipeline::Ready(bool all) {
                                         now_ns_ > ScanEnd(pending_.front()) + attitude_gap_ns_))) {
     const int64_t t = pending_.front();
     pending_.pop_front();
-    if (o_.wanted && !o_.wanted(t)) {
+    const bool newer_ready = o_.newest_only && !pending_.empty() && (all || (now_ns_ > pending_.front() + hold &&
+                             now_ns_ > ScanEnd(pending_.front()) + attitude_gap_ns_));
+    if ((o_.wanted && !o_.wanted(t)) || newer_ready) {
       ++passed_over_;
       continue;
     }
@@ -299,7 +310,8 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   // The image-based registration estimate for every pair of layers that overlap.
   nlohmann::json pairs = nlohmann::json::array();
   const double arcmin_per_px = 1 / o_.roi.fx() / (kDeg / 60);  // at the ROI centre
-  for (size_t i = 0; i < out.layers.size() && o_.registration; ++i)
+  const bool estimate = o_.registration && rendered_++ % o_.registration_every == 0;
+  for (size_t i = 0; i < out.layers.size() && estimate; ++i)
     for (size_t k = i + 1; k < out.layers.size(); ++k) {
       if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) == 0) continue;
       const auto reg = EstimatePairRegistration(o_.roi, out.layers[i], out.layers[k], o_.registration_options);

@@ -63,6 +63,10 @@ struct RoiPipelineOptions {
   double accel_gravity = 1;
   // Which reference frames to render (null: every one); the others are passed over.
   std::function<bool(int64_t t_ns)> wanted;
+  // A live view: of the frames ready at once only the newest is rendered (the rest passed over,
+  // never queued behind a slow render), and the registration estimate runs on every Nth.
+  bool newest_only = false;
+  int registration_every = 1;
 
   bool IsValid(std::string* why) const;
 };
@@ -92,6 +96,10 @@ class RoiPipeline {
   const rig::Rig& rig() const { return rig_; }
   int64_t frames_passed_over() const { return passed_over_; }  // buffers full, or not `wanted`
   const RegistrationMonitor& monitor() const { return monitor_; }
+  // A live view's controls, from the next frame on (InputError for an invalid line of sight).
+  void SetLook(double az_deg, double el_deg);
+  void SetFusion(FusionMode mode) { o_.fusion = mode; }
+  const RoiPipelineOptions& options() const { return o_; }
 
  private:
   struct Camera {
@@ -120,7 +128,7 @@ class RoiPipeline {
   std::deque<int64_t> pending_;  // reference frames waiting
   std::deque<rig::LidarScan> scans_;
   std::deque<rig::RangeReading> readings_;
-  int64_t passed_over_ = 0;
+  int64_t passed_over_ = 0, rendered_ = 0;
   RegistrationMonitor monitor_;
   std::string vis_sensor_;  // the first visible frame's camera and type: every other must match
   int vis_type_ = -1;

@@ -14,13 +14,6 @@
 namespace panoptes::cli {
 namespace {
 
-std::atomic<bool> g_stop{false};
-// The first SIGINT / SIGTERM ends the recording cleanly; a second one kills as usual.
-extern "C" void OnStopSignal(int sig) {
-  g_stop = true;
-  std::signal(sig, SIG_DFL);
-}
-
 struct RecordCli {
   std::string devices, rig, out, sequence, kind = "flight", placement, board = "9x6";
   double square_m = 0.1, duration_s = 0;
@@ -66,10 +59,7 @@ void Run(const RecordCli& c) {
   wo.add_to_existing = true;
   io::DatasetWriter writer(c.out, Description(c, r), wo);
   writer.AddSequence(sequence);
-  g_stop = false;
-  std::signal(SIGINT, OnStopSignal);
-  std::signal(SIGTERM, OnStopSignal);
-  const hw::RecordResult result = hw::Record(opened, writer, o, g_stop);
+  const hw::RecordResult result = hw::Record(opened, writer, o, StopOnFirstSignal());
   std::string faults;
   for (const auto& s : result.sensors) {
     std::printf("%s: %lld recorded, %lld dropped (time back %lld, writer behind %lld), %lld silences, %lld errors; %s\n", s.sensor.c_str(),

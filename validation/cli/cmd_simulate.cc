@@ -113,7 +113,7 @@ void RegisterSimulate(CLI::App& app) {
     std::string out;
     uint64_t seed = 2019;
     double seconds = 2, rate = 5, speed = 15, altitude = 12;
-    bool quick = false;
+    bool quick = false, vis_mono = false;
   };
   auto f = std::make_shared<FlightOpts>();
   auto* flight = simc->add_subcommand("flight", "The default rig on a low weaving flight over the procedural city: every "
@@ -127,6 +127,7 @@ void RegisterSimulate(CLI::App& app) {
   flight->add_option("--speed", f->speed, "ground speed, m/s")->capture_default_str()->check(NonNegative());
   flight->add_option("--altitude", f->altitude, "mean height above the street, m")->capture_default_str()->check(Positive());
   flight->add_flag("--quick", f->quick, "the scenario's quick settings (tests)");
+  flight->add_flag("--vis-mono", f->vis_mono, "VIS cameras in 8-bit grey (monochrome machine-vision cameras; `emulate` serves Mono8/16 only)");
   flight->callback([f] {
     auto scenario = validation::DefaultScenario(validation::DefaultScenesDir(), f->quick);
     scenario.seed = f->seed;
@@ -137,6 +138,7 @@ void RegisterSimulate(CLI::App& app) {
     o.camera_rate_hz = f->rate;
     o.speed_mps = f->speed;
     o.altitude_m = f->altitude;
+    o.vis_mono = f->vis_mono;
     ProgressBar bar("simulate flight");
     o.progress = [&bar](int d, int t, const std::string& w) { bar.Update(d, t, w); };
     RequireValid(o, "simulate flight");

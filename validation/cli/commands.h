@@ -3,6 +3,7 @@
 // turns them into one line and a non-zero exit.
 #pragma once
 
+#include <atomic>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -53,6 +54,12 @@ void RegisterPano(CLI::App& app);
 void RegisterDataset(CLI::App& app);
 void RegisterRecord(CLI::App& app);  // cmd_record.cc: real-rig mode, both builds
 void RegisterEmulate(CLI::App& app);  // cmd_emulate.cc: real-rig mode, both builds
+void RegisterLive(CLI::App& app);     // cmd_live.cc: real-rig mode, both builds
+
+// For a command that runs until stopped (record, live): installs SIGINT / SIGTERM handlers and
+// returns the flag the first signal sets (a clean end: files closed, the summary printed); a
+// second signal kills as usual. The flag starts cleared.
+std::atomic<bool>& StopOnFirstSignal();
 void RegisterCampaign(CLI::App& app);
 
 }  // namespace panoptes::cli

@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterDataset(app);
   panoptes::cli::RegisterRecord(app);
   panoptes::cli::RegisterEmulate(app);
+  panoptes::cli::RegisterLive(app);
 #ifdef PANOPTES_WITH_SIM
   panoptes::cli::RegisterSimulate(app);
   panoptes::cli::RegisterCampaign(app);

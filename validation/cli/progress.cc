@@ -1,9 +1,27 @@
 #include "validation/cli/progress.h"
 
-#include <cstdio>
 #include <unistd.h>
 
+#include <csignal>
+#include <cstdio>
+
+#include "validation/cli/commands.h"
+
 namespace panoptes::cli {
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void OnStopSignal(int sig) {
+  g_stop = true;
+  std::signal(sig, SIG_DFL);
+}
+}  // namespace
+
+std::atomic<bool>& StopOnFirstSignal() {
+  g_stop = false;
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+  return g_stop;
+}
 
 ProgressBar::ProgressBar(std::string label) : label_(std::move(label)), tty_(isatty(fileno(stderr))) {}
 

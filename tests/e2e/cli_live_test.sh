@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# `panoptes live` end to end (issue 20): a simulated flight (VIS in grey: `emulate` serves Mono8
+# and Mono16 cameras) served by `emulate` as live devices on their real protocols (GigE Vision
+# fake cameras, the VLP-16's UDP, the rangefinder's pty, the MPU's register-level bus), `live`
+# on it in a window under Xvfb and into a video, the line of sight from an OpenTrack head tracker
+# on loopback. Its ROI frame matches what `pano` renders from the recording at the same
+# frame (the same path: the horizon where the recorded attitude puts it, the same content), and
+# it reports its latency and the frames it passed over. Then bad input, one line each.
+# Usage: cli_live_test.sh <panoptes binary> <source dir>
+# shellcheck source=cli_common.sh
+source "$(dirname "$0")/cli_common.sh" "$@"
+ds=$tmp/flight
+"$bin" simulate flight --quick --vis-mono --seconds 2 --rate 5 --out "$ds" >"$tmp/sim.log" 2>&1 || { cat "$tmp/sim.log"; exit 1; }
+cd "$tmp" || exit 1
+
+# The head tracker: OpenTrack's 48-byte datagrams (yaw 22, pitch 0) to 127.0.0.1:4242 inside
+# emulate's network namespace, every 50 ms while live runs.
+cat >"$tmp/run_live.sh" <<'SH'
+python3 - <<'PY' &
+import socket, struct, time
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+for _ in range(400):
+    s.sendto(struct.pack("<6d", 0, 0, 0, 22.0, 0.0, 0.0), ("127.0.0.1", 4242))
+    time.sleep(0.05)
+PY
+tracker=$!
+"$BIN" live --devices devices.yaml --rig "$DS/truth/rig.yaml" --look opentrack:4242 --size 320x240 --window \
+  --out-video live.mp4 --out-frames frames --duration "$PANOPTES_EMULATE_SECONDS_LEFT" --monitor-every 1
+rc=$?
+kill $tracker 2>/dev/null
+echo "offset_ns $PANOPTES_EMULATE_OFFSET_NS"
+exit $rc
+SH
+BIN=$bin DS=$ds timeout 300 "$bin" emulate --dataset "$ds" --devices-out devices.yaml -- sh "$tmp/run_live.sh" >"$tmp/live.out" 2>"$tmp/live.err"
+rc=$?
+if [ $rc -eq 2 ] && grep -q "cannot make a network namespace" "$tmp/live.err"; then
+  echo "SKIPPED: $(cat "$tmp/live.err")"
+  exit 77
+fi
+check "emulate -- live: exits 0 (rc=$rc: $(tail -c 600 "$tmp/live.err"))" test $rc -eq 0
+cat "$tmp/live.out"
+check "live: a video and the frames" sh -c "head -c 12 live.mp4 | grep -q ftyp && ls frames | grep -q png"
+# Latency: from the reference camera's exposure to the display. Frames are never queued behind
+# a slow render, so it stays under 5 frame periods (1 s); the head tracker was heard.
+check "live: frames shown, latency and passed-over frames reported, the tracker heard" python3 - "$tmp/live.out" <<'PY'
+import re, sys
+out = open(sys.argv[1]).read()
+m = re.search(r"live: (\d+) ROI frames shown in [\d.]+ s \(([\d.]+) fps\), (\d+) passed over .*latency \(exposure to display\) p50 (\d+) ms, p95 (\d+) ms", out)
+t = re.search(r"live: head tracker (\d+) poses, (\d+) foreign", out)
+ok = bool(m and t) and int(m.group(1)) >= 5 and 0 < int(m.group(4)) <= int(m.group(5)) < 1000 and int(t.group(1)) > 0 and int(t.group(2)) == 0
+sys.exit(0 if ok else 1)
+PY
+# A frame of the flight through `pano` from the recording (the source time: live's rig time less
+# the emulator's offset; the emulated cameras show nothing outside the sequence): the live view's
+# content where pano puts it (below the overlay's bar and off its horizon line), correlation
+# over 0.9.
+offset=$(sed -n 's/^offset_ns //p' "$tmp/live.out")
+read -r live_png frame < <(python3 - "$ds/flight/mav0/cam0_vis/data.csv" "$offset" frames <<'PY'
+import os, sys
+rows = [int(l.split(",")[0]) for l in open(sys.argv[1]) if not l.startswith("#")]
+offset = int(sys.argv[2])
+shown = sorted(int(f[:-4]) for f in os.listdir(sys.argv[3]) if f.endswith(".png"))
+pairs = [(t, min(rows, key=lambda r: abs(r - (t - offset)))) for t in shown]
+pairs = [(t, r) for t, r in pairs if abs(r - (t - offset)) <= 5_000_000]
+t, r = pairs[len(pairs) // 2]  # the middle of the flight's frames
+print(f"frames/{t}.png {r}")
+PY
+)
+"$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frame "$frame" --look 22,0 --size 320x240 --out "$tmp/pano" >/dev/null 2>&1
+check "live's frame is pano's at the same frame (correlation > 0.9)" python3 - "$live_png" "$tmp/pano/roi_$frame.png" <<'PY'
+import sys, zlib, struct
+def png(path):  # 8-bit RGB/RGBA PNG (what OpenCV writes) to rows of grey
+    data = open(path, "rb").read()
+    w, h, depth, ctype = struct.unpack(">IIBB", data[16:26])
+    idat, pos = b"", 8
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        if kind == b"IDAT": idat += data[pos + 8:pos + 8 + n]
+        pos += 12 + n
+    raw, ch = zlib.decompress(idat), {0: 1, 2: 3, 6: 4}[ctype]
+    stride, rows, prev = w * ch, [], bytearray(w * ch)
+    for y in range(h):
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - ch] if i >= ch else 0
+            b, c = prev[i], prev[i - ch] if i >= ch else 0
+            p = a + b - c
+            pr = a if abs(p - a) <= abs(p - b) and abs(p - a) <= abs(p - c) else (b if abs(p - b) <= abs(p - c) else c)
+            line[i] = (line[i] + (0, a, b, (a + b) // 2, pr)[f]) & 255
+        rows.append([sum(line[x * ch:x * ch + 3]) / 3 for x in range(w)])
+        prev = line
+    return rows
+a, b = png(sys.argv[1]), png(sys.argv[2])
+h = len(a)
+keep = [y for y in range(20, h) if abs(y - (h / 2 - 0.5)) > 2]
+xs = [a[y][x] for y in keep for x in range(len(a[0]))]
+ys = [b[y][x] for y in keep for x in range(len(b[0]))]
+mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys))
+sxx, syy = sum((x - mx) ** 2 for x in xs), sum((y - my) ** 2 for y in ys)
+r = sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else 0
+print(f"  correlation {r:.3f} over {len(xs)} pixels (grey std {sxx / len(xs):.1f})")
+sys.exit(0 if r > 0.9 and sxx / len(xs) > 25 else 1)
+PY
+
+expect_error "live: nothing to show into" "$bin" live --devices "$tmp/devices.yaml" --rig "$ds/truth/rig.yaml"
+expect_error "--look: 'opentrack:x' is not opentrack:PORT" "$bin" live --devices "$tmp/devices.yaml" --rig "$ds/truth/rig.yaml" --look opentrack:x --out-frames x
+exit $fail
