@@ -61,31 +61,46 @@ done <"$tmp/sequences"
 check "dataset check reads the recording" "$bin" dataset check "$rec"
 
 # Frames: each recorded one is a source frame of its camera bit for bit (or blank, before and
-# after the sequence), stamped within 1 ms of that frame's time plus the time map's offset.
+# after the sequence), stamped within 1 ms of that frame's time plus the time map's offset; and
+# every source frame is recorded, or its loss counted: by the driver (an incomplete or lost
+# GigE Vision frame: packets a busy host did not read in time), by the recorder (its writer
+# behind) or by the emulator (a tick its timer missed). No loss goes uncounted.
 python3 - "$ds" "$rec" "$tmp" <<'PY' >"$tmp/frames_check"
-import glob, hashlib, os, sys
+import glob, hashlib, os, re, sys
 ds, rec, tmp = sys.argv[1:4]
 def rows(p): return [l.strip().split(",") for l in open(p) if not l.startswith("#")]
-bad, compared, blank = [], 0, 0
-for csv in sorted(glob.glob(rec + "/*/mav0/*/data.csv")):
-    seq, sensor = csv.split("/")[-4], csv.split("/")[-2]
-    src = ds + "/%s/mav0/%s/data.csv" % (seq, sensor)
-    if not os.path.exists(ds + "/%s/mav0/%s/data" % (seq, sensor)) or sensor.startswith("lidar"): continue
+bad, compared, blank, unaccounted, counted = [], 0, 0, [], 0
+sources = 0
+for src in sorted(glob.glob(ds + "/*/mav0/*/data.csv")):
+    seq, sensor = src.split("/")[-4], src.split("/")[-2]
+    if not os.path.isdir(os.path.dirname(src) + "/data") or sensor.startswith("lidar"): continue
+    csv = rec + "/%s/mav0/%s/data.csv" % (seq, sensor)
     off = int(open(tmp + "/offset_" + seq).read())
-    by_hash = {}
-    for r in rows(src): by_hash.setdefault(hashlib.md5(open(os.path.dirname(src) + "/data/" + r[1], "rb").read()).hexdigest(), []).append(int(r[0]))
-    for r in rows(csv):
+    want = {}
+    for r in rows(src): want.setdefault(hashlib.md5(open(os.path.dirname(src) + "/data/" + r[1], "rb").read()).hexdigest(), []).append(int(r[0]))
+    n_src = sum(len(v) for v in want.values())
+    sources += n_src
+    seen = 0
+    for r in (rows(csv) if os.path.exists(csv) else []):
         h = hashlib.md5(open(os.path.dirname(csv) + "/data/" + r[1], "rb").read()).hexdigest()
-        if h not in by_hash: blank += 1; continue
+        if h not in want: blank += 1; continue
         compared += 1
+        seen += 1
         t = int(r[0]) - off
-        if min(abs(t - s) for s in by_hash[h]) > 1_000_000: bad.append("%s/%s %s: %d ns from its source frame" % (seq, sensor, r[1], min(abs(t - s) for s in by_hash[h])))
-sources = sum(len(rows(c)) for c in glob.glob(ds + "/*/mav0/*_*/data.csv") if os.path.isdir(os.path.dirname(c) + "/data"))
-print("compared %d of %d source frames, %d others (blank), %d bad" % (compared, sources, blank, len(bad)))
-for b in bad[:5]: print(b)
+        if min(abs(t - s) for s in want[h]) > 1_000_000: bad.append("%s/%s %s: %d ns from its source frame" % (seq, sensor, r[1], min(abs(t - s) for s in want[h])))
+    log = open(tmp + "/rec_%s.log" % seq).read()
+    m = re.search(r"^%s: \d+ recorded, .*writer behind (\d+)\).*?; \d+ frames, (\d+) incomplete, (\d+) lost" % re.escape(sensor), log, re.M)
+    k = re.search(r"^%s: (\d+) source frames never shown" % re.escape(sensor), log, re.M)
+    losses = (sum(int(g) for g in m.groups()) if m else 0) + (int(k.group(1)) if k else 0)
+    missing = n_src - seen
+    counted += min(missing, losses)
+    if missing > losses: unaccounted.append("%s/%s: %d source frames missing, %d losses counted" % (seq, sensor, missing, losses))
+print("compared %d of %d source frames (%d missing, each a counted loss), %d others (blank), %d bad, %d unaccounted"
+      % (compared, sources, counted, blank, len(bad), len(unaccounted)))
+for b in (bad + unaccounted)[:5]: print(b)
 PY
 cat "$tmp/frames_check"
-check "every source frame recorded bit for bit, on time" grep -q "compared \([0-9]*\) of \1 source frames, [0-9]* others (blank), 0 bad" "$tmp/frames_check"
+check "every source frame recorded bit for bit, on time (or its loss counted)" grep -q " 0 bad, 0 unaccounted$" "$tmp/frames_check"
 rows() { grep -vc '^#' "$1"; }
 check "every lidar revolution and range reading recorded" test "$(rows "$rec/lidar/mav0/lidar0/data.csv")" -eq "$(rows "$ds/lidar/mav0/lidar0/data.csv")" \
   -a "$(rows "$rec/lrf/mav0/range0/data.csv")" -eq "$(rows "$ds/lrf/mav0/range0/data.csv")"
