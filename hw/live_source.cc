@@ -36,15 +36,21 @@ void LiveSource::Push(rig::Measurement m) {
   newest_ns_ = std::max(newest_ns_, m.stamp.rig_ns);
   const int64_t t = m.stamp.rig_ns;
   queue_.push({t, order_++, std::move(m)});
-  if (queue_.size() > o_.max_queued && std::holds_alternative<rig::ImageFrame>(queue_.top().m.data)) {
-    ++dropped_by_sensor_[queue_.top().m.sensor];
+  if (queue_.size() > o_.max_queued) {  // drop the oldest camera frame (the oldest entry where there is none)
+    std::vector<Queued> older;
+    while (!queue_.empty() && !std::holds_alternative<rig::ImageFrame>(queue_.top().m.data))
+      older.push_back(std::move(const_cast<Queued&>(queue_.top()))), queue_.pop();
+    const rig::Measurement& victim = queue_.empty() ? older.front().m : queue_.top().m;
+    ++dropped_by_sensor_[victim.sensor];
     ++dropped_;
-    queue_.pop();
+    if (queue_.empty()) older.erase(older.begin());
+    else queue_.pop();
+    for (auto& q : older) queue_.push(std::move(q));
   }
   changed_.notify_all();
 }
 
-// No exception leaves the thread: a device that fails ends, named in its Health().
+// No exception leaves the thread: a device that fails ends, its error printed as a warning.
 void LiveSource::Capture(size_t k) {
   Device& d = *devices_[k];
   try {
@@ -60,7 +66,13 @@ void LiveSource::Capture(size_t k) {
     d.Stop();
     for (auto& m : d.Finish()) Push(std::move(m));
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "panoptes: warning: %s: %s\n", d.sensor().c_str(), e.what());
+    std::fprintf(stderr, "panoptes: warning: %s: %s (the device has ended)\n", d.sensor().c_str(), e.what());
+    try {
+      d.Stop();
+    } catch (...) {
+    }
+  } catch (...) {
+    std::fprintf(stderr, "panoptes: warning: %s: an unknown error (the device has ended)\n", d.sensor().c_str());
   }
   std::lock_guard lock(mutex_);
   ++ended_;

@@ -41,7 +41,8 @@ class LiveSource : public rig::MeasurementSource {
   LiveSource& operator=(const LiveSource&) = delete;
   std::optional<rig::Measurement> Next() override;  // blocks until one is due or the stream ends
   void Stop();
-  // One line per device: its driver's Health() and the frames this source dropped.
+  // One line per device: its driver's Health() and the frames this source dropped. After the
+  // stream has ended (Next gave nullopt): the drivers' counts are their capture threads'.
   std::vector<std::string> Health() const;
   int64_t dropped() const { return dropped_; }
 

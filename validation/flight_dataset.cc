@@ -37,8 +37,11 @@ class MountedImu : public sim::ImuTrajectory {
       : body_(body), R_(R_body_imu), r_(r_body) {}
   sim::ImuTruth At(double t_s) const override {
     sim::ImuTruth b = body_.At(t_s);
+    // The angular acceleration by a central difference, one-sided where it would straddle the
+    // take-off (the weave starts at its rate: a step there is not an acceleration of the body).
     constexpr double h = 5e-4;
-    const Eigen::Vector3d alpha = (body_.At(t_s + h).omega_imu - body_.At(t_s - h).omega_imu) / (2 * h);
+    const double g = body_.ground_s(), lo = t_s - h < g && t_s >= g ? t_s : t_s - h, hi = t_s + h > g && t_s < g ? t_s : t_s + h;
+    const Eigen::Vector3d alpha = hi > lo ? Eigen::Vector3d((body_.At(hi).omega_imu - body_.At(lo).omega_imu) / (hi - lo)) : Eigen::Vector3d::Zero();
     const Eigen::Vector3d& w = b.omega_imu;
     b.f_imu += alpha.cross(r_) + w.cross(w.cross(r_));
     b.p_world += b.R_world_imu * r_;

@@ -456,6 +456,7 @@ PanoStageResult RunPanoStage(const Scenario& s, const rig::Rig& est, const PanoS
     const pano::RoiSpec judged = JudgedSpec(v, o);
     auto t = truths.find({v.flight, v.offset_view});
     if (t == truths.end()) t = truths.emplace(std::make_pair(v.flight, v.offset_view), CastRoiTruth(scene, judged, view.T_world_rig, view.R_ref_H)).first;
+    PANOPTES_INPUT_CHECK(!v.flight || flight->variants.count(v.key), "pano stage", "the flight's ROI path gave no frame for " << v.key);
     const Rendered r = v.flight ? flight->variants.at(v.key) : RenderStill(v, o, still, t->second);
     // Step 3: against the truth.
     std::vector<TruthCamera> cams;

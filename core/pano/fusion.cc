@@ -42,9 +42,20 @@ cv::Mat MaskedBlur(const cv::Mat& f, const cv::Mat& m, double sigma) {
   return num / cv::max(den, 1e-6);
 }
 
-// The robust std of an image's pixel noise: the median absolute difference of horizontal
-// neighbours (both valid) over 0.6745 sqrt(2). Structure inflates it (a conservative threshold).
-double NoiseStd(const cv::Mat& f, const cv::Mat& valid) {
+cv::Mat ToBgr(const cv::Mat& image8) {
+  if (image8.channels() == 3) return image8;
+  cv::Mat c;
+  cv::cvtColor(image8, c, cv::COLOR_GRAY2BGR);
+  return c;
+}
+
+}  // namespace
+
+double ImageNoiseStd(const cv::Mat& image, const cv::Mat& mask) {
+  PANOPTES_CHECK_EQ(image.channels(), 1);
+  cv::Mat f;
+  image.convertTo(f, CV_32F);
+  const cv::Mat valid = mask.empty() ? cv::Mat(image.size(), CV_8U, cv::Scalar(255)) : mask;
   std::vector<float> d;
   d.reserve(f.total());
   for (int r = 0; r < f.rows; ++r)
@@ -54,15 +65,6 @@ double NoiseStd(const cv::Mat& f, const cv::Mat& valid) {
   std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
   return d[d.size() / 2] / (0.6745 * std::sqrt(2.0));
 }
-
-cv::Mat ToBgr(const cv::Mat& image8) {
-  if (image8.channels() == 3) return image8;
-  cv::Mat c;
-  cv::cvtColor(image8, c, cv::COLOR_GRAY2BGR);
-  return c;
-}
-
-}  // namespace
 
 bool ParseFusionMode(const std::string& name, FusionMode* mode) {
   for (FusionMode m : {FusionMode::kVisible, FusionMode::kThermalPriority, FusionMode::kAlpha, FusionMode::kColormap})
@@ -88,6 +90,7 @@ bool FusionOptions::IsValid(std::string* why) const {
   else if (!(warm_sigma > 0 && hot_sigma >= warm_sigma && hot_sigma < 1e6)) os << "need 0 < warm_sigma <= hot_sigma";
   else if (min_area_px < 1 || min_area_px > 1'000'000) os << "min_area_px must be within 1..1e6";
   else if (!(blend_px >= 0 && blend_px <= 20)) os << "blend_px must be within 0..20";
+  else if (!(noise_std >= 0 && noise_std < 1e12)) os << "noise_std must be >= 0";
   else if (!(clip >= 0 && clip < 0.5)) os << "clip must be within [0, 0.5)";
   else return true;
   *why = os.str();
@@ -115,7 +118,7 @@ cv::Mat HotRegionWeight(const cv::Mat& lwir, const cv::Mat& valid, const FusionO
   lwir.convertTo(f, CV_32F);
   valid.convertTo(m, CV_32F, 1.0 / 255);
   m.setTo(1, m > 0);
-  const double sigma = NoiseStd(f, valid);
+  const double sigma = o.noise_std > 0 ? o.noise_std : ImageNoiseStd(f, valid);
   cv::Mat weight(lwir.size(), CV_32F, cv::Scalar(0));
   if (!(sigma > 0)) return weight;  // no noise to scale by: a synthetic or empty layer shows nothing hot
   const cv::Mat denoised = MaskedBlur(f, m, o.denoise_px);

@@ -31,6 +31,10 @@ struct FusionOptions {
   double warm_sigma = 4;       // ... grown by hysteresis down to this
   int min_area_px = 9;         // smaller regions are dropped (no speckle)
   double blend_px = 1;         // the soft fringe outside a region: 1 + 2 blend_px px of a Gaussian of this sigma
+  // The LWIR layer's noise std in its units; 0: estimated from the layer itself. A layer
+  // resampled from a smaller frame has correlated neighbours (its estimate too low): pass the
+  // source frame's, ImageNoiseStd(frame).
+  double noise_std = 0;
   // Display stretch: each band from its `clip` to its 1 - `clip` quantile inside its coverage.
   double clip = 0.01;
   int colormap = cv::COLORMAP_INFERNO;
@@ -41,6 +45,11 @@ struct FusionOptions {
 // An image (any depth, 1 or 3 channels) stretched to 8 bits between its clip quantiles inside
 // `mask` (CV_8U, non-zero where valid); 0 outside the mask.
 cv::Mat StretchTo8Bit(const cv::Mat& image, const cv::Mat& mask, double clip);
+
+// The robust std of an image's pixel noise (1 channel): the median absolute difference of
+// horizontal neighbours (both inside `valid`; empty: all) over 0.6745 sqrt(2). Structure
+// inflates it (a conservative threshold).
+double ImageNoiseStd(const cv::Mat& image, const cv::Mat& valid = cv::Mat());
 
 // The LWIR layer's weight in thermal priority (CV_32F, 0..1): inside each hot region the excess
 // over the background ramps it from 0 at warm_sigma to 1 at hot_sigma; outside, the soft

@@ -7,6 +7,9 @@
 #include "core/common/error.h"
 
 namespace panoptes::pano {
+namespace {
+constexpr size_t kMaxSeries = 20000;  // estimates kept per pair
+}  // namespace
 
 bool RegistrationMonitorOptions::IsValid(std::string* why) const {
   std::ostringstream os;
@@ -35,15 +38,22 @@ std::optional<RegistrationWarning> RegistrationMonitor::Add(int64_t t_ns, const 
     e.beyond = e.tiles >= o_.min_tiles && shift > o_.bound_arcmin && sd <= o_.bound_arcmin / o_.std_ratio;
   }
   p.series.push_back(e);
+  if (p.series.size() > kMaxSeries) p.series.erase(p.series.begin(), p.series.begin() + ptrdiff_t(kMaxSeries / 2));  // a live view's memory
   p.run = e.beyond ? p.run + 1 : 0;
   if (!e.beyond) p.warned = false;  // the episode is over
   if (p.run < o_.frames || p.warned) return std::nullopt;
-  p.warned = true;
+  // Consistent: the episode's mean shift beyond the bound, and each estimate within the bound of it.
   RegistrationWarning w;
   w.a = reg.a, w.b = reg.b, w.t_ns = t_ns;
-  for (size_t k = p.series.size() - size_t(o_.frames); k < p.series.size(); ++k)
+  const size_t first = p.series.size() - size_t(o_.frames);
+  for (size_t k = first; k < p.series.size(); ++k)
     w.right_arcmin += p.series[k].shift_arcmin->first / o_.frames, w.down_arcmin += p.series[k].shift_arcmin->second / o_.frames;
   w.arcmin = std::hypot(w.right_arcmin, w.down_arcmin);
+  bool consistent = w.arcmin > o_.bound_arcmin;
+  for (size_t k = first; k < p.series.size(); ++k)
+    consistent &= std::hypot(p.series[k].shift_arcmin->first - w.right_arcmin, p.series[k].shift_arcmin->second - w.down_arcmin) <= o_.bound_arcmin;
+  if (!consistent) return std::nullopt;
+  p.warned = true;
   std::ostringstream os;
   os.precision(3);
   os << reg.a << "-" << reg.b << ": " << reg.b << "'s layer lies " << w.arcmin << " arcmin from " << reg.a << "'s ("

@@ -56,6 +56,7 @@ RegistrationMonitor ReplayDataset(const io::DatasetReader& d, const rig::Rig& ri
   const auto sensors = d.Sensors(o.sequence);
   RoiPipelineOptions p = o.pipeline;
   p.gravity_mps2 = d.description().gravity_mps2;
+  p.imu_source = d.SensorDir(o.sequence, OnlyOfKind(rig, rig::SensorKind::kImu)->name) + "/data.csv";
   const rig::Sensor* imu = OnlyOfKind(rig, rig::SensorKind::kImu);
   p.imu_rate_hz = sensors.at(imu->name).rate_hz > 0 ? sensors.at(imu->name).rate_hz : 100;
   if (const rig::Sensor* lidar = OnlyOfKind(rig, rig::SensorKind::kLidar); lidar && sensors.count(lidar->name) && sensors.at(lidar->name).rate_hz > 0)

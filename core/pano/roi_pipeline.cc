@@ -12,7 +12,9 @@ namespace panoptes::pano {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr size_t kMaxFramesPerCamera = 64, kMaxPending = 64, kMaxScans = 4;
+// Bounds: about 8 s of frames at 30 Hz for a replay (frames wait while the filter is still in
+// its rest), 1 s for a live view (it renders only the newest); revolutions as many as frames.
+constexpr size_t kMaxFramesReplay = 256, kMaxFramesLive = 32, kMaxScans = 64;
 
 // The frame of `frames` nearest t_ns, if within tol_ns.
 const rig::ImageFrame* Nearest(const std::deque<rig::ImageFrame>& frames, int64_t t_ns, int64_t tol_ns) {
@@ -87,7 +89,7 @@ const rig::Sensor& RoiPipeline::TheImu(const rig::Rig& rig) {
 
 RoiPipeline::RoiPipeline(rig::Rig rig, std::string reference, RoiPipelineOptions o)
     : rig_(std::move(rig)), reference_(std::move(reference)), o_(Checked(o)), imu_(&TheImu(rig_)),
-      attitude_(o_.rest_s, o_.gravity_mps2, imu_->name), monitor_(o_.monitor) {
+      attitude_(o_.rest_s, o_.gravity_mps2, o_.imu_source.empty() ? imu_->name : o_.imu_source), monitor_(o_.monitor) {
   bool has_reference = false;
   for (const rig::Sensor* c : rig_.Cameras()) {
     PANOPTES_INPUT_CHECK(c->intrinsics, "rig", "camera " << c->name << " has no intrinsics");
@@ -112,7 +114,7 @@ std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m) {
     if (o_.accel_calibration) x.accel = o_.accel_calibration->Apply(x.accel) * (o_.gravity_mps2 / o_.accel_gravity);
     attitude_.Feed(x);
     if (attitude_gap_ns_ == 0) {  // the rate from the median of the first 16 intervals
-      if (last_imu_ns_ >= 0) imu_intervals_.push_back(x.t_ns - last_imu_ns_);
+      if (last_imu_ns_) imu_intervals_.push_back(x.t_ns - *last_imu_ns_);
       if (imu_intervals_.size() == 16) {
         std::nth_element(imu_intervals_.begin(), imu_intervals_.begin() + 8, imu_intervals_.end());
         attitude_gap_ns_ = 2 * imu_intervals_[8];
@@ -134,10 +136,11 @@ std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m) {
       }
       auto& q = it->frames;
       q.push_back(*f);
-      if (q.size() > kMaxFramesPerCamera) q.pop_front();
+      const size_t cap = o_.newest_only ? kMaxFramesLive : kMaxFramesReplay;
+      if (q.size() > cap) q.pop_front();
       if (m.sensor == reference_) {
         pending_.push_back(f->t_ns);
-        if (pending_.size() > kMaxPending) pending_.pop_front(), ++passed_over_;
+        if (pending_.size() > cap) pending_.pop_front(), ++passed_over_;
       }
     }
   } else if (const auto* scan = std::get_if<rig::LidarScan>(&m.data)) {
@@ -164,17 +167,30 @@ std::vector<RoiFrame> RoiPipeline::Finish() {
   return Ready(true);
 }
 
+// A frame is due once the stream has passed it by the hold (every camera's frame and the IMU
+// sample after it are in), its revolution has come (a live lidar delivers it a period after its
+// start) and passed its last firing by the hold (the deskew), or a period has gone by without it.
+bool RoiPipeline::Due(int64_t t) const {
+  if (!attitude_.Started() || attitude_gap_ns_ == 0) return false;
+  const int64_t hold = std::max(int64_t(o_.sync_ms * 1e6), attitude_gap_ns_);
+  if (now_ns_ <= t + hold) return false;
+  if (o_.range != RangeSource::kLidar) return true;
+  if (ScanAt(t)) return now_ns_ > ScanEnd(t) + attitude_gap_ns_;
+  return now_ns_ > t + int64_t(1e9 / o_.lidar_rate_hz) + hold;
+}
+
 std::vector<RoiFrame> RoiPipeline::Ready(bool all) {
   std::vector<RoiFrame> out;
-  const int64_t hold = std::max(int64_t(o_.sync_ms * 1e6), attitude_gap_ns_);
-  while (!pending_.empty() && (all || (attitude_.Started() && attitude_gap_ns_ > 0 && now_ns_ > pending_.front() + hold &&
-                                        now_ns_ > ScanEnd(pending_.front()) + attitude_gap_ns_))) {
+  while (!pending_.empty() && (all || Due(pending_.front()))) {
     const int64_t t = pending_.front();
     pending_.pop_front();
-    const bool newer_ready = o_.newest_only && !pending_.empty() && (all || (now_ns_ > pending_.front() + hold &&
-                             now_ns_ > ScanEnd(pending_.front()) + attitude_gap_ns_));
-    if ((o_.wanted && !o_.wanted(t)) || newer_ready) {
+    const bool newer_due = o_.newest_only && !pending_.empty() && (all || Due(pending_.front()));
+    // A live view passes over a frame the IMU does not cover (a FIFO gap, the IMU ended first)
+    // with a warning; a replay's is an error naming the record.
+    const bool no_attitude = o_.newest_only && !attitude_.At(t, attitude_gap_ns_);
+    if ((o_.wanted && !o_.wanted(t)) || newer_due || no_attitude) {
       ++passed_over_;
+      if (no_attitude && !newer_due) ++without_attitude_;
       continue;
     }
     out.push_back(Render(t));
@@ -186,12 +202,13 @@ std::vector<RoiFrame> RoiPipeline::Ready(bool all) {
 // Drops what no frame still to come can use: frames and readings more than the sync tolerance
 // before the oldest frame waiting (or the stream's time), attitude samples a second before it.
 void RoiPipeline::Prune() {
-  const int64_t sync = int64_t(o_.sync_ms * 1e6);
+  const int64_t sync = int64_t(o_.sync_ms * 1e6), period = int64_t(1e9 / o_.lidar_rate_hz);
   const int64_t oldest = pending_.empty() ? now_ns_ : std::min(pending_.front(), now_ns_);
   if (oldest == INT64_MIN) return;
   for (auto& c : cameras_)
     while (!c.frames.empty() && c.frames.front().t_ns < oldest - 2 * sync) c.frames.pop_front();
   while (!readings_.empty() && readings_.front().t_ns < oldest - 2 * sync) readings_.pop_front();
+  while (!scans_.empty() && scans_.front().t_ns + period < oldest - 2 * sync) scans_.pop_front();
   attitude_.Forget(oldest - 1'000'000'000);
 }
 
@@ -304,7 +321,10 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   if (mode != FusionMode::kVisible && !lwir) mode = FusionMode::kVisible, info["warnings"].push_back("no LWIR layer in the ROI: visible only");
   if (mode != FusionMode::kColormap && vis.empty()) mode = FusionMode::kColormap, info["warnings"].push_back("no visible layer in the ROI: LWIR only");
   PANOPTES_INPUT_CHECK(!vis.empty() || lwir, "pano", "no camera sees the ROI at " << t << " ns");
-  out.fused = Fuse(vis_img, vis_cov, lwir ? lwir->image : cv::Mat(), lwir ? lwir->valid : cv::Mat(), mode);
+  FusionOptions fo;  // the LWIR frame's own noise, not its resampled layer's
+  for (const auto& src : sources)
+    if (lwir && src.name == lwir->name) fo.noise_std = ImageNoiseStd(src.image);
+  out.fused = Fuse(vis_img, vis_cov, lwir ? lwir->image : cv::Mat(), lwir ? lwir->valid : cv::Mat(), mode, fo);
   info["fusion"] = FusionModeName(mode);
 
   // The image-based registration estimate for every pair of layers that overlap.

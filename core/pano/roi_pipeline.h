@@ -12,8 +12,9 @@
 //   registration  the image-based estimate per overlapping pair (core/pano/registration.h),
 //            watched by the calibration monitor (core/pano/registration_monitor.h).
 // A reference frame is rendered once the stream has passed it by the hold (the sync tolerance
-// and two IMU periods: every camera's frame and the IMU sample after it are in), and its
-// revolution's last firing by two IMU periods (its deskew), and the filter has left its rest. Everything buffered is bounded (frames, readings, revolutions, the track).
+// and two IMU periods: every camera's frame and the IMU sample after it are in), its revolution
+// has come and the stream has passed its last firing by two IMU periods (its deskew) — or a
+// lidar period has gone by without it —, and the filter has left its rest. Everything buffered is bounded (frames, readings, revolutions, the track).
 #pragma once
 
 #include <cstdint>
@@ -51,6 +52,7 @@ struct RoiPipelineOptions {
   double sync_ms = 5;       // a camera's frame belongs to the reference's within this
   double rest_s = 1;        // the IMU record's rest at its start (the attitude filter's start)
   double gravity_mps2 = 9.80665;  // the IMU's specific force at rest, in its units
+  std::string imu_source;         // what the IMU's errors name (its record's file; empty: the sensor)
   double imu_rate_hz = 0;         // 0: from the first samples' median interval
   double lidar_rate_hz = 10;      // a revolution contains a frame within one period of its start
   bool registration = true;       // the image-based estimate per pair (pano.json), watched by the monitor
@@ -94,7 +96,8 @@ class RoiPipeline {
   // left its rest).
   std::vector<RoiFrame> Finish();
   const rig::Rig& rig() const { return rig_; }
-  int64_t frames_passed_over() const { return passed_over_; }  // buffers full, or not `wanted`
+  int64_t frames_passed_over() const { return passed_over_; }  // buffers full, not `wanted`, a newer one due (live)
+  int64_t frames_without_attitude() const { return without_attitude_; }  // live: passed over, the IMU not covering them
   const RegistrationMonitor& monitor() const { return monitor_; }
   // A live view's controls, from the next frame on (InputError for an invalid line of sight).
   void SetLook(double az_deg, double el_deg);
@@ -110,6 +113,7 @@ class RoiPipeline {
   static const rig::Sensor& TheImu(const rig::Rig& rig);
   std::vector<RoiFrame> Ready(bool all);
   RoiFrame Render(int64_t t);
+  bool Due(int64_t t) const;
   const rig::LidarScan* ScanAt(int64_t t) const;
   int64_t ScanEnd(int64_t t) const;
   std::vector<Eigen::Vector3d> RangePoints(int64_t t, const Eigen::Matrix3d& R_ref_H, nlohmann::json* info) const;
@@ -123,12 +127,13 @@ class RoiPipeline {
   const rig::Sensor* range_sensor_ = nullptr;
   imu::AttitudeTracker attitude_;
   std::vector<int64_t> imu_intervals_;  // the first few, for the rate
-  int64_t last_imu_ns_ = -1, attitude_gap_ns_ = 0;
+  std::optional<int64_t> last_imu_ns_;
+  int64_t attitude_gap_ns_ = 0;
   int64_t now_ns_ = INT64_MIN;  // the stream's latest rig time
   std::deque<int64_t> pending_;  // reference frames waiting
   std::deque<rig::LidarScan> scans_;
   std::deque<rig::RangeReading> readings_;
-  int64_t passed_over_ = 0, rendered_ = 0;
+  int64_t passed_over_ = 0, rendered_ = 0, without_attitude_ = 0;
   RegistrationMonitor monitor_;
   std::string vis_sensor_;  // the first visible frame's camera and type: every other must match
   int vis_type_ = -1;

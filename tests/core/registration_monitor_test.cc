@@ -1,7 +1,7 @@
 // The calibration monitor's rule on estimate series whose truth is set: a consistent shift
 // beyond the bound with its std well below it warns after `frames` consecutive estimates, once
 // per episode, naming the pair and the direction; a shift within the bound, a std too large
-// to tell, or too few tiles never warns. (tests/e2e/cli_pano_test.sh: a rig file with a camera
+// to tell, too few tiles, or shifts beyond the bound that do not agree never warn. (tests/e2e/cli_pano_test.sh: a rig file with a camera
 // turned by 5 arcmin on a simulated flight.)
 #include "core/pano/registration_monitor.h"
 
@@ -26,13 +26,13 @@ TEST(RegistrationMonitor, WarnsOnceAfterConsecutiveEstimatesBeyondTheBound) {
   const double arcmin_per_px = 2;
   EXPECT_FALSE(m.Add(1, Estimate(2.5, 0, 0.2), arcmin_per_px));  // 5 arcmin right
   EXPECT_FALSE(m.Add(2, Estimate(2.5, 0.5, 0.2), arcmin_per_px));
-  const auto w = m.Add(3, Estimate(-0.0, -2.5, 0.2), arcmin_per_px);  // 5 arcmin up
+  const auto w = m.Add(3, Estimate(2.5, -1.5, 0.2), arcmin_per_px);  // 5 right, 3 up
   ASSERT_TRUE(w);
   EXPECT_EQ(w->a, "cam0_vis");
   EXPECT_EQ(w->b, "cam1_swir");
   EXPECT_EQ(w->t_ns, 3);
-  EXPECT_NEAR(w->right_arcmin, (5 + 5 + 0) / 3.0, 1e-12);
-  EXPECT_NEAR(w->down_arcmin, (0 + 1 - 5) / 3.0, 1e-12);
+  EXPECT_NEAR(w->right_arcmin, 5, 1e-12);
+  EXPECT_NEAR(w->down_arcmin, (0 + 1 - 3) / 3.0, 1e-12);
   EXPECT_NE(w->message.find("cam0_vis-cam1_swir"), std::string::npos) << w->message;
   EXPECT_NE(w->message.find(" right, "), std::string::npos) << w->message;
   EXPECT_NE(w->message.find(" up)"), std::string::npos) << w->message;
@@ -58,6 +58,9 @@ TEST(RegistrationMonitor, NeverWarnsWithinTheBoundOrWithoutTheEvidence) {
     EXPECT_FALSE(m.Add(k, none, 2));
   }
   EXPECT_TRUE(m.warnings().empty());
+  // Beyond the bound each time but not one shift: right, then left, then right.
+  RegistrationMonitor flip;
+  for (int k = 0; k < 6; ++k) EXPECT_FALSE(flip.Add(k, Estimate(k % 2 ? -2.5 : 2.5, 0, 0.1), 2)) << k;
   RegistrationMonitorOptions bad;
   bad.frames = 0;
   EXPECT_THROW(RegistrationMonitor{bad}, InputError);

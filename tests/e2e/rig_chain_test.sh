@@ -4,7 +4,7 @@
 # `record` through the drivers, then `calibrate rig` on the recording against `calibrate rig` on
 # the simulated dataset itself: every estimate within the estimator's own std; every recorded
 # frame bit-identical to a source frame, stamped within 1 ms of that frame's time through the
-# emulator's time map. Usage: rig_chain_test.sh <panoptes binary> <source dir>
+# emulator's time map, and every source frame recorded or its loss counted. Usage: rig_chain_test.sh <panoptes binary> <source dir>
 # shellcheck source=cli_common.sh
 source "$(dirname "$0")/cli_common.sh" "$@"
 ds="$tmp/sim" rec="$tmp/rec"

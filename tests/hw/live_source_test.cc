@@ -75,16 +75,17 @@ TEST(LiveSource, MergesLateDevicesInRigTimeOrderAndEndsWhenTheyFallSilent) {
 TEST(LiveSource, StopEndsTheStreamAndTheQueueIsBounded) {
   std::vector<std::unique_ptr<Device>> d;
   d.push_back(std::make_unique<FakeDevice>("cam0", 1000000, 0ms, true));
+  d.push_back(std::make_unique<FakeDevice>("imu0", 1000000, 0ms));  // the oldest entry is often the IMU's
   LiveSourceOptions o;
   o.max_queued = 16, o.idle_end = 0ms;
   LiveSource s(std::move(d), o);
-  std::this_thread::sleep_for(400ms);  // ~40 frames while nobody reads
+  std::this_thread::sleep_for(400ms);  // ~40 frames and ~40 samples while nobody reads
   s.Stop();
   int n = 0;
   while (s.Next()) ++n;
-  EXPECT_LE(n, 17);
-  EXPECT_GE(s.dropped(), 15);
-  ASSERT_EQ(s.Health().size(), 1u);
+  EXPECT_LE(n, 16 + 2);  // the bound, and one measurement per device in flight at Stop()
+  EXPECT_GE(s.dropped(), 40);
+  ASSERT_EQ(s.Health().size(), 2u);
   EXPECT_NE(s.Health()[0].find("dropped by the live queue"), std::string::npos) << s.Health()[0];
 }
 

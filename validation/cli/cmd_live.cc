@@ -88,6 +88,14 @@ void Run(const LiveCli& c) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     source.Stop();
   });
+  struct Joined {  // an error below ends the stream and joins the watcher before it leaves
+    std::atomic<bool>& stop;
+    std::thread& t;
+    ~Joined() {
+      stop = true;
+      if (t.joinable()) t.join();
+    }
+  } joined{stop, watcher};
   if (c.window) cv::namedWindow("panoptes live", cv::WINDOW_AUTOSIZE);
   cv::VideoWriter video;
   int64_t last_t_ns = -1, repeated = 0;
@@ -125,14 +133,14 @@ void Run(const LiveCli& c) {
     if (key == 'q' || key == 27) stop = true;
     if (key == 'f') pipeline.SetFusion(pano::FusionMode((int(pipeline.options().fusion) + 1) % 4));
     if (key == 'a' || key == 'd' || key == 'w' || key == 's') {
-      az += key == 'd' ? 2 : key == 'a' ? -2 : 0, el += key == 'w' ? 2 : key == 's' ? -2 : 0;
+      az += key == 'd' ? 2 : key == 'a' ? -2 : 0, el = std::clamp(el + (key == 'w' ? 2 : key == 's' ? -2 : 0), -89.0, 89.0);
       pipeline.SetLook(az, el);
     }
   };
   while (auto m = source.Next()) {
     if (head)
       if (const auto p = head->Poll()) {
-        az = p->yaw_deg, el = p->pitch_deg;
+        az = p->yaw_deg, el = std::clamp(p->pitch_deg, -89.0, 89.0);  // a tracker's pitch past the zenith held there
         pipeline.SetLook(az, el);
       }
     for (auto& f : pipeline.Feed(*m)) show(std::move(f));
@@ -140,6 +148,9 @@ void Run(const LiveCli& c) {
   stop = true;
   watcher.join();
   for (auto& f : pipeline.Finish()) show(std::move(f));
+  if (pipeline.frames_without_attitude() > 0)
+    std::fprintf(stderr, "panoptes: warning: live: %lld frames passed over: the IMU's samples did not cover them\n",
+                 static_cast<long long>(pipeline.frames_without_attitude()));
   video.release();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const auto& line : source.Health()) std::printf("%s\n", line.c_str());
