@@ -68,21 +68,25 @@ check "samples: the record's motion, 200 Hz, host clock ($(cat "$tmp/imu_check")
 check "a second sequence into the same dataset" sh -c "'$bin' dataset check '$out' | grep -q 'turn/imu0'"
 expect_error "added twice" "$bin" record --devices "$tmp/devices.yaml" --rig "$tmp/rig.yaml" --out "$out" --sequence turn --duration 1
 
-# SIGTERM: a clean end with the summary; SIGKILL: whatever was flushed reads back.
+# SIGTERM: a clean end with the summary; SIGKILL: whatever was flushed reads back. Each signal
+# once the recording has begun (its first rows written; at most 10 s on a loaded host).
+started() { for _ in $(seq 100); do [ -s "$1" ] && [ "$(grep -vc '^#' "$1")" -gt 0 ] && return 0; sleep 0.1; done; return 1; }
 "$bin" record --devices "$tmp/devices.yaml" --rig "$tmp/rig.yaml" --out "$tmp/term" --sequence s --kind accel >"$tmp/term.out" 2>&1 &
 pid=$!
-sleep 1.5
+started "$tmp/term/s/mav0/imu0/data.csv"
+sleep 0.5
 kill -TERM $pid
 wait $pid
 check "SIGTERM ends it cleanly" test $? -eq 0
 check "SIGTERM: the summary printed" grep -q 'sequence s recorded' "$tmp/term.out"
 "$bin" record --devices "$tmp/devices.yaml" --rig "$tmp/rig.yaml" --out "$tmp/killed" --sequence s --kind accel >/dev/null 2>&1 &
 pid=$!
-sleep 2.5
+started "$tmp/killed/s/mav0/imu0/data.csv"
+sleep 2
 kill -KILL $pid
 wait $pid 2>/dev/null
 check "SIGKILL: the dataset reads back" "$bin" dataset check "$tmp/killed"
-# 2.5 s at 200 Hz less the start (< 0.5 s) and the unflushed rows (a batch is written within
+# 2 s at 200 Hz after the first batch less the unflushed rows (a batch is written within
 # 0.25 s + 0.5 s): at least 1 s of samples, with margin.
 check "SIGKILL: samples up to the last batch" sh -c "[ \$(grep -vc '^#' '$tmp/killed/s/mav0/imu0/data.csv') -ge 200 ]"
 

@@ -126,6 +126,7 @@ void Run(const LiveCli& c) {
     if (!c.out_frames.empty()) {
       const std::string png = c.out_frames + "/" + std::to_string(f.t_ns) + ".png";
       PANOPTES_INPUT_CHECK(cv::imwrite(png, f.fused), png, "cannot write PNG");
+      io::WriteTextFile(c.out_frames + "/" + std::to_string(f.t_ns) + ".json", f.info.dump() + "\n");  // pano.json's frame entry
     }
     if (!c.window) return;
     cv::imshow("panoptes live", f.fused);

@@ -44,6 +44,7 @@ io::DatasetDescription Description(const RecordCli& c, const rig::Rig& r) {
 }
 
 void Run(const RecordCli& c) {
+  std::atomic<bool>& stop = StopOnFirstSignal();  // from the start: a signal while opening ends it as cleanly
   const rig::Rig r = io::ReadRigYaml(c.rig);
   const hw::Devices devices = hw::ReadDevicesYaml(c.devices);
   // Every device opened before the dataset is touched: one that cannot be leaves nothing behind.
@@ -59,7 +60,7 @@ void Run(const RecordCli& c) {
   wo.add_to_existing = true;
   io::DatasetWriter writer(c.out, Description(c, r), wo);
   writer.AddSequence(sequence);
-  const hw::RecordResult result = hw::Record(opened, writer, o, StopOnFirstSignal());
+  const hw::RecordResult result = hw::Record(opened, writer, o, stop);
   std::string faults;
   for (const auto& s : result.sensors) {
     std::printf("%s: %lld recorded, %lld dropped (time back %lld, writer behind %lld), %lld silences, %lld errors; %s\n", s.sensor.c_str(),
