@@ -108,6 +108,7 @@ print(f"  correlation {r0:.3f} as rendered, {r:.3f} with live shifted by ({dx}, 
 sys.exit(0 if r > 0.9 and var > 25 else 1)
 PY
 
+expect_error "--window: needs an X display" env -u DISPLAY "$bin" live --devices "$tmp/devices.yaml" --rig "$ds/truth/rig.yaml" --window
 expect_error "live: nothing to show into" "$bin" live --devices "$tmp/devices.yaml" --rig "$ds/truth/rig.yaml"
 expect_error "--look: 'opentrack:x' is not opentrack:PORT" "$bin" live --devices "$tmp/devices.yaml" --rig "$ds/truth/rig.yaml" --look opentrack:x --out-frames x
 exit $fail

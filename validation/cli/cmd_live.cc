@@ -7,6 +7,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <set>
 #include <thread>
@@ -57,6 +58,8 @@ double Percentile(std::vector<double> v, double p) {
 }
 
 void Run(const LiveCli& c) {
+  PANOPTES_INPUT_CHECK(!c.window || std::getenv("DISPLAY"), "--window",
+                       "needs an X display (DISPLAY is unset): run under `xvfb-run -a`, or write --out-video / --out-frames");
   const rig::Rig rig = io::ReadRigYaml(c.rig);
   std::string reference;
   for (const auto* cam : rig.Cameras())
