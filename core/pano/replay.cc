@@ -6,12 +6,6 @@
 namespace panoptes::pano {
 namespace {
 
-const rig::Sensor* OnlyOfKind(const rig::Rig& rig, rig::SensorKind kind) {
-  for (const auto& s : rig.sensors)
-    if (s.kind == kind) return &s;
-  return nullptr;
-}
-
 // The sensors the ROI path reads from the sequence: the rig's cameras it records, its IMU and
 // the range sensor `range` names (each checked to have a record).
 std::set<std::string> Streams(const io::DatasetReader& d, const rig::Rig& rig, const ReplayOptions& o) {
@@ -23,14 +17,14 @@ std::set<std::string> Streams(const io::DatasetReader& d, const rig::Rig& rig, c
     if (sensors.count(c->name)) out.insert(c->name);
   PANOPTES_INPUT_CHECK(!out.empty(), where, "records none of the rig's cameras");
   PANOPTES_INPUT_CHECK(out.count(ref), where, "has no frames of the reference camera " << ref << " (or the rig lacks it)");
-  const rig::Sensor* imu = OnlyOfKind(rig, rig::SensorKind::kImu);
+  const rig::Sensor* imu = FirstOfKind(rig, rig::SensorKind::kImu);
   PANOPTES_INPUT_CHECK(imu, "rig", "has no IMU (the horizon needs its attitude)");
   PANOPTES_INPUT_CHECK(sensors.count(imu->name), where, "has no record of the rig's IMU " << imu->name);
   out.insert(imu->name);
   const auto range = o.pipeline.range;
   if (range != RangeSource::kNone) {
     const bool lidar = range == RangeSource::kLidar;
-    const rig::Sensor* r = OnlyOfKind(rig, lidar ? rig::SensorKind::kLidar : rig::SensorKind::kRangefinder);
+    const rig::Sensor* r = FirstOfKind(rig, lidar ? rig::SensorKind::kLidar : rig::SensorKind::kRangefinder);
     PANOPTES_INPUT_CHECK(r, "rig", (lidar ? "has no lidar (--range lidar)" : "has no rangefinder (--range lrf)"));
     PANOPTES_INPUT_CHECK(sensors.count(r->name), where, (lidar ? "has no scans of the lidar " : "has no readings of the rangefinder ") << r->name);
     out.insert(r->name);
@@ -56,10 +50,10 @@ RegistrationMonitor ReplayDataset(const io::DatasetReader& d, const rig::Rig& ri
   const auto sensors = d.Sensors(o.sequence);
   RoiPipelineOptions p = o.pipeline;
   p.gravity_mps2 = d.description().gravity_mps2;
-  p.imu_source = d.SensorDir(o.sequence, OnlyOfKind(rig, rig::SensorKind::kImu)->name) + "/data.csv";
-  const rig::Sensor* imu = OnlyOfKind(rig, rig::SensorKind::kImu);
+  const rig::Sensor* imu = FirstOfKind(rig, rig::SensorKind::kImu);  // checked by Streams
+  p.imu_source = d.SensorDir(o.sequence, imu->name) + "/data.csv";
   p.imu_rate_hz = sensors.at(imu->name).rate_hz > 0 ? sensors.at(imu->name).rate_hz : 100;
-  if (const rig::Sensor* lidar = OnlyOfKind(rig, rig::SensorKind::kLidar); lidar && sensors.count(lidar->name) && sensors.at(lidar->name).rate_hz > 0)
+  if (const rig::Sensor* lidar = FirstOfKind(rig, rig::SensorKind::kLidar); lidar && sensors.count(lidar->name) && sensors.at(lidar->name).rate_hz > 0)
     p.lidar_rate_hz = sensors.at(lidar->name).rate_hz;
   if (o.pipeline.wanted) {  // read only the frames and revolutions a wanted frame can use
     const auto times = ReferenceFrameTimes(d, rig, o);

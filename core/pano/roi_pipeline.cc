@@ -24,12 +24,6 @@ const rig::ImageFrame* Nearest(const std::deque<rig::ImageFrame>& frames, int64_
   return best;
 }
 
-const rig::Sensor* OnlyOfKind(const rig::Rig& rig, rig::SensorKind kind) {
-  for (const auto& s : rig.sensors)
-    if (s.kind == kind) return &s;
-  return nullptr;
-}
-
 nlohmann::json RegistrationJson(const PairRegistration& reg) {
   nlohmann::json j = {{"a", reg.a}, {"b", reg.b}, {"tiles_in_overlap", reg.tiles_in_overlap}, {"tiles", reg.tiles.size()}};
   auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
@@ -51,6 +45,12 @@ bool ParseRangeSource(const std::string& name, RangeSource* source) {
   else if (name == "none") *source = RangeSource::kNone;
   else return false;
   return true;
+}
+
+const rig::Sensor* FirstOfKind(const rig::Rig& rig, rig::SensorKind kind) {
+  for (const auto& s : rig.sensors)
+    if (s.kind == kind) return &s;
+  return nullptr;
 }
 
 const char* RangeSourceName(RangeSource source) {
@@ -82,7 +82,7 @@ const RoiPipelineOptions& RoiPipeline::Checked(const RoiPipelineOptions& o) {
 }
 
 const rig::Sensor& RoiPipeline::TheImu(const rig::Rig& rig) {
-  const rig::Sensor* imu = OnlyOfKind(rig, rig::SensorKind::kImu);
+  const rig::Sensor* imu = FirstOfKind(rig, rig::SensorKind::kImu);
   PANOPTES_INPUT_CHECK(imu, "rig", "has no IMU (the horizon needs its attitude)");
   return *imu;
 }
@@ -98,10 +98,10 @@ RoiPipeline::RoiPipeline(rig::Rig rig, std::string reference, RoiPipelineOptions
   }
   PANOPTES_INPUT_CHECK(has_reference, "rig", "has no reference camera " << reference_);
   if (o_.range == RangeSource::kLidar) {
-    range_sensor_ = OnlyOfKind(rig_, rig::SensorKind::kLidar);
+    range_sensor_ = FirstOfKind(rig_, rig::SensorKind::kLidar);
     PANOPTES_INPUT_CHECK(range_sensor_, "rig", "has no lidar (--range lidar)");
   } else if (o_.range == RangeSource::kRangefinder) {
-    range_sensor_ = OnlyOfKind(rig_, rig::SensorKind::kRangefinder);
+    range_sensor_ = FirstOfKind(rig_, rig::SensorKind::kRangefinder);
     PANOPTES_INPUT_CHECK(range_sensor_, "rig", "has no rangefinder (--range lrf)");
   }
   if (o_.imu_rate_hz > 0) attitude_gap_ns_ = int64_t(2e9 / o_.imu_rate_hz);  // two sample periods

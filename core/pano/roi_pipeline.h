@@ -40,6 +40,8 @@ namespace panoptes::pano {
 enum class RangeSource { kLidar, kRangefinder, kNone };
 bool ParseRangeSource(const std::string& name, RangeSource* source);  // "lidar" | "lrf" | "none"
 const char* RangeSourceName(RangeSource source);
+// The rig's first sensor of `kind` (the ROI path uses one IMU and one range sensor); null if none.
+const rig::Sensor* FirstOfKind(const rig::Rig& rig, rig::SensorKind kind);
 
 struct RoiPipelineOptions {
   RoiSpec roi;
