@@ -49,3 +49,6 @@ panoptes_add_library(core
   PRIVATE_LINKS TBB::tbb yaml-cpp)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
+# The ROI's per-pixel loops take square roots of values known positive: without errno, GCC
+# vectorises them (std::sqrt sets no errno a caller reads anywhere in the project).
+set_source_files_properties(pano/roi.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno")

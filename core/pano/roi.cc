@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -166,9 +167,9 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
           xl = std::min(xl, x), xr = std::max(xr, x);
         }
         double* row = depth->ptr<double>(v);
-        const double y = (v - cy) / fy, ny = f.n.y() * y + f.n.z();
-        for (int u = std::max(0, int(std::ceil(xl - 1e-9))); u <= std::min(roi.width - 1, int(std::floor(xr + 1e-9))); ++u) {
-          if (f.step) {  // across a depth step: the distance of the nearest vertex in the image
+        const int ul = std::max(0, int(std::ceil(xl - 1e-9))), ur = std::min(roi.width - 1, int(std::floor(xr + 1e-9)));
+        if (f.step) {  // across a depth step: the distance of the nearest vertex in the image
+          for (int u = ul; u <= ur; ++u) {
             size_t best = 0;
             double best_d2 = 1e300;
             for (int k = 0; k < 3; ++k) {
@@ -176,11 +177,15 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
               if (d2 < best_d2) best = size_t(k), best_d2 = d2;
             }
             row[u] = f.dist[best];
-            continue;
           }
-          const double x = (u - cx) / fx, den = f.n.x() * x + ny;
-          const double t = f.c * std::sqrt(1 + x * x + y * y) / den;
-          if (t > 0 && std::isfinite(t)) row[u] = t;  // the scanline decided "inside"; the plane gives the depth
+          continue;
+        }
+        // The scanline decided "inside"; the plane gives the depth c |r| / (n . r) along
+        // r = (x, y, 1) (a plane seen edge-on gives none).
+        const double y = (v - cy) / fy, ny = f.n.y() * y + f.n.z(), r2y = 1 + y * y, inv_fx = 1 / fx, x0 = (ul - cx) * inv_fx;
+        for (int k = 0; k <= ur - ul; ++k) {
+          const double x = x0 + k * inv_fx, t = f.c * std::sqrt(r2y + x * x) / (f.n.x() * x + ny);
+          row[ul + k] = t > 0 && t < std::numeric_limits<double>::infinity() ? t : row[ul + k];
         }
       }
     }
@@ -254,217 +259,255 @@ bool LayerOptions::IsValid(std::string* why) const {
   return false;
 }
 
-std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
-                                      const std::vector<RoiSource>& sources, const LayerOptions& o) {
-  std::vector<RoiLayer> layers;
-  RenderRoiLayersInto(roi, R_ref_H, depth, sources, o, &layers);
-  return layers;
-}
+namespace {
 
-void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
-                         const std::vector<RoiSource>& sources, const LayerOptions& o, std::vector<RoiLayer>* layers) {
-  std::string why;
-  PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
-  PANOPTES_INPUT_CHECK(o.IsValid(&why), "layer options", why);
-  PANOPTES_CHECK_EQ(depth.type(), CV_64F);
-  PANOPTES_CHECK_EQ(depth.size(), cv::Size(roi.width, roi.height));
-  const int W = roi.width, H = roi.height, g = o.grid;
-  const double fx = roi.fx(), fy = roi.fy(), cx = W / 2.0 - 0.5, cy = H / 2.0 - 0.5;
-  // Eq. 10-12 for one pixel: its point in the reference frame.
-  const Eigen::Matrix3d R_ref_roi = R_ref_H * RoiOrientation(roi);
-  const Eigen::Vector3d eye_ref = R_ref_H * roi.eye_H;
-  auto point = [&](int u, int v) {
-    const Eigen::Vector3d r((u - cx) / fx, (v - cy) / fy, 1);
-    return Eigen::Vector3d(eye_ref + (depth.at<double>(v, u) / r.norm()) * (R_ref_roi * r));
+// What every source's mapping of one frame shares (eq. 10-12): the ROI's pinhole, each pixel's
+// point in the reference frame, and the grid of `grid` px whose cells are smooth where the
+// surface they show is planar enough. 1/z (z along the ROI's axis) is affine in the image for a
+// plane, so its departure from the corners' bilinear interpolation, times the farthest camera's
+// distance from the eye (the parallax base) and the largest focal length, bounds how far any
+// camera's image moves.
+class FrameGeometry {
+ public:
+  FrameGeometry(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
+                const LayerOptions& o)
+      : W(roi.width), H(roi.height), g(o.grid), nx(g > 1 ? (W - 1 + g - 1) / g + 1 : W), ny(g > 1 ? (H - 1 + g - 1) / g + 1 : H),
+        fx_(roi.fx()), fy_(roi.fy()), cx_(W / 2.0 - 0.5), cy_(H / 2.0 - 0.5), R_ref_roi_(R_ref_H * RoiOrientation(roi)),
+        eye_ref_(R_ref_H * roi.eye_H), depth_(depth) {
+    x_.resize(size_t(W)), y_.resize(size_t(H));
+    for (int u = 0; u < W; ++u) x_[size_t(u)] = (u - cx_) / fx_;
+    for (int v = 0; v < H; ++v) y_[size_t(v)] = (v - cy_) / fy_;
+    std::string why;
+    PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
+    PANOPTES_INPUT_CHECK(o.IsValid(&why), "layer options", why);
+    PANOPTES_CHECK_EQ(depth.type(), CV_64F);
+    PANOPTES_CHECK_EQ(depth.size(), cv::Size(roi.width, roi.height));
+    for (const auto& s : sources)
+      PANOPTES_INPUT_CHECK(!s.image.empty() && s.image.cols == s.model.width && s.image.rows == s.model.height, s.name,
+                           "image is " << s.image.cols << "x" << s.image.rows << ", its camera model " << s.model.width << "x" << s.model.height);
+    if (g > 1) FindSmoothCells(sources, o.tolerance_px);
+  }
+  // Pixel (u, v)'s point eye + D d in a camera whose frame takes reference vectors by R and
+  // whose origin is at t: R eye + t + D / |r| (R R_ref_roi) r with r = ((u - cx) / fx, (v - cy) / fy, 1).
+  struct CameraRays {
+    Eigen::Matrix3d M;  // R R_ref_roi
+    Eigen::Vector3d a;  // R eye + t
   };
-  // Cells of g x g pixels (the last ones smaller) with nodes at their corners.
-  const int nx = (W - 1 + g - 1) / g + 1, ny = (H - 1 + g - 1) / g + 1;
-  auto node_u = [&](int i) { return std::min(i * g, W - 1); };
-  auto node_v = [&](int j) { return std::min(j * g, H - 1); };
-  // A cell is smooth where the surface it shows is planar enough: 1/z (z along the ROI's axis)
-  // is affine in the image for a plane, so its departure from the corners' bilinear
-  // interpolation, times the farthest camera's distance from the eye (the parallax base) and
-  // the largest focal length, bounds how far any camera's image moves.
-  double base_px = 0;
-  for (const auto& s : sources)
-    base_px = std::max(base_px, (s.T_cam_ref.inverse().translation() - eye_ref).norm() * std::max(s.model.fx(), s.model.fy()));
-  std::vector<uint8_t> smooth(g > 1 ? size_t(nx - 1) * size_t(ny - 1) : 0, 0);
-  if (g > 1) {
-    std::vector<double> a2(size_t(W), 0.0), b2(size_t(H), 0.0);
-    for (int u = 0; u < W; ++u) a2[size_t(u)] = std::pow((u - cx) / fx, 2);
-    for (int v = 0; v < H; ++v) b2[size_t(v)] = std::pow((v - cy) / fy, 2);
+  CameraRays RaysInto(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) const { return {R * R_ref_roi_, R * eye_ref_ + t}; }
+  Eigen::Vector3d Point(const CameraRays& c, int u, int v) const {
+    const double x = x_[size_t(u)], y = y_[size_t(v)];
+    return c.a + (depth_.at<double>(v, u) / std::sqrt(1 + x * x + y * y)) * (c.M.col(0) * x + c.M.col(1) * y + c.M.col(2));
+  }
+  // Grid nodes at every g-th pixel and at the last; cell (i, j) between nodes i, i + 1 and
+  // j, j + 1 holds its pixels up to, not including, its right and lower edges (the last column
+  // and row of cells include theirs).
+  int NodeU(int i) const { return std::min(i * g, W - 1); }
+  int NodeV(int j) const { return std::min(j * g, H - 1); }
+  int CellRow(int v) const { return std::min(v / g, ny - 2); }
+  int CellLastU(int i) const { return i + 2 == nx ? NodeU(i + 1) : NodeU(i + 1) - 1; }
+  bool Smooth(int i, int j) const { return smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] != 0; }
+
+  const int W, H, g, nx, ny;  // g = 1: no grid (every pixel exact)
+
+ private:
+  void FindSmoothCells(const std::vector<RoiSource>& sources, double tolerance_px) {
+    double base_px = 0;
+    for (const auto& s : sources)
+      base_px = std::max(base_px, (s.T_cam_ref.inverse().translation() - eye_ref_).norm() * std::max(s.model.fx(), s.model.fy()));
+    std::vector<float> a2(size_t(W), 0.f), b2(size_t(H), 0.f);
+    for (int u = 0; u < W; ++u) a2[size_t(u)] = float(x_[size_t(u)] * x_[size_t(u)]);
+    for (int v = 0; v < H; ++v) b2[size_t(v)] = float(y_[size_t(v)] * y_[size_t(v)]);
     cv::Mat inv_z(H, W, CV_32F);
     cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
-        const double* d = depth.ptr<double>(v);
+        const double* d = depth_.ptr<double>(v);
         float* w = inv_z.ptr<float>(v);
-        for (int u = 0; u < W; ++u) w[u] = float(std::sqrt(1 + a2[size_t(u)] + b2[size_t(v)]) / d[u]);
+        const float b = 1 + b2[size_t(v)];
+        for (int u = 0; u < W; ++u) w[u] = std::sqrt(b + a2[size_t(u)]) / float(d[u]);
       }
     });
-    const double tol = o.tolerance_px / std::max(base_px, 1e-300);  // in 1/z
+    const float tol = float(tolerance_px / std::max(base_px, 1e-300));  // in 1/z
+    smooth_.assign(size_t(nx - 1) * size_t(ny - 1), 0);
     cv::parallel_for_(cv::Range(0, ny - 1), [&](const cv::Range& rows) {
       for (int j = rows.start; j < rows.end; ++j)
         for (int i = 0; i + 1 < nx; ++i) {
-          const int u0 = node_u(i), u1 = node_u(i + 1), v0 = node_v(j), v1 = node_v(j + 1);
-          const double w00 = inv_z.at<float>(v0, u0), w10 = inv_z.at<float>(v0, u1), w01 = inv_z.at<float>(v1, u0),
-                       w11 = inv_z.at<float>(v1, u1);
-          bool ok = true;
-          for (int v = v0; v <= v1 && ok; ++v) {
-            const double b = double(v - v0) / (v1 - v0), left = (1 - b) * w00 + b * w01, right = (1 - b) * w10 + b * w11;
-            const double step = (right - left) / (u1 - u0);
-            const float* w = inv_z.ptr<float>(v);
-            for (int u = u0; u <= u1; ++u) ok &= std::abs(w[u] - (left + (u - u0) * step)) <= tol;
+          const int u0 = NodeU(i), u1 = NodeU(i + 1), v0 = NodeV(j), v1 = NodeV(j + 1);
+          const float w00 = inv_z.at<float>(v0, u0), w10 = inv_z.at<float>(v0, u1), w01 = inv_z.at<float>(v1, u0),
+                      w11 = inv_z.at<float>(v1, u1);
+          float worst = 0;
+          for (int v = v0; v <= v1 && worst <= tol; ++v) {
+            const float b = float(v - v0) / float(v1 - v0), left = (1 - b) * w00 + b * w01, right = (1 - b) * w10 + b * w11;
+            const float step = (right - left) / float(u1 - u0);
+            const float* w = inv_z.ptr<float>(v) + u0;
+            for (int k = 0; k <= u1 - u0; ++k) worst = std::max(worst, std::abs(w[k] - (left + float(k) * step)));
           }
-          smooth[size_t(j) * (nx - 1) + i] = ok;
+          smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] = worst <= tol;
         }
     });
   }
 
-  layers->resize(sources.size());
-  for (size_t si = 0; si < sources.size(); ++si) {
-    const RoiSource& s = sources[si];
-    PANOPTES_INPUT_CHECK(!s.image.empty() && s.image.cols == s.model.width && s.image.rows == s.model.height, s.name,
-                         "image is " << s.image.cols << "x" << s.image.rows << ", its camera model " << s.model.width << "x" << s.model.height);
-    RoiLayer& L = (*layers)[si];
-    L.name = s.name;
-    L.map_u.create(H, W, CV_32F);
-    L.map_v.create(H, W, CV_32F);
-    L.valid.create(H, W, CV_8U);
-    L.weight.create(H, W, CV_32F);
-    const double feather = 0.1 * std::min(s.model.width, s.model.height);
-    // The exact projection of one pixel (eq. 10-11), inside the model's domain and the image.
-    // (The model's domain as its monotone radius, found once: CameraModel::InDomain per pixel.)
-    const double r2_domain = camera::BrownConrady::MonotoneRadius2(s.model.params.data());
-    const Eigen::Matrix3d R_cam_ref = s.T_cam_ref.linear();
-    const Eigen::Vector3d t_cam_ref = s.T_cam_ref.translation();
-    // Inside the image, a 32nd of a pixel short of the last column and row: remap samples at
-    // fixed-point 1/32 px, and a pixel rounded onto the last one has no right neighbour.
-    const double last_u = s.model.width - 1 - 1.0 / 32, last_v = s.model.height - 1 - 1.0 / 32;
-    auto in_image = [&](const Eigen::Vector2d& uv) { return uv.x() >= 0 && uv.y() >= 0 && uv.x() <= last_u && uv.y() <= last_v; };
-    // Into the model's domain (its pixel may lie outside the image).
-    auto project_domain = [&](int u, int v, Eigen::Vector2d* uv) {
-      const Eigen::Vector3d p = R_cam_ref * point(u, v) + t_cam_ref;
-      if (!(p.z() > camera::BrownConrady::kMinDepth) || !(p.head<2>().squaredNorm() < r2_domain * p.z() * p.z())) return false;
-      camera::BrownConrady::Project(s.model.params.data(), p.data(), uv->data());
-      return true;
-    };
-    auto project = [&](int u, int v, Eigen::Vector2d* uv) { return project_domain(u, v, uv) && in_image(*uv); };
-    const double wmax = s.model.width - 1, hmax = s.model.height - 1;
-    auto store = [&](int u, int v, bool ok, const Eigen::Vector2d& uv) {
-      L.map_u.ptr<float>(v)[u] = ok ? float(uv.x()) : -1.f;
-      L.map_v.ptr<float>(v)[u] = ok ? float(uv.y()) : -1.f;
-      L.valid.ptr<uint8_t>(v)[u] = ok ? 255 : 0;
-      const double border = std::min(std::min(uv.x(), uv.y()), std::min(wmax - uv.x(), hmax - uv.y()));
-      L.weight.ptr<float>(v)[u] = ok ? float(std::min(1.0, (border + 0.5) / feather)) : 0.f;
-    };
-    if (g == 1) {
-      cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
-        for (int v = rows.start; v < rows.end; ++v)
-          for (int u = 0; u < W; ++u) {
-            Eigen::Vector2d uv = Eigen::Vector2d::Zero();
-            store(u, v, project(u, v, &uv), uv);
-          }
-      });
-    } else {
-      // The nodes exactly; a smooth cell whose four corners lie in the model's domain by
-      // bilinear interpolation (each pixel then inside the image or not); any other cell pixel
-      // by pixel.
-      std::vector<Eigen::Vector2d> node(size_t(nx) * ny);
-      std::vector<uint8_t> node_ok(size_t(nx) * ny);
-      cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& rows) {
-        for (int j = rows.start; j < rows.end; ++j)
-          for (int i = 0; i < nx; ++i) node_ok[size_t(j) * nx + i] = project_domain(node_u(i), node_v(j), &node[size_t(j) * nx + i]);
-      });
-      cv::parallel_for_(cv::Range(0, ny - 1), [&](const cv::Range& rows) {
-        for (int j = rows.start; j < rows.end; ++j)
-          for (int i = 0; i + 1 < nx; ++i) {
-            const int u0 = node_u(i), u1 = node_u(i + 1), v0 = node_v(j), v1 = node_v(j + 1);
-            const size_t n00 = size_t(j) * nx + i, n10 = n00 + 1, n01 = n00 + nx, n11 = n01 + 1;
-            const bool interpolate = smooth[size_t(j) * (nx - 1) + i] && node_ok[n00] && node_ok[n10] && node_ok[n01] && node_ok[n11];
-            // Each cell writes its pixels up to, not including, its right and lower edges; the
-            // last column and row of cells include theirs.
-            const int ue = i + 2 == nx ? u1 : u1 - 1, ve = j + 2 == ny ? v1 : v1 - 1;
-            for (int v = v0; v <= ve; ++v) {
-              if (!interpolate) {
-                for (int u = u0; u <= ue; ++u) {
-                  Eigen::Vector2d uv = Eigen::Vector2d::Zero();
-                  store(u, v, project(u, v, &uv), uv);
-                }
-                continue;
-              }
-              const double b = double(v - v0) / (v1 - v0);
-              const Eigen::Vector2d left = (1 - b) * node[n00] + b * node[n01], right = (1 - b) * node[n10] + b * node[n11];
-              const Eigen::Vector2d step = (right - left) / double(u1 - u0);
-              for (int u = u0; u <= ue; ++u) {
-                const Eigen::Vector2d uv = left + double(u - u0) * step;
-                store(u, v, in_image(uv), uv);
-              }
-            }
-          }
-      });
-    }
-    // Sampled in the source's own type (OpenCV's fixed-point bilinear path), then float.
-    // (Transparent borders: OpenCV's constant-border path is slow on the many pixels a camera
-    // does not see; those stay at the zero they are set to.)
-    L.native.create(H, W, s.image.type());
-    L.native.setTo(cv::Scalar::all(0));
-    cv::remap(s.image, L.native, L.map_u, L.map_v, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
-    L.native.convertTo(L.image, CV_MAKETYPE(CV_32F, s.image.channels()));
-  }
-}
+  const double fx_, fy_, cx_, cy_;
+  const Eigen::Matrix3d R_ref_roi_;
+  const Eigen::Vector3d eye_ref_;
+  const cv::Mat& depth_;
+  std::vector<double> x_, y_;    // each column's (u - cx) / fx, each row's (v - cy) / fy
+  std::vector<uint8_t> smooth_;  // (nx - 1) x (ny - 1)
+};
 
-cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverage, std::vector<double>* gains_out) {
-  cv::Mat out;
-  BlendLayersInto(layers, &out, coverage, gains_out);
-  return out;
-}
-
-void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, cv::Mat* coverage, std::vector<double>* gains_out) {
-  PANOPTES_CHECK(!layers.empty());
-  const int n = int(layers.size());
-  const cv::Size size = layers[0]->image.size();
-  const int channels = layers[0]->image.channels();
-  for (const auto* L : layers) {
-    PANOPTES_CHECK_MSG(L->image.size() == size && L->image.type() == CV_MAKETYPE(CV_32F, channels), "layer " << L->name << " is "
-        << L->image.size() << " with " << L->image.channels() << " channels, " << layers[0]->name << " is " << size << " with " << channels);
-    PANOPTES_CHECK_EQ(L->valid.size(), size);
-    PANOPTES_CHECK_EQ(L->weight.size(), size);
-  }
-  // One pass over every 4th pixel of every 4th row (the means are statistics of the overlaps):
-  // for each ordered pair (i, j) of layers both valid at a pixel, the count and the sum of
-  // layer i's (channel-mean) value there.
-  constexpr int kStride = 4;
-  std::vector<double> sum(size_t(n) * n, 0.0), count(size_t(n) * n, 0.0);
-  std::mutex merge;
-  cv::parallel_for_(cv::Range(0, (size.height + kStride - 1) / kStride), [&](const cv::Range& rows) {
-    std::vector<double> s(size_t(n) * n, 0.0), c(size_t(n) * n, 0.0);
-    std::vector<double> value(static_cast<size_t>(n));
-    std::vector<int> here(static_cast<size_t>(n));
-    for (int v = rows.start * kStride; v < std::min(size.height, rows.end * kStride); v += kStride)
-      for (int u = 0; u < size.width; u += kStride) {
-        int k = 0;
-        for (int i = 0; i < n; ++i) {
-          if (!layers[i]->valid.at<uint8_t>(v, u)) continue;
-          const float* p = layers[i]->image.ptr<float>(v) + size_t(u) * channels;
-          double m = 0;
-          for (int ch = 0; ch < channels; ++ch) m += p[ch];
-          value[size_t(k)] = m / channels, here[size_t(k)] = i, ++k;
+// One source's map over the ROI for one frame (eq. 10-11): exact at the grid's nodes; inside a
+// smooth cell whose four corners lie in the model's domain by bilinear interpolation (each pixel
+// then inside the image or not); every other cell pixel by pixel. A smooth cell whose corners
+// all lie outside the image on one side, or all outside the model's domain, is not visited:
+// the image lies well inside the domain, and a smooth cell's pixels lie between its corners.
+class SourceMap {
+ public:
+  SourceMap(const FrameGeometry& geo, const RoiSource& s)
+      : geo_(geo), params_(s.model.params.data()), r2_domain_(camera::BrownConrady::MonotoneRadius2(params_)),
+        rays_(geo.RaysInto(s.T_cam_ref.linear(), s.T_cam_ref.translation())),
+        // Inside the image, a 32nd of a pixel short of the last column and row, so that every
+        // bilinear sample has its right and lower neighbours.
+        last_u_(s.model.width - 1 - 1.0 / 32), last_v_(s.model.height - 1 - 1.0 / 32), wmax_(float(s.model.width - 1)),
+        hmax_(float(s.model.height - 1)), inv_feather_(float(1 / (0.1 * std::min(s.model.width, s.model.height)))) {
+    if (geo.g == 1) return;
+    const int nx = geo.nx, ny = geo.ny;
+    node_.resize(size_t(nx) * size_t(ny));
+    std::vector<uint8_t> node_ok(node_.size());
+    cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& rows) {
+      for (int j = rows.start; j < rows.end; ++j)
+        for (int i = 0; i < nx; ++i) node_ok[size_t(j) * nx + i] = ProjectDomain(geo.NodeU(i), geo.NodeV(j), &node_[size_t(j) * nx + i]);
+    });
+    cell_.resize(size_t(nx - 1) * size_t(ny - 1));
+    for (int j = 0; j + 1 < ny; ++j)
+      for (int i = 0; i + 1 < nx; ++i) {
+        const size_t n[4] = {size_t(j) * nx + i, size_t(j) * nx + i + 1, size_t(j + 1) * nx + i, size_t(j + 1) * nx + i + 1};
+        int in_domain = 0, left = 0, right = 0, above = 0, below = 0;
+        for (size_t k : n) {
+          if (!node_ok[k]) continue;
+          ++in_domain;
+          left += node_[k].x() < 0, right += node_[k].x() > last_u_, above += node_[k].y() < 0, below += node_[k].y() > last_v_;
         }
-        for (int a = 0; a < k; ++a)
-          for (int b = 0; b < k; ++b)
-            if (a != b) s[size_t(here[a]) * n + here[b]] += value[size_t(a)], c[size_t(here[a]) * n + here[b]] += 1;
+        Cell& c = cell_[size_t(j) * (nx - 1) + i];
+        if (!geo.Smooth(i, j) || (in_domain > 0 && in_domain < 4)) c = Cell::kExact;
+        else if (in_domain == 0 || left == 4 || right == 4 || above == 4 || below == 4) c = Cell::kUnseen;
+        else c = Cell::kInterpolated;
       }
-    std::lock_guard<std::mutex> lock(merge);
-    for (size_t q = 0; q < s.size(); ++q) sum[q] += s[q], count[q] += c[q];
-  });
-  // Gain compensation (Brown & Lowe 2007): minimise 1/2 sum over ordered overlaps N_ij [(g_i m_ij -
-  // g_j m_ji)^2 / s_n^2 + (1 - g_i)^2 / s_g^2], the means normalised by their overall level.
-  std::vector<double> mean(size_t(n) * n, 0.0);
-  double level = 0, level_n = 0;
-  for (size_t q = 0; q < sum.size(); ++q)
-    if (count[q] > 0) mean[q] = sum[q] / count[q], level += sum[q], level_n += count[q];
-  std::vector<double> gains(size_t(n), 1.0);
-  if (level_n > 0 && level > 0) {
+  }
+
+  // Calls seen(u, uv) for every `stride`-th pixel u of row v (from 0) that projects inside the
+  // source image, with its source pixel uv.
+  template <class Seen>
+  void Row(int v, int stride, Seen&& seen) const {
+    Eigen::Vector2d uv;
+    if (geo_.g == 1) {
+      for (int u = 0; u < geo_.W; u += stride)
+        if (Project(u, v, &uv)) seen(u, uv);
+      return;
+    }
+    const int nx = geo_.nx, j = geo_.CellRow(v), v0 = geo_.NodeV(j), v1 = geo_.NodeV(j + 1);
+    const double b = double(v - v0) / (v1 - v0);
+    for (int i = 0; i + 1 < nx; ++i) {
+      const Cell c = cell_[size_t(j) * (nx - 1) + i];
+      if (c == Cell::kUnseen) continue;
+      const int u0 = geo_.NodeU(i), u1 = geo_.NodeU(i + 1), ue = geo_.CellLastU(i);
+      const int first = (u0 + stride - 1) / stride * stride;
+      if (c == Cell::kExact) {
+        for (int u = first; u <= ue; u += stride)
+          if (Project(u, v, &uv)) seen(u, uv);
+        continue;
+      }
+      const size_t n00 = size_t(j) * nx + i, n01 = n00 + nx;
+      const Eigen::Vector2d left = (1 - b) * node_[n00] + b * node_[n01], right = (1 - b) * node_[n00 + 1] + b * node_[n01 + 1];
+      const Eigen::Vector2d step = (right - left) / double(u1 - u0);
+      for (int u = first; u <= ue; u += stride) {
+        uv = left + double(u - u0) * step;
+        if (InImage(uv)) seen(u, uv);
+      }
+    }
+  }
+
+  // The feather weight of a source pixel: its distance to the frame's border over a tenth of
+  // the frame, at most 1 (> 0 inside the image).
+  float Weight(float u, float v) const {
+    const float border = std::min(std::min(u, v), std::min(wmax_ - u, hmax_ - v));
+    return std::min(1.f, (border + 0.5f) * inv_feather_);
+  }
+
+  // The pixels of rows [v0, v1) it may see lie inside this box (empty if none).
+  cv::Rect Box(int v0, int v1) const {
+    if (geo_.g == 1) return {0, v0, geo_.W, v1 - v0};
+    int u_first = geo_.W, u_last = -1, v_first = v1, v_last = v0 - 1;
+    const int nx = geo_.nx;
+    for (int j = geo_.CellRow(v0); j <= geo_.CellRow(v1 - 1); ++j)
+      for (int i = 0; i + 1 < nx; ++i)
+        if (cell_[size_t(j) * (nx - 1) + i] != Cell::kUnseen) {
+          u_first = std::min(u_first, geo_.NodeU(i)), u_last = std::max(u_last, geo_.CellLastU(i));
+          v_first = std::min(v_first, std::max(v0, geo_.NodeV(j)));
+          v_last = std::max(v_last, std::min(v1 - 1, j + 2 == geo_.ny ? geo_.NodeV(j + 1) : geo_.NodeV(j + 1) - 1));
+        }
+    if (u_first > u_last || v_first > v_last) return {};
+    return {u_first, v_first, u_last - u_first + 1, v_last - v_first + 1};
+  }
+
+ private:
+  enum class Cell : uint8_t { kUnseen, kInterpolated, kExact };
+  bool InImage(const Eigen::Vector2d& uv) const { return uv.x() >= 0 && uv.y() >= 0 && uv.x() <= last_u_ && uv.y() <= last_v_; }
+  // Into the model's domain (its monotone radius; the pixel may lie outside the image).
+  bool ProjectDomain(int u, int v, Eigen::Vector2d* uv) const {
+    const Eigen::Vector3d p = geo_.Point(rays_, u, v);
+    if (!(p.z() > camera::BrownConrady::kMinDepth) || !(p.head<2>().squaredNorm() < r2_domain_ * p.z() * p.z())) return false;
+    camera::BrownConrady::Project(params_, p.data(), uv->data());
+    return true;
+  }
+  bool Project(int u, int v, Eigen::Vector2d* uv) const { return ProjectDomain(u, v, uv) && InImage(*uv); }
+
+  const FrameGeometry& geo_;
+  const double* params_;
+  const double r2_domain_;
+  const FrameGeometry::CameraRays rays_;
+  const double last_u_, last_v_;
+  const float wmax_, hmax_, inv_feather_;
+  std::vector<Eigen::Vector2d> node_;
+  std::vector<Cell> cell_;
+};
+
+// The source frame sampled at the maps (OpenCV's fixed-point bilinear remap in the frame's own
+// type; a pixel whose map is -1 keeps 0), then as float.
+void Sample(const RoiSource& s, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* native, cv::Mat* image) {
+  const int depth = s.image.depth(), channels = s.image.channels();
+  PANOPTES_INPUT_CHECK((depth == CV_8U || depth == CV_16U || depth == CV_32F) && (channels == 1 || channels == 3), s.name,
+                       "image type " << cv::typeToString(s.image.type()) << " is not 8/16-bit or float with 1 or 3 channels");
+  native->create(map_u.size(), s.image.type());
+  native->setTo(cv::Scalar::all(0));
+  // (Transparent borders: OpenCV's constant-border path is slow on the many pixels a camera
+  // does not see.)
+  cv::remap(s.image, *native, map_u, map_v, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+  native->convertTo(*image, CV_MAKETYPE(CV_32F, channels));
+}
+
+// Gain compensation's statistics (Brown & Lowe 2007): over every `kGainStride`-th pixel of every
+// `kGainStride`-th row (the means are statistics of the overlaps), for each ordered pair (i, j)
+// of layers both seen at a pixel, the count and the sum of layer i's channel-mean value there.
+constexpr int kGainStride = 4;
+struct OverlapSums {
+  explicit OverlapSums(int n) : n(n), sum(size_t(n) * n, 0.0), count(size_t(n) * n, 0.0) {}
+  // The layers `here[0..k)` seen at one pixel with their values.
+  void Add(const int* here, const double* value, int k) {
+    for (int a = 0; a < k; ++a)
+      for (int b = 0; b < k; ++b)
+        if (a != b) sum[size_t(here[a]) * n + here[b]] += value[a], count[size_t(here[a]) * n + here[b]] += 1;
+  }
+  void Merge(const OverlapSums& o) {
+    for (size_t q = 0; q < sum.size(); ++q) sum[q] += o.sum[q], count[q] += o.count[q];
+  }
+  // Minimise 1/2 sum over ordered overlaps N_ij [(g_i m_ij - g_j m_ji)^2 / s_n^2 + (1 - g_i)^2 /
+  // s_g^2], the means normalised by their overall level.
+  std::vector<double> Gains() const {
+    std::vector<double> mean(size_t(n) * n, 0.0);
+    double level = 0, level_n = 0;
+    for (size_t q = 0; q < sum.size(); ++q)
+      if (count[q] > 0) mean[q] = sum[q] / count[q], level += sum[q], level_n += count[q];
+    std::vector<double> gains(size_t(n), 1.0);
+    if (!(level_n > 0 && level > 0)) return gains;
     level /= level_n;
     // s_n: the mismatch of overlap means after compensation (2 % of the level); s_g: gains
     // stay within 10 % of 1. The mismatch left is about (s_n / s_g)^2 / 2 of the original.
@@ -487,32 +530,217 @@ void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, c
     }
     const Eigen::VectorXd g = A.ldlt().solve(b);
     for (int i = 0; i < n; ++i) gains[size_t(i)] = std::isfinite(g(i)) && g(i) > 0 ? g(i) : 1.0;
+    return gains;
   }
-  // The feather blend: sum_i g_i w_i x_i / sum_i w_i where any layer is valid.
+  int n;
+  std::vector<double> sum, count;
+};
+
+// OverlapSums over every kGainStride-th row, in parallel: add_row(v, sums) adds row v's pixels.
+// Merged in row order: the gains do not depend on how the rows were shared among threads.
+template <class AddRow>
+std::vector<double> GainsOver(int n, int height, AddRow&& add_row) {
+  std::vector<OverlapSums> rows(size_t((height + kGainStride - 1) / kGainStride), OverlapSums(n));
+  cv::parallel_for_(cv::Range(0, int(rows.size())), [&](const cv::Range& r) {
+    for (int k = r.start; k < r.end; ++k) add_row(k * kGainStride, &rows[size_t(k)]);
+  });
+  OverlapSums total(n);
+  for (const auto& row : rows) total.Merge(row);
+  return total.Gains();
+}
+
+double ChannelMean(const float* p, int channels) {
+  double m = 0;
+  for (int ch = 0; ch < channels; ++ch) m += p[ch];
+  return m / channels;
+}
+
+}  // namespace
+
+std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
+                                      const std::vector<RoiSource>& sources, const LayerOptions& o) {
+  std::vector<RoiLayer> layers;
+  RenderRoiLayersInto(roi, R_ref_H, depth, sources, o, &layers);
+  return layers;
+}
+
+void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
+                         const std::vector<RoiSource>& sources, const LayerOptions& o, std::vector<RoiLayer>* layers) {
+  const FrameGeometry geo(roi, R_ref_H, depth, sources, o);
+  const int W = geo.W, H = geo.H;
+  layers->resize(sources.size());
+  for (size_t si = 0; si < sources.size(); ++si) {
+    const RoiSource& s = sources[si];
+    RoiLayer& L = (*layers)[si];
+    L.name = s.name;
+    L.map_u.create(H, W, CV_32F);
+    L.map_v.create(H, W, CV_32F);
+    L.valid.create(H, W, CV_8U);
+    L.weight.create(H, W, CV_32F);
+    L.map_u.setTo(-1), L.map_v.setTo(-1), L.valid.setTo(0), L.weight.setTo(0);
+    const SourceMap map(geo, s);
+    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+      for (int v = rows.start; v < rows.end; ++v) {
+        float *mu = L.map_u.ptr<float>(v), *mv = L.map_v.ptr<float>(v), *w = L.weight.ptr<float>(v);
+        uint8_t* ok = L.valid.ptr<uint8_t>(v);
+        map.Row(v, 1, [&](int u, const Eigen::Vector2d& uv) {
+          mu[u] = float(uv.x()), mv[u] = float(uv.y()), ok[u] = 255, w[u] = map.Weight(mu[u], mv[u]);
+        });
+      }
+    });
+    // Sampled inside the box it may see; 0 outside.
+    L.native.create(H, W, s.image.type()), L.image.create(H, W, CV_MAKETYPE(CV_32F, s.image.channels()));
+    L.native.setTo(cv::Scalar::all(0)), L.image.setTo(cv::Scalar::all(0));
+    const cv::Rect box = map.Box(0, H);
+    if (box.empty()) continue;
+    cv::Mat native = L.native(box), image = L.image(box);
+    Sample(s, L.map_u(box), L.map_v(box), &native, &image);
+  }
+}
+
+cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverage, std::vector<double>* gains_out) {
+  cv::Mat out;
+  BlendLayersInto(layers, &out, coverage, gains_out);
+  return out;
+}
+
+namespace {
+
+// The feather blend sum_i g_i w_i x_i / sum_i w_i of one row from its accumulated sums; 0 and
+// uncovered where no layer sees the pixel.
+void NormaliseRow(const float* acc, const float* wsum, int width, int channels, float* out, uint8_t* coverage) {
+  for (int u = 0; u < width; ++u) {
+    const float inv = wsum[u] > 0 ? 1.f / wsum[u] : 0.f;
+    for (int ch = 0; ch < channels; ++ch) out[size_t(u) * channels + ch] = acc[size_t(u) * channels + ch] * inv;
+    if (coverage) coverage[u] = wsum[u] > 0 ? 255 : 0;
+  }
+}
+
+template <int C>
+void Accumulate(float gain, float w, const float* p, float* acc, float* wsum) {
+  const float gw = gain * w;
+  for (int ch = 0; ch < C; ++ch) acc[ch] += gw * p[ch];
+  *wsum += w;
+}
+
+}  // namespace
+
+void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, cv::Mat* coverage, std::vector<double>* gains_out) {
+  PANOPTES_CHECK(!layers.empty());
+  const int n = int(layers.size());
+  const cv::Size size = layers[0]->image.size();
+  const int channels = layers[0]->image.channels();
+  PANOPTES_CHECK_LE(channels, 4);
+  for (const auto* L : layers) {
+    PANOPTES_CHECK_MSG(L->image.size() == size && L->image.type() == CV_MAKETYPE(CV_32F, channels), "layer " << L->name << " is "
+        << L->image.size() << " with " << L->image.channels() << " channels, " << layers[0]->name << " is " << size << " with " << channels);
+    PANOPTES_CHECK_EQ(L->valid.size(), size);
+    PANOPTES_CHECK_EQ(L->weight.size(), size);
+  }
+  const std::vector<double> gains = GainsOver(n, size.height, [&](int v, OverlapSums* sums) {
+    std::vector<double> value(size_t(n), 0.0);
+    std::vector<int> here(size_t(n), 0);
+    for (int u = 0; u < size.width; u += kGainStride) {
+      int k = 0;
+      for (int i = 0; i < n; ++i)
+        if (layers[i]->valid.at<uint8_t>(v, u)) value[size_t(k)] = ChannelMean(layers[i]->image.ptr<float>(v) + size_t(u) * channels, channels), here[size_t(k++)] = i;
+      sums->Add(here.data(), value.data(), k);
+    }
+  });
   out->create(size, CV_MAKETYPE(CV_32F, channels));
   if (coverage) coverage->create(size, CV_8U);
-  PANOPTES_CHECK_LE(channels, 4);
   cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
-    std::vector<const float*> img(static_cast<size_t>(n)), wt(static_cast<size_t>(n));
-    std::vector<const uint8_t*> ok(static_cast<size_t>(n));
+    std::vector<float> acc(size_t(size.width) * channels), wsum(size_t(size.width));
     for (int v = rows.start; v < rows.end; ++v) {
-      for (int i = 0; i < n; ++i)
-        img[size_t(i)] = layers[i]->image.ptr<float>(v), wt[size_t(i)] = layers[i]->weight.ptr<float>(v), ok[size_t(i)] = layers[i]->valid.ptr<uint8_t>(v);
-      float* o = out->ptr<float>(v);
-      uint8_t* cov = coverage ? coverage->ptr<uint8_t>(v) : nullptr;
-      for (int u = 0; u < size.width; ++u) {
-        float acc[4] = {0, 0, 0, 0}, wsum = 0;
-        for (int i = 0; i < n; ++i) {
-          if (!ok[size_t(i)][u]) continue;
-          const float w = wt[size_t(i)][u], gw = float(gains[size_t(i)]) * w;
-          const float* p = img[size_t(i)] + size_t(u) * channels;
-          for (int ch = 0; ch < channels; ++ch) acc[ch] += gw * p[ch];
-          wsum += w;
-        }
-        const float inv = wsum > 0 ? 1.f / wsum : 0.f;
-        for (int ch = 0; ch < channels; ++ch) o[size_t(u) * channels + ch] = acc[ch] * inv;
-        if (cov) cov[u] = wsum > 0 ? 255 : 0;
+      std::fill(acc.begin(), acc.end(), 0.f), std::fill(wsum.begin(), wsum.end(), 0.f);
+      for (int i = 0; i < n; ++i) {
+        const float *img = layers[i]->image.ptr<float>(v), *wt = layers[i]->weight.ptr<float>(v);
+        const uint8_t* ok = layers[i]->valid.ptr<uint8_t>(v);
+        for (int u = 0; u < size.width; ++u)
+          if (ok[u]) {
+            const float gw = float(gains[size_t(i)]) * wt[u];
+            for (int ch = 0; ch < channels; ++ch) acc[size_t(u) * channels + ch] += gw * img[size_t(u) * channels + ch];
+            wsum[size_t(u)] += wt[u];
+          }
       }
+      NormaliseRow(acc.data(), wsum.data(), size.width, channels, out->ptr<float>(v), coverage ? coverage->ptr<uint8_t>(v) : nullptr);
+    }
+  });
+  if (gains_out) *gains_out = gains;
+}
+
+void BlendSourcesInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
+                      const LayerOptions& o, cv::Mat* out, cv::Mat* coverage, std::vector<double>* gains_out) {
+  PANOPTES_CHECK(!sources.empty());
+  for (const auto& s : sources)
+    PANOPTES_INPUT_CHECK(s.image.type() == sources[0].image.type(), s.name, "image type " << cv::typeToString(s.image.type())
+        << " differs from " << sources[0].name << "'s " << cv::typeToString(sources[0].image.type()) << " (one blend, one type)");
+  const FrameGeometry geo(roi, R_ref_H, depth, sources, o);
+  const int n = int(sources.size()), W = geo.W, H = geo.H, C = sources[0].image.channels();
+  std::vector<SourceMap> maps;
+  maps.reserve(sources.size());
+  for (const auto& s : sources) maps.emplace_back(geo, s);
+  // The gains from the same statistics as BlendLayers', sampled where it samples them (one
+  // sample's value does not depend on the others remapped with it).
+  const std::vector<double> gains = GainsOver(n, H, [&](int v, OverlapSums* sums) {
+    const int cols = (W + kGainStride - 1) / kGainStride;
+    std::vector<double> value(static_cast<size_t>(n) * cols, std::nan(""));
+    std::vector<float> mu, mv;
+    std::vector<int> at;
+    cv::Mat native, img;
+    for (int i = 0; i < n; ++i) {
+      mu.clear(), mv.clear(), at.clear();
+      maps[size_t(i)].Row(v, kGainStride, [&](int u, const Eigen::Vector2d& uv) { mu.push_back(float(uv.x())), mv.push_back(float(uv.y())), at.push_back(u); });
+      if (at.empty()) continue;
+      Sample(sources[size_t(i)], cv::Mat(1, int(at.size()), CV_32F, mu.data()), cv::Mat(1, int(at.size()), CV_32F, mv.data()), &native, &img);
+      for (size_t k = 0; k < at.size(); ++k) value[size_t(at[k] / kGainStride) * n + i] = ChannelMean(img.ptr<float>(0) + k * C, C);
+    }
+    std::vector<double> seen(static_cast<size_t>(n));
+    std::vector<int> here(static_cast<size_t>(n));
+    for (int c = 0; c < cols; ++c) {
+      int k = 0;
+      for (int i = 0; i < n; ++i)
+        if (const double x = value[size_t(c) * n + i]; !std::isnan(x)) seen[size_t(k)] = x, here[size_t(k++)] = i;
+      sums->Add(here.data(), seen.data(), k);
+    }
+  });
+  // The blend in bands of rows, in parallel: each source's maps over the columns it may see in
+  // the band, its frame remapped there, accumulated with its gain and feather weight.
+  out->create(H, W, CV_MAKETYPE(CV_32F, C));
+  if (coverage) coverage->create(H, W, CV_8U);
+  constexpr int kBand = 16;
+  cv::parallel_for_(cv::Range(0, (H + kBand - 1) / kBand), [&](const cv::Range& bands) {
+    std::vector<float> acc, wsum;
+    cv::Mat mu, mv, native, img;
+    for (int band = bands.start; band < bands.end; ++band) {
+      const int v0 = band * kBand, v1 = std::min(H, v0 + kBand);
+      acc.assign(size_t(v1 - v0) * W * C, 0.f), wsum.assign(size_t(v1 - v0) * W, 0.f);
+      for (int i = 0; i < n; ++i) {
+        const SourceMap& map = maps[size_t(i)];
+        const cv::Rect box = map.Box(v0, v1);
+        if (box.empty()) continue;
+        mu.create(box.height, box.width, CV_32F), mv.create(box.height, box.width, CV_32F);
+        mu.setTo(-1), mv.setTo(-1);
+        for (int v = box.y; v < box.y + box.height; ++v) {
+          float *pu = mu.ptr<float>(v - box.y) - box.x, *pv = mv.ptr<float>(v - box.y) - box.x;
+          map.Row(v, 1, [&](int u, const Eigen::Vector2d& uv) { pu[u] = float(uv.x()), pv[u] = float(uv.y()); });
+        }
+        Sample(sources[size_t(i)], mu, mv, &native, &img);
+        const float gain = float(gains[size_t(i)]);
+        for (int v = box.y; v < box.y + box.height; ++v) {
+          const float *pu = mu.ptr<float>(v - box.y), *pv = mv.ptr<float>(v - box.y), *p = img.ptr<float>(v - box.y);
+          float *a = &acc[(size_t(v - v0) * W + box.x) * C], *ws = &wsum[size_t(v - v0) * W + box.x];
+          auto accumulate = [&](auto channels) {
+            constexpr int kC = decltype(channels)::value;
+            for (int k = 0; k < box.width; ++k)
+              if (pu[k] >= 0) Accumulate<kC>(gain, map.Weight(pu[k], pv[k]), p + size_t(k) * kC, a + size_t(k) * kC, ws + k);
+          };
+          if (C == 3) accumulate(std::integral_constant<int, 3>());
+          else accumulate(std::integral_constant<int, 1>());
+        }
+      }
+      for (int v = v0; v < v1; ++v)
+        NormaliseRow(&acc[size_t(v - v0) * W * C], &wsum[size_t(v - v0) * W], W, C, out->ptr<float>(v), coverage ? coverage->ptr<uint8_t>(v) : nullptr);
     }
   });
   if (gains_out) *gains_out = gains;

@@ -78,8 +78,8 @@ struct RoiSource {
 
 struct RoiLayer {
   std::string name;
-  cv::Mat image;         // CV_32FC(channels of the source), the source sampled bilinearly
-  cv::Mat native;        // the same in the source's own type
+  cv::Mat image;         // CV_32FC(channels of the source): `native` as float
+  cv::Mat native;        // the source sampled bilinearly in its own type (0 where invalid)
   cv::Mat valid;         // CV_8U: 255 where the ray projects inside the source image
   cv::Mat map_u, map_v;  // CV_32F: the source pixel each ROI pixel samples (-1 where invalid)
   cv::Mat weight;        // CV_32F: feather weight, the distance to the source frame's border
@@ -100,7 +100,7 @@ struct LayerOptions {
 
 // Eq. 10-12: for each ROI pixel, the point eye + D d of its ray in H, R_ref_H into the
 // reference frame, into each camera, projected through its model (nothing outside the model's
-// domain or the image), sampled bilinearly (in the source's type; the layer is float).
+// domain or the image), sampled bilinearly.
 std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
                                       const std::vector<RoiSource>& sources, const LayerOptions& options = {});
 // The same into `layers` (one per source), reusing their buffers when the sizes hold.
@@ -115,6 +115,13 @@ cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverag
 // The same into `out` (and `coverage` when not null), reusing their buffers.
 void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, cv::Mat* coverage = nullptr,
                      std::vector<double>* gains = nullptr);
+// The feather blend of same-band sources straight from their frames, in one pass over the ROI
+// (what a live view shows: no per-layer maps or images): the same image, coverage and gains as
+// BlendLayers(RenderRoiLayers(roi, R_ref_H, depth, sources, options)). The sources share one
+// image type.
+void BlendSourcesInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
+                      const LayerOptions& options, cv::Mat* out, cv::Mat* coverage = nullptr, std::vector<double>* gains = nullptr);
+
 // Multi-band blending (Burt & Adelson 1983; Brown & Lowe 2007 sec. 6), the option beside the
 // feather: the gain-compensated layers split into `bands` Laplacian bands; each band blended
 // with its level of the Gaussian pyramid of the layers' winner masks (1 where a layer has the

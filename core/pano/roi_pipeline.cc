@@ -304,23 +304,31 @@ RoiFrame RoiPipeline::Render(int64_t t) {
     sources.push_back({name, *c.sensor->intrinsics, c.sensor->T_rig_sensor.inverse(), f->image});
   }
   info["cameras_missing"] = missing;
-  const cv::Mat depth = RoiDepth(o_.roi, points_H, o_.depth, kNoRangeDepthM, o_.max_edge_deg);
-  out.layers = RenderRoiLayers(o_.roi, out.R_ref_H, depth, sources);
+  RoiDepthInto(o_.roi, points_H, o_.depth, kNoRangeDepthM, o_.max_edge_deg, &depth_);
+  const bool estimate = o_.registration && rendered_++ % o_.registration_every == 0;
+  // The visible frames blended straight from the sources where no layer of theirs is kept
+  // (a live view's frames between the registration estimates), else from their layers.
+  auto band = [&](const std::string& name) { return rig_.Get(name, "rig").band; };
+  const bool vis_direct = !o_.keep_layers && !estimate && o_.blend_bands == 0;
+  std::vector<RoiSource> vis_sources, layer_sources;
+  for (auto& src : sources) (vis_direct && band(src.name) == rig::Band::kVis ? vis_sources : layer_sources).push_back(src);
+  if (!layer_sources.empty()) RenderRoiLayersInto(o_.roi, out.R_ref_H, depth_, layer_sources, {}, &out.layers);
 
   // Fusion: the visible layers blended; the first LWIR layer.
   std::vector<const RoiLayer*> vis;
   const RoiLayer* lwir = nullptr;
   for (const auto& L : out.layers) {
-    const auto band = rig_.Get(L.name, "rig").band;
-    if (band == rig::Band::kVis) vis.push_back(&L);
-    else if (band == rig::Band::kLwir && !lwir) lwir = &L;
+    if (band(L.name) == rig::Band::kVis) vis.push_back(&L);
+    else if (band(L.name) == rig::Band::kLwir && !lwir) lwir = &L;
   }
   cv::Mat vis_img, vis_cov;
-  if (!vis.empty()) vis_img = o_.blend_bands > 0 ? BlendLayersMultiBand(vis, o_.blend_bands, &vis_cov) : BlendLayers(vis, &vis_cov);
+  if (!vis_sources.empty()) BlendSourcesInto(o_.roi, out.R_ref_H, depth_, vis_sources, {}, &vis_img, &vis_cov);
+  else if (!vis.empty()) vis_img = o_.blend_bands > 0 ? BlendLayersMultiBand(vis, o_.blend_bands, &vis_cov) : BlendLayers(vis, &vis_cov);
+  const bool any_vis = !vis_img.empty();
   FusionMode mode = o_.fusion;
   if (mode != FusionMode::kVisible && !lwir) mode = FusionMode::kVisible, info["warnings"].push_back("no LWIR layer in the ROI: visible only");
-  if (mode != FusionMode::kColormap && vis.empty()) mode = FusionMode::kColormap, info["warnings"].push_back("no visible layer in the ROI: LWIR only");
-  PANOPTES_INPUT_CHECK(!vis.empty() || lwir, "pano", "no camera sees the ROI at " << t << " ns");
+  if (mode != FusionMode::kColormap && !any_vis) mode = FusionMode::kColormap, info["warnings"].push_back("no visible layer in the ROI: LWIR only");
+  PANOPTES_INPUT_CHECK(any_vis || lwir, "pano", "no camera sees the ROI at " << t << " ns");
   FusionOptions fo;  // the LWIR frame's own noise, not its resampled layer's
   for (const auto& src : sources)
     if (lwir && src.name == lwir->name) fo.noise_std = ImageNoiseStd(src.image);
@@ -330,7 +338,6 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   // The image-based registration estimate for every pair of layers that overlap.
   nlohmann::json pairs = nlohmann::json::array();
   const double arcmin_per_px = 1 / o_.roi.fx() / (kDeg / 60);  // at the ROI centre
-  const bool estimate = o_.registration && rendered_++ % o_.registration_every == 0;
   for (size_t i = 0; i < out.layers.size() && estimate; ++i)
     for (size_t k = i + 1; k < out.layers.size(); ++k) {
       if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) == 0) continue;

@@ -71,6 +71,10 @@ struct RoiPipelineOptions {
   // never queued behind a slow render), and the registration estimate runs on every Nth.
   bool newest_only = false;
   int registration_every = 1;
+  // Every camera's layer in each frame (RoiFrame::layers: `pano`'s outputs, the scoring). Off
+  // (a live view): the visible frames are blended straight from the sources and only the other
+  // bands' layers are kept, except on the frames the registration estimate runs.
+  bool keep_layers = true;
 
   bool IsValid(std::string* why) const;
 };
@@ -78,7 +82,7 @@ struct RoiPipelineOptions {
 struct RoiFrame {
   int64_t t_ns = 0;  // the reference camera's frame, rig time
   Eigen::Matrix3d R_ref_H = Eigen::Matrix3d::Identity();  // the horizon it was rendered in
-  std::vector<RoiLayer> layers;
+  std::vector<RoiLayer> layers;  // every camera's, or those RoiPipelineOptions::keep_layers says
   cv::Mat fused;        // CV_8UC3
   nlohmann::json info;  // docs/formats.md (pano.json's frames[])
 };
@@ -137,6 +141,7 @@ class RoiPipeline {
   std::deque<rig::RangeReading> readings_;
   int64_t passed_over_ = 0, rendered_ = 0, without_attitude_ = 0;
   RegistrationMonitor monitor_;
+  cv::Mat depth_;  // the last frame's (its buffer reused)
   std::string vis_sensor_;  // the first visible frame's camera and type: every other must match
   int vis_type_ = -1;
 };

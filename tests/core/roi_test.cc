@@ -217,36 +217,48 @@ TEST(Roi, TwoCamerasRegisterWithRangeAndNotWithout) {
 // 0.3 m from the eye (a rig the size of ours, and the viewer offset). The bound for any
 // approximation: mean <= 0.05 px, p99 <= 0.5 px; and where the two disagree on validity, a
 // few pixels along the image borders only.
-TEST(Roi, GridMapsMatchTheExactPathWithinTheBound) {
-  const auto vis = camera::CameraModel::FromPinhole(1280, 1024, 1400, 1399, 641, 510, {-0.28, 0.11, 4e-4, -3e-4, -0.02});
-  const auto lwir = camera::CameraModel::FromPinhole(640, 512, 780, 779, 318, 259, {-0.22, 0.09, 3e-4, 1e-4, -0.01});
+// Four cameras (3 VIS 40 deg apart, 1 LWIR) with parallax, a ROI looking between them from an
+// eye off the rig, and range points on boxes' faces and a far field (the depth has steps and
+// slopes).
+struct GridScene {
+  explicit GridScene(int vis_type = CV_8U, int lwir_type = CV_8U) {
+    const auto vis = camera::CameraModel::FromPinhole(1280, 1024, 1400, 1399, 641, 510, {-0.28, 0.11, 4e-4, -3e-4, -0.02});
+    const auto lwir = camera::CameraModel::FromPinhole(640, 512, 780, 779, 318, 259, {-0.22, 0.09, 3e-4, 1e-4, -0.01});
+    const std::array<double, 4> yaw = {-40, 0, 40, 5};
+    for (int i = 0; i < 4; ++i) {
+      geometry::Pose T_ref_cam = geometry::Pose::Identity();
+      T_ref_cam.linear() = Eigen::AngleAxisd(yaw[size_t(i)] * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      T_ref_cam.translation() = Eigen::Vector3d(0.1 * (i - 1), 0.08 * (i % 2), 0.05);
+      const auto& m = i == 3 ? lwir : vis;
+      cv::Mat image(m.height, m.width, i == 3 ? lwir_type : vis_type);
+      cv::randu(image, 0, CV_MAT_DEPTH(image.type()) == CV_16U ? 16383 : 255);
+      sources.push_back({"cam" + std::to_string(i), m, T_ref_cam.inverse(), image});
+    }
+    roi.width = 512, roi.height = 384, roi.fov_w_deg = 60, roi.fov_h_deg = 45, roi.look_az_deg = 15, roi.look_el_deg = -5;
+    roi.eye_H = Eigen::Vector3d(0, -0.2, -0.1);
+    std::vector<Eigen::Vector3d> pts;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> U(-1, 1);
+    for (int i = 0; i < 3000; ++i) {
+      const double az = 0.7 * U(rng), el = 0.45 * U(rng);
+      const Eigen::Vector3d d(std::sin(az) * std::cos(el), -std::sin(el), std::cos(az) * std::cos(el));
+      double r = 200 + 20 * U(rng);
+      if (std::abs(az - 0.2) < 0.15 && el < 0.2) r = 12 / d.z();       // a near box face
+      else if (std::abs(az + 0.3) < 0.2 && el < 0.1) r = 35 + 10 * d.x();  // a slanted facade
+      else if (az > 0.45 && el < 0.3) r = 60;
+      pts.push_back(r * d);
+    }
+    depth = RoiDepth(roi, pts, DepthMethod::kContinuous, kNoRangeDepthM, 8);
+  }
   std::vector<RoiSource> sources;
-  const std::array<double, 4> yaw = {-40, 0, 40, 5};
-  for (int i = 0; i < 4; ++i) {
-    geometry::Pose T_ref_cam = geometry::Pose::Identity();
-    T_ref_cam.linear() = Eigen::AngleAxisd(yaw[size_t(i)] * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    T_ref_cam.translation() = Eigen::Vector3d(0.1 * (i - 1), 0.08 * (i % 2), 0.05);
-    const auto& m = i == 3 ? lwir : vis;
-    sources.push_back({"cam" + std::to_string(i), m, T_ref_cam.inverse(), cv::Mat(m.height, m.width, CV_8U, cv::Scalar(0))});
-  }
   RoiSpec roi;
-  roi.width = 512, roi.height = 384, roi.fov_w_deg = 60, roi.fov_h_deg = 45, roi.look_az_deg = 15, roi.look_el_deg = -5;
-  roi.eye_H = Eigen::Vector3d(0, -0.2, -0.1);
-  // Range points: boxes' faces and a far field, so the depth has steps and slopes.
-  std::vector<Eigen::Vector3d> pts;
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> U(-1, 1);
-  for (int i = 0; i < 3000; ++i) {
-    const double az = 0.7 * U(rng), el = 0.45 * U(rng);
-    const Eigen::Vector3d d(std::sin(az) * std::cos(el), -std::sin(el), std::cos(az) * std::cos(el));
-    double r = 200 + 20 * U(rng);
-    if (std::abs(az - 0.2) < 0.15 && el < 0.2) r = 12 / d.z();       // a near box face
-    else if (std::abs(az + 0.3) < 0.2 && el < 0.1) r = 35 + 10 * d.x();  // a slanted facade
-    else if (az > 0.45 && el < 0.3) r = 60;
-    pts.push_back(r * d);
-  }
-  const cv::Mat depth = RoiDepth(roi, pts, DepthMethod::kContinuous, kNoRangeDepthM, 8);
+  cv::Mat depth;
   const Eigen::Matrix3d R_ref_H = Eigen::AngleAxisd(4 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+};
+
+TEST(Roi, GridMapsMatchTheExactPathWithinTheBound) {
+  const GridScene scene;
+  const auto& [sources, roi, depth, R_ref_H] = scene;
   LayerOptions exact;
   exact.grid = 1;
   const auto E = RenderRoiLayers(roi, R_ref_H, depth, sources, exact);
@@ -324,6 +336,30 @@ TEST(Roi, MultiBandBlendKeepsTheWinnersDetail) {
 }
 
 // Feather blending with gain compensation: a layer 20 % brighter is brought to its neighbour.
+// What a live view shows (the blend straight from the frames) is what `pano` blends from its
+// layers: the same maps, samples, weights, gains, in the same order, on the grid and exactly,
+// for 8-bit colour and 16-bit frames.
+TEST(Roi, BlendFromTheSourcesIsTheBlendOfTheLayers) {
+  for (const int type : {CV_8UC3, CV_16UC1})
+    for (const int grid : {8, 1}) {
+      GridScene scene(type, type);
+      scene.sources.pop_back();  // the three VIS cameras
+      LayerOptions o;
+      o.grid = grid;
+      const auto layers = RenderRoiLayers(scene.roi, scene.R_ref_H, scene.depth, scene.sources, o);
+      std::vector<double> gains_layers, gains_sources;
+      cv::Mat cov_layers, cov_sources, from_sources;
+      const cv::Mat from_layers = BlendLayers({&layers[0], &layers[1], &layers[2]}, &cov_layers, &gains_layers);
+      BlendSourcesInto(scene.roi, scene.R_ref_H, scene.depth, scene.sources, o, &from_sources, &cov_sources, &gains_sources);
+      ASSERT_EQ(from_sources.type(), from_layers.type());
+      EXPECT_EQ(cv::norm(from_sources, from_layers, cv::NORM_INF), 0) << cv::typeToString(type) << " grid " << grid;
+      EXPECT_EQ(cv::norm(cov_sources, cov_layers, cv::NORM_INF), 0);
+      EXPECT_EQ(gains_sources, gains_layers);
+      EXPECT_GT(cv::countNonZero(cov_sources), scene.roi.width * scene.roi.height * 8 / 10);
+      EXPECT_NE(gains_sources[0], 1.0);  // the gains were estimated, not left at 1
+    }
+}
+
 TEST(Roi, BlendEqualisesGain) {
   RoiLayer a, b;
   for (auto* L : {&a, &b}) {

@@ -8,6 +8,7 @@
 //   BM_RoiFrame/grid    depth + four layers + the VIS blend; grid 1 = every pixel exact,
 //                       8 = LayerOptions' default (bounded against exact in tests/core/roi_test.cc)
 //   BM_Depth*/N         the depth alone
+#include <chrono>
 #include <random>
 
 #include <benchmark/benchmark.h>
@@ -81,10 +82,8 @@ void BM_RemapFloatMaps(benchmark::State& state) { Remap(state, false); }
 BENCHMARK(BM_RemapFixedMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RemapFloatMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_RoiFrame(benchmark::State& state) {
-  RoiSpec roi = Roi();
-  panoptes::pano::LayerOptions lo;
-  lo.grid = int(state.range(0));
+// The four cameras of the ROI frame: 3 VIS 1280 x 1024 8UC3 40 deg apart, 1 LWIR 640 x 512 16-bit.
+std::vector<panoptes::pano::RoiSource> Sources() {
   const auto lwir = panoptes::camera::CameraModel::FromPinhole(640, 512, 780, 780, 319.5, 255.5, {-0.22, 0.09, 0, 0, -0.01});
   std::vector<panoptes::pano::RoiSource> sources;
   for (int i = -1; i <= 1; ++i) {
@@ -96,24 +95,82 @@ void BM_RoiFrame(benchmark::State& state) {
   panoptes::geometry::Pose T_lwir = panoptes::geometry::Pose::Identity();
   T_lwir.translation() = Eigen::Vector3d(0, 0.08, 0);
   sources.push_back({"lwir", lwir, T_lwir, Noise(640, 512, CV_16U)});
-  const auto pts = Points(512);
-  std::mt19937 g(3);
-  std::uniform_real_distribution<double> U(-1, 1);
-  cv::Mat depth, vis;
-  std::vector<panoptes::pano::RoiLayer> layers;
-  for (auto _ : state) {
-    // A new attitude (the horizon) and line of sight every frame; the buffers of the last.
-    const Eigen::Matrix3d R_ref_H = (Eigen::AngleAxisd(5 * kDeg * U(g), Eigen::Vector3d::UnitZ()) *
-                                     Eigen::AngleAxisd(3 * kDeg * U(g), Eigen::Vector3d::UnitX())).toRotationMatrix();
-    roi.look_az_deg = 20 * U(g), roi.look_el_deg = 5 * U(g);
-    panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth);
-    panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, sources, lo, &layers);
-    panoptes::pano::BlendLayersInto({&layers[0], &layers[1], &layers[2]}, &vis);
-    benchmark::DoNotOptimize(vis.data);
+  return sources;
+}
+
+// A new attitude (the horizon) and line of sight every frame.
+struct Motion {
+  Eigen::Matrix3d Next(RoiSpec* roi) {
+    roi->look_az_deg = 20 * U(g), roi->look_el_deg = 5 * U(g);
+    return (Eigen::AngleAxisd(5 * kDeg * U(g), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(3 * kDeg * U(g), Eigen::Vector3d::UnitX()))
+        .toRotationMatrix();
   }
+  std::mt19937 g{3};
+  std::uniform_real_distribution<double> U{-1, 1};
+};
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+// The frame a live view renders (RoiPipeline with keep_layers off): the depth, the VIS blend
+// straight from the three VIS frames (maps and sampling fused into the blend), the LWIR layer
+// (for the fusion). The counters: each step's milliseconds per frame.
+void BM_RoiFrame(benchmark::State& state) {
+  RoiSpec roi = Roi();
+  panoptes::pano::LayerOptions lo;
+  lo.grid = int(state.range(0));
+  const auto all = Sources();
+  const std::vector<panoptes::pano::RoiSource> vis(all.begin(), all.begin() + 3), lwir(all.begin() + 3, all.end());
+  const auto pts = Points(512);
+  Motion motion;
+  cv::Mat depth, blend, coverage;
+  std::vector<panoptes::pano::RoiLayer> layers;
+  double t_depth = 0, t_blend = 0, t_lwir = 0;
+  for (auto _ : state) {
+    const Eigen::Matrix3d R_ref_H = motion.Next(&roi);
+    const auto t0 = Clock::now();
+    panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth);
+    const auto t1 = Clock::now();
+    panoptes::pano::BlendSourcesInto(roi, R_ref_H, depth, vis, lo, &blend, &coverage);
+    const auto t2 = Clock::now();
+    panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, lwir, lo, &layers);
+    const auto t3 = Clock::now();
+    t_depth += Ms(t0, t1), t_blend += Ms(t1, t2), t_lwir += Ms(t2, t3);
+    benchmark::DoNotOptimize(blend.data);
+  }
+  const double n = double(state.iterations());
+  state.counters["depth_ms"] = t_depth / n, state.counters["vis_blend_ms"] = t_blend / n, state.counters["lwir_layer_ms"] = t_lwir / n;
   state.SetLabel(lo.grid == 1 ? "exact" : "grid " + std::to_string(lo.grid));
 }
 BENCHMARK(BM_RoiFrame)->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Every camera as a layer (maps, validity, weights, images: what `pano` keeps for its outputs
+// and the registration estimate), then the VIS layers blended.
+void BM_RoiLayers(benchmark::State& state) {
+  RoiSpec roi = Roi();
+  panoptes::pano::LayerOptions lo;
+  const auto sources = Sources();
+  const auto pts = Points(512);
+  Motion motion;
+  cv::Mat depth, vis;
+  std::vector<panoptes::pano::RoiLayer> layers;
+  double t_depth = 0, t_layers = 0, t_blend = 0;
+  for (auto _ : state) {
+    const Eigen::Matrix3d R_ref_H = motion.Next(&roi);
+    const auto t0 = Clock::now();
+    panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth);
+    const auto t1 = Clock::now();
+    panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, sources, lo, &layers);
+    const auto t2 = Clock::now();
+    panoptes::pano::BlendLayersInto({&layers[0], &layers[1], &layers[2]}, &vis);
+    const auto t3 = Clock::now();
+    t_depth += Ms(t0, t1), t_layers += Ms(t1, t2), t_blend += Ms(t2, t3);
+    benchmark::DoNotOptimize(vis.data);
+  }
+  const double n = double(state.iterations());
+  state.counters["depth_ms"] = t_depth / n, state.counters["layers_ms"] = t_layers / n, state.counters["blend_ms"] = t_blend / n;
+}
+BENCHMARK(BM_RoiLayers)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_DepthNoRange(benchmark::State& state) {  // the fill: every method's floor
   const auto roi = Roi();

@@ -67,7 +67,7 @@ void Run(const LiveCli& c) {
   PANOPTES_INPUT_CHECK(!reference.empty(), c.rig, "no camera has role: reference (the rig frame's camera)");
   const bool tracker = c.roi.look.rfind("opentrack:", 0) == 0;
   pano::RoiPipelineOptions po = ParseRoiOptions(c.roi, !tracker);
-  po.newest_only = true, po.registration_every = c.monitor_every;
+  po.newest_only = true, po.registration_every = c.monitor_every, po.keep_layers = false;
   std::unique_ptr<hw::OpenTrackListener> head;
   if (tracker) {
     hw::OpenTrackOptions to;
