@@ -105,6 +105,12 @@ std::optional<rig::Measurement> LiveSource::Next() {
   }
 }
 
+bool LiveSource::Behind() const {
+  std::lock_guard lock(mutex_);
+  const int64_t window = std::chrono::duration_cast<std::chrono::nanoseconds>(o_.window).count();
+  return !queue_.empty() && (ended_ == devices_.size() || queue_.top().rig_ns <= newest_ns_ - window);
+}
+
 std::vector<std::string> LiveSource::Health() const {
   std::lock_guard lock(mutex_);
   std::vector<std::string> out;

@@ -41,6 +41,9 @@ class LiveSource : public rig::MeasurementSource {
   LiveSource& operator=(const LiveSource&) = delete;
   std::optional<rig::Measurement> Next() override;  // blocks until one is due or the stream ends
   void Stop();
+  // Whether the next measurement is already due (the consumer is behind the devices: a live
+  // view takes it in without rendering, and renders once it has caught up).
+  bool Behind() const;
   // One line per device: its driver's Health() and the frames this source dropped. After the
   // stream has ended (Next gave nullopt): the drivers' counts are their capture threads'.
   std::vector<std::string> Health() const;

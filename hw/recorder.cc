@@ -2,6 +2,7 @@
 
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <mutex>
 #include <thread>
@@ -19,15 +20,13 @@ std::string Seconds(Clock::duration d) {
   return s;
 }
 
-// The shared stop: the caller's, the duration's, or a write error's.
-struct Shared {
-  Shared(const std::atomic<bool>& s, Clock::time_point e) : stop(s), end(e) {}
-  const std::atomic<bool>& stop;
-  Clock::time_point end;
+}  // namespace
+
+// The first write error (a full disk): it stops the whole recording.
+struct Recording::Failure {
   std::atomic<bool> failed{false};
   std::mutex mutex;
   std::string write_error;
-  bool Done() const { return stop || failed || Clock::now() >= end; }
   void Fail(const std::string& why) {
     std::lock_guard lock(mutex);
     if (write_error.empty()) write_error = why;
@@ -35,10 +34,12 @@ struct Shared {
   }
 };
 
+namespace {
+
 // One camera's frames, encoded and written off the capture thread, in arrival order.
 class FrameWriter {
  public:
-  FrameWriter(io::DatasetWriter& w, const std::string& sequence, size_t capacity, Shared& shared)
+  FrameWriter(io::DatasetWriter& w, const std::string& sequence, size_t capacity, Recording::Failure& shared)
       : w_(w), sequence_(sequence), capacity_(capacity), shared_(shared), thread_([this] { Run(); }) {}
   ~FrameWriter() {
     {
@@ -78,7 +79,7 @@ class FrameWriter {
   io::DatasetWriter& w_;
   std::string sequence_;
   size_t capacity_;
-  Shared& shared_;
+  Recording::Failure& shared_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<rig::ImageFrame> queue_;
@@ -86,13 +87,18 @@ class FrameWriter {
   std::thread thread_;
 };
 
-class Capture {
+}  // namespace
+
+// One sensor's part of the recording: its measurements in time order, frames through their
+// writer thread, IMU samples in batches, sensor.yaml at the first and again at the end.
+class Recording::Sink {
  public:
-  Capture(Device& d, io::DatasetWriter& w, const RecorderOptions& o, Shared& shared) : d_(d), w_(w), o_(o), shared_(shared) {
-    s_.sensor = d.sensor();
+  Sink(std::string sensor, io::DatasetWriter& w, const RecorderOptions& o, Failure& shared) : w_(w), o_(o), shared_(shared) {
+    s_.sensor = std::move(sensor);
   }
-  void Run();
-  const SensorSummary& summary() const { return s_; }
+  void Take(rig::Measurement& m);
+  void Close();  // every queued frame and sample written, sensor.yaml with the rate measured
+  SensorSummary& summary() { return s_; }
   int64_t recorded() const { return recorded_; }
   int64_t dropped() const { return dropped_; }
   // The host's receive time less the rig time of the last measurement: the latency the clock
@@ -100,15 +106,12 @@ class Capture {
   int64_t lag_ns() const { return lag_ns_; }
 
  private:
-  void Loop();  // Run's body
-  void Take(rig::Measurement& m);
   void FlushImu();
   void Describe(const rig::Measurement* first);  // sensor.yaml: at the first measurement, then at the end (nullptr)
   void WriteOrFail(const std::function<void()>& write);
-  Device& d_;
   io::DatasetWriter& w_;
   const RecorderOptions& o_;
-  Shared& shared_;
+  Failure& shared_;
   SensorSummary s_;
   std::atomic<int64_t> recorded_{0}, dropped_{0}, lag_ns_{INT64_MIN};
   std::unique_ptr<FrameWriter> frames_;
@@ -118,7 +121,7 @@ class Capture {
   io::SensorYaml info_;
 };
 
-void Capture::WriteOrFail(const std::function<void()>& write) {
+void Recording::Sink::WriteOrFail(const std::function<void()>& write) {
   try {
     write();
   } catch (const std::exception& e) {
@@ -126,13 +129,13 @@ void Capture::WriteOrFail(const std::function<void()>& write) {
   }
 }
 
-void Capture::FlushImu() {
+void Recording::Sink::FlushImu() {
   if (imu_.empty()) return;
   WriteOrFail([&] { w_.Write(o_.sequence, s_.sensor, imu_); });
   imu_.clear();
 }
 
-void Capture::Describe(const rig::Measurement* first) {
+void Recording::Sink::Describe(const rig::Measurement* first) {
   const auto it = o_.sensors.find(s_.sensor);
   io::SensorYaml info = it != o_.sensors.end() ? it->second : io::SensorYaml{};
   if (first) {
@@ -145,7 +148,8 @@ void Capture::Describe(const rig::Measurement* first) {
   WriteOrFail([&] { w_.AddSensor(o_.sequence, s_.sensor, info); });
 }
 
-void Capture::Take(rig::Measurement& m) {
+void Recording::Sink::Take(rig::Measurement& m) {
+  if (shared_.failed) return;
   const int64_t t = m.stamp.rig_ns;
   if (s_.recorded == 0) Describe(&m);
   if (m.stamp.host_ns >= 0) lag_ns_ = m.stamp.host_ns - t;
@@ -183,16 +187,81 @@ void Capture::Take(rig::Measurement& m) {
   ++s_.recorded, ++recorded_;
 }
 
+void Recording::Sink::Close() {
+  FlushImu();
+  frames_.reset();  // every queued frame written
+  if (s_.recorded > 0 && !shared_.failed) Describe(nullptr);
+}
+
+Recording::Recording(io::DatasetWriter& writer, RecorderOptions options, const std::vector<std::string>& sensors)
+    : writer_(writer), o_(std::move(options)), failure_(std::make_unique<Failure>()) {
+  for (const auto& name : sensors) sinks_.push_back(std::make_unique<Sink>(name, writer_, o_, *failure_));
+}
+
+Recording::~Recording() {
+  if (!finished_) Finish();
+}
+
+Recording::Sink& Recording::sink(const std::string& sensor) {
+  for (auto& s : sinks_)
+    if (s->summary().sensor == sensor) return *s;
+  PANOPTES_CHECK_MSG(false, "recording: no sensor " << sensor);
+  std::abort();
+}
+
+void Recording::Take(rig::Measurement m) { sink(m.sensor).Take(m); }
+
+bool Recording::failed() const { return failure_->failed; }
+
+RecordResult Recording::Finish() {
+  RecordResult r;
+  if (finished_) return r;
+  finished_ = true;
+  for (auto& s : sinks_) {
+    s->Close();
+    r.sensors.push_back(s->summary());
+  }
+  r.write_error = failure_->write_error;
+  try {
+    writer_.Finish();
+  } catch (const std::exception& e) {
+    if (r.write_error.empty()) r.write_error = e.what();
+  }
+  return r;
+}
+
+namespace {
+
+// One device's capture loop into its sensor's sink: started, read until the recording stops,
+// its faults counted and named, stopped (its last measurements taken).
+class Capture {
+ public:
+  Capture(Device& d, Recording::Sink& sink, const RecorderOptions& o, const std::function<bool()>& done)
+      : d_(d), sink_(sink), o_(o), done_(done) {}
+  void Run();
+
+ private:
+  void Loop();  // Run's body
+  Device& d_;
+  Recording::Sink& sink_;
+  const RecorderOptions& o_;
+  const std::function<bool()>& done_;
+};
+
 void Capture::Run() {
+  SensorSummary& s_ = sink_.summary();
   try {
     Loop();
   } catch (const std::exception& e) {  // never through the thread: the device is given up, named
     s_.failure = e.what();
     o_.log(s_.sensor + ": given up: " + s_.failure);
   }
+  sink_.Close();
+  s_.health = d_.Health();
 }
 
 void Capture::Loop() {
+  SensorSummary& s_ = sink_.summary();
   try {
     d_.Start();
   } catch (const std::exception& e) {
@@ -204,7 +273,7 @@ void Capture::Loop() {
   Clock::duration interval{0};  // between the last two measurements: a 1 Hz camera is not silent after 1 s
   bool silent = false;
   int errors_in_a_row = 0;
-  while (!shared_.Done()) {
+  while (!done_()) {
     std::optional<rig::Measurement> m;
     try {
       m = d_.Next(std::chrono::milliseconds(100));
@@ -232,29 +301,33 @@ void Capture::Loop() {
     silent = false;
     if (s_.recorded > 0) interval = now - last;
     last = now;
-    Take(*m);
+    sink_.Take(*m);
   }
   try {
     d_.Stop();
-    for (auto& m : d_.Finish()) Take(m);  // a lidar's last revolution
+    for (auto& m : d_.Finish()) sink_.Take(m);  // a lidar's last revolution
   } catch (const std::exception& e) {
     o_.log(s_.sensor + ": stop: " + e.what());
   }
-  FlushImu();
-  frames_.reset();  // every queued frame written
-  if (s_.recorded > 0 && !shared_.failed) Describe(nullptr);
-  s_.health = d_.Health();
 }
 
 }  // namespace
 
 RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWriter& writer, const RecorderOptions& o,
                     const std::atomic<bool>& stop) {
+  std::vector<std::string> sensors;
+  for (const auto& d : devices) sensors.push_back(d->sensor());
+  Recording recording(writer, o, sensors);
   // A duration beyond ~30 years is "until stopped" (and no overflow).
   const bool timed = o.duration_s > 0 && o.duration_s < 1e9;
-  Shared shared(stop, timed ? Clock::now() + std::chrono::microseconds(int64_t(o.duration_s * 1e6)) : Clock::time_point::max());
+  const Clock::time_point end = timed ? Clock::now() + std::chrono::microseconds(int64_t(o.duration_s * 1e6)) : Clock::time_point::max();
+  const std::function<bool()> done = [&] { return stop || recording.failed() || Clock::now() >= end; };
   std::vector<std::unique_ptr<Capture>> captures;
-  for (auto& d : devices) captures.push_back(std::make_unique<Capture>(*d, writer, o, shared));
+  std::vector<Recording::Sink*> sinks;
+  for (auto& d : devices) {
+    sinks.push_back(&recording.sink(d->sensor()));
+    captures.push_back(std::make_unique<Capture>(*d, *sinks.back(), recording.options(), done));
+  }
   std::vector<std::thread> threads;
   std::atomic<size_t> running{captures.size()};
   for (auto& c : captures)
@@ -263,18 +336,18 @@ RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWr
       --running;
     });
   // Progress: one line per sensor: its rate over the last interval, counts, the clock's lag.
-  std::vector<int64_t> before(captures.size(), 0);
+  std::vector<int64_t> before(sinks.size(), 0);
   auto tick = Clock::now();
-  while (running > 0 && !shared.Done()) {
+  while (running > 0 && !done()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const auto now = Clock::now();
     if (now - tick < o.progress_every) continue;
     const double dt = std::chrono::duration<double>(now - tick).count();
-    for (size_t i = 0; i < captures.size(); ++i) {
-      const Capture& c = *captures[i];
+    for (size_t i = 0; i < sinks.size(); ++i) {
+      const Recording::Sink& c = *sinks[i];
       const int64_t n = c.recorded(), lag = c.lag_ns();
       char line[160];
-      std::snprintf(line, sizeof line, "%s: %.1f Hz, %lld recorded, %lld dropped", c.summary().sensor.c_str(), double(n - before[i]) / dt,
+      std::snprintf(line, sizeof line, "%s: %.1f Hz, %lld recorded, %lld dropped", devices[i]->sensor().c_str(), double(n - before[i]) / dt,
                     static_cast<long long>(n), static_cast<long long>(c.dropped()));
       std::string text = line;
       if (lag != INT64_MIN) {
@@ -287,15 +360,7 @@ RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWr
     tick = now;
   }
   for (auto& t : threads) t.join();
-  RecordResult r;
-  for (auto& c : captures) r.sensors.push_back(c->summary());
-  r.write_error = shared.write_error;
-  try {
-    writer.Finish();
-  } catch (const std::exception& e) {
-    if (r.write_error.empty()) r.write_error = e.what();
-  }
-  return r;
+  return recording.Finish();
 }
 
 }  // namespace panoptes::hw

@@ -53,6 +53,36 @@ struct RecordResult {
   std::string write_error;  // the error that stopped the recording ("" if none)
 };
 
+// One sequence being written: each sensor's measurements through its own writer (frames on a
+// writer thread behind a bounded queue, IMU samples in batches), the faults above counted.
+// What `record` and `live --record` write. Take for one sensor comes from one thread at a time
+// (different sensors: any threads). A write error stops it (failed(); what was written before
+// stays readable).
+class Recording {
+ public:
+  struct Failure;
+  class Sink;
+  // `sensors`: the names the measurements will carry (each gets its folder at its first).
+  Recording(io::DatasetWriter& writer, RecorderOptions options, const std::vector<std::string>& sensors);
+  ~Recording();  // Finish, if not yet
+  Recording(const Recording&) = delete;
+  Recording& operator=(const Recording&) = delete;
+  void Take(rig::Measurement m);  // InternalError for a sensor not named at construction
+  bool failed() const;
+  // Every queued frame and sample written, each sensor.yaml with its measured rate, the
+  // writer finished. The summaries' device fields (silences, errors, health) are the caller's.
+  RecordResult Finish();
+  Sink& sink(const std::string& sensor);
+  const RecorderOptions& options() const { return o_; }
+
+ private:
+  io::DatasetWriter& writer_;
+  RecorderOptions o_;
+  std::unique_ptr<Failure> failure_;
+  std::vector<std::unique_ptr<Sink>> sinks_;
+  bool finished_ = false;
+};
+
 // Records until the duration passes, `stop` is set, or every device has been given up.
 // `devices` are started here and stopped before it returns.
 RecordResult Record(std::vector<std::unique_ptr<Device>>& devices, io::DatasetWriter& writer, const RecorderOptions& options,

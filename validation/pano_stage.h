@@ -66,10 +66,10 @@ struct PanoStageOptions {
   sim::RangefinderModel rangefinder;
   // The paper's sparse points: this many readings aimed at surfaces within the rangefinder's
   // reach, spread over the ROI.
-  int rangefinder_points = 40;
+  int rangefinder_points = 80;
   // The same readings' first N (farthest-point order: each prefix spread over the ROI) through
   // the paper's method, for the near-zone error against the number of readings.
-  std::vector<int> rangefinder_sweep = {20, 80, 160};
+  std::vector<int> rangefinder_sweep = {20, 40, 160};
   // Continuous depth: triangles wider than this bridge a gap (the VLP-16's rings are 2 deg apart).
   double max_edge_deg = 3;
   double near_zone_m = 100;     // METHOD.md 8: the near zone

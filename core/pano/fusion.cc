@@ -12,19 +12,30 @@
 namespace panoptes::pano {
 namespace {
 
-// The q-quantile of a single-channel image's values inside `mask`.
-double Quantile(const cv::Mat& one, const cv::Mat& mask, double q) {
+// The q-quantiles (nearest rank) of a single-channel image's values inside `mask`, sampled on
+// every 2nd row and column (a display stretch's statistics).
+std::vector<double> Quantiles(const cv::Mat& one, const cv::Mat& mask, std::initializer_list<double> qs) {
   std::vector<float> v;
-  v.reserve(size_t(one.total()));
+  v.reserve(one.total() / 4 + 1);
   cv::Mat f;
   one.convertTo(f, CV_32F);
-  for (int r = 0; r < f.rows; ++r)
-    for (int c = 0; c < f.cols; ++c)
-      if (mask.at<uint8_t>(r, c)) v.push_back(f.at<float>(r, c));
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-  return v[k];
+  for (int r = 0; r < f.rows; r += 2) {
+    const float* p = f.ptr<float>(r);
+    const uint8_t* m = mask.ptr<uint8_t>(r);
+    for (int c = 0; c < f.cols; c += 2)
+      if (m[c]) v.push_back(p[c]);
+  }
+  std::vector<double> out;
+  for (double q : qs) {
+    if (v.empty()) {
+      out.push_back(0);
+      continue;
+    }
+    const size_t k = std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5));
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+    out.push_back(v[k]);
+  }
+  return out;
 }
 
 cv::Mat Gray(const cv::Mat& image) {
@@ -34,11 +45,27 @@ cv::Mat Gray(const cv::Mat& image) {
   return g;
 }
 
-// A Gaussian blur normalised over the pixels `m` (CV_32F, 0 or 1) marks: invalid ones do not pull the average.
+// A Gaussian blur normalised over the pixels `m` (CV_32F, 0 or 1) marks: invalid ones do not pull
+// the average. A wide one (sigma of 6 px or more) on a grid sigma / 3 times coarser (area
+// averages, blurred by 3 of its cells, interpolated back): the same smooth field within a
+// fraction of its own variation, at a small part of the cost.
 cv::Mat MaskedBlur(const cv::Mat& f, const cv::Mat& m, double sigma) {
   cv::Mat num, den;
-  cv::GaussianBlur(f.mul(m), num, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
-  cv::GaussianBlur(m, den, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  const cv::Mat fm = f.mul(m);
+  const int k = int(sigma / 3);
+  if (k >= 2 && f.cols >= 8 * k && f.rows >= 8 * k) {
+    const cv::Size coarse((f.cols + k - 1) / k, (f.rows + k - 1) / k);
+    cv::Mat a, b;
+    cv::resize(fm, a, coarse, 0, 0, cv::INTER_AREA);
+    cv::resize(m, b, coarse, 0, 0, cv::INTER_AREA);
+    cv::GaussianBlur(a, a, cv::Size(), sigma / k, sigma / k, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(b, b, cv::Size(), sigma / k, sigma / k, cv::BORDER_REPLICATE);
+    cv::resize(a, num, f.size(), 0, 0, cv::INTER_LINEAR);
+    cv::resize(b, den, f.size(), 0, 0, cv::INTER_LINEAR);
+  } else {
+    cv::GaussianBlur(fm, num, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(m, den, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  }
   return num / cv::max(den, 1e-6);
 }
 
@@ -57,10 +84,13 @@ double ImageNoiseStd(const cv::Mat& image, const cv::Mat& mask) {
   image.convertTo(f, CV_32F);
   const cv::Mat valid = mask.empty() ? cv::Mat(image.size(), CV_8U, cv::Scalar(255)) : mask;
   std::vector<float> d;
-  d.reserve(f.total());
-  for (int r = 0; r < f.rows; ++r)
+  d.reserve(f.total() / 2 + 1);
+  for (int r = 0; r < f.rows; r += 2) {  // every 2nd row: the median of hundreds of thousands as well
+    const float* p = f.ptr<float>(r);
+    const uint8_t* ok = valid.ptr<uint8_t>(r);
     for (int c = 0; c + 1 < f.cols; ++c)
-      if (valid.at<uint8_t>(r, c) && valid.at<uint8_t>(r, c + 1)) d.push_back(std::abs(f.at<float>(r, c + 1) - f.at<float>(r, c)));
+      if (ok[c] && ok[c + 1]) d.push_back(std::abs(p[c + 1] - p[c]));
+  }
   if (d.empty()) return 0;
   std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
   return d[d.size() / 2] / (0.6745 * std::sqrt(2.0));
@@ -101,7 +131,8 @@ cv::Mat StretchTo8Bit(const cv::Mat& image, const cv::Mat& mask, double clip) {
   PANOPTES_CHECK_EQ(mask.type(), CV_8U);
   PANOPTES_CHECK_EQ(mask.size(), image.size());
   const cv::Mat one = Gray(image);
-  const double lo = Quantile(one, mask, clip), hi = Quantile(one, mask, 1 - clip);
+  const std::vector<double> q = Quantiles(one, mask, {clip, 1 - clip});
+  const double lo = q[0], hi = q[1];
   const double scale = hi > lo ? 255.0 / (hi - lo) : 1.0;
   cv::Mat out;
   image.convertTo(out, CV_8U, scale, -lo * scale);  // saturating

@@ -43,11 +43,12 @@ struct FusionOptions {
 };
 
 // An image (any depth, 1 or 3 channels) stretched to 8 bits between its clip quantiles inside
-// `mask` (CV_8U, non-zero where valid); 0 outside the mask.
+// `mask` (CV_8U, non-zero where valid; the quantiles of every 2nd row and column); 0 outside
+// the mask.
 cv::Mat StretchTo8Bit(const cv::Mat& image, const cv::Mat& mask, double clip);
 
 // The robust std of an image's pixel noise (1 channel): the median absolute difference of
-// horizontal neighbours (both inside `valid`; empty: all) over 0.6745 sqrt(2). Structure
+// horizontal neighbours (both inside `valid`; empty: all; on every 2nd row) over 0.6745 sqrt(2). Structure
 // inflates it (a conservative threshold).
 double ImageNoiseStd(const cv::Mat& image, const cv::Mat& valid = cv::Mat());
 

@@ -304,6 +304,7 @@ class FrameGeometry {
   int NodeU(int i) const { return std::min(i * g, W - 1); }
   int NodeV(int j) const { return std::min(j * g, H - 1); }
   int CellRow(int v) const { return std::min(v / g, ny - 2); }
+  int CellCol(int u) const { return std::min(u / g, nx - 2); }
   int CellLastU(int i) const { return i + 2 == nx ? NodeU(i + 1) : NodeU(i + 1) - 1; }
   bool Smooth(int i, int j) const { return smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] != 0; }
 
@@ -393,34 +394,39 @@ class SourceMap {
       }
   }
 
-  // Calls seen(u, uv) for every `stride`-th pixel u of row v (from 0) that projects inside the
-  // source image, with its source pixel uv.
-  template <class Seen>
-  void Row(int v, int stride, Seen&& seen) const {
+  // Row v's map over columns [u_begin, u_end] into map_u[0..], map_v[0..]: the source pixel
+  // each column sees, -1 where it sees nothing (outside the image or the model's domain).
+  void FillRow(int v, int u_begin, int u_end, float* map_u, float* map_v) const {
     Eigen::Vector2d uv;
+    auto exact = [&](int u) {
+      const bool ok = Project(u, v, &uv);
+      map_u[u - u_begin] = ok ? float(uv.x()) : -1.f, map_v[u - u_begin] = ok ? float(uv.y()) : -1.f;
+    };
     if (geo_.g == 1) {
-      for (int u = 0; u < geo_.W; u += stride)
-        if (Project(u, v, &uv)) seen(u, uv);
+      for (int u = u_begin; u <= u_end; ++u) exact(u);
       return;
     }
     const int nx = geo_.nx, j = geo_.CellRow(v), v0 = geo_.NodeV(j), v1 = geo_.NodeV(j + 1);
     const double b = double(v - v0) / (v1 - v0);
-    for (int i = 0; i + 1 < nx; ++i) {
+    const float lu = float(last_u_), lv = float(last_v_);
+    for (int i = geo_.CellCol(u_begin); i <= geo_.CellCol(u_end); ++i) {
+      const int u0 = geo_.NodeU(i), u1 = geo_.NodeU(i + 1), ua = std::max(u0, u_begin), ub = std::min(geo_.CellLastU(i), u_end);
       const Cell c = cell_[size_t(j) * (nx - 1) + i];
-      if (c == Cell::kUnseen) continue;
-      const int u0 = geo_.NodeU(i), u1 = geo_.NodeU(i + 1), ue = geo_.CellLastU(i);
-      const int first = (u0 + stride - 1) / stride * stride;
-      if (c == Cell::kExact) {
-        for (int u = first; u <= ue; u += stride)
-          if (Project(u, v, &uv)) seen(u, uv);
-        continue;
-      }
-      const size_t n00 = size_t(j) * nx + i, n01 = n00 + nx;
-      const Eigen::Vector2d left = (1 - b) * node_[n00] + b * node_[n01], right = (1 - b) * node_[n00 + 1] + b * node_[n01 + 1];
-      const Eigen::Vector2d step = (right - left) / double(u1 - u0);
-      for (int u = first; u <= ue; u += stride) {
-        uv = left + double(u - u0) * step;
-        if (InImage(uv)) seen(u, uv);
+      if (c == Cell::kUnseen) {
+        std::fill(map_u + (ua - u_begin), map_u + (ub - u_begin + 1), -1.f), std::fill(map_v + (ua - u_begin), map_v + (ub - u_begin + 1), -1.f);
+      } else if (c == Cell::kExact) {
+        for (int u = ua; u <= ub; ++u) exact(u);
+      } else {  // the corners' bilinear interpolation, in the map's own precision
+        const size_t n00 = size_t(j) * nx + i, n01 = n00 + nx;
+        const Eigen::Vector2d left = (1 - b) * node_[n00] + b * node_[n01], right = (1 - b) * node_[n00 + 1] + b * node_[n01 + 1];
+        const Eigen::Vector2d step = (right - left) / double(u1 - u0);
+        const float lx = float(left.x()), ly = float(left.y()), sx = float(step.x()), sy = float(step.y());
+        float *pu = map_u + (ua - u_begin), *pv = map_v + (ua - u_begin);
+        for (int k = 0, k0 = ua - u0; k <= ub - ua; ++k) {
+          const float x = lx + float(k0 + k) * sx, y = ly + float(k0 + k) * sy;
+          const bool in = x >= 0 && y >= 0 && x <= lu && y <= lv;
+          pu[k] = in ? x : -1.f, pv[k] = in ? y : -1.f;
+        }
       }
     }
   }
@@ -577,15 +583,13 @@ void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, con
     L.map_v.create(H, W, CV_32F);
     L.valid.create(H, W, CV_8U);
     L.weight.create(H, W, CV_32F);
-    L.map_u.setTo(-1), L.map_v.setTo(-1), L.valid.setTo(0), L.weight.setTo(0);
     const SourceMap map(geo, s);
     cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         float *mu = L.map_u.ptr<float>(v), *mv = L.map_v.ptr<float>(v), *w = L.weight.ptr<float>(v);
         uint8_t* ok = L.valid.ptr<uint8_t>(v);
-        map.Row(v, 1, [&](int u, const Eigen::Vector2d& uv) {
-          mu[u] = float(uv.x()), mv[u] = float(uv.y()), ok[u] = 255, w[u] = map.Weight(mu[u], mv[u]);
-        });
+        map.FillRow(v, 0, W - 1, mu, mv);
+        for (int u = 0; u < W; ++u) ok[u] = mu[u] >= 0 ? 255 : 0, w[u] = mu[u] >= 0 ? map.Weight(mu[u], mv[u]) : 0.f;
       }
     });
     // Sampled inside the box it may see; 0 outside.
@@ -685,12 +689,14 @@ void BlendSourcesInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const 
   const std::vector<double> gains = GainsOver(n, H, [&](int v, OverlapSums* sums) {
     const int cols = (W + kGainStride - 1) / kGainStride;
     std::vector<double> value(static_cast<size_t>(n) * cols, std::nan(""));
-    std::vector<float> mu, mv;
+    std::vector<float> row_u(static_cast<size_t>(W)), row_v(static_cast<size_t>(W)), mu, mv;
     std::vector<int> at;
     cv::Mat native, img;
     for (int i = 0; i < n; ++i) {
       mu.clear(), mv.clear(), at.clear();
-      maps[size_t(i)].Row(v, kGainStride, [&](int u, const Eigen::Vector2d& uv) { mu.push_back(float(uv.x())), mv.push_back(float(uv.y())), at.push_back(u); });
+      maps[size_t(i)].FillRow(v, 0, W - 1, row_u.data(), row_v.data());
+      for (int u = 0; u < W; u += kGainStride)
+        if (row_u[size_t(u)] >= 0) mu.push_back(row_u[size_t(u)]), mv.push_back(row_v[size_t(u)]), at.push_back(u);
       if (at.empty()) continue;
       Sample(sources[size_t(i)], cv::Mat(1, int(at.size()), CV_32F, mu.data()), cv::Mat(1, int(at.size()), CV_32F, mv.data()), &native, &img);
       for (size_t k = 0; k < at.size(); ++k) value[size_t(at[k] / kGainStride) * n + i] = ChannelMean(img.ptr<float>(0) + k * C, C);
@@ -720,11 +726,8 @@ void BlendSourcesInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const 
         const cv::Rect box = map.Box(v0, v1);
         if (box.empty()) continue;
         mu.create(box.height, box.width, CV_32F), mv.create(box.height, box.width, CV_32F);
-        mu.setTo(-1), mv.setTo(-1);
-        for (int v = box.y; v < box.y + box.height; ++v) {
-          float *pu = mu.ptr<float>(v - box.y) - box.x, *pv = mv.ptr<float>(v - box.y) - box.x;
-          map.Row(v, 1, [&](int u, const Eigen::Vector2d& uv) { pu[u] = float(uv.x()), pv[u] = float(uv.y()); });
-        }
+        for (int v = box.y; v < box.y + box.height; ++v)
+          map.FillRow(v, box.x, box.x + box.width - 1, mu.ptr<float>(v - box.y), mv.ptr<float>(v - box.y));
         Sample(sources[size_t(i)], mu, mv, &native, &img);
         const float gain = float(gains[size_t(i)]);
         for (int v = box.y; v < box.y + box.height; ++v) {
@@ -732,8 +735,8 @@ void BlendSourcesInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const 
           float *a = &acc[(size_t(v - v0) * W + box.x) * C], *ws = &wsum[size_t(v - v0) * W + box.x];
           auto accumulate = [&](auto channels) {
             constexpr int kC = decltype(channels)::value;
-            for (int k = 0; k < box.width; ++k)
-              if (pu[k] >= 0) Accumulate<kC>(gain, map.Weight(pu[k], pv[k]), p + size_t(k) * kC, a + size_t(k) * kC, ws + k);
+            for (int k = 0; k < box.width; ++k)  // an unseen pixel adds 0 (its sample is 0)
+              Accumulate<kC>(gain, pu[k] >= 0 ? map.Weight(pu[k], pv[k]) : 0.f, p + size_t(k) * kC, a + size_t(k) * kC, ws + k);
           };
           if (C == 3) accumulate(std::integral_constant<int, 3>());
           else accumulate(std::integral_constant<int, 1>());

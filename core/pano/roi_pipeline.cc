@@ -107,7 +107,7 @@ RoiPipeline::RoiPipeline(rig::Rig rig, std::string reference, RoiPipelineOptions
   if (o_.imu_rate_hz > 0) attitude_gap_ns_ = int64_t(2e9 / o_.imu_rate_hz);  // two sample periods
 }
 
-std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m) {
+std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m, bool render) {
   now_ns_ = std::max(now_ns_, m.stamp.rig_ns);
   if (const auto* s = std::get_if<rig::ImuSample>(&m.data); s && m.sensor == imu_->name) {
     rig::ImuSample x = *s;
@@ -150,6 +150,10 @@ std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m) {
     }
   } else if (const auto* r = std::get_if<rig::RangeReading>(&m.data)) {
     if (o_.range == RangeSource::kRangefinder && m.sensor == range_sensor_->name) readings_.push_back(*r);
+  }
+  if (!render) {
+    Prune();
+    return {};
   }
   return Ready(false);
 }

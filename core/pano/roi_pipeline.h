@@ -97,7 +97,9 @@ class RoiPipeline {
   // One measurement of the stream (rig-time order; a sensor the rig lacks is passed over).
   // Returns the frames it completed, in time order. InputError on a frame that does not match
   // its camera's calibration, or an IMU that is not at rest at the start.
-  std::vector<RoiFrame> Feed(const rig::Measurement& m);
+  // render = false: the measurement is only taken in (a live view behind its devices renders
+  // once it has caught up; the frames due meanwhile are passed over then, but the newest).
+  std::vector<RoiFrame> Feed(const rig::Measurement& m, bool render = true);
   // The end of the stream: every frame still waiting (the filter started on a record that never
   // left its rest).
   std::vector<RoiFrame> Finish();

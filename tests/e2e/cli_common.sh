@@ -4,8 +4,9 @@ set -u
 bin=$1
 src=$2
 export E2E_DIR="$src/tests/e2e"  # python helpers of the scripts (horizon.py)
+# PANOPTES_KEEP_TMP=1: the scratch folder is kept (and named) for a failure to be read.
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+[ -n "${PANOPTES_KEEP_TMP:-}" ] && echo "tmp: $tmp" || trap 'rm -rf "$tmp"' EXIT
 fail=0
 check() {  # check <description> <condition command...>
   local what=$1; shift

@@ -25,7 +25,7 @@ for _ in range(400):
 PY
 tracker=$!
 "$BIN" live --devices devices.yaml --rig "$DS/truth/rig.yaml" --look opentrack:4242 --size 320x240 --fusion vis --window \
-  --out-video live.mp4 --out-frames frames --duration "$PANOPTES_EMULATE_SECONDS_LEFT" --monitor-every 1
+  --out-video live.mp4 --out-frames frames --duration "$PANOPTES_EMULATE_SECONDS_LEFT" --monitor-every 1 --record rec
 rc=$?
 kill $tracker 2>/dev/null
 echo "offset_ns $PANOPTES_EMULATE_OFFSET_NS"
@@ -40,6 +40,26 @@ fi
 check "emulate -- live: exits 0 (rc=$rc: $(tail -c 600 "$tmp/live.err"))" test $rc -eq 0
 cat "$tmp/live.out"
 check "live: a video and the frames" sh -c "head -c 12 live.mp4 | grep -q ftyp && ls frames | grep -q png"
+# --record: every measurement live took in, as `record` writes it: the dataset reads back, and
+# every sensor's rows are what the summary says it recorded, the writer never behind; the only
+# drops are the recorder's rule for a stamp not after the previous one (the fake cameras now and
+# then send one frame's stamp twice); the reference camera recorded at least every frame shown.
+check "live --record: the dataset reads back" "$bin" dataset check rec
+check "live --record: every sensor recorded, as many rows as the summary says, the writer never behind" python3 - "$tmp/live.out" rec frames <<'PY'
+import os, re, sys
+out, rec, frames = open(sys.argv[1]).read(), sys.argv[2], sys.argv[3]
+said = {m.group(1): (int(m.group(2)), int(m.group(3)) - int(m.group(4))) for m in
+        re.finditer(r"^(\w+): (\d+) recorded, (\d+) dropped \(time back (\d+),", out, re.M)}
+ok = len(said) == 8 and "rec: sequence live recorded" in out
+for sensor, (n, dropped) in said.items():
+    csv = os.path.join(rec, "live", "mav0", sensor, "data.csv")
+    rows = sum(1 for l in open(csv) if not l.startswith("#")) if os.path.exists(csv) else -1
+    ok &= rows == n and n > 0 and dropped == 0
+    print(f"  {sensor}: {n} recorded, {rows} rows, {dropped} dropped other than for its stamp")
+shown = len([f for f in os.listdir(frames) if f.endswith(".png")])
+ok &= said.get("cam0_vis", (0, 0))[0] >= shown
+sys.exit(0 if ok else 1)
+PY
 # Latency: from the reference camera's exposure to the display. Frames are never queued behind
 # a slow render, so it stays under 5 frame periods (1 s); the head tracker was heard.
 check "live: frames shown, latency and passed-over frames reported, the tracker heard" python3 - "$tmp/live.out" <<'PY'

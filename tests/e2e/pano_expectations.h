@@ -20,16 +20,14 @@ inline void ExpectPanoExperiments(const nlohmann::json& m) {
   EXPECT_LE(off["near_err_arcmin_median"].get<double>(), 1.0) << off.dump();
   EXPECT_GT(ign["near_err_arcmin_median"].get<double>(), 0.5 * 2.0 / 100 * 180 / M_PI * 60) << ign.dump();
   // The paper's method with rangefinder readings: the issue's "near zone at least 5 times
-  // better than without range" is reached with 80 readings (at the stage's 40 it is not: about
-  // 3.7 times; the README gives the sweep).
-  bool swept = false;
-  for (const auto& e : m["lrf_sweep"])
-    if (e["points"].get<int>() == 80) {
-      swept = true;
-      ASSERT_FALSE(e["no_range_over_near"].is_null()) << e.dump();
-      EXPECT_GE(e["no_range_over_near"].get<double>(), 5.0) << e.dump();
-    }
-  EXPECT_TRUE(swept) << m["lrf_sweep"].dump();
+  // better than without range" with the stage's 80 readings (at 40 it is about 4 times; the
+  // README gives the sweep), against the still view's own no-range variant.
+  const auto& lrf = m["lrf"];
+  ASSERT_EQ(lrf["range_points"].get<int>(), 80) << lrf.dump();
+  ASSERT_FALSE(lrf["near_err_arcmin_median"].is_null()) << lrf.dump();
+  const auto& none = m[m.contains("still_no_range") ? "still_no_range" : "no_range"];
+  EXPECT_GE(none["near_err_arcmin_median"].get<double>(), 5 * lrf["near_err_arcmin_median"].get<double>())
+      << lrf.dump() << none.dump();
   // The image-based registration estimate against the truth: for every pair of layers with
   // at least 5 tiles, its consistent shift within 3 of its own reported std of the true shift
   // of the tiles' structure. At least one pair must qualify, with and without range.

@@ -72,6 +72,30 @@ TEST(LiveSource, MergesLateDevicesInRigTimeOrderAndEndsWhenTheyFallSilent) {
   EXPECT_LT(took, 3000ms);
 }
 
+// A consumer slower than its devices is told it is behind (the next measurement already due),
+// and one that keeps up is not: measurements 10 ms apart, taken every 40 ms, then at once.
+TEST(LiveSource, TellsASlowConsumerItIsBehind) {
+  std::vector<std::unique_ptr<Device>> d;
+  d.push_back(std::make_unique<FakeDevice>("imu0", 60, 0ms));
+  LiveSourceOptions o;
+  o.idle_end = 200ms;
+  LiveSource s(std::move(d), o);
+  int behind_slow = 0, taken = 0;
+  for (; taken < 10 && s.Next(); ++taken) {
+    std::this_thread::sleep_for(40ms);
+    behind_slow += s.Behind();
+  }
+  EXPECT_GE(behind_slow, 8) << "a consumer 4 times slower than the device";
+  // Caught up: the queue drained, the next measurement not yet past the window.
+  while (s.Behind()) {
+    ASSERT_TRUE(s.Next());
+    ++taken;
+  }
+  EXPECT_FALSE(s.Behind());
+  while (s.Next()) ++taken;
+  EXPECT_EQ(taken, 60) << "nothing lost by being behind";
+}
+
 TEST(LiveSource, StopEndsTheStreamAndTheQueueIsBounded) {
   std::vector<std::unique_ptr<Device>> d;
   d.push_back(std::make_unique<FakeDevice>("cam0", 1000000, 0ms, true));

@@ -15,6 +15,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/common/reuse_freed_memory.h"
+#include "core/pano/fusion.h"
 #include "core/pano/roi.h"
 
 namespace {
@@ -172,6 +174,23 @@ void BM_RoiLayers(benchmark::State& state) {
 }
 BENCHMARK(BM_RoiLayers)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The fusion for display after the ROI frame (a live view's next step): the VIS blend and the
+// LWIR layer of one frame into 8-bit BGR, thermal priority (the default) or visible only.
+void BM_Fuse(benchmark::State& state) {
+  RoiSpec roi = Roi();
+  const auto all = Sources();
+  const std::vector<panoptes::pano::RoiSource> vis(all.begin(), all.begin() + 3), lwir(all.begin() + 3, all.end());
+  cv::Mat depth, blend, coverage;
+  std::vector<panoptes::pano::RoiLayer> layers;
+  panoptes::pano::RoiDepthInto(roi, Points(512), DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth);
+  panoptes::pano::BlendSourcesInto(roi, Eigen::Matrix3d::Identity(), depth, vis, {}, &blend, &coverage);
+  panoptes::pano::RenderRoiLayersInto(roi, Eigen::Matrix3d::Identity(), depth, lwir, {}, &layers);
+  const auto mode = state.range(0) ? panoptes::pano::FusionMode::kThermalPriority : panoptes::pano::FusionMode::kVisible;
+  for (auto _ : state) benchmark::DoNotOptimize(panoptes::pano::Fuse(blend, coverage, layers[0].image, layers[0].valid, mode).data);
+  state.SetLabel(panoptes::pano::FusionModeName(mode));
+}
+BENCHMARK(BM_Fuse)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_DepthNoRange(benchmark::State& state) {  // the fill: every method's floor
   const auto roi = Roi();
   for (auto _ : state) benchmark::DoNotOptimize(panoptes::pano::RoiDepth(roi, {}, DepthMethod::kContinuous));
@@ -197,4 +216,12 @@ BENCHMARK(BM_DepthPaper)->Arg(8)->Arg(512)->Arg(4096)->Unit(benchmark::kMillisec
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// As `panoptes live` runs (core/common/reuse_freed_memory.h).
+int main(int argc, char** argv) {
+  panoptes::ReuseFreedMemory();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -17,13 +17,16 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/common/reuse_freed_memory.h"
 #include "core/io/files.h"
 #include "core/io/rig_yaml.h"
 #include "hw/device.h"
 #include "hw/devices.h"
 #include "hw/live_source.h"
+#include "hw/recorder.h"
 #include "hw/tracker/opentrack.h"
 #include "validation/cli/commands.h"
+#include "validation/cli/recording_target.h"
 #include "validation/cli/roi_options.h"
 
 namespace panoptes::cli {
@@ -31,6 +34,7 @@ namespace {
 
 struct LiveCli {
   std::string devices, rig, out_video, out_frames;
+  RecordingTarget record;  // out empty: not recorded
   bool window = false;
   double duration_s = 0, idle_end_s = 2, video_fps = 0;
   int monitor_every = 10;
@@ -58,6 +62,7 @@ double Percentile(std::vector<double> v, double p) {
 }
 
 void Run(const LiveCli& c) {
+  ReuseFreedMemory();  // the frames' temporaries: no fresh pages every frame
   PANOPTES_INPUT_CHECK(!c.window || std::getenv("DISPLAY"), "--window",
                        "needs an X display (DISPLAY is unset): run under `xvfb-run -a`, or write --out-video / --out-frames");
   const rig::Rig rig = io::ReadRigYaml(c.rig);
@@ -81,6 +86,19 @@ void Run(const LiveCli& c) {
   const hw::Devices devices = hw::ReadDevicesYaml(c.devices);
   auto opened = hw::OpenDevices(devices, rig, c.devices);
   for (const auto& [name, options] : devices.by_sensor) std::fprintf(stderr, "%s: %s opened\n", name.c_str(), hw::DriverName(options).c_str());
+  // --record: every measurement the live stream delivers, into one sequence (record's writer:
+  // frames encoded off this thread behind a bounded queue, a drop counted rather than the view
+  // stalled).
+  std::unique_ptr<io::DatasetWriter> record_writer;
+  std::unique_ptr<hw::Recording> recording;
+  if (!c.record.out.empty()) {
+    hw::RecorderOptions ro;
+    ro.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+    record_writer = OpenRecording(c.record, rig, c.rig, devices, &ro);
+    std::vector<std::string> sensors;
+    for (const auto& d : opened) sensors.push_back(d->sensor());
+    recording = std::make_unique<hw::Recording>(*record_writer, ro, sensors);
+  }
   hw::LiveSourceOptions lo;
   lo.idle_end = std::chrono::milliseconds(int64_t(c.idle_end_s * 1000));
   hw::LiveSource source(std::move(opened), lo);
@@ -142,12 +160,15 @@ void Run(const LiveCli& c) {
     }
   };
   while (auto m = source.Next()) {
+    if (recording) recording->Take(*m);
     if (head)
       if (const auto p = head->Poll()) {
         az = p->yaw_deg, el = std::clamp(p->pitch_deg, -89.0, 89.0);  // a tracker's pitch past the zenith held there
         pipeline.SetLook(az, el);
       }
-    for (auto& f : pipeline.Feed(*m)) show(std::move(f));
+    // Behind the devices (a render slower than the cameras): taken in, not rendered, so the next
+    // frame shown is the newest and no backlog builds up between the devices and the display.
+    for (auto& f : pipeline.Feed(*m, !source.Behind())) show(std::move(f));
   }
   stop = true;
   watcher.join();
@@ -166,6 +187,7 @@ void Run(const LiveCli& c) {
   if (repeated > 0) std::printf("live: %lld repeated warnings not printed\n", static_cast<long long>(repeated));
   if (last_t_ns >= 0) std::printf("live: last frame t_ns %lld\n", static_cast<long long>(last_t_ns));
   if (head) std::printf("live: head tracker %lld poses, %lld foreign datagrams\n", static_cast<long long>(head->poses()), static_cast<long long>(head->foreign()));
+  if (recording) ReportRecording(recording->Finish(), c.record);
 }
 
 }  // namespace
@@ -185,6 +207,9 @@ void RegisterLive(CLI::App& app) {
   cmd->add_flag("--window", c->window, "show the ROI in a window (needs a display)");
   cmd->add_option("--out-video", c->out_video, "write the shown frames to this MP4");
   cmd->add_option("--out-frames", c->out_frames, "write every shown frame to this directory as <t_ns>.png (rig time)");
+  cmd->add_option("--record", c->record.out, "also record every measurement into this dataset (created, or one to add the sequence "
+                                             "to), as `record` does");
+  cmd->add_option("--record-sequence", c->record.sequence, "the recorded sequence's name")->default_val("live");
   cmd->add_option("--video-fps", c->video_fps, "the video's frame rate (default 10)")->check(Positive());
   cmd->add_option("--duration", c->duration_s, "seconds, then end (default: until stopped)")->check(Positive());
   cmd->add_option("--idle-end-s", c->idle_end_s, "end when every device has been silent this long")->capture_default_str()->check(Positive());
