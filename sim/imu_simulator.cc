@@ -8,11 +8,11 @@
 #include "core/common/error.h"
 #include "core/imu/gyro_attitude.h"
 #include "core/io/dataset.h"
+#include "core/common/units.h"
 
 namespace panoptes::sim {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr double kG = 9.80665;
 constexpr double kFlickerTermsPerDecade = 1.5;
 

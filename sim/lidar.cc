@@ -7,11 +7,11 @@
 
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::sim {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // Lidar-frame direction at azimuth az (clockwise from +y) and elevation el.
 Eigen::Vector3d Direction(double az, double el) {

@@ -5,11 +5,11 @@
 
 #include "core/common/counter_rng.h"
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::sim {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // Outline of the squares plus a quiet zone of `quiet` squares in the target frame, densely
 // sampled so that distortion cannot bend an edge out of the frame between samples.

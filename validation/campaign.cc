@@ -16,12 +16,12 @@
 #include "validation/pano_stage.h"
 #include "validation/rig_stage.h"
 #include "validation/scenario.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr double kArcmin = kDeg / 60;
 const std::vector<std::string> kStageOrder = {"intrinsics", "imu", "rig", "pano"};
 

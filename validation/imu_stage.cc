@@ -14,11 +14,11 @@
 #include "core/imu/turntable_pipeline.h"
 #include "sim/imu_simulator.h"
 #include "validation/plots.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 std::string Fmt(double v, int prec = 3) {
   std::ostringstream os;
@@ -253,8 +253,8 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
        {"allan_warnings", terms.warnings}};
   rep.push_back("| quantity | estimate error |");
   rep.push_back("|---|---|");
-  rep.push_back("| accel scale (|g| fit, full model) | " + Fmt(100 * scale_rel.cwiseAbs().maxCoeff()) + " % |");
-  rep.push_back("| accel bias (|g| fit) | " + Fmt(bias_err.cwiseAbs().maxCoeff() * 1e3 / g0) + " mg |");
+  rep.push_back("| accel scale (\\|g\\| fit, full model) | " + Fmt(100 * scale_rel.cwiseAbs().maxCoeff()) + " % |");
+  rep.push_back("| accel bias (\\|g\\| fit) | " + Fmt(bias_err.cwiseAbs().maxCoeff() * 1e3 / g0) + " mg |");
   rep.push_back("| accel scale (6-position jig, eq. 1-2, 0.2 deg face errors) | " +
                 Fmt(100 * scale6_rel.cwiseAbs().maxCoeff()) + " % |");
   rep.push_back("| gyro scale (turntable, eq. 3) | " + Fmt(100 * gyro_scale_rel.cwiseAbs().maxCoeff()) + " % |");

@@ -7,11 +7,11 @@
 #include <opencv2/core/utility.hpp>
 
 #include "core/pano/registration.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 namespace {
 
-constexpr double kArcmin = 3.14159265358979323846 / 180.0 / 60;
 
 Eigen::Vector3d Cast(const sim::EmbreeScene& scene, const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double* t) {
   sim::SurfaceHit h;

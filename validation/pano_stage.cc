@@ -24,12 +24,12 @@
 #include "validation/pano_scoring.h"
 #include "validation/plots.h"
 #include "validation/rig_dataset.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr double kArcmin = kDeg / 60;
 
 std::string Fmt(const nlohmann::json& v) {

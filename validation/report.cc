@@ -153,19 +153,24 @@ std::string Format(const nlohmann::json& v, int precision) {
   if (v.is_number()) return Format(v.get<double>(), precision);
   if (v.is_null()) return "null";
   if (v.is_string()) return v.get<std::string>();
-  return v.dump();
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  std::string out;  // an array or object as text: "a, b" or "k = v; k = v" (never raw JSON in a cell)
+  for (const auto& [k, e] : v.items()) out += (out.empty() ? "" : v.is_array() ? ", " : "; ") + (v.is_object() ? k + " = " : "") + Format(e, precision);
+  return v.is_array() ? "[" + out + "]" : out;
 }
 
 Html::Html(std::string title) : title_(std::move(title)) {}
 
 void Html::Heading(const std::string& text, int level) {
-  body_ += "<h" + std::to_string(level) + ">" + Escape(text) + "</h" + std::to_string(level) + ">\n";
+  const std::string id = "s" + std::to_string(contents_.size() + 1);
+  contents_.push_back({level, text, id});
+  body_ += "<h" + std::to_string(level) + " id=\"" + id + "\">" + Escape(text) + "</h" + std::to_string(level) + ">\n";
 }
 void Html::Paragraph(const std::string& text) { body_ += "<p>" + Escape(text) + "</p>\n"; }
 void Html::Preformatted(const std::string& text) { body_ += "<pre>" + Escape(text) + "</pre>\n"; }
 
 void Html::Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
-  body_ += "<table>\n<tr>";
+  body_ += "<div class=\"table\"><table>\n<tr>";
   for (const auto& h : header) body_ += "<th>" + Escape(h) + "</th>";
   body_ += "</tr>\n";
   for (const auto& r : rows) {
@@ -176,7 +181,7 @@ void Html::Table(const std::vector<std::string>& header, const std::vector<std::
     }
     body_ += "</tr>\n";
   }
-  body_ += "</table>\n";
+  body_ += "</table></div>\n";
 }
 
 void Html::Image(const std::string& png, const std::string& caption) {
@@ -201,13 +206,23 @@ void Html::Image(const std::string& png, const std::string& caption) {
 void Html::Markdown(const std::vector<std::string>& lines) {
   std::vector<std::vector<std::string>> table;
   bool list = false;
+  // A pipe table's row: cells split at each `|` outside a code span that no backslash escapes
+  // (`\|` is a pipe inside a cell, as in GitHub's markdown).
   auto cells = [](const std::string& l) {
     std::vector<std::string> c;
-    std::stringstream ss(l.substr(1, l.size() > 1 ? l.size() - 2 : 0));
-    for (std::string x; std::getline(ss, x, '|');) {
+    std::string x;
+    bool code = false;
+    auto push = [&] {
       const size_t a = x.find_first_not_of(' '), b = x.find_last_not_of(' ');
       c.push_back(a == std::string::npos ? "" : x.substr(a, b - a + 1));
+      x.clear();
+    };
+    for (size_t i = 1; i + 1 < l.size(); ++i) {
+      if (l[i] == '\\' && l[i + 1] == '|') x += '|', ++i;
+      else if (l[i] == '|' && !code) push();
+      else x += l[i], code ^= l[i] == '`';
     }
+    push();
     return c;
   };
   auto flush = [&] {
@@ -240,15 +255,26 @@ void Html::Markdown(const std::vector<std::string>& lines) {
 void Html::Write(const std::string& path) const {
   std::ostringstream out;
   out << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(title_) << "</title>\n"
-      << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
-         "table{border-collapse:collapse;margin:1em 0;font-size:90%}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}"
+      << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+         "div.table{overflow-x:auto;max-width:100%;margin:1em 0}"
+         "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}"
          "th{background:#eee}td.ok{background:#dfd}td.fail{background:#fbb}img{max-width:100%;border:1px solid #ccc}"
-         "pre{background:#f6f6f6;padding:8px;overflow-x:auto}figure{margin:1em 0}</style></head><body>\n"
-      << "<h1>" << Escape(title_) << "</h1>\n"
-      << body_ << "<p><small>" << Escape(SoftwareVersion()) << "</small></p>\n"
-      // For headless checks (tests/e2e/check_report.sh): how many images decoded, on <body>.
-      << "<script>window.addEventListener('load',function(){var im=Array.from(document.images);"
-         "document.body.setAttribute('data-images-shown',im.filter(function(i){return i.complete&&i.naturalWidth>0;}).length+'/'+im.length);});"
+         "pre{background:#f6f6f6;padding:8px;overflow-x:auto}figure{margin:1em 0}figcaption{font-size:90%;color:#555}"
+         "nav ul{columns:2;font-size:90%}</style></head><body>\n"
+      << "<h1>" << Escape(title_) << "</h1>\n";
+  // The table of contents: every section and subsection heading.
+  out << "<nav><h2>Contents</h2><ul>\n";
+  for (const auto& h : contents_)
+    if (h.level <= 3) out << "<li" << (h.level == 3 ? " style=\"margin-left:1.5em\"" : "") << "><a href=\"#" << h.id << "\">" << Escape(h.text) << "</a></li>\n";
+  out << "</ul></nav>\n";
+  out << body_ << "<p><small>" << Escape(SoftwareVersion()) << "</small></p>\n"
+      // For headless checks (tests/e2e/check_report.sh), on <body>: how many images decoded, how
+      // far the page overflows its width (a table too wide for its box scrolls inside it), and
+      // how many table cells hold raw JSON.
+      << "<script>window.addEventListener('load',function(){var im=Array.from(document.images),b=document.body;"
+         "b.setAttribute('data-images-shown',im.filter(function(i){return i.complete&&i.naturalWidth>0;}).length+'/'+im.length);"
+         "b.setAttribute('data-page-overflow-px',Math.max(0,document.documentElement.scrollWidth-document.documentElement.clientWidth));"
+         "b.setAttribute('data-json-cells',Array.from(document.querySelectorAll('td,th')).filter(function(c){return c.textContent.indexOf('{\"')>=0;}).length);});"
          "</script>\n</body></html>\n";
   io::WriteFileAtomically(path, out.str());
 }
@@ -271,13 +297,15 @@ void ErrorBudgetSection(Html* html, const nlohmann::json& budget, const std::vec
                   "magnitude the demo's calibration reached, " + std::to_string(budget["trials_per_run"].get<int>()) +
                   " replicates (common random numbers). Share: the source's excess over its baseline, in quadrature. "
                   "Corner noise enters through the intrinsics and extrinsics errors it causes.");
-  std::vector<std::string> header = {"source", "parameters", "over"};
+  std::vector<std::string> header = {"source", "over"};
   std::vector<std::string> keys;
   for (const auto& [k, label] : budget["metric_labels"].items()) keys.push_back(k), header.push_back(label.get<std::string>());
   for (const auto& k : keys) header.push_back("share of " + k);
   std::vector<std::vector<std::string>> rows;
+  std::vector<std::vector<std::string>> inputs;  // each source's parameters, one row each
   auto row = [&](const std::string& name, const nlohmann::json& params, const std::string& over, const nlohmann::json& m) {
-    std::vector<std::string> r = {name, params.dump(), over};
+    for (const auto& [k, v] : params.items()) inputs.push_back({name, k, Format(v, 4)});
+    std::vector<std::string> r = {name, over};
     for (const auto& k : keys) r.push_back(Format(m[k]["mean"], 3) + (m[k]["std"].is_number() ? " ± " + Format(m[k]["std"], 2) : ""));
     for (const auto& k : keys) {
       const auto& sh = budget["share"][k]["shares"];
@@ -289,6 +317,8 @@ void ErrorBudgetSection(Html* html, const nlohmann::json& budget, const std::vec
   for (const auto& s : budget["sources"]) row(s["name"], s["parameters"], s["over"], s["metrics"]);
   row("all", budget["all"]["parameters"], "", budget["all"]["metrics"]);
   html->Table(header, rows);
+  html->Paragraph("The sources' inputs (each error source's magnitudes; `all`: every source at once).");
+  html->Table({"source", "parameter", "value"}, inputs);
   std::vector<std::vector<std::string>> check;
   for (const auto& k : keys)
     check.push_back({k, Format(budget["share"][k]["root_sum_square"], 3), Format(budget["share"][k]["all_on"], 3)});

@@ -57,7 +57,12 @@ class Html {
   void Write(const std::string& path) const;
 
  private:
+  struct Section {
+    int level;
+    std::string text, id;
+  };
   std::string title_, body_;
+  std::vector<Section> contents_;  // the headings, for the table of contents
 };
 
 std::string Escape(const std::string& text);

@@ -16,12 +16,12 @@
 #include "sim/imu_trajectory.h"
 #include "sim/target_poses.h"
 #include "validation/intrinsics_stage.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int64_t kSecond = 1'000'000'000;
 constexpr int64_t kTriggerJitterNs = 500'000;
 

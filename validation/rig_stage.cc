@@ -23,12 +23,12 @@
 #include "validation/imu_stage.h"
 #include "validation/intrinsics_stage.h"
 #include "validation/plots.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 std::string Fmt(double v, int prec = 3) {

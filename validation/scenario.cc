@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 
@@ -64,7 +65,6 @@ rig::Rig Scenario::TruthRig() const {
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // A pose from a rotation (rotation vector, degrees) and a translation (metres).
 geometry::Pose MountPose(const Eigen::Vector3d& rot_deg, const Eigen::Vector3d& t_m) {

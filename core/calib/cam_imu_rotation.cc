@@ -8,12 +8,12 @@
 
 #include "core/common/error.h"
 #include "core/geometry/pose.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
 constexpr char kSource[] = "camera-imu";
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 Eigen::Vector4d Wxyz(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
 Eigen::Quaterniond FromWxyz(const Eigen::Vector4d& v) { return Eigen::Quaterniond(v[0], v[1], v[2], v[3]); }
@@ -33,7 +33,7 @@ CamImuRotationEstimate Score(const Eigen::Quaterniond& q, const std::vector<Eige
     const Eigen::AngleAxisd d(q.conjugate() * qn);
     double angle = d.angle();
     if (angle > M_PI) angle -= 2 * M_PI;  // the shorter way round
-    const Eigen::Vector3d w = angle * d.axis() * kRadToDeg;
+    const Eigen::Vector3d w = angle * d.axis() / kDeg;
     sq += w.cwiseAbs2();
     total += w.squaredNorm();
   }
@@ -53,7 +53,7 @@ void AddLevellingUncertainty(CamImuRotationSummary* s,
     Eigen::Quaterniond d = a.conjugate() * b;
     if (d.w() < 0) d.coeffs() = -d.coeffs();  // q and -q are one rotation
     const Eigen::AngleAxisd r(d);
-    return Eigen::Vector3d(r.angle() * r.axis() * kRadToDeg);
+    return Eigen::Vector3d(r.angle() * r.axis() / kDeg);
   };
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (covariance + covariance.transpose()));
   CamImuRotationEstimate* estimates[3] = {&s->paper, &s->sign_aligned, &s->optimal};

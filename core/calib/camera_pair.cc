@@ -14,12 +14,12 @@
 #include "core/estimation/pose_covariance.h"
 #include "core/estimation/residuals.h"
 #include "core/estimation/solve.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
 constexpr char kSource[] = "camera pair";
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // A camera of `like`'s size with the parameters p = [fx fy cx cy k1 k2 p1 p2 k3].
 camera::CameraModel WithParams(const camera::CameraModel& like, const std::array<double, camera::BrownConrady::kNumParams>& p) {
@@ -47,7 +47,7 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
     Ta_view.push_back(Ta);
     Tba_view.push_back(Tb * Ta.inverse());
   }
-  constexpr double kConsistentRad = 5.0 / kRadToDeg;
+  constexpr double kConsistentRad = 5.0 * kDeg;
   size_t best = 0, best_count = 0;
   for (size_t i = 0; i < all_pairs.size(); ++i) {
     size_t count = 0;
@@ -64,7 +64,7 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
     const double off = geometry::RotationAngleBetween(Tba_view[best].linear(), Tba_view[v].linear());
     if (off >= kConsistentRad) {
       std::ostringstream os;
-      os << all_pairs[v].a.name << " / " << all_pairs[v].b.name << ": the relative pose of this view is " << off * kRadToDeg
+      os << all_pairs[v].a.name << " / " << all_pairs[v].b.name << ": the relative pose of this view is " << off / kDeg
          << " deg off the other views'";
       out.views_rejected.push_back(os.str());
       out.rejected_index.push_back(v);
@@ -193,7 +193,7 @@ CameraPairSummary CalibrateCameraPair(const camera::CameraModel& camera_a, const
   out.covariance = estimation::InversePoseCovariance(Tba, estimation::PoseCovarianceFromCeresTangent(cov.matrix));
   out.covariance_ok = true;
   for (int i = 0; i < 3; ++i) {
-    out.rot_std_deg[i] = std::sqrt(out.covariance(i, i)) * kRadToDeg;
+    out.rot_std_deg[i] = std::sqrt(out.covariance(i, i)) / kDeg;
     out.t_std_m[i] = std::sqrt(out.covariance(i + 3, i + 3));
   }
   return out;

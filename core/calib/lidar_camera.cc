@@ -13,12 +13,12 @@
 #include "core/estimation/pose_block.h"
 #include "core/estimation/solve.h"
 #include "core/geometry/pose.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
 constexpr char kSource[] = "lidar calibration";
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // (n . (T_cam_lidar p) - h) / sigma; blocks: T_cam_lidar (PoseBlock), n (3, unit), h (1).
 struct PointOnPlane {

@@ -10,12 +10,12 @@
 #include "core/common/error.h"
 #include "core/estimation/covariance.h"
 #include "core/estimation/solve.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
 constexpr char kSource[] = "rangefinder calibration";
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // r = (n . (o + range d) - h) / sigma.
 struct BeamOnPlane {

@@ -5,6 +5,7 @@
 
 #include "core/common/error.h"
 #include "core/geometry/pose.h"
+#include "core/common/units.h"
 
 namespace panoptes::io {
 
@@ -59,7 +60,6 @@ nlohmann::json ToJson(const calib::IntrinsicsSummary& s) {
 }
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 std::vector<double> Vec(const Eigen::Vector3d& v, double scale = 1) { return {v.x() * scale, v.y() * scale, v.z() * scale}; }
 std::vector<double> Quat(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
 }  // namespace

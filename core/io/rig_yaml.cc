@@ -11,6 +11,7 @@
 #include "core/common/error.h"
 #include "core/geometry/pose.h"
 #include "core/io/yaml_strict.h"
+#include "core/common/units.h"
 
 namespace panoptes::io {
 namespace {
@@ -222,7 +223,7 @@ rig::Rig ReadKalibrCamchain(const std::string& path) {
         const double rot = Eigen::AngleAxisd(chain.linear().transpose() * T_cam_imu_given[n]->linear()).angle();
         const double dt = (chain.translation() - T_cam_imu_given[n]->translation()).norm();
         PANOPTES_INPUT_CHECK(rot < 1e-6 && dt < 1e-6, path + ": " + r.sensors[n].name,
-                             "T_cam_imu disagrees with the first camera's T_cam_imu through T_cn_cnm1 by " << rot * 180 / M_PI
+                             "T_cam_imu disagrees with the first camera's T_cam_imu through T_cn_cnm1 by " << rot / kDeg
                                  << " deg and " << dt << " m (one rig has one IMU pose)");
       }
       if (timeshift_s[0]) timeshift0_s = *timeshift_s[0];

@@ -9,11 +9,11 @@
 
 #include "core/common/error.h"
 #include "core/rig/vlp16.h"
+#include "core/common/units.h"
 
 namespace panoptes::io {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int64_t kHourNs = 3600LL * 1'000'000'000LL;
 constexpr int kBlocks = 12, kBlockBytes = 100;
 

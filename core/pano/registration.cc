@@ -8,11 +8,11 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::pano {
 namespace {
 
-constexpr double kArcmin = 3.14159265358979323846 / 180.0 / 60.0;
 
 }  // namespace
 

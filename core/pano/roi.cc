@@ -12,11 +12,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::pano {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // ROI pixel (u, v)'s unit ray in H, from the ROI's orientation and pinhole.
 struct RayMaker {

@@ -7,11 +7,11 @@
 
 #include "core/common/error.h"
 #include "core/io/images.h"
+#include "core/common/units.h"
 
 namespace panoptes::pano {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // Bounds: about 8 s of frames at 30 Hz for a replay (frames wait while the filter is still in
 // its rest), 1 s for a live view (it renders only the newest); revolutions as many as frames.
 constexpr size_t kMaxFramesReplay = 256, kMaxFramesLive = 32, kMaxScans = 64;

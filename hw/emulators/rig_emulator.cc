@@ -16,6 +16,7 @@
 #include "hw/emulators/dimetix_emulator.h"
 #include "hw/emulators/gv_fake_camera.h"
 #include "hw/emulators/udp_replay.h"
+#include "core/common/units.h"
 
 namespace panoptes::hw {
 namespace {
@@ -328,7 +329,7 @@ void RigEmulator::StartImu(const io::DatasetReader& dataset, const std::string& 
   d.emulated_offset_ns = offset_ns_;
   d.options.sensor = name;
   d.options.sample_rate_hz = MpuRate(RateHz(info, t, name));
-  d.options.gyro_fs_dps = FullScale(gyro * 180 / M_PI, {250, 500, 1000, 2000});
+  d.options.gyro_fs_dps = FullScale(gyro / kDeg, {250, 500, 1000, 2000});
   d.options.accel_fs_g = FullScale(accel / 9.80665, {2, 4, 8, 16});
   d.options.magnetometer = false;  // a dataset has no field record
   devices_.by_sensor.emplace(name, d);

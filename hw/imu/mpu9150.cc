@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::hw {
 namespace {
@@ -212,7 +213,7 @@ void Mpu9150::ReadFifo(Mpu9150Reading* out) {
 // in register order as FIFO_EN selects them.
 void Mpu9150::Decode(const uint8_t* r, int64_t t_ns, Mpu9150Reading* out) const {
   const double accel_scale = kStandardGravity / kAccelLsbPerG[IndexOf(kAccelFsG, o_.accel_fs_g)];
-  const double gyro_scale = M_PI / 180 / kGyroLsbPerDps[IndexOf(kGyroFsDps, o_.gyro_fs_dps)];
+  const double gyro_scale = kDeg / kGyroLsbPerDps[IndexOf(kGyroFsDps, o_.gyro_fs_dps)];
   const uint8_t* g = r + (o_.fifo_temperature ? 8 : 6);
   rig::ImuSample s;
   s.t_ns = t_ns;

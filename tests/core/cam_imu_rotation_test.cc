@@ -10,11 +10,11 @@
 #include "core/common/error.h"
 #include "core/imu/accel_calibration.h"
 #include "core/imu/gyro_attitude.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 double AngleDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return Eigen::AngleAxisd(a.conjugate() * b).angle() / kDeg;

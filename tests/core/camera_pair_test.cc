@@ -13,11 +13,11 @@
 #include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 struct PairScene {
   camera::CameraModel a = camera::CameraModel::FromPinhole(1280, 1024, 1400, 1399.2, 641.3, 509.8, {-0.28, 0.11, 4e-4, -3e-4, -0.02});

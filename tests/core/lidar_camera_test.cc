@@ -10,11 +10,11 @@
 #include <gtest/gtest.h>
 
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 geometry::Pose Truth() {

@@ -10,11 +10,11 @@
 #include <gtest/gtest.h>
 
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 const Eigen::Vector3d kOrigin(0.045, 0.052, 0.012);
 const Eigen::Vector3d kDirection = Eigen::Vector3d(0.006, -0.009, 1).normalized();
 

@@ -11,11 +11,11 @@
 
 #include "core/calib/chessboard.h"
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 namespace panoptes::calib {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 using estimation::Matrix6d;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 

@@ -5,6 +5,7 @@
 #include "core/pano/roi.h"
 
 #include "core/common/error.h"
+#include "core/common/units.h"
 
 #include <algorithm>
 #include <cmath>
@@ -18,7 +19,6 @@
 namespace panoptes::pano {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 TEST(Roi, PixelRaysFollowThePapersAngles) {
   RoiSpec roi;

@@ -9,11 +9,11 @@
 
 #include "core/imu/allan.h"
 #include "sim/imu_simulator.h"
+#include "core/common/units.h"
 
 namespace panoptes {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 struct TermTrials {
   const char* name;

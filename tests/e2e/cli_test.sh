@@ -183,6 +183,8 @@ assert j["projection_range_m"] is None  # infinity
 assert len(j["covariance"]) == 9
 PY
 # Bad input: one line, exit code 2, naming the input.
+expect_error "'lidar' is not a subcommand of panoptes (known: " "$bin" lidar
+expect_error "'frobnicate' is not a subcommand of panoptes calibrate (known: " "$bin" calibrate frobnicate
 expect_error "does_not_exist.png" "$bin" calibrate intrinsics --images "$tmp/does_not_exist.png" --board 9x6 --square 0.15
 printf 'not a png' >"$tmp/corrupt.png"
 expect_error "corrupt.png" "$bin" calibrate intrinsics --images "$tmp/corrupt.png" --board 9x6 --square 0.15

@@ -11,11 +11,11 @@
 #include "tests/e2e/pano_expectations.h"
 #include "validation/pano_stage.h"
 #include "validation/rig_stage.h"
+#include "core/common/units.h"
 
 namespace panoptes::validation {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 using panoptes::testing::HeadlinesHold;
 using panoptes::testing::WithinHeadlineBound;
 

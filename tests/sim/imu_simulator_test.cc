@@ -5,11 +5,11 @@
 #include <gtest/gtest.h>
 
 #include "core/imu/allan.h"
+#include "core/common/units.h"
 
 namespace panoptes::sim {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // The analytic body rates agree with the attitude's derivative (central differences of R).
 TEST(ImuTrajectory, AnalyticRatesMatchAttitudeDerivative) {

@@ -9,6 +9,8 @@
 //                       8 = LayerOptions' default (bounded against exact in tests/core/roi_test.cc)
 //   BM_Depth*/N         the depth alone
 #include <chrono>
+#include <map>
+#include <string>
 #include <random>
 
 #include <benchmark/benchmark.h>
@@ -18,12 +20,13 @@
 #include "core/common/reuse_freed_memory.h"
 #include "core/pano/fusion.h"
 #include "core/pano/roi.h"
+#include "core/common/units.h"
 
 namespace {
 
 using panoptes::pano::DepthMethod;
 using panoptes::pano::RoiSpec;
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+using panoptes::kDeg;
 
 RoiSpec Roi() {
   RoiSpec roi;
@@ -111,8 +114,22 @@ struct Motion {
   std::uniform_real_distribution<double> U{-1, 1};
 };
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+// Each step's milliseconds per frame, as the benchmark's counters.
+class Steps {
+ public:
+  template <class F>
+  void Time(const char* step, F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    ms_[step] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  void Report(benchmark::State& state) const {
+    for (const auto& [step, ms] : ms_) state.counters[step + std::string("_ms")] = ms / double(state.iterations());
+  }
+
+ private:
+  std::map<std::string, double> ms_;
+};
 
 // The frame a live view renders (RoiPipeline with keep_layers off): the depth, the VIS blend
 // straight from the three VIS frames (maps and sampling fused into the blend), the LWIR layer
@@ -127,21 +144,15 @@ void BM_RoiFrame(benchmark::State& state) {
   Motion motion;
   cv::Mat depth, blend, coverage;
   std::vector<panoptes::pano::RoiLayer> layers;
-  double t_depth = 0, t_blend = 0, t_lwir = 0;
+  Steps steps;
   for (auto _ : state) {
     const Eigen::Matrix3d R_ref_H = motion.Next(&roi);
-    const auto t0 = Clock::now();
-    panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth);
-    const auto t1 = Clock::now();
-    panoptes::pano::BlendSourcesInto(roi, R_ref_H, depth, vis, lo, &blend, &coverage);
-    const auto t2 = Clock::now();
-    panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, lwir, lo, &layers);
-    const auto t3 = Clock::now();
-    t_depth += Ms(t0, t1), t_blend += Ms(t1, t2), t_lwir += Ms(t2, t3);
+    steps.Time("depth", [&] { panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth); });
+    steps.Time("vis_blend", [&] { panoptes::pano::BlendSourcesInto(roi, R_ref_H, depth, vis, lo, &blend, &coverage); });
+    steps.Time("lwir_layer", [&] { panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, lwir, lo, &layers); });
     benchmark::DoNotOptimize(blend.data);
   }
-  const double n = double(state.iterations());
-  state.counters["depth_ms"] = t_depth / n, state.counters["vis_blend_ms"] = t_blend / n, state.counters["lwir_layer_ms"] = t_lwir / n;
+  steps.Report(state);
   state.SetLabel(lo.grid == 1 ? "exact" : "grid " + std::to_string(lo.grid));
 }
 BENCHMARK(BM_RoiFrame)->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -156,21 +167,15 @@ void BM_RoiLayers(benchmark::State& state) {
   Motion motion;
   cv::Mat depth, vis;
   std::vector<panoptes::pano::RoiLayer> layers;
-  double t_depth = 0, t_layers = 0, t_blend = 0;
+  Steps steps;
   for (auto _ : state) {
     const Eigen::Matrix3d R_ref_H = motion.Next(&roi);
-    const auto t0 = Clock::now();
-    panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth);
-    const auto t1 = Clock::now();
-    panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, sources, lo, &layers);
-    const auto t2 = Clock::now();
-    panoptes::pano::BlendLayersInto({&layers[0], &layers[1], &layers[2]}, &vis);
-    const auto t3 = Clock::now();
-    t_depth += Ms(t0, t1), t_layers += Ms(t1, t2), t_blend += Ms(t2, t3);
+    steps.Time("depth", [&] { panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth); });
+    steps.Time("layers", [&] { panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, sources, lo, &layers); });
+    steps.Time("blend", [&] { panoptes::pano::BlendLayersInto({&layers[0], &layers[1], &layers[2]}, &vis); });
     benchmark::DoNotOptimize(vis.data);
   }
-  const double n = double(state.iterations());
-  state.counters["depth_ms"] = t_depth / n, state.counters["layers_ms"] = t_layers / n, state.counters["blend_ms"] = t_blend / n;
+  steps.Report(state);
 }
 BENCHMARK(BM_RoiLayers)->Unit(benchmark::kMillisecond)->UseRealTime();
 

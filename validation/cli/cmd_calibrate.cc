@@ -24,6 +24,7 @@
 #include "core/io/rig_yaml.h"
 #include "validation/cli/commands.h"
 #include "validation/cli/progress.h"
+#include "core/common/units.h"
 
 namespace panoptes::cli {
 
@@ -188,7 +189,6 @@ void RegisterCalibrateGyro(CLI::App* cal) {
     const ImuRecordInput rec = ReadTriad(o->input, io::ImuTriad::kGyro, o->time_unit);
     const auto& t = rec.t;
     const auto& w = rec.v;
-    const double kDeg = 3.14159265358979323846 / 180.0;
     imu::TurntableOptions to;
     to.turn_angle_rad = o->turn_deg * kDeg;
     to.init_s = o->init_s;
@@ -289,7 +289,7 @@ void RegisterCalibratePair(CLI::App* cal) {
     if (!s.covariance_ok) std::fprintf(stderr, "panoptes: warning: no uncertainty: %s\n", s.covariance_message.c_str());
     const Eigen::AngleAxisd aa(s.T_a_b.linear());
     nlohmann::json j = {{"T_a_b", geometry::PoseToRowMajor(s.T_a_b)},
-                        {"rot_deg", aa.angle() * 180 / 3.14159265358979323846},
+                        {"rot_deg", aa.angle() / kDeg},
                         {"baseline_m", s.T_a_b.translation().norm()},
                         {"rms_px", s.rms_px},
                         {"pairs_used", s.pairs_used},
@@ -319,7 +319,7 @@ void RegisterCalibratePair(CLI::App* cal) {
       }
       io::WriteRigYaml(o->out, r);
     }
-    std::printf("T_a_b: rotation %.4f deg, baseline %.4f m, rms %.4f px, %d pairs\n", aa.angle() * 180 / 3.14159265358979323846,
+    std::printf("T_a_b: rotation %.4f deg, baseline %.4f m, rms %.4f px, %d pairs\n", aa.angle() / kDeg,
                 s.T_a_b.translation().norm(), s.rms_px, s.pairs_used);
   });
 }

@@ -28,6 +28,7 @@
 #include "validation/cli/commands.h"
 #include "validation/cli/recording_target.h"
 #include "validation/cli/roi_options.h"
+#include "core/common/units.h"
 
 namespace panoptes::cli {
 namespace {
@@ -48,7 +49,6 @@ int64_t RealtimeNs() {
 // What the viewer sees over the ROI: the horizon (H's level through the line of sight) and one
 // line of fps, latency and the monitor.
 void Overlay(cv::Mat& img, const pano::RoiSpec& roi, const std::string& line) {
-  constexpr double kDeg = 3.14159265358979323846 / 180;
   const double row = img.rows / 2.0 - 0.5 + roi.fy() * std::tan(roi.look_el_deg * kDeg);  // elevation 0
   if (row >= 0 && row < img.rows) cv::line(img, {0, int(row)}, {img.cols - 1, int(row)}, cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
   cv::rectangle(img, {0, 0}, {img.cols - 1, 18}, cv::Scalar(0, 0, 0), cv::FILLED);

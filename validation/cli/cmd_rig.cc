@@ -10,6 +10,7 @@
 #include "core/io/files.h"
 #include "core/io/rig_yaml.h"
 #include "validation/cli/commands.h"
+#include "core/common/units.h"
 
 namespace panoptes::cli {
 
@@ -59,7 +60,7 @@ void RegisterRig(CLI::App& app) {
       const double rot_deg =
           (s.kind == rig::SensorKind::kRangefinder
                ? std::acos(std::clamp(s.T_rig_sensor.linear().col(2).dot(r->T_rig_sensor.linear().col(2)), -1.0, 1.0))
-               : geometry::RotationAngleBetween(s.T_rig_sensor.linear(), r->T_rig_sensor.linear())) * 180 / M_PI;
+               : geometry::RotationAngleBetween(s.T_rig_sensor.linear(), r->T_rig_sensor.linear())) / kDeg;
       const double trans_mm = (s.T_rig_sensor.translation() - r->T_rig_sensor.translation()).norm() * 1e3;
       j[s.name] = {{"rot_deg", rot_deg}, {"trans_mm", trans_mm}};
       std::printf("%-12s %9.4f deg %9.3f mm\n", s.name.c_str(), rot_deg, trans_mm);

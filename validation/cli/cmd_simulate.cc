@@ -14,6 +14,7 @@
 #include "validation/flight_dataset.h"
 #include "validation/rig_dataset.h"
 #include "validation/scenario.h"
+#include "core/common/units.h"
 
 namespace panoptes::cli {
 
@@ -71,7 +72,6 @@ void RegisterSimulate(CLI::App& app) {
     if (o->gravity > 0) m.gravity = o->gravity;
     PANOPTES_INPUT_CHECK(o->duration * m.rate_hz < 2e8, "--duration", o->duration << " s at " << m.rate_hz
                                                                                    << " Hz is more than 2e8 samples");
-    const double kDeg = 3.14159265358979323846 / 180.0;
     std::unique_ptr<sim::ImuTrajectory> traj;
     if (o->profile == "static") traj = sim::MakeStatic(Eigen::Matrix3d::Identity(), o->duration, m.gravity);
     else if (o->profile == "jig6") traj = sim::MakeJig6(10.0, 3.0, 0.2 * kDeg, StreamSeed(o->seed, "imu/jig6_faces"), m.gravity);

@@ -28,6 +28,28 @@ void PrintBacktraceAndDie(int sig) {
   std::raise(sig);
 }
 
+// "A subcommand is required" after a word that names none (`panoptes lidar`): the word, where,
+// and what is known there. Empty when the command line names no unknown subcommand.
+std::string UnknownSubcommand(CLI::App& app, int argc, char** argv) {
+  CLI::App* at = &app;
+  std::string path = "panoptes";
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-' || at->get_subcommands([](CLI::App*) { return true; }).empty())
+      return "";  // an option, or a leaf command's argument: CLI11's own message stands
+    CLI::App* sub = nullptr;
+    for (CLI::App* s : at->get_subcommands([](CLI::App*) { return true; }))
+      if (s->get_name() == word) sub = s;
+    if (!sub) {
+      std::string known;
+      for (CLI::App* s : at->get_subcommands([](CLI::App*) { return true; })) known += (known.empty() ? "" : ", ") + s->get_name();
+      return "'" + word + "' is not a subcommand of " + path + " (known: " + known + ")";
+    }
+    at = sub, path += " " + word;
+  }
+  return "";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,6 +92,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // A usage error is bad input like any other: one line, exit code 2.
     std::string what = e.what();
+    if (const std::string unknown = UnknownSubcommand(app, argc, argv); !unknown.empty()) what = unknown;
     for (char& c : what)
       if (c == '\n') c = ' ';
     std::fprintf(stderr, "panoptes: error: %s (see --help)\n", what.c_str());
