@@ -69,7 +69,9 @@ int64_t RealtimeNs() {
 }
 
 // bus "emulated": the register-level emulator in this process, its truth the IMU record
-// interpolated at (realtime - offset), held at its ends.
+// interpolated at (realtime - offset); outside the record the chip takes no samples, as the
+// emulated cameras show nothing outside the sequence (holding its first sample would hand the
+// attitude filter's rest one sample's noise as its level: a constant 0.3 deg horizon offset).
 std::unique_ptr<I2cBus> EmulatedBus(const Mpu9150Device& o) {
   io::ImuRecordOptions ro;
   ro.has_time_unit = true, ro.time_unit = io::TimeUnit::kNanoseconds;
@@ -78,10 +80,11 @@ std::unique_ptr<I2cBus> EmulatedBus(const Mpu9150Device& o) {
   Mpu9150EmulatorOptions e;
   e.now_ns = RealtimeNs;
   e.magnetometer = o.options.magnetometer;
-  e.truth = [samples = std::move(record.samples), offset = o.emulated_offset_ns](int64_t t_ns) {
+  e.truth = [samples = std::move(record.samples), offset = o.emulated_offset_ns](int64_t t_ns) -> std::optional<rig::ImuSample> {
     const int64_t t = t_ns - offset;
+    if (t < samples.front().t_ns || t > samples.back().t_ns) return std::nullopt;
     auto it = std::lower_bound(samples.begin(), samples.end(), t, [](const rig::ImuSample& s, int64_t v) { return s.t_ns < v; });
-    if (it == samples.begin() || it == samples.end()) return it == samples.end() ? samples.back() : samples.front();
+    if (it == samples.begin()) return samples.front();
     const auto& a = *(it - 1);
     const double f = double(t - a.t_ns) / double(it->t_ns - a.t_ns);
     rig::ImuSample s;

@@ -1,4 +1,4 @@
-// A procedural urban scene for the panorama (issue 9; METHOD.md 8: buildings with windows, roof
+// A procedural urban scene for the panorama (issue 9; docs/method.md 8: buildings with windows, roof
 // edges and ridges near the flight line): ground, a street along the flight line and cross
 // streets, buildings from `near_m` to `far_m` off the line with window grids (warm glass in
 // LWIR), flat and gabled roofs (sun-heated), street poles and trees. Seeded and deterministic.

@@ -1,4 +1,4 @@
-// Heated chessboard calibration target visible in all bands at once (METHOD.md 1): a plate of
+// Heated chessboard calibration target visible in all bands at once (docs/method.md 1): a plate of
 // high-emissivity matte black paint, heated above ambient, carrying a chessboard of
 // low-emissivity polished-metal squares. Visible/SWIR: bright squares on a dark plate; LWIR: the
 // hot plate is bright and the squares, which emit little and reflect the cooler surroundings,

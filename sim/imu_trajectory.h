@@ -54,10 +54,10 @@ std::unique_ptr<SegmentTrajectory> MakeStatic(const Eigen::Matrix3d& R_world_imu
 // off by `jig_error_rad` (a fixed, seeded small rotation per face).
 std::unique_ptr<SegmentTrajectory> MakeJig6(double hold_s, double move_s, double jig_error_rad, uint64_t seed,
                                             double gravity);
-// Tumble for the arbitrary-positions accelerometer calibration (METHOD.md 2): hold_s still, then
+// Tumble for the arbitrary-positions accelerometer calibration (docs/method.md 2): hold_s still, then
 // `rotations` times a turn of 60-150 deg about a random axis (move_s) and hold_s still; seeded.
 std::unique_ptr<SegmentTrajectory> MakeTumble(int rotations, double hold_s, double move_s, uint64_t seed, double gravity);
-// 3-axis turntable on a level surface (METHOD.md 3): for each axis, turn `turn_rad` at mean rate
+// 3-axis turntable on a level surface (docs/method.md 3): for each axis, turn `turn_rad` at mean rate
 // rate_rad_s clockwise, hold, turn back, hold.
 std::unique_ptr<SegmentTrajectory> MakeTurntable(double rate_rad_s, double turn_rad, double hold_s, double gravity);
 

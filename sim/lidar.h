@@ -1,4 +1,4 @@
-// Velodyne VLP-16 by ray casting (issue 8; METHOD.md 6's lidar): 16 lasers at -15..+15 deg in
+// Velodyne VLP-16 by ray casting (issue 8; docs/method.md 6's lidar): 16 lasers at -15..+15 deg in
 // the datasheet's interleaved firing order, one firing every 2.304 us, 16 firings and a
 // recharge in a 55.296 us cycle, the head turning at 5-20 Hz (10 Hz: 0.2 deg per cycle); each
 // return with its own firing time (a moving rig deskews with it). Lidar frame as Velodyne's:

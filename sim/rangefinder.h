@@ -1,4 +1,4 @@
-// Laser rangefinder by ray casting (issue 8; the paper's Leica Disto D2, METHOD.md 6 and 8):
+// Laser rangefinder by ray casting (issue 8; the paper's Leica Disto D2, docs/method.md 6 and 8):
 // one beam along the sensor's +z, the first surface along it, within a working range, with a
 // spot of finite divergence: the spot's rays land on whatever they meet, and the reading is the
 // energy-weighted mean of their distances (a phase-shift rangefinder's mixed return at an

@@ -1,4 +1,4 @@
-// Target pose planner for intrinsic calibration (METHOD.md 1, step 2): views that place the
+// Target pose planner for intrinsic calibration (docs/method.md 1, step 2): views that place the
 // board over the whole frame, centre and periphery, tilted (the paper's Fig. 2), or, for the
 // coverage comparison, all on one side of the frame (Fig. 3, typical of stereo pairs).
 #pragma once
@@ -42,7 +42,7 @@ std::vector<geometry::Pose> PlanTargetPoses(const camera::CameraModel& camera,
                                             const scenes::TargetOptions& target,
                                             const PosePlanOptions& options);
 
-// Board views shared by several cameras of a rig (the extrinsics sessions, METHOD.md 1 step 3):
+// Board views shared by several cameras of a rig (the extrinsics sessions, docs/method.md 1 step 3):
 // each camera is given with its T_rig_cam; every view's board, with its quiet zone, lies
 // entirely inside every camera's frame. Views are drawn about the direction `look_rig` (a unit
 // vector in the rig frame, from the rig origin) at distances in [distance_min_m, distance_max_m],
@@ -68,7 +68,7 @@ std::vector<geometry::Pose> PlanSharedTargetPoses(const std::vector<RigCameraVie
                                                   const scenes::TargetOptions& target,
                                                   const SharedViewOptions& options);
 
-// Board views for a rangefinder's calibration (METHOD.md 6): the beam (from T_rig_beam's origin
+// Board views for a rangefinder's calibration (docs/method.md 6): the beam (from T_rig_beam's origin
 // along its +z) hits the board's squares at ranges stratified over [range_min_m, range_max_m],
 // the board tilted up to max_tilt_deg, entirely inside the camera's frame. Returns T_rig_target.
 struct BeamViewOptions {

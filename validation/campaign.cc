@@ -17,6 +17,7 @@
 #include "validation/rig_stage.h"
 #include "validation/scenario.h"
 #include "core/common/units.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::validation {
 namespace fs = std::filesystem;
@@ -302,22 +303,11 @@ nlohmann::json Describe(std::vector<double> v, int nulls) {
   const double mean = sum / double(v.size());
   double sq = 0;
   for (double x : v) sq += (x - mean) * (x - mean);
-  // Percentiles by linear interpolation between order statistics (Hyndman-Fan type 7).
-  auto q = [&](double p) {
-    const double h = p * double(v.size() - 1);
-    const size_t lo = size_t(std::floor(h));
-    return v[lo] + (h - double(lo)) * (v[std::min(lo + 1, v.size() - 1)] - v[lo]);
-  };
+  auto q = [&](double p) { return Quantile(v, p); };
   j["mean"] = mean;
   j["std"] = v.size() > 1 ? nlohmann::json(std::sqrt(sq / double(v.size() - 1))) : nlohmann::json(nullptr);
   j["p05"] = q(0.05), j["p50"] = q(0.5), j["p95"] = q(0.95), j["min"] = v.front(), j["max"] = v.back();
   return j;
-}
-
-// The chi-square quantile by Wilson-Hilferty (within 1 % for k >= 3).
-double ChiSquareQuantile(double k, double z) {
-  const double a = 2.0 / (9.0 * k);
-  return k * std::pow(1 - a + z * std::sqrt(a), 3);
 }
 
 // The estimators' errors over their own reported std, per trial: the intrinsics' parameters
@@ -382,8 +372,8 @@ nlohmann::json SummariseTrials(const CampaignConfig& c, const std::vector<nlohma
       double sq = 0;
       for (double x : z) sq += x * x;
       cons[name] = {{"n", z.size()}, {"rms_err_over_std", std::sqrt(sq / n)},
-                    {"band95", n >= 3 ? nlohmann::json({std::sqrt(ChiSquareQuantile(n, -1.959964) / n),
-                                                        std::sqrt(ChiSquareQuantile(n, 1.959964) / n)})
+                    {"band95", n >= 3 ? nlohmann::json({std::sqrt(ChiSquareQuantile(0.025, n) / n),
+                                                        std::sqrt(ChiSquareQuantile(0.975, n) / n)})
                                       : nlohmann::json(nullptr)}};
       if (n >= 3) {
         const double r = cons[name]["rms_err_over_std"], lo = cons[name]["band95"][0], hi = cons[name]["band95"][1];

@@ -118,7 +118,7 @@ ImuStageResult RunImuStage(const ImuStageOptions& o) {
   const double g0 = model.gravity;
   auto& m = result.metrics;
   auto& rep = result.report_lines;
-  rep.push_back("## IMU (METHOD.md 2-4), preset `" + o.preset + "`");
+  rep.push_back("## IMU (docs/method.md 2-4), preset `" + o.preset + "`");
   rep.push_back("");
 
   // 1. Accelerometer: 20 random static positions joined by rotations (arbitrary-positions fit,

@@ -1,4 +1,4 @@
-// Demo / validation stage "imu" (METHOD.md 2-4): simulate the rig's IMU at a preset, calibrate
+// Demo / validation stage "imu" (docs/method.md 2-4): simulate the rig's IMU at a preset, calibrate
 // the accelerometer (6-position jig, eq. 1-2, and arbitrary positions, |g| = g0), the gyro
 // (bias at rest, turntable scale, eq. 3), characterise its noise by Allan analysis, level
 // (eq. 4) and track roll and pitch with the Mahony filter on a flight profile; score everything

@@ -254,7 +254,7 @@ IntrinsicsStageResult RunIntrinsicsStage(const Scenario& s, const IntrinsicsStag
   fs::create_directories(calib_dir);
   auto& m = result.metrics;
   auto& rep = result.report_lines;
-  rep.push_back("## Intrinsic calibration from rendered views (METHOD.md 1)");
+  rep.push_back("## Intrinsic calibration from rendered views (docs/method.md 1)");
   rep.push_back("");
   rep.push_back("| camera | band | views used/rejected | RMS px | fx rel err | fy rel err | cx err px | cy err px | "
                 "distortion field err max px | model err max px | projection std max px | model err / projection std max | "

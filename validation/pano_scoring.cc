@@ -8,6 +8,7 @@
 
 #include "core/pano/registration.h"
 #include "core/common/units.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::validation {
 namespace {
@@ -29,9 +30,7 @@ double AngleArcmin(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return 
 
 nlohmann::json ErrorStats(std::vector<double> v) {
   if (v.empty()) return {{"median", nullptr}, {"p95", nullptr}, {"max", nullptr}, {"samples", 0}};
-  std::sort(v.begin(), v.end());
-  auto q = [&](double p) { return v[std::min(v.size() - 1, size_t(p * double(v.size() - 1) + 0.5))]; };
-  return {{"median", q(0.5)}, {"p95", q(0.95)}, {"max", v.back()}, {"samples", v.size()}};
+  return {{"median", Quantile(v, 0.5)}, {"p95", Quantile(v, 0.95)}, {"max", *std::max_element(v.begin(), v.end())}, {"samples", v.size()}};
 }
 
 RoiTruth CastRoiTruth(const sim::EmbreeScene& scene, const pano::RoiSpec& spec, const geometry::Pose& T_world_rig,

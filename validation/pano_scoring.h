@@ -1,4 +1,4 @@
-// The pano stage's third step (issue 9, METHOD.md 8): an ROI's registration error against the
+// The pano stage's third step (issue 9, docs/method.md 8): an ROI's registration error against the
 // truth, per ROI pixel and layer. The truth of a pixel is where its ray from the eye (through
 // the horizon the ROI was rendered in, from the rig's true pose) meets the scene; what a layer
 // shows there is where the true camera's ray through the source pixel the layer samples meets

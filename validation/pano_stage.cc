@@ -75,7 +75,7 @@ std::vector<Variant> Variants(const PanoStageOptions& o) {
 }
 
 // The ROI a variant renders, and the one it is judged by (its eye). The viewer-offset
-// experiment (METHOD.md 8): the paper's t_head = [0, 2, 2] (2 m up and 2 m back) at 60 x 45 deg,
+// experiment (docs/method.md 8): the paper's t_head = [0, 2, 2] (2 m up and 2 m back) at 60 x 45 deg,
 // rendered with eq. 12 (the virtual camera at the eye) and with eq. 11 (the eye ignored), both
 // against what the eye sees.
 pano::RoiSpec JudgedSpec(const Variant& v, const PanoStageOptions& o) {
@@ -373,7 +373,7 @@ nlohmann::json LrfSweep(const nlohmann::json& m, const PanoStageOptions& o) {
 std::vector<std::string> ReportLines(const nlohmann::json& m, const std::vector<Variant>& variants, const PanoStageOptions& o) {
   std::vector<std::string> rep;
   const auto& roi = o.roi;
-  rep.push_back("## Panorama ROI (METHOD.md 7-8): registration error against the truth, arcmin");
+  rep.push_back("## Panorama ROI (docs/method.md 7-8): registration error against the truth, arcmin");
   rep.push_back("");
   rep.push_back("ROI " + std::to_string(roi.width) + "x" + std::to_string(roi.height) + " at " + Fmt(roi.fov_w_deg) + "x" + Fmt(roi.fov_h_deg) +
                 " deg, the estimated calibration. attitude `filter`: the simulated flight through the one ROI path (pano::RoiPipeline) "

@@ -1,4 +1,4 @@
-// Demo / validation stage "pano" (issues 9, 20; METHOD.md 7-8) in three steps:
+// Demo / validation stage "pano" (issues 9, 20; docs/method.md 7-8) in three steps:
 //   1 (sim)        the flight's data: validation::FlightSource flies the scenario's rig over the
 //                  street of the procedural city (the IMU from its rest, every camera triggered,
 //                  each lidar firing from its own pose); and a still view for the experiments a
@@ -72,7 +72,7 @@ struct PanoStageOptions {
   std::vector<int> rangefinder_sweep = {20, 40, 160};
   // Continuous depth: triangles wider than this bridge a gap (the VLP-16's rings are 2 deg apart).
   double max_edge_deg = 3;
-  double near_zone_m = 100;     // METHOD.md 8: the near zone
+  double near_zone_m = 100;     // docs/method.md 8: the near zone
   // The experiments beside the headline variants (with_range, lrf, no_range, true_depth): the
   // lidar through the paper's method, the rangefinder's continuous surface, the viewer offset,
   // the rangefinder sweep and the image-based registration estimate. A campaign trial skips them.

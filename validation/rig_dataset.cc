@@ -222,7 +222,7 @@ int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDat
   const auto tumble = sim::MakeTumble(30, 8.0, 2.0, s.seed, imu.gravity);
   w.Write("accel", "imu0", Shifted(sim::SimulateImu(*tumble, imu, StreamSeed(s.seed, "imu/tumble")).samples, t0));
 
-  // Camera-IMU (METHOD.md 5): the rig still, tilted; the board set to M known attitudes in front
+  // Camera-IMU (docs/method.md 5): the rig still, tilted; the board set to M known attitudes in front
   // of the reference. Their world frame W is the level frame with the IMU's heading: the IMU
   // levels itself (eq. 4, heading 0), so W is what its attitudes are in.
   next_sequence("cam_imu", io::SequenceKind::kCameraImu);
@@ -255,7 +255,7 @@ int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDat
             io::TargetHold{start, start + hold, Eigen::Quaterniond(R_W_world * R_world_rig * T_rig_target.linear())});
   }
 
-  // Rangefinder (METHOD.md 6): the board at stratified ranges, tilted up to 50 deg (steep planes
+  // Rangefinder (docs/method.md 6): the board at stratified ranges, tilted up to 50 deg (steep planes
   // fix the hit's position across the beam, the origin).
   next_sequence("lrf", io::SequenceKind::kRangefinder);
   rec.AddCamera("lrf", ref);
@@ -274,7 +274,7 @@ int SimulateRigDataset(const Scenario& s, const sim::ImuModel& imu, const RigDat
     rec.Shoot("lrf", ref, R.T_rig_camera.at(ref), beam_poses[k], t, "lrf_" + std::to_string(k));
   }
 
-  // Lidar (METHOD.md 6): boards at 3-6 m tilted about both axes. Each revolution goes through
+  // Lidar (docs/method.md 6): boards at 3-6 m tilted about both axes. Each revolution goes through
   // the VLP-16's UDP packets and the decoder a real capture takes (2 mm ranges, 0.01 deg
   // azimuths); the packets are kept as the sequence's capture.pcap, the decoded scans as PCD.
   next_sequence("lidar", io::SequenceKind::kLidar);

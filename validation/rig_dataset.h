@@ -24,7 +24,7 @@ namespace panoptes::validation {
 struct RigDatasetOptions {
   std::string dir;  // created; must not hold a dataset yet
   bool intrinsics_sequence = true;  // false: the intrinsics come from elsewhere (the demo's stage)
-  int cam_imu_positions = 10;       // M of METHOD.md 5
+  int cam_imu_positions = 10;       // M of docs/method.md 5
   double imu_hold_s = 5;            // the IMU's still record at each position
   int rangefinder_views = 30;
   sim::RangefinderModel rangefinder;

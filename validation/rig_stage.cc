@@ -193,7 +193,7 @@ RigStageResult RunRigStage(const Scenario& s, const RigStageInputs& in, const Ri
                   {"residual_rms_deg", ci.optimal.residual_rms_deg},
                   {"message", ci.message}};
   rep.push_back("");
-  rep.push_back("Camera-IMU rotation from " + std::to_string(ci.positions) + " target positions (METHOD.md 5): error paper " +
+  rep.push_back("Camera-IMU rotation from " + std::to_string(ci.positions) + " target positions (docs/method.md 5): error paper " +
                 Fmt(cam_imu_err(ci.paper)) + " deg, sign-aligned " + Fmt(cam_imu_err(ci.sign_aligned)) + " deg, optimal " +
                 Fmt(cam_imu_err(ci.optimal)) + " deg (std " + Fmt(ci.optimal.std_deg.norm()) + " deg: the positions' scatter " +
                 Fmt(ci.optimal.scatter_std_deg.norm()) + ", the accelerometer's levelling " + Fmt(ci.optimal.levelling_std_deg.norm()) + ").");

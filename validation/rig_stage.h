@@ -1,4 +1,4 @@
-// Demo / validation stage "rig" (issue 8; METHOD.md 1 step 3, 5, 6): the scenario's rig
+// Demo / validation stage "rig" (issue 8; docs/method.md 1 step 3, 5, 6): the scenario's rig
 // calibration dataset is simulated, then calibrated from the data alone with the intrinsics the
 // earlier stage estimated (core/calib/rig_calibration.h):
 //  - camera extrinsics: SWIR and LWIR paired directly with the reference (they share its

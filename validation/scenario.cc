@@ -32,7 +32,7 @@ calib::ChessboardOptions BoardDetection(const Scenario& s, const SimCamera& cam)
   calib::ChessboardOptions co;
   co.cols = s.target.cols;
   co.rows = s.target.rows;
-  co.invert = cam.sensor.band == sim::Band::kLwir;  // METHOD.md 1: the LWIR pattern is negative
+  co.invert = cam.sensor.band == sim::Band::kLwir;  // docs/method.md 1: the LWIR pattern is negative
   return co;
 }
 

@@ -24,12 +24,12 @@ struct SimCamera {
   camera::CameraModel truth;    // exact intrinsics and distortion the renderer uses
 };
 
-// Where the rig's sensors sit, and how its extrinsics are calibrated (METHOD.md 1, 5, 6). The
+// Where the rig's sensors sit, and how its extrinsics are calibrated (docs/method.md 1, 5, 6). The
 // rig frame is the reference camera's.
 struct SimRig {
   std::string reference = "cam0_vis";
   std::map<std::string, geometry::Pose> T_rig_camera;  // every scenario camera but the auxiliary
-  // The auxiliary camera (METHOD.md 1 step 3, camera 3) is set up, for each camera that shares
+  // The auxiliary camera (docs/method.md 1 step 3, camera 3) is set up, for each camera that shares
   // no view with the reference, where it sees the reference's field and that camera's: two
   // sessions of board views, one seen by the auxiliary camera and the reference, one by it and
   // the camera.
@@ -77,7 +77,7 @@ struct Scenario {
 cv::Mat RenderTargetView(const Scenario& scenario, const SimCamera& camera, const sim::EmbreeScene& scene,
                          const geometry::Pose& T_cam_target, uint64_t frame);
 // The chessboard detector's options for the scenario's target in the camera's band (LWIR: the
-// pattern is negative, METHOD.md 1).
+// pattern is negative, docs/method.md 1).
 calib::ChessboardOptions BoardDetection(const Scenario& scenario, const SimCamera& camera);
 
 // The built-in default scenario; `scenes_dir` holds targets/heated_chessboard_9x6.gltf.

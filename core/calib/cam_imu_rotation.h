@@ -1,4 +1,4 @@
-// Rotation between the reference camera and the IMU in its housing (METHOD.md 5, section 4.1 and
+// Rotation between the reference camera and the IMU in its housing (docs/method.md 5, section 4.1 and
 // appendix A): the target is set to M known angular positions; at each the calibration gives the
 // camera's pose to the target and the IMU its attitude, so
 //   R_world_imu,n = R_world_target,n R_target_cam,n R_cam_imu          (eq. 5 in our frames)

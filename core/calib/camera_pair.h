@@ -1,5 +1,5 @@
 // Extrinsics of two cameras that see the board together (issue 8, `calibrate pair`; the
-// paper's T31 and T32 through the auxiliary camera, METHOD.md 1 step 3): both intrinsics held
+// paper's T31 and T32 through the auxiliary camera, docs/method.md 1 step 3): both intrinsics held
 // fixed, the board poses and the relative pose solved jointly over every corner of both views
 // (Ceres, SE(3)), with the covariance of the relative pose.
 #pragma once

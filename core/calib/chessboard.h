@@ -1,4 +1,4 @@
-// Chessboard detection in any band (METHOD.md 1): the LWIR image of the heated target is a
+// Chessboard detection in any band (docs/method.md 1): the LWIR image of the heated target is a
 // negative of the visible one, so it is inverted before detection.
 #pragma once
 

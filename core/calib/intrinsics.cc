@@ -12,16 +12,12 @@
 #include "core/estimation/covariance.h"
 #include "core/estimation/pose_block.h"
 #include "core/estimation/residuals.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::calib {
 namespace {
 
 constexpr char kSource[] = "calibration";
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 
 // Largest displacement of a corner (the same object point) between any view and the first:
 // ~0 when all views are one pose. Views may hold different subsets of the board's corners.
@@ -339,7 +335,7 @@ IntrinsicsSummary CalibrateIntrinsics(const std::vector<CalibrationView>& views,
   if (out.coverage < 0.5) {
     out.warnings.push_back("corners cover only " + std::to_string(int(out.coverage * 100)) +
                            " % of the frame: focal length, principal point and distortion are poorly "
-                           "constrained (METHOD.md 1, Fig. 3)");
+                           "constrained (docs/method.md 1, Fig. 3)");
   }
   return out;
 }

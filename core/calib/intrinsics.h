@@ -1,4 +1,4 @@
-// Intrinsic calibration of one camera from planar-target views (METHOD.md 1, step 2):
+// Intrinsic calibration of one camera from planar-target views (docs/method.md 1, step 2):
 // pinhole + Brown–Conrady, initialised in closed form (Zhang; core/calib/planar_target.h), solved by our own Ceres
 // problem over the templated BrownConrady::Project (board poses on SE(3), optional robust
 // loss), with the full covariance of the intrinsics and the per-pixel projection uncertainty

@@ -1,4 +1,4 @@
-// Lidar to camera extrinsics from the calibration board (METHOD.md 6; Pandey et al. 2010,
+// Lidar to camera extrinsics from the calibration board (docs/method.md 6; Pandey et al. 2010,
 // Unnikrishnan & Hebert 2005): at each board pose the camera gives the board plane (n, h) with
 // its covariance, the lidar the points on it; T_cam_lidar puts every point on its plane:
 //   n . (R p + t) - h = 0.

@@ -1,4 +1,4 @@
-// Laser rangefinder to camera (METHOD.md 6, issue 8): the beam's origin o and unit direction d
+// Laser rangefinder to camera (docs/method.md 6, issue 8): the beam's origin o and unit direction d
 // in the camera frame from readings on the calibration board. At each board pose the camera's
 // calibration gives the board plane n . p = h (camera frame) and the rangefinder a range r
 // along its beam; the hit o + r d lies on the plane:

@@ -70,7 +70,7 @@ class Pipeline {
     ChessboardOptions co;
     co.cols = desc_.cols;
     co.rows = desc_.rows;
-    co.invert = info.band == "lwir";  // METHOD.md 1: the LWIR pattern is negative
+    co.invert = info.band == "lwir";  // docs/method.md 1: the LWIR pattern is negative
     const auto det = DetectBoardViews(images, co, desc_.square_m);
     for (const auto& f : det.failures) r_.detection_failures.push_back(f);
     for (const auto& w : det.warnings) r_.warnings.push_back(w);
@@ -294,7 +294,7 @@ class Pipeline {
     r_.accel_gravity = ao.gravity;
   }
 
-  // METHOD.md 5: the rig still, the board held at M known attitudes; at each, the reference
+  // docs/method.md 5: the rig still, the board held at M known attitudes; at each, the reference
   // camera's board pose, the IMU's level attitude from its calibrated accelerometer (eq. 4,
   // heading 0: W is the level frame with the IMU's heading) and the known q_W_target.
   void CalibrateCamImu() {
@@ -357,7 +357,7 @@ class Pipeline {
     return {n, n.dot(board.T.translation()), board};
   }
 
-  // METHOD.md 6: readings on the board; each hit weighted by its plane's uncertainty there
+  // docs/method.md 6: readings on the board; each hit weighted by its plane's uncertainty there
   // (calib::PlaneCovariance over [b1 . dn, b2 . dn, dh]: d(n . p - h) = g . [..], g = [b1 . p,
   // b2 . p, -1], at p where the optical axis meets the plane — the beam runs within centimetres
   // of it) and the rangefinder's specified noise.
@@ -390,7 +390,7 @@ class Pipeline {
     r_.rangefinder = CalibrateRangefinder(hits);
   }
 
-  // METHOD.md 6: per scan, the board's points (the dominant plane, RANSAC) against the
+  // docs/method.md 6: per scan, the board's points (the dominant plane, RANSAC) against the
   // reference camera's board plane and its covariance; each point's noise from sensor.yaml.
   void CalibrateLidarToCamera() {
     const auto seqs = SequencesOf(SequenceKind::kLidar);

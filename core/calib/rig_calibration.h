@@ -1,5 +1,5 @@
 // Every calibration of a rig from one dataset (core/io/dataset.h), as `panoptes calibrate rig`
-// runs it on a recording and the demo on a simulated one (METHOD.md 1, 2, 5, 6):
+// runs it on a recording and the demo on a simulated one (docs/method.md 1, 2, 5, 6):
 //  1. each camera's intrinsics from the intrinsics sequences;
 //  2. the extrinsics sequences' board views, grouped across cameras by timestamp; each camera
 //     paired with the reference directly where they share views, else through the auxiliary

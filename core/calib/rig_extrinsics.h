@@ -1,4 +1,4 @@
-// Extrinsics of a rig whose cameras barely overlap (METHOD.md 1 step 3, issue 8): each pair is
+// Extrinsics of a rig whose cameras barely overlap (docs/method.md 1 step 3, issue 8): each pair is
 // calibrated through an auxiliary camera that sees both fields, T_cam1_cam2 = T_cam3_cam1^-1
 // T_cam3_cam2, with the covariance propagated from both pair solves; then one joint refinement
 // of every camera's pose (and every placement of the auxiliary camera) over all board views

@@ -1,5 +1,5 @@
 // Counter-based random numbers: a value is a pure function of (seed, stream, counters), so a
-// result never depends on thread count, chunking or evaluation order (DESIGN.md: one seeded,
+// result never depends on thread count, chunking or evaluation order (docs/design.md: one seeded,
 // counter-based stream per sensor keyed by seed, sensor, frame, pixel/sample).
 // The mixer is SplitMix64's finaliser (Steele, Lea, Flood 2014), applied as a sponge.
 #pragma once
@@ -64,7 +64,7 @@ class CounterRng {
 };
 
 // The seed of one named random stream of a run: a hash of (master seed, stream name, index), so
-// two records, sensors or trials never share noise (DESIGN.md: never `seed + k`, under which
+// two records, sensors or trials never share noise (docs/design.md: never `seed + k`, under which
 // the jig record of seed S would replay the tumble of seed S + 1).
 inline uint64_t StreamSeed(uint64_t master_seed, std::string_view stream, uint64_t index = 0) {
   return CounterRng(master_seed, CounterRng::StreamId(stream)).Bits(index, 0x5EEDull);

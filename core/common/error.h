@@ -1,4 +1,4 @@
-// Error tiers (DESIGN.md):
+// Error tiers (docs/design.md):
 //  1. programmer bugs abort with PANOPTES_CHECK;
 //  2. bad external input (file, config, image, device frame) throws InputError naming the input,
 //     the element and what was expected;

@@ -26,7 +26,7 @@ Matrix6d PoseCovarianceFromCeresTangent(const Matrix6d& tangent);
 Matrix6d InversePoseCovariance(const geometry::Pose& T, const Matrix6d& cov_T);
 
 // Covariance of A^-1 B from those of A and B, independent (the paper's T12 = T31^-1 T32 through
-// the auxiliary camera, METHOD.md 1 step 3).
+// the auxiliary camera, docs/method.md 1 step 3).
 Matrix6d RelativePoseCovariance(const geometry::Pose& A, const Matrix6d& cov_A, const geometry::Pose& B,
                                 const Matrix6d& cov_B);
 

@@ -19,7 +19,7 @@ Pose PoseFromRowMajor(const std::vector<double>& m, const std::string& source);
 // Row-major 16 numbers of the 4x4 matrix of T.
 std::vector<double> PoseToRowMajor(const Pose& T);
 
-// Paper's elementary rotations (METHOD.md 5): Rz(phi) about z, Rx(theta) about x, radians.
+// Paper's elementary rotations (docs/method.md 5): Rz(phi) about z, Rx(theta) about x, radians.
 Eigen::Matrix3d Rz(double phi);
 Eigen::Matrix3d Rx(double theta);
 

@@ -1,4 +1,4 @@
-// Accelerometer calibration at rest (METHOD.md 2).
+// Accelerometer calibration at rest (docs/method.md 2).
 //  - Known positions, eq. (1)-(2): a_t = K_a g_t + b_a + n per axis; stacked G p_a = a solved by
 //    the Moore–Penrose pseudo-inverse p_a = (G^T G)^-1 G^T a, p_a = [k_x b_x k_y b_y k_z b_z].
 //  - Arbitrary static positions: least squares of |K^-1 (a_t - b)| = g0 over the positions

@@ -9,26 +9,10 @@
 
 #include "core/common/error.h"
 #include "core/common/large_buffer.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::imu {
 namespace {
-
-// Standard normal quantile by bisection on erfc (|error| < 1e-12; called a few times per tau).
-double NormalQuantile(double p) {
-  double lo = -40, hi = 40;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
-// Chi-square quantile, Wilson–Hilferty approximation (relative error < 1 % for edf >= 3).
-double ChiSquareQuantile(double p, double edf) {
-  const double z = NormalQuantile(p), a = 2.0 / (9.0 * edf);
-  const double c = 1.0 - a + z * std::sqrt(a);
-  return edf * std::max(c * c * c, 1e-12);
-}
 
 // Largest averaging factor m for which the statistic has at least one term.
 long MaxFactor(AllanStatistic s, long n_phase) {

@@ -1,4 +1,4 @@
-// Gyroscope calibration and attitude from the IMU (METHOD.md 3-4).
+// Gyroscope calibration and attitude from the IMU (docs/method.md 3-4).
 //  - Bias: the mean of the gyro at rest.
 //  - Scale (eq. 3): k_i = 0.5 (|M{w_i+}| + |M{w_i-}|) / w0 over rotations at +w0 and -w0 about
 //    axis i; written in integral form, k_i = 0.5 (|int w_i+| + |int w_i-|) / angle, which is the
@@ -76,7 +76,7 @@ class MahonyFilter {
   Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();
 };
 
-// The attitude along a record that starts at rest (METHOD.md 7 main loop step 1, the attitude
+// The attitude along a record that starts at rest (docs/method.md 7 main loop step 1, the attitude
 // the ROI is stabilised with): the gyro bias is the mean over the first `rest_s` seconds, the
 // filter starts level from the mean specific force there and runs over every sample after.
 // World frame: level (z up), heading that of the IMU at the start. The samples as the device

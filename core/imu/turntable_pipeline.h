@@ -1,4 +1,4 @@
-// The gyro pipeline of a turntable recording (METHOD.md 3, eq. 3), in one place for the CLI and
+// The gyro pipeline of a turntable recording (docs/method.md 3, eq. 3), in one place for the CLI and
 // the demo: the bias and noise at rest, the rotation segments (detected, or given), the scale
 // factors with their standard deviations.
 #pragma once

@@ -31,7 +31,7 @@
 
 namespace panoptes::io {
 
-// What a sequence is recorded for (METHOD.md sections):
+// What a sequence is recorded for (docs/method.md sections):
 //  intrinsics  each camera alone, the board over its whole frame (1);
 //  extrinsics  cameras that see the board together; with `placement`, the auxiliary camera
 //              stands at that placement for the whole sequence (1 step 3);
@@ -56,7 +56,7 @@ struct DatasetDescription {
   int cols = 9, rows = 6;   // the chessboard's inner corners
   double square_m = 0.1;
   std::string reference;    // the rig frame's camera
-  std::string auxiliary;    // the auxiliary camera (METHOD.md 1 step 3), "" when none
+  std::string auxiliary;    // the auxiliary camera (docs/method.md 1 step 3), "" when none
   double gravity_mps2 = 9.80665;  // local gravity (the accelerometer's scale reference)
   std::vector<DatasetSequence> sequences;
 

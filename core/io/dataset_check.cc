@@ -10,6 +10,7 @@
 
 #include "core/common/error.h"
 #include "core/io/pcd.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::io {
 namespace fs = std::filesystem;
@@ -23,9 +24,7 @@ void Summarise(const std::vector<int64_t>& t, StreamSummary* s) {
   if (t.size() < 2) return;
   std::vector<int64_t> dt(t.size() - 1);
   for (size_t i = 1; i < t.size(); ++i) dt[i - 1] = t[i] - t[i - 1];
-  std::vector<int64_t> sorted = dt;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const int64_t median = sorted[sorted.size() / 2];
+  const double median = Median(dt);
   s->median_interval_s = median * 1e-9;
   for (size_t i = 0; i < dt.size(); ++i)
     if (dt[i] > 2 * median) {

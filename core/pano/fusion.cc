@@ -8,11 +8,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/common/error.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::pano {
 namespace {
 
-// The q-quantiles (nearest rank) of a single-channel image's values inside `mask`, sampled on
+// The q-quantiles of a single-channel image's values inside `mask`, sampled on
 // every 2nd row and column (a display stretch's statistics).
 std::vector<double> Quantiles(const cv::Mat& one, const cv::Mat& mask, std::initializer_list<double> qs) {
   std::vector<float> v;
@@ -26,15 +27,7 @@ std::vector<double> Quantiles(const cv::Mat& one, const cv::Mat& mask, std::init
       if (m[c]) v.push_back(p[c]);
   }
   std::vector<double> out;
-  for (double q : qs) {
-    if (v.empty()) {
-      out.push_back(0);
-      continue;
-    }
-    const size_t k = std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5));
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    out.push_back(v[k]);
-  }
+  for (double q : qs) out.push_back(v.empty() ? 0.0 : QuantileInPlace(&v, q));
   return out;
 }
 
@@ -92,8 +85,7 @@ double ImageNoiseStd(const cv::Mat& image, const cv::Mat& mask) {
       if (ok[c] && ok[c + 1]) d.push_back(std::abs(p[c + 1] - p[c]));
   }
   if (d.empty()) return 0;
-  std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
-  return d[d.size() / 2] / (0.6745 * std::sqrt(2.0));
+  return Median(std::move(d)) / (0.6745 * std::sqrt(2.0));
 }
 
 bool ParseFusionMode(const std::string& name, FusionMode* mode) {

@@ -9,6 +9,7 @@
 
 #include "core/common/error.h"
 #include "core/common/units.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::pano {
 namespace {
@@ -29,15 +30,6 @@ cv::Mat RegistrationFeature(const cv::Mat& image) {
   cv::GaussianBlur(mag, mag, cv::Size(0, 0), 1.5);
   return mag;
 }
-
-namespace {
-
-double Quantile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5))];
-}
-
-}  // namespace
 
 bool RegistrationOptions::IsValid(std::string* why) const {
   std::ostringstream os;

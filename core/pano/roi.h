@@ -1,4 +1,4 @@
-// The paper's region of interest (METHOD.md 7): a horizon-stabilised virtual pinhole camera at
+// The paper's region of interest (docs/method.md 7): a horizon-stabilised virtual pinhole camera at
 // the viewer's eye, each ROI pixel's ray given a depth from the range points, projected into
 // every rig camera through its full model (eq. 10-11) and the viewer offset (eq. 12), sampled
 // bilinearly into one layer per camera.
@@ -34,14 +34,14 @@ struct RoiSpec {
   double fy() const;
 };
 
-// The ray of ROI pixel (u, v) in the ROI frame, unnormalised: (x_uv, -y_uv, 1) with METHOD.md
+// The ray of ROI pixel (u, v) in the ROI frame, unnormalised: (x_uv, -y_uv, 1) with docs/method.md
 // 7's x_uv = (2u'/W - 1) tan(fov_w/2), y_uv = -(2v'/H - 1) tan(fov_h/2) at the pixel centre
 // u' = u + 1/2, v' = v + 1/2.
 Eigen::Vector3d RoiPixelRay(const RoiSpec& roi, double u, double v);
 // The ROI frame in H (the line of sight q_vis: azimuth about -y, then elevation).
 Eigen::Matrix3d RoiOrientation(const RoiSpec& roi);
 
-// Horizon stabilisation (METHOD.md 7 main loop step 1): the rotation R_ref_H taking H vectors
+// Horizon stabilisation (docs/method.md 7 main loop step 1): the rotation R_ref_H taking H vectors
 // into the reference camera's frame, from the IMU's attitude R_world_imu (world z up, from the
 // attitude filter) and the camera-IMU rotation R_ref_imu (eq. 5-9).
 Eigen::Matrix3d HorizonToReference(const Eigen::Matrix3d& R_world_imu, const Eigen::Matrix3d& R_ref_imu);
@@ -107,7 +107,7 @@ std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d&
 void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
                          const std::vector<RoiSource>& sources, const LayerOptions& options, std::vector<RoiLayer>* layers);
 
-// Feather blend of same-band layers (METHOD.md 7 step 4) with gain compensation: each layer's
+// Feather blend of same-band layers (docs/method.md 7 step 4) with gain compensation: each layer's
 // gain equalises its mean against its neighbours' in the overlaps (least squares, held near 1).
 // CV_32FC(channels); pixels no layer covers are 0 in the image and in `coverage` (CV_8U).
 cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverage = nullptr,

@@ -8,6 +8,7 @@
 #include "core/common/error.h"
 #include "core/io/images.h"
 #include "core/common/units.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::pano {
 namespace {
@@ -116,8 +117,7 @@ std::vector<RoiFrame> RoiPipeline::Feed(const rig::Measurement& m, bool render) 
     if (attitude_gap_ns_ == 0) {  // the rate from the median of the first 16 intervals
       if (last_imu_ns_) imu_intervals_.push_back(x.t_ns - *last_imu_ns_);
       if (imu_intervals_.size() == 16) {
-        std::nth_element(imu_intervals_.begin(), imu_intervals_.begin() + 8, imu_intervals_.end());
-        attitude_gap_ns_ = 2 * imu_intervals_[8];
+        attitude_gap_ns_ = int64_t(std::llround(2 * Median(imu_intervals_)));
       }
     }
     last_imu_ns_ = x.t_ns;
@@ -281,7 +281,7 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   info["t_ns"] = t;
   info["warnings"] = nlohmann::json::array();
 
-  // Horizon (METHOD.md 7 step 1).
+  // Horizon (docs/method.md 7 step 1).
   const auto q_world_imu = attitude_.At(t, attitude_gap_ns_);
   PANOPTES_INPUT_CHECK(q_world_imu, imu_->name, "has no samples within 2 periods around the frame at " << t << " ns");
   const Eigen::Matrix3d R_world_imu = q_world_imu->toRotationMatrix();

@@ -1,4 +1,4 @@
-// The one ROI path (issue 20; METHOD.md 7 main loop): a rig::MeasurementSource's stream in,
+// The one ROI path (issue 20; docs/method.md 7 main loop): a rig::MeasurementSource's stream in,
 // ROI frames out. The same code runs on a recorded dataset (io::DatasetSource, `panoptes pano`),
 // on the simulator's stream (the demo's pano stage) and on the drivers (`panoptes live`):
 //   horizon  the IMU's samples through the incremental attitude filter (imu::AttitudeTracker),

@@ -5,6 +5,7 @@
 
 #include "core/common/error.h"
 #include "hw/imu/mpu9150.h"
+#include "core/common/units.h"
 
 namespace panoptes::hw {
 namespace {
@@ -98,12 +99,14 @@ void Mpu9150Emulator::Advance(int64_t now) {
 }
 
 void Mpu9150Emulator::Sample(int64_t t) {
-  const rig::ImuSample s = o_.truth ? o_.truth(t) : rig::ImuSample{};
+  const std::optional<rig::ImuSample> truth = o_.truth ? o_.truth(t) : rig::ImuSample{};
+  if (!truth) return;
+  const rig::ImuSample& s = *truth;
   const int gs = (mpu_[kGyroConfig] >> 3) & 3, as = (mpu_[kAccelConfig] >> 3) & 3;
   int16_t raw[7];  // ACCEL_XOUT .. GYRO_ZOUT, in register order
   for (int i = 0; i < 3; ++i) {
     raw[i] = Quantise(s.accel[i] / kStandardGravity * kAccelLsbPerG[as]);
-    raw[4 + i] = Quantise(s.gyro[i] * 180 / M_PI * kGyroLsbPerDps[gs]);
+    raw[4 + i] = Quantise(s.gyro[i] / kDeg * kGyroLsbPerDps[gs]);
   }
   raw[3] = Quantise((o_.temperature_c - 36.53) * 340);
   for (int i = 0; i < 7; ++i) mpu_[kAccelXoutH + 2 * i] = uint8_t(uint16_t(raw[i]) >> 8), mpu_[kAccelXoutH + 2 * i + 1] = uint8_t(raw[i] & 0xFF);

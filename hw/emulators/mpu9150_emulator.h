@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,7 +28,9 @@ namespace panoptes::hw {
 
 struct Mpu9150EmulatorOptions {
   std::function<int64_t()> now_ns;                        // virtual time (required)
-  std::function<rig::ImuSample(int64_t t_ns)> truth;      // rate (rad/s), specific force (m/s^2)
+  // Rate (rad/s) and specific force (m/s^2) at t; none: the chip takes no sample then (an
+  // emulated record's time outside the record: no FIFO record, DATA_RDY not raised).
+  std::function<std::optional<rig::ImuSample>(int64_t t_ns)> truth;
   std::function<Eigen::Vector3d(int64_t t_ns)> field_ut;  // in the MPU's axes (empty: 0)
   double clock_error = 0;          // the chip's sample clock runs (1 + clock_error) x nominal
   int64_t phase_ns = 1'234'567;    // first sample this long (mod a period) after wake / rate change

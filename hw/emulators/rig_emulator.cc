@@ -17,6 +17,7 @@
 #include "hw/emulators/gv_fake_camera.h"
 #include "hw/emulators/udp_replay.h"
 #include "core/common/units.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::hw {
 namespace {
@@ -38,8 +39,7 @@ double RateHz(const io::SensorYaml& info, std::vector<int64_t> t, const std::str
   PANOPTES_INPUT_CHECK(t.size() >= 2, where, "no rate_hz in sensor.yaml and fewer than 2 measurements to take it from");
   std::vector<int64_t> dt;
   for (size_t i = 1; i < t.size(); ++i) dt.push_back(t[i] - t[i - 1]);
-  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-  const double hz = dt[dt.size() / 2] > 0 ? 1e9 / double(dt[dt.size() / 2]) : 0;
+  const double median = Median(dt), hz = median > 0 ? 1e9 / median : 0;
   PANOPTES_INPUT_CHECK(hz >= 0.01 && hz <= 1000, where, "its measurements' median rate " << hz << " Hz is outside 0.01..1000 Hz");
   return hz;
 }

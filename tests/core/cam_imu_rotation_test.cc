@@ -1,4 +1,4 @@
-// Camera-IMU rotation (METHOD.md 5): the paper's least squares, the sign-aligned average and
+// Camera-IMU rotation (docs/method.md 5): the paper's least squares, the sign-aligned average and
 // Markley's optimal average against the truth, with quaternions of either sign.
 #include "core/calib/cam_imu_rotation.h"
 

@@ -1,4 +1,4 @@
-// Rig extrinsics through an auxiliary camera (issue 8, METHOD.md 1 step 3): two cameras 45 deg
+// Rig extrinsics through an auxiliary camera (issue 8, docs/method.md 1 step 3): two cameras 45 deg
 // apart that share no view, each calibrated against an auxiliary camera placed between them;
 // the chained pose T_1_2 = T_3_1^-1 T_3_2 and its propagated covariance against a Monte Carlo
 // spread (the issue's +-25 %), and the joint refinement against the truth.

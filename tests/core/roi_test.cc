@@ -1,4 +1,4 @@
-// The ROI renderer (METHOD.md 7, issue 9): pixel rays of the paper's virtual camera, horizon
+// The ROI renderer (docs/method.md 7, issue 9): pixel rays of the paper's virtual camera, horizon
 // stabilisation, depth from range points by the paper's method and the continuous one against
 // analytic geometry, and the layers of eq. 10-12 against OpenCV's own undistortion map and
 // against a textured plane seen by two offset cameras.

@@ -71,11 +71,11 @@ ok = bool(m and t) and int(m.group(1)) >= 5 and 0 < int(m.group(4)) <= int(m.gro
 sys.exit(0 if ok else 1)
 PY
 # A frame of the flight through `pano` from the recording (the source time: live's rig time less
-# the emulator's offset; the emulated cameras show nothing outside the sequence): the live view's
-# content is pano's (correlation over 0.9 below the overlay's bar and off its horizon line)
-# within 4 px (30 arcmin). Measured: live's horizon sits a constant 0.3 deg from pano's on the
-# emulated MPU-9150 (a 3 px shift; the filter's level from the emulated device's rest), not
-# yet explained (the closing note of issue 20 says so).
+# the emulator's offset; the emulated devices show nothing outside the sequence): the live view's
+# content is pano's (correlation over 0.95 below the overlay's bar and off its horizon line)
+# within 1 px (the same data through the same path; the MPU's quantisation moves the horizon by
+# about 0.001 deg, a hundredth of a pixel here). Before the emulated MPU-9150 stopped holding
+# the record's first sample ahead of the record, live's horizon sat 0.3 deg (3 px) off pano's.
 offset=$(sed -n 's/^offset_ns //p' "$tmp/live.out")
 read -r live_png frame < <(python3 - "$ds/flight/mav0/cam0_vis/data.csv" "$offset" frames <<'PY'
 import os, sys
@@ -89,7 +89,7 @@ print(f"frames/{t}.png {r}")
 PY
 )
 "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frame "$frame" --look 22,0 --size 320x240 --fusion vis --out "$tmp/pano" >/dev/null 2>&1
-check "live's frame is pano's at the same frame (correlation > 0.9 within 4 px)" python3 - "$live_png" "$tmp/pano/roi_$frame.png" <<'PY'
+check "live's frame is pano's at the same frame (correlation > 0.95 within 1 px)" python3 - "$live_png" "$tmp/pano/roi_$frame.png" <<'PY'
 import sys, zlib, struct
 def png(path):  # 8-bit RGB/RGBA PNG (what OpenCV writes) to rows of grey
     data = open(path, "rb").read()
@@ -125,7 +125,7 @@ def corr(dx, dy):  # live shifted by (dx, dy) against pano, below the overlay's 
 r, dx, dy = max((corr(dx, dy)[0], dx, dy) for dx in range(-4, 5) for dy in range(-4, 5))
 r0, var = corr(0, 0)
 print(f"  correlation {r0:.3f} as rendered, {r:.3f} with live shifted by ({dx}, {dy}) px (grey variance {var:.0f})")
-sys.exit(0 if r > 0.9 and var > 25 else 1)
+sys.exit(0 if r > 0.95 and abs(dx) <= 1 and abs(dy) <= 1 and var > 25 else 1)
 PY
 
 expect_error "--window: needs an X display" env -u DISPLAY "$bin" live --devices "$tmp/devices.yaml" --rig "$ds/truth/rig.yaml" --window

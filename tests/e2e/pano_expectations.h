@@ -8,7 +8,7 @@
 namespace panoptes::validation {
 
 inline void ExpectPanoExperiments(const nlohmann::json& m) {
-  // The viewer offset (METHOD.md 8: t_head = [0, 2, 2] m at 60 x 45 deg). With eq. 12 the near
+  // The viewer offset (docs/method.md 8: t_head = [0, 2, 2] m at 60 x 45 deg). With eq. 12 the near
   // zone registers from the eye within the 1 arcmin median (beyond the lidar's 100 m
   // the depth is the 10 km fallback, and the offset's parallax there is not corrected: the
   // whole ROI's figures are reported, not bounded); with the eye ignored (eq. 11)

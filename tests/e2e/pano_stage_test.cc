@@ -1,7 +1,7 @@
 // The pano stage (issue 9) on the default rig with its *true* calibration: what remains is the
 // depth's error alone. With the lidar's points the ROI registers within the bound the issue sets
 // for estimated calibrations; without range the near zone misregisters by the parallax of the
-// cameras' baselines (METHOD.md 8: 20-25 arcmin in the paper), at least 5 times more.
+// cameras' baselines (docs/method.md 8: 20-25 arcmin in the paper), at least 5 times more.
 #include <iostream>
 
 #include <gtest/gtest.h>

@@ -141,6 +141,25 @@ TEST(Mpu9150, SamplesEqualTheTruthWithinOneLsb) {
   EXPECT_EQ(b.imu.stats().overflows + b.imu.stats().bad_counts + b.imu.stats().fifo_resets, 0);
 }
 
+// Where the truth has none (an emulated record's time outside the record) the chip takes no
+// sample: nothing is read before the record begins, and every sample after is the truth's.
+TEST(Mpu9150, NoSamplesWhereTheTruthHasNone) {
+  Mpu9150EmulatorOptions e;
+  int64_t begins = INT64_MAX;  // set once the driver is up: the record begins 600 ms later
+  e.truth = [&begins](int64_t t) -> std::optional<rig::ImuSample> {
+    if (t < begins) return std::nullopt;
+    return Motion(t);
+  };
+  Bench b(e);
+  begins = b.clock.t + 600 * kMs;
+  const Mpu9150Reading before = b.ReadFor(20, 20, 0);  // 400 ms
+  EXPECT_TRUE(before.imu.empty()) << before.imu.size() << " samples before the record";
+  const Mpu9150Reading after = b.ReadFor(50, 20, 0);   // 1 s more
+  ASSERT_GT(after.imu.size(), 100u);
+  EXPECT_GE(b.emu.read_times().front(), begins);
+  ExpectTruth(after.imu, b.emu.read_times());
+}
+
 // The chip's clock 1.5 % fast, reads 20 +- 9 ms apart with 20 us per bus transfer: the period
 // estimate converges to the true period; every stamp is within a period of the truth (a first
 // read knows its newest record only to a period), within 2.5 % of one after 2 s of reads (100

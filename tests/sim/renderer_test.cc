@@ -403,7 +403,7 @@ TEST(PosePlanner, EveryViewShowsTheWholeBoardAndPlansDifferInCoverage) {
         EXPECT_LT(uv.y(), cam.height);
         pts.push_back(uv);
       }
-      // Board at least ~half the frame width (METHOD.md 1, step 1) at the nominal distance: the
+      // Board at least ~half the frame width (docs/method.md 1, step 1) at the nominal distance: the
       // inner corners span (cols - 1) / (cols + 1) of the board, the distance varies by up to
       // +10 %, and a tilt of up to 45 deg foreshortens one direction only, so the corner
       // diagonal is at least board_fraction x 0.8 / 1.1 x cos 45 deg of the width.

@@ -228,7 +228,7 @@ void RegisterCalibratePair(CLI::App* cal) {
     double square = 0;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = cal->add_subcommand("pair", "Extrinsics of two calibrated cameras that see the board together (METHOD.md 1, "
+  auto* cmd = cal->add_subcommand("pair", "Extrinsics of two calibrated cameras that see the board together (docs/method.md 1, "
                                           "step 3): T_a_b with its covariance, the intrinsics under their calibration's covariance.");
   cmd->add_option("--images-a", o->images_a, "camera a's images or quoted globs; paired with b's by position in the sorted lists")
       ->required()->expected(1, -1);
@@ -253,7 +253,7 @@ void RegisterCalibratePair(CLI::App* cal) {
     PANOPTES_INPUT_CHECK(files_a.size() == files_b.size(), "--images-b",
                          files_b.size() << " images for camera b, " << files_a.size() << " for camera a: they pair by position");
     const auto images_a = io::LoadImages(files_a), images_b = io::LoadImages(files_b);
-    // Heated target: the pattern is negative in LWIR (METHOD.md 1).
+    // Heated target: the pattern is negative in LWIR (docs/method.md 1).
     calib::ChessboardOptions co_a = co, co_b = co;
     co_a.invert = fa.band == "lwir";
     co_b.invert = fb.band == "lwir";
@@ -362,7 +362,7 @@ void RegisterCalibrateRig(CLI::App* cal) {
 }
 
 void RegisterCalibrate(CLI::App& app) {
-  auto* cal = app.add_subcommand("calibrate", "Calibrations of the paper (METHOD.md).");
+  auto* cal = app.add_subcommand("calibrate", "Calibrations of the paper (docs/method.md).");
   cal->require_subcommand(1);
   RegisterCalibrateAccel(cal);
   RegisterCalibrateGyro(cal);

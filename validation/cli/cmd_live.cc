@@ -29,6 +29,7 @@
 #include "validation/cli/recording_target.h"
 #include "validation/cli/roi_options.h"
 #include "core/common/units.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::cli {
 namespace {
@@ -53,12 +54,6 @@ void Overlay(cv::Mat& img, const pano::RoiSpec& roi, const std::string& line) {
   if (row >= 0 && row < img.rows) cv::line(img, {0, int(row)}, {img.cols - 1, int(row)}, cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
   cv::rectangle(img, {0, 0}, {img.cols - 1, 18}, cv::Scalar(0, 0, 0), cv::FILLED);
   cv::putText(img, line, {4, 13}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, size_t(p * double(v.size() - 1) + 0.5))];
 }
 
 void Run(const LiveCli& c) {
@@ -182,8 +177,8 @@ void Run(const LiveCli& c) {
   std::printf("live: %zu ROI frames shown in %.1f s (%.2f fps), %lld passed over (a newer set was ready), %lld measurements dropped by "
               "the live queue; latency (exposure to display) p50 %.0f ms, p95 %.0f ms, max %.0f ms; %zu monitor warnings\n",
               shown, secs, double(shown) / std::max(secs, 1e-3), static_cast<long long>(pipeline.frames_passed_over()),
-              static_cast<long long>(source.dropped()), Percentile(latency_ms, 0.5), Percentile(latency_ms, 0.95),
-              Percentile(latency_ms, 1.0), pipeline.monitor().warnings().size());
+              static_cast<long long>(source.dropped()), Quantile(latency_ms, 0.5), Quantile(latency_ms, 0.95),
+              Quantile(latency_ms, 1.0), pipeline.monitor().warnings().size());
   if (repeated > 0) std::printf("live: %lld repeated warnings not printed\n", static_cast<long long>(repeated));
   if (last_t_ns >= 0) std::printf("live: last frame t_ns %lld\n", static_cast<long long>(last_t_ns));
   if (head) std::printf("live: head tracker %lld poses, %lld foreign datagrams\n", static_cast<long long>(head->poses()), static_cast<long long>(head->foreign()));

@@ -29,7 +29,7 @@ void RegisterPano(CLI::App& app) {
     RoiCli roi;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = app.add_subcommand("pano", "The paper's region of interest (METHOD.md 7) on a dataset sequence: horizon from the "
+  auto* cmd = app.add_subcommand("pano", "The paper's region of interest (docs/method.md 7) on a dataset sequence: horizon from the "
                                          "IMU's attitude filter, depth from the range sensor, every camera's layer through its "
                                          "calibration in the rig file, fused; writes PNG(s), an MP4 for --frames all, and "
                                          "pano.json with each frame's image-based registration estimate (docs/formats.md).");
