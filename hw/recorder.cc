@@ -117,7 +117,7 @@ class Recording::Sink {
   std::unique_ptr<FrameWriter> frames_;
   std::vector<rig::ImuSample> imu_;
   Clock::time_point imu_since_;
-  bool back_episode_ = false, drop_episode_ = false;
+  bool back_episode_ = false, drop_episode_ = false, closed_ = false;
   io::SensorYaml info_;
 };
 
@@ -188,6 +188,8 @@ void Recording::Sink::Take(rig::Measurement& m) {
 }
 
 void Recording::Sink::Close() {
+  if (closed_) return;
+  closed_ = true;
   FlushImu();
   frames_.reset();  // every queued frame written
   if (s_.recorded > 0 && !shared_.failed) Describe(nullptr);
@@ -214,20 +216,19 @@ void Recording::Take(rig::Measurement m) { sink(m.sensor).Take(m); }
 bool Recording::failed() const { return failure_->failed; }
 
 RecordResult Recording::Finish() {
-  RecordResult r;
-  if (finished_) return r;
+  if (finished_) return result_;  // the first call's result, again
   finished_ = true;
   for (auto& s : sinks_) {
     s->Close();
-    r.sensors.push_back(s->summary());
+    result_.sensors.push_back(s->summary());
   }
-  r.write_error = failure_->write_error;
+  result_.write_error = failure_->write_error;
   try {
     writer_.Finish();
   } catch (const std::exception& e) {
-    if (r.write_error.empty()) r.write_error = e.what();
+    if (result_.write_error.empty()) result_.write_error = e.what();
   }
-  return r;
+  return result_;
 }
 
 namespace {

@@ -70,7 +70,9 @@ class Recording {
   void Take(rig::Measurement m);  // InternalError for a sensor not named at construction
   bool failed() const;
   // Every queued frame and sample written, each sensor.yaml with its measured rate, the
-  // writer finished. The summaries' device fields (silences, errors, health) are the caller's.
+  // writer finished; a second call returns the first's result. The summaries' device fields
+  // (silences, errors, health) are the caller's: `record`'s capture loops fill them, `live`
+  // prints its devices' health from its live source instead.
   RecordResult Finish();
   Sink& sink(const std::string& sensor);
   const RecorderOptions& options() const { return o_; }
@@ -81,6 +83,7 @@ class Recording {
   std::unique_ptr<Failure> failure_;
   std::vector<std::unique_ptr<Sink>> sinks_;
   bool finished_ = false;
+  RecordResult result_;
 };
 
 // Records until the duration passes, `stop` is set, or every device has been given up.

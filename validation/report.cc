@@ -206,12 +206,11 @@ void Html::Image(const std::string& png, const std::string& caption) {
 void Html::Markdown(const std::vector<std::string>& lines) {
   std::vector<std::vector<std::string>> table;
   bool list = false;
-  // A pipe table's row: cells split at each `|` outside a code span that no backslash escapes
-  // (`\|` is a pipe inside a cell, as in GitHub's markdown).
+  // A pipe table's row: cells split at each `|` no backslash escapes (`\|` is a pipe inside a
+  // cell, code spans included, as in GitHub's markdown).
   auto cells = [](const std::string& l) {
     std::vector<std::string> c;
     std::string x;
-    bool code = false;
     auto push = [&] {
       const size_t a = x.find_first_not_of(' '), b = x.find_last_not_of(' ');
       c.push_back(a == std::string::npos ? "" : x.substr(a, b - a + 1));
@@ -219,8 +218,8 @@ void Html::Markdown(const std::vector<std::string>& lines) {
     };
     for (size_t i = 1; i + 1 < l.size(); ++i) {
       if (l[i] == '\\' && l[i + 1] == '|') x += '|', ++i;
-      else if (l[i] == '|' && !code) push();
-      else x += l[i], code ^= l[i] == '`';
+      else if (l[i] == '|') push();
+      else x += l[i];
     }
     push();
     return c;

@@ -13,8 +13,10 @@ namespace panoptes {
 
 inline void ReuseFreedMemory() {
 #if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 512 << 20);  // blocks up to 512 MiB from the heap, not mmap
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);    // and the heap's free top kept, up to 1 GiB
+  // Blocks up to 32 MiB (glibc's largest mmap threshold on 64-bit before 2.35; a frame's
+  // largest temporary is 1024 x 768 x 3 floats, 9.4 MB) from the heap, not mmap; only then
+  // the heap's free top kept (a trim threshold alone would pin the mmap threshold at 128 KiB).
+  if (mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1) mallopt(M_TRIM_THRESHOLD, 1 << 30);
 #endif
 }
 

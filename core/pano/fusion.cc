@@ -20,11 +20,14 @@ std::vector<double> Quantiles(const cv::Mat& one, const cv::Mat& mask, std::init
   v.reserve(one.total() / 4 + 1);
   cv::Mat f;
   one.convertTo(f, CV_32F);
-  for (int r = 0; r < f.rows; r += 2) {
-    const float* p = f.ptr<float>(r);
-    const uint8_t* m = mask.ptr<uint8_t>(r);
-    for (int c = 0; c < f.cols; c += 2)
-      if (m[c]) v.push_back(p[c]);
+  for (int step : {2, 1}) {  // every pixel when the mask holds none on the even rows and columns
+    for (int r = 0; r < f.rows; r += step) {
+      const float* p = f.ptr<float>(r);
+      const uint8_t* m = mask.ptr<uint8_t>(r);
+      for (int c = 0; c < f.cols; c += step)
+        if (m[c]) v.push_back(p[c]);
+    }
+    if (!v.empty()) break;
   }
   std::vector<double> out;
   for (double q : qs) out.push_back(v.empty() ? 0.0 : QuantileInPlace(&v, q));
@@ -51,8 +54,9 @@ cv::Mat MaskedBlur(const cv::Mat& f, const cv::Mat& m, double sigma) {
     cv::Mat a, b;
     cv::resize(fm, a, coarse, 0, 0, cv::INTER_AREA);
     cv::resize(m, b, coarse, 0, 0, cv::INTER_AREA);
-    cv::GaussianBlur(a, a, cv::Size(), sigma / k, sigma / k, cv::BORDER_REPLICATE);
-    cv::GaussianBlur(b, b, cv::Size(), sigma / k, sigma / k, cv::BORDER_REPLICATE);
+    const double sx = sigma * coarse.width / f.cols, sy = sigma * coarse.height / f.rows;  // its cells' true size
+    cv::GaussianBlur(a, a, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(b, b, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
     cv::resize(a, num, f.size(), 0, 0, cv::INTER_LINEAR);
     cv::resize(b, den, f.size(), 0, 0, cv::INTER_LINEAR);
   } else {

@@ -274,14 +274,14 @@ class FrameGeometry {
       : W(roi.width), H(roi.height), g(o.grid), nx(g > 1 ? (W - 1 + g - 1) / g + 1 : W), ny(g > 1 ? (H - 1 + g - 1) / g + 1 : H),
         fx_(roi.fx()), fy_(roi.fy()), cx_(W / 2.0 - 0.5), cy_(H / 2.0 - 0.5), R_ref_roi_(R_ref_H * RoiOrientation(roi)),
         eye_ref_(R_ref_H * roi.eye_H), depth_(depth) {
-    x_.resize(size_t(W)), y_.resize(size_t(H));
-    for (int u = 0; u < W; ++u) x_[size_t(u)] = (u - cx_) / fx_;
-    for (int v = 0; v < H; ++v) y_[size_t(v)] = (v - cy_) / fy_;
     std::string why;
     PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
     PANOPTES_INPUT_CHECK(o.IsValid(&why), "layer options", why);
     PANOPTES_CHECK_EQ(depth.type(), CV_64F);
     PANOPTES_CHECK_EQ(depth.size(), cv::Size(roi.width, roi.height));
+    x_.resize(size_t(W)), y_.resize(size_t(H));
+    for (int u = 0; u < W; ++u) x_[size_t(u)] = (u - cx_) / fx_;
+    for (int v = 0; v < H; ++v) y_[size_t(v)] = (v - cy_) / fy_;
     for (const auto& s : sources)
       PANOPTES_INPUT_CHECK(!s.image.empty() && s.image.cols == s.model.width && s.image.rows == s.model.height, s.name,
                            "image is " << s.image.cols << "x" << s.image.rows << ", its camera model " << s.model.width << "x" << s.model.height);
@@ -335,14 +335,14 @@ class FrameGeometry {
           const int u0 = NodeU(i), u1 = NodeU(i + 1), v0 = NodeV(j), v1 = NodeV(j + 1);
           const float w00 = inv_z.at<float>(v0, u0), w10 = inv_z.at<float>(v0, u1), w01 = inv_z.at<float>(v1, u0),
                       w11 = inv_z.at<float>(v1, u1);
-          float worst = 0;
-          for (int v = v0; v <= v1 && worst <= tol; ++v) {
+          bool rough = false;  // a departure beyond the tolerance, or not finite (NaN compares false)
+          for (int v = v0; v <= v1 && !rough; ++v) {
             const float b = float(v - v0) / float(v1 - v0), left = (1 - b) * w00 + b * w01, right = (1 - b) * w10 + b * w11;
             const float step = (right - left) / float(u1 - u0);
             const float* w = inv_z.ptr<float>(v) + u0;
-            for (int k = 0; k <= u1 - u0; ++k) worst = std::max(worst, std::abs(w[k] - (left + float(k) * step)));
+            for (int k = 0; k <= u1 - u0; ++k) rough |= !(std::abs(w[k] - (left + float(k) * step)) <= tol);
           }
-          smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] = worst <= tol;
+          smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] = !rough;
         }
     });
   }

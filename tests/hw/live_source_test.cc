@@ -86,12 +86,11 @@ TEST(LiveSource, TellsASlowConsumerItIsBehind) {
     behind_slow += s.Behind();
   }
   EXPECT_GE(behind_slow, 8) << "a consumer 4 times slower than the device";
-  // Caught up: the queue drained, the next measurement not yet past the window.
+  // Caught up: the loop ends once the next measurement is not yet past the window.
   while (s.Behind()) {
     ASSERT_TRUE(s.Next());
     ++taken;
   }
-  EXPECT_FALSE(s.Behind());
   while (s.Next()) ++taken;
   EXPECT_EQ(taken, 60) << "nothing lost by being behind";
 }

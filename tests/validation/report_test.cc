@@ -1,5 +1,5 @@
 // The HTML report's tables (issue 21): every row as many cells as its header whatever the cell
-// text holds (an escaped pipe, a pipe inside a code span, markup characters), the text escaped,
+// text holds (escaped pipes, in a code span too, markup characters), the text escaped,
 // every table in its scroll box, a contents list of the headings, and no raw JSON from Format.
 #include "validation/report.h"
 
@@ -31,7 +31,7 @@ TEST(Report, TablesAreWellFormedWhateverTheirCellsHold) {
   report::Html html("t");
   html.Heading("Stage");
   html.Markdown({"## IMU", "| quantity | error |", "|---|---|", "| accel scale (\\|g\\| fit, full model) | 0.1 % |",
-                 "| `a|b` code | x < y & z |", "| plain | 3 |"});
+                 "| `a\\|b` code | x < y & z |", "| plain | 3 |"});
   const std::string path = (std::filesystem::temp_directory_path() / "panoptes_report_test.html").string();
   html.Write(path);
   const std::string out = Slurp(path);
