@@ -123,6 +123,9 @@ struct Session {
     o.sensors["range0"].range_sigma_m = 0.002;
     o.duration_s = seconds;
     o.silence = std::chrono::milliseconds(300);
+    // A progress line every 250 ms: several within the tests' 1 s recordings (at the default
+    // 1 s, whether the one line came before the end was a race).
+    o.progress_every = std::chrono::milliseconds(250);
     o.log = [this](const std::string& l) {
       std::lock_guard lock(mutex);
       lines.push_back(l);
