@@ -23,7 +23,6 @@ namespace panoptes::validation {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr double kArcmin = kDeg / 60;
 const std::vector<std::string> kStageOrder = {"intrinsics", "imu", "rig", "pano"};
 
 // What one trial runs: the scenario and every stage's options, with the calibration errors

@@ -30,7 +30,6 @@ namespace panoptes::validation {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr double kArcmin = kDeg / 60;
 
 std::string Fmt(const nlohmann::json& v) {
   if (v.is_null()) return "n/a";

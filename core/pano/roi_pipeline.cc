@@ -341,7 +341,7 @@ RoiFrame RoiPipeline::Render(int64_t t) {
 
   // The image-based registration estimate for every pair of layers that overlap.
   nlohmann::json pairs = nlohmann::json::array();
-  const double arcmin_per_px = 1 / o_.roi.fx() / (kDeg / 60);  // at the ROI centre
+  const double arcmin_per_px = 1 / o_.roi.fx() / kArcmin;  // at the ROI centre
   for (size_t i = 0; i < out.layers.size() && estimate; ++i)
     for (size_t k = i + 1; k < out.layers.size(); ++k) {
       if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) == 0) continue;
