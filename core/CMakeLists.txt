@@ -31,6 +31,7 @@ panoptes_add_library(core
     io/pcap.cc
     io/vlp16_packets.cc
     io/vlp16_pcap.cc
+    io/vlp16_capture.cc
     io/results_json.cc
     io/rig_yaml.cc
     io/yaml_strict.cc

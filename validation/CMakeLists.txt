@@ -1,7 +1,7 @@
 # validation: scenarios, stages scored against truth, VTK plots, the panoptes CLI, benchmarks.
 # The rig-side commands (calibrate, allan, rig) need only core; the simulator's (demo, render,
 # generate, simulate) the validation library.
-set(PANOPTES_CLI_SOURCES cli/main.cc cli/progress.cc cli/cmd_calibrate.cc cli/cmd_allan.cc cli/cmd_rig.cc cli/cmd_pano.cc cli/roi_options.cc cli/cmd_dataset.cc cli/cmd_record.cc cli/recording_target.cc cli/cmd_emulate.cc cli/cmd_live.cc)
+set(PANOPTES_CLI_SOURCES cli/main.cc cli/progress.cc cli/cmd_calibrate.cc cli/cmd_allan.cc cli/cmd_rig.cc cli/cmd_pano.cc cli/roi_options.cc cli/cmd_dataset.cc cli/cmd_lidar.cc cli/cmd_record.cc cli/recording_target.cc cli/cmd_emulate.cc cli/cmd_live.cc)
 if(PANOPTES_WITH_SIM)
   panoptes_add_library(validation
     SOURCES scenario.cc intrinsics_stage.cc intrinsics_plots.cc plots.cc imu_stage.cc rig_dataset.cc rig_stage.cc pano_stage.cc pano_scoring.cc city_views.cc flight_dataset.cc

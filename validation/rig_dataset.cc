@@ -136,15 +136,18 @@ std::vector<rig::ImuSample> Shifted(std::vector<rig::ImuSample> samples, int64_t
 }
 
 rig::LidarScan ThroughVlp16Packets(const rig::LidarScan& simulated, const sim::Vlp16Model& m) {
-  rig::LidarScan scan{simulated.t_ns, simulated.sensor, {}};
+  // The assembler a capture (`lidar convert`) and the live socket run, each packet received at
+  // its own time: the scan is theirs to the bit, its t_ns the first return's firing time.
+  io::Vlp16AssemblerOptions o;
+  o.sensor = simulated.sensor;
+  io::Vlp16Assembler assembler(o);
+  std::vector<rig::LidarScan> done;
   const auto packets = io::EncodeVlp16Packets(simulated, m.rotation_hz, m.mode);
-  const int64_t hour = 3600 * kSecond;
-  for (size_t i = 0; i < packets.size(); ++i) {
-    const auto pts = io::DecodeVlp16Packet(packets[i].data(), packets[i].size(), simulated.t_ns - simulated.t_ns % hour,
-                                           "lidar packet " + std::to_string(i));
-    scan.points.insert(scan.points.end(), pts.begin(), pts.end());
-  }
-  return scan;
+  for (size_t i = 0; i < packets.size(); ++i)
+    PANOPTES_CHECK(assembler.Feed(packets[i].data(), packets[i].size(), io::Vlp16PacketTimeNs(simulated.t_ns, int(i), m.mode), done));
+  assembler.Finish(done);
+  PANOPTES_CHECK(done.size() <= 1);  // a simulated revolution starts at 0 deg and ends before the next crossing
+  return done.empty() ? rig::LidarScan{simulated.t_ns, simulated.sensor, {}} : std::move(done[0]);
 }
 
 

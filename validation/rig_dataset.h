@@ -45,8 +45,8 @@ io::SensorYaml ImuSensorYaml(const Scenario& scenario, const sim::ImuModel& imu)
 io::SensorYaml LidarSensorYaml(const sim::Vlp16Model& lidar);
 io::SensorYaml RangefinderSensorYaml(const sim::RangefinderModel& rangefinder, double rate_hz);  // 0: on request
 std::vector<rig::ImuSample> Shifted(std::vector<rig::ImuSample> samples, int64_t t0_ns);
-// A simulated revolution as a capture gives it: through the VLP-16's UDP packets and the decoder
-// (2 mm ranges, 0.01 deg azimuths).
+// A simulated revolution as a capture gives it: through the VLP-16's UDP packets, the decoder
+// (2 mm ranges, 0.01 deg azimuths) and the assembler (t_ns: the first return's firing time).
 rig::LidarScan ThroughVlp16Packets(const rig::LidarScan& simulated, const sim::Vlp16Model& lidar);
 
 }  // namespace panoptes::validation

@@ -17,7 +17,8 @@ constexpr uint32_t kMaxRecord = 262144;
 
 }  // namespace
 
-PcapUdpReader::PcapUdpReader(const std::string& path) : path_(path), f_(path, std::ios::binary) {
+PcapUdpReader::PcapUdpReader(const std::string& path, PcapCutTail cut_tail)
+    : path_(path), f_(path, std::ios::binary), cut_tail_mode_(cut_tail) {
   PANOPTES_INPUT_CHECK(f_.good(), path, "cannot open");
   uint8_t gh[24];
   PANOPTES_INPUT_CHECK(f_.read(reinterpret_cast<char*>(gh), 24) && f_.gcount() == 24, path, "shorter than a PCAP header");
@@ -33,17 +34,29 @@ PcapUdpReader::PcapUdpReader(const std::string& path) : path_(path), f_(path, st
 
 std::optional<UdpDatagram> PcapUdpReader::Next() {
   auto u32 = [&](const uint8_t* p) { const uint32_t v = Le32(p); return swap_ ? __builtin_bswap32(v) : v; };
+  auto cut = [&](const std::string& what) -> std::optional<UdpDatagram> {
+    const std::string where = "record " + std::to_string(record_) + ": " + what;
+    if (cut_tail_mode_ == PcapCutTail::kError) throw InputError(path_, where);
+    cut_tail_ = where;
+    return std::nullopt;
+  };
   for (;; ++record_) {
+    if (!cut_tail_.empty()) return std::nullopt;
     uint8_t rh[16];
     f_.read(reinterpret_cast<char*>(rh), 16);
     if (f_.gcount() == 0) return std::nullopt;
-    PANOPTES_INPUT_CHECK(f_.gcount() == 16, path_, "record " << record_ << ": truncated record header");
-    const uint32_t sec = u32(rh), frac = u32(rh + 4), len = u32(rh + 8);
+    if (f_.gcount() != 16) return cut("truncated record header");
+    const uint32_t sec = u32(rh), frac = u32(rh + 4), len = u32(rh + 8), original = u32(rh + 12);
     PANOPTES_INPUT_CHECK(len <= kMaxRecord, path_, "record " << record_ << ": length " << len << " is implausible");
     PANOPTES_INPUT_CHECK(frac < (nanos_ ? 1'000'000'000u : 1'000'000u), path_, "record " << record_ << ": bad sub-second time");
     frame_.resize(len);
     f_.read(reinterpret_cast<char*>(frame_.data()), len);
-    PANOPTES_INPUT_CHECK(size_t(f_.gcount()) == len, path_, "record " << record_ << ": truncated (" << f_.gcount() << " of " << len << " bytes)");
+    if (size_t(f_.gcount()) != len)
+      return cut("truncated (" + std::to_string(f_.gcount()) + " of " + std::to_string(len) + " bytes)");
+    if (original > len) {  // cut at the capture's snap length: its datagram is incomplete
+      ++snapped_;
+      continue;
+    }
     // Ethernet II carrying IPv4, unfragmented, carrying UDP; anything else is skipped.
     if (len < kEthernet + 20 + kUdp || frame_[12] != 0x08 || frame_[13] != 0x00) continue;
     const uint8_t* ip = frame_.data() + kEthernet;

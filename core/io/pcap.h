@@ -22,18 +22,30 @@ struct UdpDatagram {
   std::vector<uint8_t> payload;
 };
 
+// What a file that ends inside a record is: an error (a dataset's capture, written whole by the
+// recorder), or the end of the capture (a user's, from a tcpdump that was killed mid-write).
+enum class PcapCutTail { kError, kEnd };
+
 class PcapUdpReader {
  public:
-  explicit PcapUdpReader(const std::string& path);  // throws InputError: cannot open, not PCAP, not Ethernet
-  // The next UDP datagram, or nullopt at the end of the file.
+  // Throws InputError: cannot open, not PCAP, not Ethernet.
+  explicit PcapUdpReader(const std::string& path, PcapCutTail cut_tail = PcapCutTail::kError);
+  // The next UDP datagram, or nullopt at the end of the file. Records the capture cut short
+  // (its snap length below the frame's length) are skipped and counted.
   std::optional<UdpDatagram> Next();
   const std::string& path() const { return path_; }
+  long records() const { return record_; }  // records read so far, of any protocol
+  long snapped() const { return snapped_; }
+  // With PcapCutTail::kEnd, where the file ended inside a record ("record N: ..."); else empty.
+  const std::string& cut_tail() const { return cut_tail_; }
 
  private:
   std::string path_;
   std::ifstream f_;
+  PcapCutTail cut_tail_mode_;
   bool swap_ = false, nanos_ = false;
-  long record_ = 0;
+  long record_ = 0, snapped_ = 0;
+  std::string cut_tail_;
   std::vector<uint8_t> frame_;
 };
 

@@ -1,6 +1,7 @@
 #include "core/io/pcd.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -41,6 +42,20 @@ void WritePcd(const std::string& path, const rig::LidarScan& scan) {
     body[i] = {p.xyz.x(), p.xyz.y(), p.xyz.z(), p.intensity, p.ring, double(p.t_ns - scan.t_ns) * 1e-9};
   }
   f.write(reinterpret_cast<const char*>(body.data()), std::streamsize(n * sizeof(PcdPoint)));
+  PANOPTES_INPUT_CHECK(f.good(), path, "write failed");
+}
+
+void WriteScanCsv(const std::string& path, const rig::LidarScan& scan) {
+  std::ofstream f(path);
+  PANOPTES_INPUT_CHECK(f.good(), path, "cannot open for writing");
+  f << "# panoptes scan t0_ns=" << scan.t_ns << " sensor=" << (scan.sensor.empty() ? "lidar" : scan.sensor) << "\n"
+    << "x_m,y_m,z_m,intensity,ring,t_s\n";
+  char row[160];
+  for (const auto& p : scan.points) {
+    std::snprintf(row, sizeof row, "%.9g,%.9g,%.9g,%.9g,%u,%.9f\n", double(p.xyz.x()), double(p.xyz.y()), double(p.xyz.z()),
+                  double(p.intensity), unsigned(p.ring), double(p.t_ns - scan.t_ns) * 1e-9);
+    f << row;
+  }
   PANOPTES_INPUT_CHECK(f.good(), path, "write failed");
 }
 

@@ -16,4 +16,9 @@ namespace panoptes::io {
 void WritePcd(const std::string& path, const rig::LidarScan& scan);
 rig::LidarScan ReadPcd(const std::string& path);
 
+// The same scan as CSV for spreadsheets and scripts (write only): the PCD's comment line, then
+// `x_m,y_m,z_m,intensity,ring,t_s` and one row per point (coordinates to float precision, t to
+// the nanosecond).
+void WriteScanCsv(const std::string& path, const rig::LidarScan& scan);
+
 }  // namespace panoptes::io

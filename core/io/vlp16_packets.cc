@@ -36,7 +36,7 @@ int64_t FiringOffsetNs(int seq, int k) {
 // repeating its last block's is one return, not two.
 void DecodePoints(const uint8_t* d, int64_t hour_start_ns, std::vector<rig::LidarPoint>& points, std::vector<double>& azimuths) {
   points.clear(), azimuths.clear();
-  const bool dual = d[1204] == 0x39;
+  const bool dual = Vlp16ReturnModeByte(d) == 0x39;
   const int step = dual ? 2 : 1;
   const int64_t t0 = hour_start_ns + int64_t(Vlp16PastHourUs(d)) * 1000;
   for (int blk = 0; blk < kBlocks; blk += step) {
@@ -257,10 +257,10 @@ bool Vlp16Assembler::Feed(const uint8_t* payload, size_t size, int64_t host_ns, 
     stats_.last_foreign = std::move(why);
     return false;
   }
-  if (payload[1205] != kVlp16Product) {
+  if (Vlp16ProductByte(payload) != kVlp16Product) {
     ++stats_.other_product;
     std::ostringstream m;
-    m << "product byte 0x" << std::hex << int(payload[1205]) << " is not the VLP-16's 0x22; decoded with VLP-16 timing";
+    m << "product byte 0x" << std::hex << int(Vlp16ProductByte(payload)) << " is not the VLP-16's 0x22; decoded with VLP-16 timing";
     Warn(m.str());
   }
   // The hour: against the receive time first, then along the device clock.

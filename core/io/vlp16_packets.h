@@ -42,6 +42,10 @@ int64_t Vlp16PacketTimeNs(int64_t t0_ns, int packet, rig::LidarReturnMode mode);
 std::string Vlp16PacketProblem(const uint8_t* payload, size_t size);
 // Microseconds past the hour of a data packet's first firing (bytes 1200..1203).
 uint32_t Vlp16PastHourUs(const uint8_t* payload);
+// A data packet's return-mode byte (1204: 0x37 strongest, 0x38 last, 0x39 dual) and product
+// byte (1205).
+inline uint8_t Vlp16ReturnModeByte(const uint8_t* payload) { return payload[1204]; }
+inline uint8_t Vlp16ProductByte(const uint8_t* payload) { return payload[1205]; }
 // The top of the hour that puts `past_hour_us` nearest `reference_ns` (the hour of the
 // reference, or the one before or after it: a packet stamped just before the hour and received
 // just after it belongs to the previous one).

@@ -10,6 +10,11 @@ ds=$tmp/ds
 "$bin" simulate rig --quick --out "$ds" >"$tmp/sim.log" 2>&1 || { cat "$tmp/sim.log"; exit 1; }
 check "simulate rig: the dataset's files" test -f "$ds/dataset.yaml" -a -f "$ds/truth/rig.yaml" -a -f "$ds/lidar/mav0/lidar0/capture.pcap" \
   -a -f "$ds/cam_imu/mav0/target0/data.csv" -a -f "$ds/accel/mav0/imu0/data.csv" -a -f "$ds/intrinsics/mav0/aux0_vis/sensor.yaml"
+# `lidar convert` on the simulator's capture gives the dataset's PCDs to the byte (the dataset's
+# scans went through the same packets and assembler).
+"$bin" lidar convert --pcap "$ds/lidar/mav0/lidar0/capture.pcap" --out "$tmp/lidar" >"$tmp/lidar.log" 2>&1 || { cat "$tmp/lidar.log"; exit 1; }
+cat "$tmp/lidar.log"
+check "lidar convert: the dataset's PCDs, byte for byte" python3 "$E2E_DIR/same_scans.py" "$tmp/lidar" "$ds/lidar/mav0/lidar0"
 "$bin" calibrate rig --dataset "$ds" --out "$tmp/rig.yaml" --json "$tmp/rig.json" >"$tmp/cal.log" 2>&1 || { cat "$tmp/cal.log"; exit 1; }
 "$bin" rig compare --rig "$tmp/rig.yaml" --reference "$ds/truth/rig.yaml" --json "$tmp/cmp.json" >"$tmp/cmp.log" 2>&1 || { cat "$tmp/cmp.log"; exit 1; }
 cat "$tmp/cmp.log"
@@ -31,6 +36,9 @@ PY
 # image-based registration of every pair overlapping by at least 5 tiles within the ROI's 3 arcmin.
 "$bin" simulate flight --quick --seconds 1 --rate 5 --out "$tmp/flight" >"$tmp/flight.log" 2>&1 || { cat "$tmp/flight.log"; exit 1; }
 check "the flight's true rig is the calibration dataset's" cmp -s "$tmp/flight/truth/rig.yaml" "$ds/truth/rig.yaml"
+"$bin" lidar convert --pcap "$tmp/flight/flight/mav0/lidar0/capture.pcap" --out "$tmp/flight_lidar" >"$tmp/lidar.log" 2>&1 || { cat "$tmp/lidar.log"; exit 1; }
+check "lidar convert on the flight's capture (revolutions back to back): its PCDs, byte for byte" \
+  python3 "$E2E_DIR/same_scans.py" "$tmp/flight_lidar" "$tmp/flight/flight/mav0/lidar0"
 "$bin" pano --dataset "$tmp/flight" --rig "$tmp/rig.yaml" --imu-calibration "$tmp/rig.json" --frames all --size 512x384 --look 22,0 \
   --out "$tmp/pano_est" >"$tmp/pano.log" 2>&1 || { cat "$tmp/pano.log"; exit 1; }
 check "pano through the estimated rig: horizon and registration against the truth" python3 - "$tmp/pano_est/pano.json" "$tmp/flight/truth/flight.csv" "$tmp/flight/truth/imu_device.json" "$tmp/rig.json" <<'PY'

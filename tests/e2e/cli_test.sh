@@ -183,8 +183,33 @@ assert j["projection_range_m"] is None  # infinity
 assert len(j["covariance"]) == 9
 PY
 # Bad input: one line, exit code 2, naming the input.
-expect_error "'lidar' is not a subcommand of panoptes (known: " "$bin" lidar
+expect_error "'frobnicate' is not a subcommand of panoptes (known: " "$bin" frobnicate
 expect_error "'frobnicate' is not a subcommand of panoptes calibrate (known: " "$bin" calibrate frobnicate
+# A user's own VLP-16 capture (the real one): described, converted; what is not one is named.
+real_pcap=$src/tests/data/vlp16-real/vlp16_capture.pcap
+"$bin" lidar info --pcap "$real_pcap" >"$tmp/lidar_info.txt" 2>&1
+check "lidar info: the real capture's 84 data packets at 10 Hz" grep -q "spin rate: 9.99" "$tmp/lidar_info.txt"
+"$bin" lidar convert --pcap "$real_pcap" --out "$tmp/lidar_csv" --format csv >"$tmp/lidar_convert.txt" 2>&1
+check "lidar convert: every return of the real capture in its CSVs" python3 - "$tmp/lidar_csv" <<'PY'
+import glob, sys
+rows = sum(len(open(f).read().splitlines()) - 2 for f in glob.glob(sys.argv[1] + "/scan_*.csv"))
+positions = len(open(sys.argv[1] + "/positions.csv").read().splitlines()) - 1
+print(f"  {rows} returns, {positions} position packets")
+sys.exit(0 if rows == 19579 and positions == 16 else 1)
+PY
+python3 - "$tmp/no_lidar.pcap" <<'PY'
+import struct, sys
+# One UDP datagram to port 53 (no VLP-16 traffic), loopback addresses.
+payload = b"\x00" * 32
+udp = struct.pack(">HHHH", 5353, 53, 8 + len(payload), 0) + payload
+ip = struct.pack(">BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), 0, 0, 64, 17, 0, bytes([127, 0, 0, 1]), bytes([127, 0, 0, 2]))
+frame = b"\xff" * 6 + b"\x00" * 6 + b"\x08\x00" + ip + udp
+with open(sys.argv[1], "wb") as f:
+    f.write(struct.pack("<IHHiIII", 0xA1B2C3D4, 2, 4, 0, 0, 65535, 1))
+    f.write(struct.pack("<IIII", 1, 0, len(frame), len(frame)) + frame)
+PY
+expect_error "no_lidar.pcap: no VLP-16 data packet (1 UDP datagrams" "$bin" lidar info --pcap "$tmp/no_lidar.pcap"
+expect_error "not a PCAP file" "$bin" lidar convert --pcap "$tmp/lidar_info.txt" --out "$tmp/lidar_bad"
 expect_error "does_not_exist.png" "$bin" calibrate intrinsics --images "$tmp/does_not_exist.png" --board 9x6 --square 0.15
 printf 'not a png' >"$tmp/corrupt.png"
 expect_error "corrupt.png" "$bin" calibrate intrinsics --images "$tmp/corrupt.png" --board 9x6 --square 0.15

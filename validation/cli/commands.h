@@ -52,6 +52,7 @@ void RegisterSimulate(CLI::App& app);
 void RegisterRig(CLI::App& app);
 void RegisterPano(CLI::App& app);
 void RegisterDataset(CLI::App& app);
+void RegisterLidar(CLI::App& app);   // cmd_lidar.cc: a user's own VLP-16 capture
 void RegisterRecord(CLI::App& app);  // cmd_record.cc: real-rig mode, both builds
 void RegisterEmulate(CLI::App& app);  // cmd_emulate.cc: real-rig mode, both builds
 void RegisterLive(CLI::App& app);     // cmd_live.cc: real-rig mode, both builds

@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
   panoptes::cli::RegisterRig(app);
   panoptes::cli::RegisterPano(app);
   panoptes::cli::RegisterDataset(app);
+  panoptes::cli::RegisterLidar(app);
   panoptes::cli::RegisterRecord(app);
   panoptes::cli::RegisterEmulate(app);
   panoptes::cli::RegisterLive(app);
