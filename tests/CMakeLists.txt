@@ -30,7 +30,7 @@ panoptes_add_test(scenes_tests
   SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/city_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)
 panoptes_add_test(validation_tests
-  SOURCES validation/campaign_test.cc validation/plots_test.cc validation/flight_source_test.cc validation/report_test.cc
+  SOURCES validation/campaign_test.cc validation/campaign_run_test.cc validation/plots_test.cc validation/flight_source_test.cc validation/report_test.cc
   LINKS panoptes::validation)
 panoptes_add_test(sim_tests
   SOURCES sim/renderer_test.cc sim/imu_simulator_test.cc sim/rangefinder_test.cc sim/lidar_test.cc

@@ -5,9 +5,9 @@ set(PANOPTES_CLI_SOURCES cli/main.cc cli/progress.cc cli/cmd_calibrate.cc cli/cm
 if(PANOPTES_WITH_SIM)
   panoptes_add_library(validation
     SOURCES scenario.cc intrinsics_stage.cc intrinsics_plots.cc plots.cc imu_stage.cc rig_dataset.cc rig_stage.cc pano_stage.cc pano_scoring.cc city_views.cc flight_dataset.cc
-            campaign.cc campaign_report.cc report.cc
-    PUBLIC_LINKS panoptes::core panoptes::scenes panoptes::sim nlohmann_json::nlohmann_json
-    PRIVATE_LINKS ${VTK_LIBRARIES} X11)
+            campaign.cc campaign_report.cc campaign_run.cc mpi_session.cc demo.cc report.cc
+    PUBLIC_LINKS panoptes::core panoptes::scenes panoptes::sim nlohmann_json::nlohmann_json MPI::MPI_CXX
+    PRIVATE_LINKS ${VTK_LIBRARIES} X11 TBB::tbb)
   target_compile_definitions(panoptes_validation PRIVATE PANOPTES_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
   # The software version the reports name.
   execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}

@@ -83,7 +83,7 @@ std::vector<std::string> PlotCampaign(const CampaignConfig& c, const nlohmann::j
 }
 
 void WriteCampaignReport(const CampaignConfig& c, const nlohmann::json& summary, const std::vector<nlohmann::json>& trials,
-                         const std::vector<std::string>& plot_files, const std::string& path) {
+                         const std::vector<std::string>& plot_files, const std::string& plots_skipped, const std::string& path) {
   report::Html html("panoptes campaign report");
   html.Paragraph(std::to_string(trials.size()) + " trials of the stages " + nlohmann::json(c.stages).dump() +
                  ", master seed " + std::to_string(c.seed) + ". Every figure is measured against the simulator's ground truth.");
@@ -128,6 +128,9 @@ void WriteCampaignReport(const CampaignConfig& c, const nlohmann::json& summary,
   if (fails.empty()) html.Paragraph("No trial failed.");
   else html.Table({"stage: reason", "trials"}, fails);
   html.Heading("Plots");
+  if (!plots_skipped.empty())
+    html.Paragraph("Plots skipped: " + plots_skipped + ". `panoptes campaign report DIR` on a machine with a display (or under "
+                   "`xvfb-run -a`) adds them from this folder's files.");
   for (const auto& f : plot_files) html.Image(f, fs::path(f).filename().string());
   html.Write(path);
 }

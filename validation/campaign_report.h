@@ -16,8 +16,9 @@ std::vector<std::string> PlotCampaign(const CampaignConfig& config, const nlohma
                                       const std::vector<nlohmann::json>& trials, const std::string& dir);
 
 // The report: the configuration and version, per sweep value the headline metrics' aggregates
-// against their bounds, the estimators' consistency, the failures, the plots embedded.
+// against their bounds, the estimators' consistency, the failures, the plots embedded (or, where
+// none were made, `plots_skipped`: why, and the command that adds them).
 void WriteCampaignReport(const CampaignConfig& config, const nlohmann::json& summary, const std::vector<nlohmann::json>& trials,
-                         const std::vector<std::string>& plot_files, const std::string& path);
+                         const std::vector<std::string>& plot_files, const std::string& plots_skipped, const std::string& path);
 
 }  // namespace panoptes::validation

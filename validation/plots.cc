@@ -111,15 +111,20 @@ struct Canvas {
 
 }  // namespace
 
-void RequireDisplay() {
+std::string NoDisplayReason() {
   const char* d = std::getenv("DISPLAY");
-  PANOPTES_INPUT_CHECK(d && *d, "plots", "no X display (DISPLAY is unset): VTK renders through X; run under `xvfb-run -a`");
+  if (!d || !*d) return "no X display (DISPLAY is unset): VTK renders through X; run under `xvfb-run -a`";
   // One connection held for the process's life: an X server resets when its last client
   // disconnects (Xvfb under xvfb-run does), and a plot whose window connects during that reset
   // is refused ("bad X server connection", or a null display in XSync). Each plot's window
   // connects and disconnects; this one keeps the server from ever emptying.
   static Display* const held = XOpenDisplay(d);
-  PANOPTES_INPUT_CHECK(held != nullptr, "plots", "cannot open X display '" << d << "'; run under `xvfb-run -a`");
+  if (!held) return std::string("cannot open X display '") + d + "'; run under `xvfb-run -a`";
+  return "";
+}
+
+void RequireDisplay() {
+  if (const std::string why = NoDisplayReason(); !why.empty()) throw InputError("plots", why);
 }
 
 void Scatter(const std::string& png, const std::string& title, const std::string& xlabel, const std::string& ylabel,

@@ -17,7 +17,10 @@ struct Series {
   Rgb color{31, 119, 180};
 };
 
-// Throws InputError("plots", ...) when no X display is reachable.
+// Why plots cannot be made here ("no X display (DISPLAY is unset) ..."), or empty when an X
+// display is reachable (its connection is then held for the process's life).
+std::string NoDisplayReason();
+// Throws InputError("plots", NoDisplayReason()) when no X display is reachable.
 void RequireDisplay();
 
 // Scatter of points; image_rows > 0 draws image coordinates (row 0 at the top, y axis labelled

@@ -5,7 +5,8 @@
 # ends the same; the pano stage's trials are the same on 1 and 2 ranks. "The same": byte for
 # byte (compare_trials.py names the first differing key when not); summary.json agrees with the
 # trials; bad input is refused; report.html loads in headless Chromium with every
-# plot shown. Usage: campaign_test.sh <panoptes> <source dir> <mpiexec>  (under xvfb-run -a)
+# plot shown. On a node without a display (DISPLAY unset) the trials run and the plots are
+# skipped; `campaign report DIR` later rebuilds the report a run with a display writes. Usage: campaign_test.sh <panoptes> <source dir> <mpiexec>  (under xvfb-run -a)
 source "$(dirname "$0")/cli_common.sh" "$1" "$2"
 mpiexec=$3
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI runs as root
@@ -28,12 +29,32 @@ assert [x["trial"] for x in t] == list(range(16)), [x["trial"] for x in t]
 assert all("intrinsics" in x and "imu" in x and "cam2_lwir" in x["intrinsics"] for x in t)
 assert len({x["seed"] for x in t}) == 16  # every replicate its own streams
 PY
+# 2 ranks on a node without a display (DISPLAY unset, as on a cluster node): every trial
+# computed, the plots skipped and said so; 4 ranks with --no-plots.
+env -u DISPLAY "$mpiexec" -n 2 "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/r2" >"$tmp/r2.log" 2>&1
+check "mpirun -n 2 with DISPLAY unset exits 0" test $? -eq 0
+check "mpirun -n 2 with DISPLAY unset: plots skipped, said in the log and the report" bash -c \
+  "grep -q 'plots skipped: no X display' '$tmp/r2.log' && grep -q 'Plots skipped: no X display' '$tmp/r2/report.html' && ! grep -q '<img' '$tmp/r2/report.html' && test ! -e '$tmp/r2/plots'"
+"$mpiexec" -n 4 "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/r4" --no-plots >"$tmp/r4.log" 2>&1
+check "mpirun -n 4 exits 0" test $? -eq 0
 for n in 2 4; do
-  "$mpiexec" -n $n "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/r$n" --no-plots >"$tmp/r$n.log" 2>&1
-  check "mpirun -n $n exits 0" test $? -eq 0
   check "mpirun -n $n: trials.jsonl the same as the 1-process run's" "$src/tests/e2e/compare_trials.py" "$tmp/one/trials.jsonl" "$tmp/r$n/trials.jsonl"
   check "mpirun -n $n: every rank computed trials" bash -c "[ \$(grep -o 'on rank [0-9]*' '$tmp/r$n.log' | sort -u | wc -l) -eq $n ]"
 done
+
+# `campaign report` on a display rebuilds what a campaign run with one writes: the IMU stage's
+# trials (exactly reproducible across ranks) alone under xvfb, and headless on 2 ranks, then
+# rebuilt; report.html and every plot byte for byte.
+printf 'stages: [imu]\ntrials: 4\nquick: true\nparameters:\n  allan_hours: 0.25\n' >"$tmp/imu.yaml"
+"$bin" campaign --config "$tmp/imu.yaml" --out "$tmp/imu_x" >"$tmp/imu_x.log" 2>&1 || fail=1
+env -u DISPLAY "$mpiexec" -n 2 "$bin" campaign --config "$tmp/imu.yaml" --out "$tmp/imu_headless" >"$tmp/imu_h.log" 2>&1 || fail=1
+"$bin" campaign report "$tmp/imu_headless" >"$tmp/imu_report.log" 2>&1
+check "campaign report exits 0" test $? -eq 0
+check "campaign report: the same report.html and plots as the run with a display" bash -c \
+  "cmp '$tmp/imu_x/report.html' '$tmp/imu_headless/report.html' && diff -r '$tmp/imu_x/plots' '$tmp/imu_headless/plots' && ls '$tmp/imu_x/plots'/*.png >/dev/null"
+expect_error "holds no campaign.json" "$bin" campaign report "$tmp"
+rm "$tmp/imu_headless/trials.jsonl"
+expect_error "trials.jsonl: missing" "$bin" campaign report "$tmp/imu_headless"
 
 # SIGKILL one rank mid-run, then --resume.
 "$mpiexec" -n 2 "$bin" campaign --config "$tmp/c.yaml" --out "$tmp/k" --no-plots >"$tmp/k1.log" 2>&1 &
