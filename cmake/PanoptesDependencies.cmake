@@ -22,3 +22,14 @@ endif()
 if(PANOPTES_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+# ROS 1 bags (core/io/ros): Debian's librosbag-storage-dev without a ROS installation. Its
+# pkg-config file requires a pluginlib .pc that Debian does not ship, so the target is made here:
+# the include folders its headers reach (pluginlib-dev, libboost-filesystem-dev) and its libraries.
+find_path(ROSBAG_STORAGE_INCLUDE_DIR rosbag/bag.h REQUIRED)
+find_library(ROSBAG_STORAGE_LIBRARY rosbag_storage REQUIRED)
+add_library(rosbag_storage_debian INTERFACE)
+target_include_directories(rosbag_storage_debian SYSTEM INTERFACE ${ROSBAG_STORAGE_INCLUDE_DIR}
+  /usr/include/pluginlib /usr/include/class_loader /usr/include/rcutils /usr/include/rcpputils
+  /usr/include/ament_index_cpp /usr/include/tinyxml2)
+target_link_libraries(rosbag_storage_debian INTERFACE ${ROSBAG_STORAGE_LIBRARY} roscpp_serialization cpp_common rostime
+  boost_filesystem console_bridge)

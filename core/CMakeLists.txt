@@ -53,3 +53,10 @@ set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-si
 # The ROI's per-pixel loops take square roots of values known positive: without errno, GCC
 # vectorises them (std::sqrt sets no errno a caller reads anywhere in the project).
 set_source_files_properties(pano/roi.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+
+# ROS 1 bags (issue 21): the bag container through Debian's librosbag-storage, the messages in
+# the project's own codec; `panoptes dataset from-rosbag / to-rosbag`.
+panoptes_add_library(ros
+  SOURCES io/ros/ros_messages.cc io/ros/bag.cc io/ros/dataset_rosbag.cc
+  PUBLIC_LINKS panoptes::core
+  PRIVATE_LINKS rosbag_storage_debian yaml-cpp)

@@ -26,6 +26,9 @@ endif()
 
 add_test(NAME readme_headline_bounds COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/readme_bounds_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(readme_headline_bounds PROPERTIES LABELS unit TIMEOUT 60)
+panoptes_add_test(rosbag_tests
+  SOURCES core/rosbag_test.cc
+  LINKS panoptes::ros)
 panoptes_add_test(scenes_tests
   SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/city_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)

@@ -21,7 +21,7 @@ if(PANOPTES_WITH_SIM)
 endif()
 
 add_executable(panoptes ${PANOPTES_CLI_SOURCES})
-target_link_libraries(panoptes PRIVATE panoptes::core panoptes::hw CLI11::CLI11 opencv_videoio opencv_highgui)
+target_link_libraries(panoptes PRIVATE panoptes::core panoptes::ros panoptes::hw CLI11::CLI11 opencv_videoio opencv_highgui)
 if(PANOPTES_WITH_SIM)
   target_link_libraries(panoptes PRIVATE panoptes::validation MPI::MPI_CXX TBB::tbb)
   target_compile_definitions(panoptes PRIVATE PANOPTES_WITH_SIM=1)

@@ -149,8 +149,21 @@ const DatasetSequence* DatasetDescription::Find(const std::string& name) const {
   return nullptr;
 }
 
-DatasetDescription ReadDatasetYaml(const std::string& path) {
-  const YAML::Node root = yaml::Load(path);
+// The readers of a parsed file (path or text).
+static DatasetDescription ParseDatasetYaml(const YAML::Node& root, const std::string& path);
+static SensorYaml ParseSensorYaml(const YAML::Node& root, const std::string& path);
+
+DatasetDescription ReadDatasetYaml(const std::string& path) { return ParseDatasetYaml(yaml::Load(path), path); }
+
+DatasetDescription ParseDatasetYaml(const std::string& text, const std::string& path) {
+  try {
+    return ParseDatasetYaml(YAML::Load(text), path);
+  } catch (const YAML::ParserException& e) {
+    throw InputError(path, std::string("not valid YAML: ") + e.what());
+  }
+}
+
+static DatasetDescription ParseDatasetYaml(const YAML::Node& root, const std::string& path) {
   DatasetDescription d;
   try {
     yaml::CheckKeys(root, {"format_version", "board", "reference", "auxiliary", "gravity_mps2", "sequences"}, path);
@@ -216,8 +229,17 @@ void WriteDatasetYaml(const std::string& path, const DatasetDescription& d) {
   yaml::Write(path, out);
 }
 
-SensorYaml ReadSensorYaml(const std::string& path) {
-  const YAML::Node root = yaml::Load(path);
+SensorYaml ReadSensorYaml(const std::string& path) { return ParseSensorYaml(yaml::Load(path), path); }
+
+SensorYaml ParseSensorYaml(const std::string& text, const std::string& path) {
+  try {
+    return ParseSensorYaml(YAML::Load(text), path);
+  } catch (const YAML::ParserException& e) {
+    throw InputError(path, std::string("not valid YAML: ") + e.what());
+  }
+}
+
+static SensorYaml ParseSensorYaml(const YAML::Node& root, const std::string& path) {
   SensorYaml s;
   try {
     // EuRoC's keys (camera_model, intrinsics, distortion_* are a calibration's, accepted and not

@@ -103,6 +103,10 @@ struct StreamFile {
 DatasetDescription ReadDatasetYaml(const std::string& path);
 void WriteDatasetYaml(const std::string& path, const DatasetDescription& d);
 SensorYaml ReadSensorYaml(const std::string& path);
+// The same from a file's text (a bag carries them, core/io/ros/dataset_rosbag.h); `source` names
+// it in errors.
+DatasetDescription ParseDatasetYaml(const std::string& text, const std::string& source);
+SensorYaml ParseSensorYaml(const std::string& text, const std::string& source);
 void WriteSensorYaml(const std::string& path, const SensorYaml& s);
 
 // A dataset directory opened for reading. Every reader throws InputError naming the file (and

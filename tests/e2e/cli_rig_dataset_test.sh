@@ -29,6 +29,33 @@ ok &= est["refinement"]["rms_px_after"] <= est["refinement"]["rms_px_before"] an
 sys.exit(0 if ok else 1)
 PY
 
+# The dataset through a ROS bag and back (to-rosbag; from-rosbag reads the bag's own description,
+# no map): the same frames, IMU records and scans to the byte, and `calibrate rig` on it gives
+# the same rig (the rangefinder's readings pass sensor_msgs/Range's float32).
+"$bin" dataset to-rosbag --dataset "$ds" --out "$tmp/ds.bag" --compression bz2 >"$tmp/bag.log" 2>&1 || { cat "$tmp/bag.log"; exit 1; }
+"$bin" dataset from-rosbag --bag "$tmp/ds.bag" --out "$tmp/ds_back" >>"$tmp/bag.log" 2>&1 || { cat "$tmp/bag.log"; exit 1; }
+tail -1 "$tmp/bag.log"
+check "from-rosbag: every frame, IMU record and scan of the dataset, byte for byte" python3 - "$ds" "$tmp/ds_back" <<'PY'
+import filecmp, glob, os, sys
+a, b = sys.argv[1:3]
+files = [f for f in glob.glob(a + "/*/mav0/*/data/*") + glob.glob(a + "/*/mav0/imu0/data.csv") + glob.glob(a + "/*/mav0/*/sensor.yaml")]
+same = sum(filecmp.cmp(f, b + f[len(a):], shallow=False) for f in files if os.path.exists(b + f[len(a):]))
+print(f"  {same} of {len(files)} files identical")
+sys.exit(0 if files and same == len(files) and filecmp.cmp(a + "/dataset.yaml", b + "/dataset.yaml", shallow=False) else 1)
+PY
+"$bin" calibrate rig --dataset "$tmp/ds_back" --out "$tmp/rig_back.yaml" --json "$tmp/rig_back.json" >"$tmp/cal_back.log" 2>&1 || { cat "$tmp/cal_back.log"; exit 1; }
+"$bin" rig compare --rig "$tmp/rig_back.yaml" --reference "$tmp/rig.yaml" --json "$tmp/cmp_back.json" >/dev/null 2>&1
+check "calibrate rig on the bag's dataset: the original's rig" python3 - "$tmp/cmp_back.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+worst = max(c.items(), key=lambda kv: kv[1]["rot_deg"] + kv[1]["trans_mm"])
+print(f"  largest difference: {worst[0]} {worst[1]['rot_deg']:.3g} deg, {worst[1]['trans_mm']:.3g} mm")
+# Every sensor but the rangefinder exactly; its readings are float32 in the bag (2^-24 of at most
+# 10 m: 0.6 um each), which moves its origin by less than 1 um and its beam by less than 1e-5 deg.
+exact = all(v["rot_deg"] == 0 and v["trans_mm"] == 0 for k, v in c.items() if k != "range0")
+sys.exit(0 if exact and c["range0"]["rot_deg"] < 1e-5 and c["range0"]["trans_mm"] < 1e-3 else 1)
+PY
+
 # The ROI on a simulated flight through the rig that `calibrate rig` estimated (the flight and the
 # calibration dataset share the scenario's true rig): the horizon against the true attitude at
 # each frame, within the calibrated accelerometer's bound (3 of its bias std over g, the

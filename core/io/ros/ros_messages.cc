@@ -390,6 +390,9 @@ rig::LidarScan DecodePointCloud2(const std::vector<uint8_t>& bytes, const std::s
         q.t_ns += std::llround(PointFieldValue(p + t_rel.offset, t_rel.type) * 1e9);
       scan.points.push_back(q);
     }
+  // A scan starts at its header stamp or at its earliest return, whichever is earlier (drivers
+  // stamp a cloud at its first or its last packet).
+  for (const auto& p : scan.points) scan.t_ns = std::min(scan.t_ns, p.t_ns);
   if (skipped) *skipped = holes;
   return scan;
 }

@@ -49,6 +49,7 @@ rig::ImageFrame DecodeImage(const std::vector<uint8_t>& bytes, const std::string
 rig::ImageFrame DecodeCompressedImage(const std::vector<uint8_t>& bytes, const std::string& sensor, const std::string& what);
 rig::ImuSample DecodeImu(const std::vector<uint8_t>& bytes, const std::string& what);
 // Non-finite points (an organised cloud's holes) are left out; `skipped` (if given) counts them.
+// The scan's t_ns is the header stamp or the earliest return's time, whichever is earlier.
 rig::LidarScan DecodePointCloud2(const std::vector<uint8_t>& bytes, const std::string& sensor, const std::string& what,
                                  size_t* skipped = nullptr);
 rig::RangeReading DecodeRange(const std::vector<uint8_t>& bytes, const std::string& sensor, const std::string& what);
