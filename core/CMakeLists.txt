@@ -25,6 +25,7 @@ panoptes_add_library(core
     imu/turntable_pipeline.cc
     io/camera_yaml.cc
     io/columns.cc
+    io/text_table.cc
     io/files.cc
     io/images.cc
     io/pcd.cc

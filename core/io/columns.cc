@@ -13,36 +13,30 @@
 #include <string_view>
 
 #include "core/common/error.h"
+#include "core/io/text_table.h"
 
 namespace panoptes::io {
 
 std::vector<std::vector<double>> ReadNumericColumns(const std::string& path) {
-  std::ifstream in(path);
-  PANOPTES_INPUT_CHECK(in.good(), path, "cannot open file");
+  TextLines lines(path);
   std::vector<std::vector<double>> rows;
-  std::string line;
-  for (long lineno = 1; std::getline(in, line); ++lineno) {
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
+  std::vector<std::string_view> fields;
+  for (std::string_view line; lines.Next(&line);) {
+    if (!IsDataLine(line)) continue;
+    SplitFields(line, Separators::kBlankOrComma, &fields);
     std::vector<double> row;
-    const char* p = line.c_str();
-    while (*p) {
-      while (*p == ' ' || *p == '\t' || *p == ',' || *p == '\r' || *p == ';') ++p;
-      if (!*p) break;
-      char* end = nullptr;
-      const double v = std::strtod(p, &end);
-      if (end == p) {
+    for (const std::string_view f : fields) {
+      const auto v = ParseDouble(f);
+      if (!v) {
         // A header row of names (e.g. EuRoC's "#timestamp [ns],w_RS_S_x ...") is allowed first.
-        PANOPTES_INPUT_CHECK(rows.empty() && row.empty(), path + ":" + std::to_string(lineno),
-                             "'" << std::string(p).substr(0, 20) << "' is not a number");
+        PANOPTES_INPUT_CHECK(rows.empty() && row.empty(), lines.where(), "'" << f.substr(0, 20) << "' is not a number");
         row.clear();
         break;
       }
-      row.push_back(v);
-      p = end;
+      row.push_back(*v);
     }
     if (row.empty()) continue;
-    PANOPTES_INPUT_CHECK(rows.empty() || row.size() == rows[0].size(), path + ":" + std::to_string(lineno),
+    PANOPTES_INPUT_CHECK(rows.empty() || row.size() == rows[0].size(), lines.where(),
                          "has " << row.size() << " columns, the first row has " << rows[0].size());
     rows.push_back(std::move(row));
   }
@@ -95,14 +89,6 @@ bool UniformSeriesOptions::IsValid(std::string* why) const {
 
 namespace {
 
-// Field separators: space, tab, comma, semicolon, carriage return (a table: this is the inner loop).
-constexpr std::array<bool, 256> kSeparator = [] {
-  std::array<bool, 256> t{};
-  for (unsigned char c : {' ', '\t', ',', ';', '\r'}) t[c] = true;
-  return t;
-}();
-inline bool IsSeparator(char c) { return kSeparator[static_cast<unsigned char>(c)]; }
-
 // The unit in brackets after the first column's name of a header ("#timestamp [ns],..."), if any.
 bool HeaderTimeUnit(std::string_view line, TimeUnit* unit) {
   const auto end_of_first = line.find(',');
@@ -119,41 +105,6 @@ bool HeaderTimeUnit(std::string_view line, TimeUnit* unit) {
   return false;
 }
 
-// Streams lines of a file through a fixed buffer (no line is copied unless it straddles two reads).
-class LineReader {
- public:
-  explicit LineReader(std::FILE* f) : f_(f), buf_(size_t(1) << 22) {}
-  bool Next(std::string_view* line) {
-    for (;;) {
-      const char* nl = static_cast<const char*>(std::memchr(buf_.data() + pos_, '\n', len_ - pos_));
-      if (nl) {
-        *line = std::string_view(buf_.data() + pos_, size_t(nl - (buf_.data() + pos_)));
-        pos_ = size_t(nl - buf_.data()) + 1;
-        return true;
-      }
-      if (eof_) {
-        if (pos_ == len_) return false;
-        *line = std::string_view(buf_.data() + pos_, len_ - pos_);
-        pos_ = len_;
-        return true;
-      }
-      std::memmove(buf_.data(), buf_.data() + pos_, len_ - pos_);
-      len_ -= pos_;
-      pos_ = 0;
-      if (len_ == buf_.size()) buf_.resize(buf_.size() * 2);  // a line longer than the buffer
-      const size_t got = std::fread(buf_.data() + len_, 1, buf_.size() - len_, f_);
-      len_ += got;
-      if (got == 0) eof_ = true;
-    }
-  }
-
- private:
-  std::FILE* f_;
-  std::vector<char> buf_;
-  size_t pos_ = 0, len_ = 0;
-  bool eof_ = false;
-};
-
 // Streams the data rows of a numeric-column file, handing `on_row` the fields of the wanted
 // columns (indices; -1: the last column). '#' lines and one header row of names before the data
 // are skipped; a header naming a time unit in brackets after its first column ("#timestamp
@@ -166,91 +117,39 @@ template <typename OnRow>
 void ScanColumns(const std::string& path, std::vector<int> wanted, size_t required_count, int* columns,
                  bool* has_header_unit, TimeUnit* header_unit, size_t* expected_rows, OnRow on_row) {
   const auto required = [&](size_t i) { return i < required_count; };
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
-  PANOPTES_INPUT_CHECK(file != nullptr, path, "cannot open file");
-  std::fseek(file.get(), 0, SEEK_END);
-  const long file_bytes = std::ftell(file.get());
-  std::fseek(file.get(), 0, SEEK_SET);
-  LineReader reader(file.get());
-  std::string_view line;
-  long lineno = 0;
+  TextLines lines(path);
   *columns = 0;
   *has_header_unit = false;
-  bool comma_only = false, any_data = false;
-  std::vector<std::string_view> fields(wanted.size());
-  while (reader.Next(&line)) {
-    ++lineno;
-    size_t p = 0;
-    while (p < line.size() && (line[p] == ' ' || line[p] == '\t' || line[p] == '\r')) ++p;
-    if (p == line.size()) continue;
-    const auto where = [&] { return path + ":" + std::to_string(lineno); };
-    if (line[p] == '#') {
-      if (!any_data && HeaderTimeUnit(line.substr(p + 1), header_unit)) *has_header_unit = true;
+  Separators separators = Separators::kBlankOrComma;
+  std::vector<std::string_view> all, fields(wanted.size());
+  for (std::string_view line; lines.Next(&line);) {
+    if (!IsDataLine(line)) {
+      const size_t hash = line.find('#');
+      if (*columns == 0 && hash != std::string_view::npos && HeaderTimeUnit(line.substr(hash + 1), header_unit)) *has_header_unit = true;
       continue;
     }
-    const std::string_view body = line.substr(p);
-    int col = 0;
-    std::fill(fields.begin(), fields.end(), std::string_view());
-    if (comma_only) {
-      std::string_view l = body;
-      if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
-      col = 1 + int(std::count(l.begin(), l.end(), ','));
-      PANOPTES_INPUT_CHECK(col == *columns, where(), "has " << col << " columns, the first row has " << *columns);
-      int last = 0;
-      for (int w : wanted) last = std::max(last, w);
-      size_t start = 0;
-      for (int k = 0; k <= last && k < col; ++k) {
-        const size_t comma = l.find(',', start);
-        const std::string_view field = l.substr(start, comma == std::string_view::npos ? l.npos : comma - start);
-        for (size_t i = 0; i < wanted.size(); ++i)
-          if (wanted[i] == k) fields[i] = field;
-        if (comma == std::string_view::npos) break;
-        start = comma + 1;
-      }
-    } else {
-      bool header = false;
-      std::vector<std::string_view> all;
-      for (size_t c = 0;;) {
-        while (c < body.size() && IsSeparator(body[c])) ++c;
-        if (c == body.size()) break;
-        size_t e = c;
-        while (e < body.size() && !IsSeparator(body[e])) ++e;
-        const std::string_view tok = body.substr(c, e - c);
-        if (*columns == 0) {
-          double v;
-          const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-          if (r.ec != std::errc() || r.ptr != tok.data() + tok.size()) {
-            PANOPTES_INPUT_CHECK(col == 0 && !any_data, where(), "'" << tok.substr(0, 20) << "' is not a number");
-            header = true;
-            break;
-          }
-          all.push_back(tok);
-        }
-        for (size_t i = 0; i < wanted.size(); ++i)
-          if (wanted[i] == col) fields[i] = tok;
-        ++col;
-        c = e;
-      }
-      if (header) {
-        if (HeaderTimeUnit(body, header_unit)) *has_header_unit = true;
+    SplitFields(line, separators, &all);
+    if (*columns == 0) {
+      if (!ParseDouble(all[0])) {  // the header row
+        if (HeaderTimeUnit(line, header_unit)) *has_header_unit = true;
         continue;
       }
-      if (col == 0) continue;
-      if (*columns == 0) {
-        *columns = col;
-        for (size_t i = 0; i < wanted.size(); ++i) {
-          if (wanted[i] < 0) wanted[i] = col - 1;
-          PANOPTES_INPUT_CHECK(wanted[i] < col || !required(i), path,
-                               "column " << wanted[i] << " does not exist (" << col << " columns)");
-          if (wanted[i] < col) fields[i] = all[size_t(wanted[i])];
-        }
-        if (file_bytes > 0) *expected_rows = size_t(double(file_bytes) / double(line.size() + 1) * 1.05) + 16;
-        comma_only = body.find_first_of(" \t;") == std::string_view::npos && col > 1;
+      for (const std::string_view tok : all)
+        PANOPTES_INPUT_CHECK(ParseDouble(tok), lines.where(), "'" << tok.substr(0, 20) << "' is not a number");
+      *columns = int(all.size());
+      for (size_t i = 0; i < wanted.size(); ++i) {
+        if (wanted[i] < 0) wanted[i] = *columns - 1;
+        PANOPTES_INPUT_CHECK(wanted[i] < *columns || !required(i), path,
+                             "column " << wanted[i] << " does not exist (" << *columns << " columns)");
       }
-      PANOPTES_INPUT_CHECK(col == *columns, where(), "has " << col << " columns, the first row has " << *columns);
+      if (lines.file_bytes() > 0) *expected_rows = size_t(double(lines.file_bytes()) / double(line.size() + 1) * 1.05) + 16;
+      // Comma-separated files (EuRoC): every comma separates, as in a dataset's data.csv.
+      if (line.find_first_of(" \t;") == std::string_view::npos && *columns > 1) separators = Separators::kComma;
+    } else {
+      PANOPTES_INPUT_CHECK(int(all.size()) == *columns, lines.where(), "has " << all.size() << " columns, the first row has " << *columns);
     }
-    any_data = true;
-    on_row(lineno, fields.data(), wanted.data());
+    for (size_t i = 0; i < wanted.size(); ++i) fields[i] = wanted[i] < int(all.size()) ? all[size_t(wanted[i])] : std::string_view();
+    on_row(lines.line(), fields.data(), wanted.data());
   }
 }
 
@@ -263,11 +162,9 @@ struct Where {
 
 // A number field, or an InputError naming the line.
 double ParseNumber(std::string_view tok, const Where& where) {
-  double v = 0;
-  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  PANOPTES_INPUT_CHECK(r.ec == std::errc() && r.ptr == tok.data() + tok.size() && !tok.empty(), where.str(),
-                       "'" << tok.substr(0, 20) << "' is not a number");
-  return v;
+  const auto v = ParseDouble(tok);
+  PANOPTES_INPUT_CHECK(v, where.str(), "'" << tok.substr(0, 20) << "' is not a number");
+  return *v;
 }
 
 // Timestamps: integers exactly (EuRoC's 1.4e18 ns exceed double's 2^53), decimals as doubles;
@@ -275,9 +172,9 @@ double ParseNumber(std::string_view tok, const Where& where) {
 class TimeColumn {
  public:
   void Add(std::string_view tok, const Where& where) {
-    int64_t i = 0;
-    const auto ri = std::from_chars(tok.data(), tok.data() + tok.size(), i);
-    const bool is_int = ri.ec == std::errc() && ri.ptr == tok.data() + tok.size() && !tok.empty();
+    const auto as_int = ParseInt64(tok);
+    const bool is_int = as_int.has_value();
+    const int64_t i = as_int.value_or(0);
     const double d = is_int ? double(i) : ParseNumber(tok, where);
     PANOPTES_INPUT_CHECK(std::isfinite(d), where.str(), "timestamp is not a finite number");
     if (n_ == 0) first_i_ = i, first_d_ = d;
@@ -401,9 +298,9 @@ ImuRecordFile ReadImuRecord(const std::string& path, const ImuRecordOptions& o) 
                   r.samples.reserve(expected_rows);
                 }
                 time.Add(f[0], where);
-                int64_t ti = 0;
-                const auto ri = std::from_chars(f[0].data(), f[0].data() + f[0].size(), ti);
-                const bool is_int = ri.ec == std::errc() && ri.ptr == f[0].data() + f[0].size();
+                const auto as_int = ParseInt64(f[0]);
+                const bool is_int = as_int.has_value();
+                const int64_t ti = as_int.value_or(0);
                 all_int &= is_int;
                 t_int.push_back(ti);
                 t_file.push_back(is_int ? double(ti) : ParseNumber(f[0], where));

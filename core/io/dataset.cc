@@ -14,6 +14,7 @@
 #include "core/common/error.h"
 #include "core/io/columns.h"
 #include "core/io/pcd.h"
+#include "core/io/text_table.h"
 #include "core/io/yaml_strict.h"
 
 namespace panoptes::io {
@@ -51,43 +52,34 @@ const char* kTargetHeader = "#t_start [ns],t_end [ns],q_W_target_w,q_W_target_x,
 // row one of the `columns` field counts. Calls row(fields, "<path>:<line>").
 template <typename RowFn>
 void ForEachRow(const std::string& path, std::initializer_list<size_t> columns, RowFn row) {
-  std::ifstream f(path);
-  PANOPTES_INPUT_CHECK(f.good(), path, "cannot open file");
-  std::string line;
-  for (int number = 1; std::getline(f, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const size_t first = line.find_first_not_of(" \t");
-    if (first == std::string::npos || line[first] == '#') continue;
-    std::vector<std::string> fields;
-    std::stringstream ss(line);
-    for (std::string field; std::getline(ss, field, ',');) {
-      const size_t a = field.find_first_not_of(" \t"), b = field.find_last_not_of(" \t");
-      fields.push_back(a == std::string::npos ? "" : field.substr(a, b - a + 1));
-    }
-    if (!line.empty() && line.back() == ',') fields.emplace_back();
-    const std::string at = path + ":" + std::to_string(number);
-    if (std::find(columns.begin(), columns.end(), fields.size()) == columns.end()) {
+  TextLines lines(path);
+  std::vector<std::string_view> views;
+  std::vector<std::string> fields;
+  for (std::string_view line; lines.Next(&line);) {
+    if (!IsDataLine(line)) continue;
+    SplitFields(line, Separators::kComma, &views);
+    const std::string at = lines.where();
+    if (std::find(columns.begin(), columns.end(), views.size()) == columns.end()) {
       std::string expected;
       for (size_t c : columns) expected += (expected.empty() ? "" : " or ") + std::to_string(c);
-      throw InputError(at, "expected " + expected + " comma-separated fields, got " + std::to_string(fields.size()));
+      throw InputError(at, "expected " + expected + " comma-separated fields, got " + std::to_string(views.size()));
     }
+    fields.assign(views.begin(), views.end());
     row(fields, at);
   }
 }
 
 int64_t ParseNs(const std::string& s, const std::string& at) {
-  int64_t v = 0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  PANOPTES_INPUT_CHECK(ec == std::errc() && end == s.data() + s.size(), at, "'" << s << "' is not an integer nanosecond timestamp");
-  return v;
+  const auto v = ParseInt64(s);
+  PANOPTES_INPUT_CHECK(v, at, "'" << s << "' is not an integer nanosecond timestamp");
+  return *v;
 }
 
 double ParseNumber(const std::string& s, const std::string& at, bool allow_nan = false) {
-  double v = 0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  PANOPTES_INPUT_CHECK(ec == std::errc() && end == s.data() + s.size(), at, "'" << s << "' is not a number");
-  PANOPTES_INPUT_CHECK(std::isfinite(v) || (allow_nan && std::isnan(v)), at, "'" << s << "' is not finite");
-  return v;
+  const auto v = ParseDouble(s);
+  PANOPTES_INPUT_CHECK(v, at, "'" << s << "' is not a number");
+  PANOPTES_INPUT_CHECK(std::isfinite(*v) || (allow_nan && std::isnan(*v)), at, "'" << s << "' is not finite");
+  return *v;
 }
 
 // EuRoC's IMU row: t [ns], w_xyz [rad/s], a_xyz [m/s^2].
