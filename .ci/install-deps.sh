@@ -8,6 +8,7 @@ PKGS=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth python3
   libopenmpi-dev openmpi-bin chromium
+  libapriltag-dev  # Kalibr's AprilGrid (AprilTag 3 with the 2-bit border family)
   librosbag-storage-dev pluginlib-dev libboost-filesystem-dev  # ROS 1 bags without ROS (its .pc needs pluginlib's headers)
   iproute2 libaravis-dev libusb-1.0-0-dev  # iproute2: the two-camera test's namespace; libusb: aravis-0.8.pc requires it, libaravis-dev does not pull it in
 )

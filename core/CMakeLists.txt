@@ -10,6 +10,7 @@ panoptes_add_library(core
     calib/rangefinder_calibration.cc
     calib/lidar_camera.cc
     calib/chessboard.cc
+    calib/aprilgrid.cc
     calib/corner_refine.cc
     calib/intrinsics.cc
     calib/planar_target.cc
@@ -48,7 +49,7 @@ panoptes_add_library(core
     pano/roi_pipeline.cc
     pano/roi.cc
   PUBLIC_LINKS Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_flann opencv_video
-  PRIVATE_LINKS TBB::tbb yaml-cpp)
+  PRIVATE_LINKS TBB::tbb yaml-cpp apriltag)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
 # The ROI's per-pixel loops take square roots of values known positive: without errno, GCC

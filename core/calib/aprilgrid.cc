@@ -1,0 +1,316 @@
+#include "core/calib/aprilgrid.h"
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+}
+
+#include <bit>
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/calib/chessboard.h"
+#include "core/common/error.h"
+#include "core/io/yaml_strict.h"
+
+namespace panoptes::calib {
+namespace {
+
+constexpr int kCells = 10;  // a tag's side in cells: 6 data bits within Kalibr's 2-bit black border
+
+// tag36h11 as AprilTag 3 ships it (1-bit border, 8 cells at the border) and the same codes with
+// Kalibr's 2-bit border: 10 cells at the border, the bits one cell further in.
+class Kalibr36h11 {
+ public:
+  Kalibr36h11() : stock_(tag36h11_create(), &tag36h11_destroy) {
+    family_ = *stock_;
+    family_.impl = nullptr;
+    family_.width_at_border = stock_->width_at_border + 2;
+    family_.total_width = stock_->total_width + 2;
+    for (uint32_t i = 0; i < stock_->nbits; ++i) bit_x_.push_back(stock_->bit_x[i] + 1), bit_y_.push_back(stock_->bit_y[i] + 1);
+    family_.bit_x = bit_x_.data(), family_.bit_y = bit_y_.data();
+    family_.name = name_;
+  }
+  apriltag_family_t* family() { return &family_; }
+  uint64_t Code(int id) const { return stock_->codes[id]; }
+  int bits() const { return int(stock_->nbits); }
+  // Cell (column, row from the top) of bit i (the code's most significant first) in the 10 x 10 tag.
+  int BitX(int i) const { return int(bit_x_[size_t(i)]); }
+  int BitY(int i) const { return int(bit_y_[size_t(i)]); }
+  // Bit i of id's code: 1 white.
+  bool White(int id, int i) const { return (Code(id) >> (bits() - 1 - i)) & 1u; }
+
+ private:
+  std::unique_ptr<apriltag_family_t, void (*)(apriltag_family_t*)> stock_;
+  apriltag_family_t family_{};
+  std::vector<uint32_t> bit_x_, bit_y_;
+  char name_[24] = "tag36h11_kalibr_border2";
+};
+
+// The tag's lower-left corner in the target frame.
+Eigen::Vector2d TagOrigin(const AprilGridSpec& s, int id) {
+  const double pitch = (1 + s.spacing) * s.tag_size_m;
+  return {(id % s.cols) * pitch, (id / s.cols) * pitch};
+}
+
+// Target point of a tag's cell coordinate (cx, cy): cells from the tag's left and top edges.
+Eigen::Vector2d CellPoint(const AprilGridSpec& s, int id, double cx, double cy) {
+  const double cell = s.tag_size_m / kCells;
+  return TagOrigin(s, id) + Eigen::Vector2d(cx * cell, s.tag_size_m - cy * cell);
+}
+
+// The image at (x, y) with pixel centres at .5 (AprilTag's convention; cornerSubPix's pixels are
+// centred on integers: callers add 0.5).
+double Bilinear(const cv::Mat& gray, double x, double y) {
+  const int x0 = int(std::floor(x - 0.5)), y0 = int(std::floor(y - 0.5));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= gray.cols || y0 + 1 >= gray.rows) return NAN;
+  const double fx = x - 0.5 - x0, fy = y - 0.5 - y0;
+  auto at = [&](int yy, int xx) { return double(gray.at<uint8_t>(yy, xx)); };
+  return (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x0 + 1)) + fy * ((1 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
+}
+
+cv::Point2d Apply(const cv::Matx33d& H, const Eigen::Vector2d& p) {
+  const cv::Vec3d q = H * cv::Vec3d(p.x(), p.y(), 1);
+  return {q[0] / q[2], q[1] / q[2]};
+}
+
+// Corners refined as the X-junctions they are; false where one moved more than `max_move_px`.
+bool RefineCorners(const cv::Mat& gray, std::array<Eigen::Vector2d, 4>* corners, double max_move_px) {
+  const double side = 0.25 * ((*corners)[0] - (*corners)[1]).norm() + 0.25 * ((*corners)[1] - (*corners)[2]).norm() +
+                      0.25 * ((*corners)[2] - (*corners)[3]).norm() + 0.25 * ((*corners)[3] - (*corners)[0]).norm();
+  const int win = std::clamp(int(std::lround(1.5 * side / kCells)), 2, 10);
+  std::vector<cv::Point2f> pts;
+  for (const auto& c : *corners) pts.emplace_back(float(c.x()), float(c.y()));
+  for (const auto& p : pts)
+    if (p.x < win + 1 || p.y < win + 1 || p.x > gray.cols - win - 2 || p.y > gray.rows - win - 2) return false;
+  cv::cornerSubPix(gray, pts, cv::Size(win, win), cv::Size(-1, -1), cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.001));
+  for (int j = 0; j < 4; ++j) {
+    const Eigen::Vector2d r(pts[size_t(j)].x, pts[size_t(j)].y);
+    if ((r - (*corners)[size_t(j)]).norm() > max_move_px) return false;
+    (*corners)[size_t(j)] = r;
+  }
+  return true;
+}
+
+// Each corner is the X-junction a visible one is: dark towards the tag's centre and beyond it (the
+// joining square), light on either side (the gaps). False for a corner under an occluder or off
+// the board's print.
+bool CornersAreJunctions(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& c) {
+  const Eigen::Vector2d centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+  for (const auto& p : c) {
+    const double reach = 0.07 * (p - centre).norm() * std::sqrt(2.0);  // 0.7 of a cell (the tag's half diagonal is 5 sqrt 2 cells)
+    const Eigen::Vector2d in = (centre - p).normalized() * reach, side(-in.y(), in.x());
+    const double dark = std::max(Bilinear(gray, (p + in).x() + 0.5, (p + in).y() + 0.5), Bilinear(gray, (p - in).x() + 0.5, (p - in).y() + 0.5));
+    const double light = std::min(Bilinear(gray, (p + side).x() + 0.5, (p + side).y() + 0.5), Bilinear(gray, (p - side).x() + 0.5, (p - side).y() + 0.5));
+    if (!(light - dark > 20)) return false;  // NaN off the image fails too
+  }
+  return true;
+}
+
+// The tag `id` read where the homography H (target plane -> image) puts it: its bits against the
+// id's code; -1 when it cannot be read (off the image, no contrast).
+int BitErrors(const cv::Mat& gray, const cv::Matx33d& H, const AprilGridSpec& s, int id, const Kalibr36h11& f) {
+  double black = 0, white = 0;
+  int nb = 0, nw = 0;
+  for (int k = 0; k < kCells; ++k)
+    for (auto [cx, cy] : {std::pair{k + 0.5, 0.5}, {k + 0.5, kCells - 0.5}, {0.5, k + 0.5}, {kCells - 0.5, k + 0.5}}) {
+      const cv::Point2d p = Apply(H, CellPoint(s, id, cx, cy));
+      if (const double v = Bilinear(gray, p.x + 0.5, p.y + 0.5); std::isfinite(v)) black += v, ++nb;
+    }
+  // The white gap beside each edge, away from the joining squares.
+  const double out = -0.5 * s.spacing * kCells;
+  for (int k = 2; k < kCells - 2; ++k)
+    for (auto [cx, cy] : {std::pair{k + 0.5, out}, {k + 0.5, kCells - out}, {out, k + 0.5}, {kCells - out, k + 0.5}}) {
+      const cv::Point2d p = Apply(H, CellPoint(s, id, cx, cy));
+      if (const double v = Bilinear(gray, p.x + 0.5, p.y + 0.5); std::isfinite(v)) white += v, ++nw;
+    }
+  if (nb < 2 * kCells || nw < kCells) return -1;
+  black /= nb, white /= nw;
+  if (white - black < 10) return -1;
+  const double threshold = 0.5 * (black + white);
+  int errors = 0;
+  for (int i = 0; i < f.bits(); ++i) {
+    const cv::Point2d p = Apply(H, CellPoint(s, id, f.BitX(i) + 0.5, f.BitY(i) + 0.5));
+    const double v = Bilinear(gray, p.x + 0.5, p.y + 0.5);
+    if (!std::isfinite(v)) return -1;
+    errors += (v > threshold) != f.White(id, i);
+  }
+  return errors;
+}
+
+}  // namespace
+
+bool AprilGridSpec::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (cols < 1 || rows < 1 || cols * rows > 587) os << "a grid of " << cols << "x" << rows << " tags (1 to 587 tags: tag36h11 has 587 codes)";
+  else if (!(tag_size_m > 0) || !std::isfinite(tag_size_m)) os << "tag size " << tag_size_m << " m must be > 0";
+  else if (!(spacing > 0 && spacing < 2)) os << "spacing " << spacing << " (the gap over the tag size) must be in (0, 2)";
+  else return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+std::string AprilGridSpec::Text() const {
+  std::ostringstream os;
+  os << "aprilgrid:" << cols << "x" << rows << ":" << tag_size_m << ":" << spacing;
+  return os.str();
+}
+
+bool AprilGridOptions::IsValid(std::string* why) const {
+  if (max_bit_errors_recovered >= 0 && max_bit_errors_recovered <= 5) return true;
+  if (why) *why = "max_bit_errors_recovered must be in 0..5 (tag36h11's codes differ in at least 11 bits)";
+  return false;
+}
+
+AprilGridSpec ParseAprilGridSpec(const std::string& text, const std::string& where) {
+  AprilGridSpec s;
+  char x = 0;
+  std::istringstream is(text);
+  std::string head;
+  const bool ok = std::getline(is, head, ':') && head == "aprilgrid" && (is >> s.cols >> x >> s.rows) && x == 'x' && is.get() == ':' &&
+                  (is >> s.tag_size_m) && is.get() == ':' && (is >> s.spacing) && is.peek() == EOF;
+  PANOPTES_INPUT_CHECK(ok, where, "'" << text << "' is not aprilgrid:COLSxROWS:TAG_SIZE_M:SPACING (e.g. aprilgrid:6x6:0.088:0.3)");
+  std::string why;
+  PANOPTES_INPUT_CHECK(s.IsValid(&why), where, why);
+  return s;
+}
+
+AprilGridSpec ReadKalibrAprilGridYaml(const std::string& path) {
+  const YAML::Node root = io::yaml::Load(path);
+  io::yaml::CheckKeys(root, {"target_type", "tagCols", "tagRows", "tagSize", "tagSpacing", "codeOffset"}, path);
+  const std::string type = io::yaml::Required<std::string>(root, "target_type", path);
+  PANOPTES_INPUT_CHECK(type == "aprilgrid", path + ": target_type", "'" << type << "' is not 'aprilgrid'");
+  AprilGridSpec s;
+  s.cols = io::yaml::Required<int>(root, "tagCols", path), s.rows = io::yaml::Required<int>(root, "tagRows", path);
+  s.tag_size_m = io::yaml::Required<double>(root, "tagSize", path), s.spacing = io::yaml::Required<double>(root, "tagSpacing", path);
+  if (root["codeOffset"]) PANOPTES_INPUT_CHECK(root["codeOffset"].as<int>() == 0, path + ": codeOffset", "only 0 (the first tag is id 0)");
+  std::string why;
+  PANOPTES_INPUT_CHECK(s.IsValid(&why), path, why);
+  return s;
+}
+
+Eigen::Vector3d AprilGridCorner(const AprilGridSpec& s, int id, int corner) {
+  const Eigen::Vector2d o = TagOrigin(s, id);
+  const double d = s.tag_size_m;
+  const Eigen::Vector2d offset[4] = {{0, 0}, {d, 0}, {d, d}, {0, d}};
+  const Eigen::Vector2d p = o + offset[corner];
+  return {p.x(), p.y(), 0};
+}
+
+std::vector<AprilTagSighting> DetectAprilGrid(const cv::Mat& image, const AprilGridSpec& spec, const AprilGridOptions& o) {
+  const cv::Mat gray = ToGray8(image, false);
+  Kalibr36h11 family;
+  std::unique_ptr<apriltag_detector_t, void (*)(apriltag_detector_t*)> td(apriltag_detector_create(), &apriltag_detector_destroy);
+  apriltag_detector_add_family_bits(td.get(), family.family(), 2);
+  td->quad_decimate = 1, td->quad_sigma = 0, td->refine_edges = true, td->nthreads = 1;
+  // The white grown by a pixel: the joining squares no longer touch the tags' corners.
+  cv::Mat grown;
+  cv::dilate(gray, grown, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  image_u8_t im{grown.cols, grown.rows, int32_t(grown.step), grown.data};
+  std::unique_ptr<zarray_t, void (*)(zarray_t*)> dets(apriltag_detector_detect(td.get(), &im), &apriltag_detections_destroy);
+
+  std::vector<std::optional<AprilTagSighting>> found(size_t(spec.Tags()));
+  std::vector<float> margin(size_t(spec.Tags()), -1);
+  for (int i = 0; i < zarray_size(dets.get()); ++i) {
+    apriltag_detection_t* d;
+    zarray_get(dets.get(), i, &d);
+    if (d->id < 0 || d->id >= spec.Tags() || d->decision_margin <= margin[size_t(d->id)]) continue;
+    AprilTagSighting t;
+    t.id = d->id, t.bit_errors = d->hamming;
+    for (int j = 0; j < 4; ++j) t.corners[size_t(j)] = {d->p[j][0], d->p[j][1]};
+    const double side = (t.corners[0] - t.corners[1]).norm();
+    // The quad is the grown image's: its corners lie about 1.4 px inside the tag's.
+    if (!RefineCorners(gray, &t.corners, 2.0 + 0.5 * side / kCells) || !CornersAreJunctions(gray, t.corners)) continue;
+    found[size_t(d->id)] = t, margin[size_t(d->id)] = d->decision_margin;
+  }
+
+  // The grid's pass: a missed tag predicted from the found ones within two tags of it.
+  for (bool grew = o.recover; grew;) {
+    grew = false;
+    for (int id = 0; id < spec.Tags(); ++id) {
+      if (found[size_t(id)]) continue;
+      // The nearest ring of found tags that gives two tags or more: the lens bends the plane less
+      // over a short reach.
+      std::vector<cv::Point2d> target, pixels;
+      for (int reach = 1; reach <= 2 && target.size() < 8; ++reach) {
+        target.clear(), pixels.clear();
+        for (int other = 0; other < spec.Tags(); ++other)
+          if (found[size_t(other)] && std::abs(other % spec.cols - id % spec.cols) <= reach && std::abs(other / spec.cols - id / spec.cols) <= reach)
+            for (int j = 0; j < 4; ++j) {
+              const Eigen::Vector3d p = AprilGridCorner(spec, other, j);
+              target.emplace_back(p.x(), p.y()), pixels.emplace_back(found[size_t(other)]->corners[size_t(j)].x(), found[size_t(other)]->corners[size_t(j)].y());
+            }
+      }
+      if (target.size() < 8) continue;
+      const cv::Mat Hm = cv::findHomography(target, pixels, 0);
+      if (Hm.empty()) continue;
+      // Its corners where the neighbours put them, refined as X-junctions; its bits read through
+      // the homography of those four corners (the lens bends the neighbours' plane).
+      AprilTagSighting t;
+      t.id = id, t.from_grid = true;
+      for (int j = 0; j < 4; ++j) {
+        const cv::Point2d p = Apply(cv::Matx33d(Hm), AprilGridCorner(spec, id, j).head<2>());
+        t.corners[size_t(j)] = {p.x, p.y};
+      }
+      const double side = (t.corners[0] - t.corners[1]).norm();
+      if (!RefineCorners(gray, &t.corners, 1.0 + 0.8 * side / kCells) || !CornersAreJunctions(gray, t.corners)) continue;
+      std::vector<cv::Point2f> from, to;
+      for (int j = 0; j < 4; ++j) {
+        const Eigen::Vector3d p = AprilGridCorner(spec, id, j);
+        from.emplace_back(float(p.x()), float(p.y())), to.emplace_back(float(t.corners[size_t(j)].x()), float(t.corners[size_t(j)].y()));
+      }
+      t.bit_errors = BitErrors(gray, cv::Matx33d(cv::getPerspectiveTransform(from, to)), spec, id, family);
+      if (t.bit_errors < 0 || t.bit_errors > o.max_bit_errors_recovered) continue;
+      found[size_t(id)] = t;
+      grew = true;
+    }
+  }
+  std::vector<AprilTagSighting> out;
+  for (auto& f : found)
+    if (f) out.push_back(*f);
+  return out;
+}
+
+CalibrationView AprilGridView(const AprilGridSpec& spec, const std::vector<AprilTagSighting>& tags, const std::string& name) {
+  CalibrationView v;
+  v.name = name;
+  for (const auto& t : tags)
+    for (int j = 0; j < 4; ++j) v.object_points.push_back(AprilGridCorner(spec, t.id, j)), v.image_points.push_back(t.corners[size_t(j)]);
+  return v;
+}
+
+cv::Mat DrawAprilGrid(const AprilGridSpec& s, double px_per_m, double* margin_m) {
+  Kalibr36h11 f;
+  const double gap = s.spacing * s.tag_size_m, margin = 2 * gap;
+  const double width = s.cols * s.tag_size_m + (s.cols - 1) * gap + 2 * margin, height = s.rows * s.tag_size_m + (s.rows - 1) * gap + 2 * margin;
+  cv::Mat img(int(std::ceil(height * px_per_m)), int(std::ceil(width * px_per_m)), CV_8UC1, cv::Scalar(255));
+  // A target-frame rectangle [x0, x1] x [y0, y1], black.
+  auto fill = [&](double x0, double y0, double x1, double y1) {
+    const cv::Point a(int(std::lround((x0 + margin) * px_per_m)), int(std::lround(img.rows - (y1 + margin) * px_per_m)));
+    const cv::Point b(int(std::lround((x1 + margin) * px_per_m)), int(std::lround(img.rows - (y0 + margin) * px_per_m)));
+    cv::rectangle(img, cv::Rect(a, b), cv::Scalar(0), cv::FILLED);
+  };
+  const double pitch = (1 + s.spacing) * s.tag_size_m, cell = s.tag_size_m / kCells;
+  for (int i = 0; i <= s.cols; ++i)
+    for (int j = 0; j <= s.rows; ++j) fill(i * pitch - gap, j * pitch - gap, i * pitch, j * pitch);  // the joining squares
+  for (int id = 0; id < s.Tags(); ++id) {
+    const Eigen::Vector2d o = TagOrigin(s, id);
+    fill(o.x(), o.y(), o.x() + s.tag_size_m, o.y() + s.tag_size_m);
+    for (int i = 0; i < f.bits(); ++i)
+      if (f.White(id, i)) {
+        const Eigen::Vector2d lo = CellPoint(s, id, f.BitX(i), f.BitY(i) + 1);  // the cell's lower-left
+        cv::rectangle(img, cv::Rect(cv::Point(int(std::lround((lo.x() + margin) * px_per_m)), int(std::lround(img.rows - (lo.y() + cell + margin) * px_per_m))),
+                                    cv::Point(int(std::lround((lo.x() + cell + margin) * px_per_m)), int(std::lround(img.rows - (lo.y() + margin) * px_per_m)))),
+                      cv::Scalar(255), cv::FILLED);
+      }
+  }
+  if (margin_m) *margin_m = margin;
+  return img;
+}
+
+}  // namespace panoptes::calib
