@@ -1,5 +1,7 @@
 #include "scenes/target_generator.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -30,8 +32,10 @@ Eigen::Vector3d TargetSurfacePoint(const TargetOptions& o, double x, double y) {
   return {x, y, z};
 }
 
-Scene MakeChessboardTarget(const TargetOptions& o) {
-  Scene scene;
+namespace {
+
+// The heated plate's paint and the polished metal of its squares.
+std::vector<Material> TargetMaterials(const TargetOptions& o) {
   Material plate, squares;
   plate.name = "heated_plate";
   plate.vis_albedo.setConstant(float(o.plate_vis_albedo));
@@ -43,7 +47,20 @@ Scene MakeChessboardTarget(const TargetOptions& o) {
   squares.swir_reflectance = float(o.square_swir_reflectance);
   squares.lwir_emissivity = float(o.square_emissivity);
   squares.temperature_K = float(std::isnan(o.square_temperature_K) ? o.plate_temperature_K : o.square_temperature_K);
-  scene.materials = {plate, squares};
+  return {plate, squares};
+}
+
+void AddQuad(Mesh& m, const std::array<Eigen::Vector3d, 4>& corners) {
+  const uint32_t base = uint32_t(m.positions.size());
+  for (const auto& c : corners) m.positions.push_back(c.cast<float>());
+  m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+}
+
+}  // namespace
+
+Scene MakeChessboardTarget(const TargetOptions& o) {
+  Scene scene;
+  scene.materials = TargetMaterials(o);
 
   // Grid breakpoints: the plate edges and every 1/subdivisions of a square over the board.
   const double s = o.square_m;
@@ -67,12 +84,37 @@ Scene MakeChessboardTarget(const TargetOptions& o) {
       const int a = int(std::floor(cx / s)) + 1, b = int(std::floor(cy / s)) + 1;
       const bool on_board = a >= 0 && a <= o.cols && b >= 0 && b <= o.rows;
       Mesh& m = (on_board && (a + b) % 2 == 0) ? msquares : mplate;
-      const uint32_t base = uint32_t(m.positions.size());
-      for (auto [x, y] : {std::pair{xs[i], ys[j]}, {xs[i + 1], ys[j]}, {xs[i + 1], ys[j + 1]}, {xs[i], ys[j + 1]}})
-        m.positions.push_back(TargetSurfacePoint(o, x, y).cast<float>());
-      m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+      AddQuad(m, {TargetSurfacePoint(o, xs[i], ys[j]), TargetSurfacePoint(o, xs[i + 1], ys[j]), TargetSurfacePoint(o, xs[i + 1], ys[j + 1]),
+                  TargetSurfacePoint(o, xs[i], ys[j + 1])});
     }
   scene.meshes = {mplate, msquares};
+  scene.node_count = 2;
+  return scene;
+}
+
+Scene MakeAprilGridTarget(const calib::AprilGridSpec& grid, const TargetOptions& o) {
+  Scene scene;
+  scene.materials = TargetMaterials(o);
+  const auto dark = calib::AprilGridDarkRegions(grid);
+  const Eigen::AlignedBox2d extent = calib::AprilGridExtent(grid);
+  // Every edge of the pattern splits the plate; each cell is paint or metal by its centre.
+  std::vector<double> xs{extent.min().x(), extent.max().x()}, ys{extent.min().y(), extent.max().y()};
+  for (const auto& b : dark) xs.push_back(b.min().x()), xs.push_back(b.max().x()), ys.push_back(b.min().y()), ys.push_back(b.max().y());
+  for (auto* v : {&xs, &ys}) {
+    std::sort(v->begin(), v->end());
+    v->erase(std::unique(v->begin(), v->end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }), v->end());
+  }
+  Mesh paint, metal;
+  paint.name = "plate", paint.material = 0;
+  metal.name = "squares", metal.material = 1;
+  for (size_t j = 0; j + 1 < ys.size(); ++j)
+    for (size_t i = 0; i + 1 < xs.size(); ++i) {
+      const Eigen::Vector2d centre(0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1]));
+      const bool is_dark = std::any_of(dark.begin(), dark.end(), [&](const Eigen::AlignedBox2d& b) { return b.contains(centre); });
+      AddQuad(is_dark ? paint : metal, {Eigen::Vector3d(xs[i], ys[j], 0), Eigen::Vector3d(xs[i + 1], ys[j], 0), Eigen::Vector3d(xs[i + 1], ys[j + 1], 0),
+                                        Eigen::Vector3d(xs[i], ys[j + 1], 0)});
+    }
+  scene.meshes = {paint, metal};
   scene.node_count = 2;
   return scene;
 }

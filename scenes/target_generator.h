@@ -11,6 +11,7 @@
 
 #include <string>
 
+#include "core/calib/aprilgrid.h"
 #include "scenes/scene.h"
 
 namespace panoptes::scenes {
@@ -37,6 +38,14 @@ struct TargetOptions {
 
 // The target as a Scene in its own frame (two meshes: "plate" and "squares").
 Scene MakeChessboardTarget(const TargetOptions& options);
+
+// Kalibr's AprilGrid as the same heated plate (calib/aprilgrid.h): its dark regions in the plate's
+// paint, the light print in the squares' polished metal, coplanar (a grid of cells split at every
+// edge of the pattern, each one or the other), out to the margin of AprilGridExtent. Its frame is
+// Kalibr's target frame (x right, y up, the front facing +z: view it from +z). Visible / SWIR: dark
+// tags on a light print; LWIR: the hot paint bright, the tags' pattern inverted. Only the
+// material fields of `materials` are used (warp must be 0).
+Scene MakeAprilGridTarget(const calib::AprilGridSpec& grid, const TargetOptions& materials);
 
 // Position on the (possibly warped) plate surface of the target-frame point (x, y), metres.
 Eigen::Vector3d TargetSurfacePoint(const TargetOptions& options, double x, double y);

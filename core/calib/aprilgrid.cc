@@ -11,6 +11,8 @@ extern "C" {
 #include <optional>
 #include <sstream>
 
+#include <tbb/parallel_for.h>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -203,7 +205,7 @@ Eigen::Vector3d AprilGridCorner(const AprilGridSpec& s, int id, int corner) {
 }
 
 std::vector<AprilTagSighting> DetectAprilGrid(const cv::Mat& image, const AprilGridSpec& spec, const AprilGridOptions& o) {
-  const cv::Mat gray = ToGray8(image, false);
+  const cv::Mat gray = ToGray8(image, o.invert);
   Kalibr36h11 family;
   std::unique_ptr<apriltag_detector_t, void (*)(apriltag_detector_t*)> td(apriltag_detector_create(), &apriltag_detector_destroy);
   apriltag_detector_add_family_bits(td.get(), family.family(), 2);
@@ -276,6 +278,22 @@ std::vector<AprilTagSighting> DetectAprilGrid(const cv::Mat& image, const AprilG
   return out;
 }
 
+BoardDetections DetectAprilGridViews(const std::vector<NamedImage>& images, const AprilGridSpec& spec, const AprilGridOptions& o) {
+  std::vector<std::vector<AprilTagSighting>> tags(images.size());
+  tbb::parallel_for(size_t(0), images.size(), [&](size_t i) { tags[i] = DetectAprilGrid(images[i].image, spec, o); });
+  BoardDetections d;
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (int(tags[i].size()) < o.min_tags) {
+      d.failures.push_back(images[i].name + ": " + std::to_string(tags[i].size()) + " tags of the " + spec.Text() + " found (a view needs " +
+                           std::to_string(o.min_tags) + ")");
+      continue;
+    }
+    d.views.push_back(AprilGridView(spec, tags[i], images[i].name));
+    d.source_index.push_back(int(i));
+  }
+  return d;
+}
+
 CalibrationView AprilGridView(const AprilGridSpec& spec, const std::vector<AprilTagSighting>& tags, const std::string& name) {
   CalibrationView v;
   v.name = name;
@@ -284,30 +302,39 @@ CalibrationView AprilGridView(const AprilGridSpec& spec, const std::vector<April
   return v;
 }
 
-cv::Mat DrawAprilGrid(const AprilGridSpec& s, double px_per_m, double* margin_m) {
+std::vector<Eigen::AlignedBox2d> AprilGridDarkRegions(const AprilGridSpec& s) {
   Kalibr36h11 f;
-  const double gap = s.spacing * s.tag_size_m, margin = 2 * gap;
-  const double width = s.cols * s.tag_size_m + (s.cols - 1) * gap + 2 * margin, height = s.rows * s.tag_size_m + (s.rows - 1) * gap + 2 * margin;
-  cv::Mat img(int(std::ceil(height * px_per_m)), int(std::ceil(width * px_per_m)), CV_8UC1, cv::Scalar(255));
-  // A target-frame rectangle [x0, x1] x [y0, y1], black.
-  auto fill = [&](double x0, double y0, double x1, double y1) {
-    const cv::Point a(int(std::lround((x0 + margin) * px_per_m)), int(std::lround(img.rows - (y1 + margin) * px_per_m)));
-    const cv::Point b(int(std::lround((x1 + margin) * px_per_m)), int(std::lround(img.rows - (y0 + margin) * px_per_m)));
-    cv::rectangle(img, cv::Rect(a, b), cv::Scalar(0), cv::FILLED);
-  };
-  const double pitch = (1 + s.spacing) * s.tag_size_m, cell = s.tag_size_m / kCells;
+  std::vector<Eigen::AlignedBox2d> dark;
+  const double gap = s.spacing * s.tag_size_m, pitch = (1 + s.spacing) * s.tag_size_m;
+  auto box = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { dark.emplace_back(a.cwiseMin(b), a.cwiseMax(b)); };
   for (int i = 0; i <= s.cols; ++i)
-    for (int j = 0; j <= s.rows; ++j) fill(i * pitch - gap, j * pitch - gap, i * pitch, j * pitch);  // the joining squares
+    for (int j = 0; j <= s.rows; ++j) box({i * pitch - gap, j * pitch - gap}, {i * pitch, j * pitch});  // the joining squares
   for (int id = 0; id < s.Tags(); ++id) {
-    const Eigen::Vector2d o = TagOrigin(s, id);
-    fill(o.x(), o.y(), o.x() + s.tag_size_m, o.y() + s.tag_size_m);
+    // The border: two rows at the top and bottom, two columns between them on either side.
+    box(CellPoint(s, id, 0, 0), CellPoint(s, id, kCells, 2));
+    box(CellPoint(s, id, 0, kCells - 2), CellPoint(s, id, kCells, kCells));
+    box(CellPoint(s, id, 0, 2), CellPoint(s, id, 2, kCells - 2));
+    box(CellPoint(s, id, kCells - 2, 2), CellPoint(s, id, kCells, kCells - 2));
     for (int i = 0; i < f.bits(); ++i)
-      if (f.White(id, i)) {
-        const Eigen::Vector2d lo = CellPoint(s, id, f.BitX(i), f.BitY(i) + 1);  // the cell's lower-left
-        cv::rectangle(img, cv::Rect(cv::Point(int(std::lround((lo.x() + margin) * px_per_m)), int(std::lround(img.rows - (lo.y() + cell + margin) * px_per_m))),
-                                    cv::Point(int(std::lround((lo.x() + cell + margin) * px_per_m)), int(std::lround(img.rows - (lo.y() + margin) * px_per_m)))),
-                      cv::Scalar(255), cv::FILLED);
-      }
+      if (!f.White(id, i)) box(CellPoint(s, id, f.BitX(i), f.BitY(i)), CellPoint(s, id, f.BitX(i) + 1, f.BitY(i) + 1));
+  }
+  return dark;
+}
+
+Eigen::AlignedBox2d AprilGridExtent(const AprilGridSpec& s) {
+  const double gap = s.spacing * s.tag_size_m, margin = 2 * gap;
+  const Eigen::Vector2d size(s.cols * s.tag_size_m + (s.cols - 1) * gap, s.rows * s.tag_size_m + (s.rows - 1) * gap);
+  return {Eigen::Vector2d::Constant(-margin), size + Eigen::Vector2d::Constant(margin)};
+}
+
+cv::Mat DrawAprilGrid(const AprilGridSpec& s, double px_per_m, double* margin_m) {
+  const Eigen::AlignedBox2d extent = AprilGridExtent(s);
+  const double margin = -extent.min().x();
+  cv::Mat img(int(std::ceil(extent.sizes().y() * px_per_m)), int(std::ceil(extent.sizes().x() * px_per_m)), CV_8UC1, cv::Scalar(255));
+  for (const auto& b : AprilGridDarkRegions(s)) {
+    const cv::Point tl(int(std::lround((b.min().x() + margin) * px_per_m)), int(std::lround(img.rows - (b.max().y() + margin) * px_per_m)));
+    const cv::Point br(int(std::lround((b.max().x() + margin) * px_per_m)), int(std::lround(img.rows - (b.min().y() + margin) * px_per_m)));
+    cv::rectangle(img, cv::Rect(tl, br), cv::Scalar(0), cv::FILLED);
   }
   if (margin_m) *margin_m = margin;
   return img;

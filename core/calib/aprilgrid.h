@@ -21,8 +21,10 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
 
 namespace panoptes::calib {
@@ -56,6 +58,8 @@ struct AprilTagSighting {
 struct AprilGridOptions {
   int max_bit_errors_recovered = 4;  // of 36 (tag36h11's codes differ in at least 11)
   bool recover = true;               // the grid pass
+  bool invert = false;               // a heated target in LWIR: the pattern is negative
+  int min_tags = 4;                  // a view with fewer is not used
   bool IsValid(std::string* why) const;
 };
 
@@ -63,8 +67,19 @@ struct AprilGridOptions {
 // the target's and are dropped), in id order.
 std::vector<AprilTagSighting> DetectAprilGrid(const cv::Mat& image, const AprilGridSpec& spec, const AprilGridOptions& options = {});
 
+// Every image's tags (in parallel; the result does not depend on the thread count) as
+// calibration views; an image with fewer than options.min_tags is a failure ("<name>: ...").
+BoardDetections DetectAprilGridViews(const std::vector<NamedImage>& images, const AprilGridSpec& spec, const AprilGridOptions& options = {});
+
 // The sightings as a calibration view: each corner with its target point.
 CalibrationView AprilGridView(const AprilGridSpec& spec, const std::vector<AprilTagSighting>& tags, const std::string& name);
+
+// The target's dark regions in the target frame, disjoint: each tag's 2-bit border (4 boxes) and
+// black bits, and the joining squares in every gap crossing (the grid's outer ones included). The
+// rest of the print, out to a margin of two gaps, is light.
+std::vector<Eigen::AlignedBox2d> AprilGridDarkRegions(const AprilGridSpec& spec);
+// The printed extent: [-margin, width + margin] x [-margin, height + margin], margin two gaps.
+Eigen::AlignedBox2d AprilGridExtent(const AprilGridSpec& spec);
 
 // The target as an image (white margin of one gap around the grid, `px_per_m` pixels a metre),
 // drawn cell by cell from the family's codes, for printing and for the tests that warp it into

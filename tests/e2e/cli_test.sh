@@ -185,6 +185,38 @@ PY
 # Bad input: one line, exit code 2, naming the input.
 expect_error "'frobnicate' is not a subcommand of panoptes (known: " "$bin" frobnicate
 expect_error "'frobnicate' is not a subcommand of panoptes calibrate (known: " "$bin" calibrate frobnicate
+# Kalibr's AprilGrid: the target generated, 9 views rendered in VIS and LWIR (the heated plate: the
+# pattern inverted), calibrated from the tags' corners: the issue's bounds (fx within 1e-3, the
+# principal point within 0.5 px of the truth) and every estimate within 4 of its own std.
+"$bin" generate target --board aprilgrid:6x6:0.088:0.3 --out "$tmp/aprilgrid.gltf" --print "$tmp/aprilgrid.png" --dpi 100
+check "generate target --board aprilgrid: the scene and the print" test -s "$tmp/aprilgrid.gltf" -a -s "$tmp/aprilgrid.png"
+i=0
+while read -r pose; do
+  for band in vis lwir; do
+    # shellcheck disable=SC2086
+    "$bin" render --scene "$tmp/aprilgrid.gltf" --camera "$tmp/cam.yaml" --band $band --T_world_cam $pose \
+        --out "$tmp/ag_${band}_$i.png" --spp 4 --seed $i --frame $i </dev/null >"$tmp/render.log" 2>&1 || cat "$tmp/render.log"
+  done
+  i=$((i + 1))
+done < <(python3 "$E2E_DIR/aprilgrid_poses.py")
+for band in vis lwir; do
+  "$bin" calibrate intrinsics --images "$tmp/ag_${band}_*.png" --board aprilgrid:6x6:0.088:0.3 --band $band \
+      --json "$tmp/ag_$band.json" >"$tmp/ag_$band.log" 2>&1 || cat "$tmp/ag_$band.log"
+  check "calibrate intrinsics --board aprilgrid ($band): the truth within the issue's bounds and 4 sd" python3 - "$tmp/ag_$band.json" <<'PY'
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+fx_rel = abs(j["fx"] / 700 - 1)
+pp = math.hypot(j["cx"] - 319.5, j["cy"] - 255.5)
+print(f"  {j['views_used']} views, rms {j['rms_px']:.3f} px, fx {j['fx']:.3f} ({fx_rel:.1e}), principal point {pp:.3f} px off")
+ok = j["views_used"] == 9 and fx_rel < 1e-3 and pp < 0.5
+for key, truth in [("fx", 700.0), ("fy", 700.0), ("cx", 319.5), ("cy", 255.5)]:
+    ok &= abs(j[key] - truth) < 4 * j["std"][key]
+sys.exit(0 if ok else 1)
+PY
+done
+expect_error "is not aprilgrid:COLSxROWS:TAG_SIZE_M:SPACING" "$bin" calibrate intrinsics --images "$tmp/ag_vis_0.png" --board aprilgrid:6x6:0.088
+expect_error "a chessboard needs its square side" "$bin" calibrate intrinsics --images "$tmp/view_0.png" --board 9x6
+
 # A user's own VLP-16 capture (the real one): described, converted; what is not one is named.
 real_pcap=$src/tests/data/vlp16-real/vlp16_capture.pcap
 "$bin" lidar info --pcap "$real_pcap" >"$tmp/lidar_info.txt" 2>&1

@@ -9,6 +9,7 @@
 
 #include "core/io/files.h"
 #include "core/calib/camera_pair.h"
+#include "core/calib/aprilgrid.h"
 #include "core/calib/chessboard.h"
 #include "core/calib/intrinsics.h"
 #include "core/calib/rig_calibration.h"
@@ -378,12 +379,13 @@ void RegisterCalibrate(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = cal->add_subcommand("intrinsics", "Intrinsic calibration (pinhole + Brown-Conrady k1 k2 p1 p2 k3) from "
-                                                "chessboard images: photographs of a printed board or rendered views.");
+                                                "chessboard or AprilGrid images: photographs of a printed board or rendered views.");
   cmd->add_option("--images", o->images, "image files or quoted globs ('dir/*.png'); 8/16-bit, grey or colour")
       ->required()->expected(1, -1);
-  cmd->add_option("--board", o->board, "inner corners <cols>x<rows>, e.g. 9x6")->required();
-  cmd->add_option("--square", o->square, "square side, metres (sets the unit of the board poses)")->required()
-      ->check(Positive());
+  cmd->add_option("--board", o->board, "a chessboard's inner corners <cols>x<rows> (e.g. 9x6, with --square), or Kalibr's "
+                                       "AprilGrid aprilgrid:COLSxROWS:TAG_SIZE_M:SPACING (e.g. aprilgrid:6x6:0.088:0.3; partial views used)")
+      ->required();
+  cmd->add_option("--square", o->square, "chessboard square side, metres (sets the unit of the board poses)")->check(Positive());
   cmd->add_option("--band", o->band, "vis | swir | lwir; lwir inverts the image before detection (heated "
                                      "target: the pattern is negative)")->check(CLI::IsMember({"vis", "swir", "lwir"}));
   cmd->add_option("--out", o->out, "camera YAML to write (OpenCV layout + std devs, docs/formats.md)");
@@ -403,16 +405,25 @@ void RegisterCalibrate(CLI::App& app) {
   cmd->add_option("--outlier-factor", o->io.outlier_view_factor,
                   "reject views whose RMS exceeds this multiple of the median view RMS; <= 0 keeps all")->capture_default_str();
   cmd->callback([o] {
+    const bool aprilgrid = o->board.rfind("aprilgrid:", 0) == 0;
     calib::ChessboardOptions co;
-    ParseBoard(o->board, &co.cols, &co.rows);
-    co.invert = o->band == "lwir";
-    RequireValid(co, "--board");
+    calib::AprilGridSpec grid;
+    if (aprilgrid) {
+      grid = calib::ParseAprilGridSpec(o->board, "--board");
+    } else {
+      ParseBoard(o->board, &co.cols, &co.rows);
+      co.invert = o->band == "lwir";
+      RequireValid(co, "--board");
+      PANOPTES_INPUT_CHECK(o->square > 0, "--square", "a chessboard needs its square side (--square M)");
+    }
     o->io.loss = o->loss == "huber" ? calib::IntrinsicsOptions::Loss::kHuber
                  : o->loss == "cauchy" ? calib::IntrinsicsOptions::Loss::kCauchy
                                        : calib::IntrinsicsOptions::Loss::kNone;
     RequireValid(o->io, "calibrate intrinsics");
     const std::vector<calib::NamedImage> images = io::LoadImages(io::ExpandImagePaths(o->images));
-    const auto det = calib::DetectBoardViews(images, co, o->square);
+    calib::AprilGridOptions go;
+    go.invert = o->band == "lwir";
+    const auto det = aprilgrid ? calib::DetectAprilGridViews(images, grid, go) : calib::DetectBoardViews(images, co, o->square);
     ReportDetections(det, co.cols);
     PANOPTES_INPUT_CHECK(!det.views.empty(), "calibration", "the " << o->board << " board was not found in any of the "
                                                                     << images.size() << " images");

@@ -1,5 +1,8 @@
 #include <memory>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/calib/aprilgrid.h"
 #include "core/common/error.h"
 #include "scenes/city_generator.h"
 #include "scenes/gltf_writer.h"
@@ -13,9 +16,15 @@ void RegisterGenerate(CLI::App& app) {
   gen->require_subcommand(1);
   auto t = std::make_shared<scenes::TargetOptions>();
   auto out = std::make_shared<std::string>();
-  auto* cmd = gen->add_subcommand("target", "Heated chessboard calibration target: a black high-emissivity plate "
-                                            "with polished low-emissivity squares (docs/formats.md).");
+  auto board = std::make_shared<std::string>(), print = std::make_shared<std::string>();
+  auto dpi = std::make_shared<double>(300);
+  auto* cmd = gen->add_subcommand("target", "Heated calibration target: a black high-emissivity plate with polished low-emissivity "
+                                            "squares (docs/formats.md), a chessboard or Kalibr's AprilGrid.");
   cmd->add_option("--out", *out, "output .gltf (buffer embedded) or .glb")->required();
+  cmd->add_option("--board", *board, "aprilgrid:COLSxROWS:TAG_SIZE_M:SPACING for Kalibr's AprilGrid (tag36h11, 2-bit border; "
+                                     "its frame Kalibr's: view it from +z); default the chessboard of --cols, --rows, --square");
+  cmd->add_option("--print", *print, "with an AprilGrid: also the pattern as a PNG to print (white margin of two gaps)");
+  cmd->add_option("--dpi", *dpi, "the PNG's resolution, dots per inch")->capture_default_str()->check(Positive());
   cmd->add_option("--cols", t->cols, "inner corners along x")->capture_default_str();
   cmd->add_option("--rows", t->rows, "inner corners along y")->capture_default_str();
   cmd->add_option("--square", t->square_m, "square side, metres")->capture_default_str();
@@ -25,10 +34,21 @@ void RegisterGenerate(CLI::App& app) {
   cmd->add_option("--square-emissivity", t->square_emissivity, "square LWIR emissivity, 0..1")->capture_default_str();
   cmd->add_option("--warp", t->warp_m, "plate bulge at the centre toward the viewer, metres")->capture_default_str();
   cmd->add_option("--subdivisions", t->subdivisions, "mesh cells per square side (raise with --warp)")->capture_default_str();
-  cmd->callback([t, out] {
+  cmd->callback([t, out, board, print, dpi] {
     std::string why;
     PANOPTES_INPUT_CHECK(t->IsValid(&why), "generate target", why);
-    scenes::WriteGltf(scenes::MakeChessboardTarget(*t), *out);
+    if (board->empty()) {
+      PANOPTES_INPUT_CHECK(print->empty(), "--print", "prints an AprilGrid (--board aprilgrid:...)");
+      scenes::WriteGltf(scenes::MakeChessboardTarget(*t), *out);
+      return;
+    }
+    const auto grid = calib::ParseAprilGridSpec(*board, "--board");
+    PANOPTES_INPUT_CHECK(t->warp_m == 0, "--warp", "an AprilGrid target is flat");
+    scenes::WriteGltf(scenes::MakeAprilGridTarget(grid, *t), *out);
+    if (!print->empty()) {
+      const cv::Mat png = calib::DrawAprilGrid(grid, *dpi / 0.0254);
+      PANOPTES_INPUT_CHECK(cv::imwrite(*print, png), *print, "cannot be written");
+    }
   });
   auto c = std::make_shared<scenes::CityOptions>();
   auto city_out = std::make_shared<std::string>();
