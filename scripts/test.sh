@@ -32,7 +32,7 @@ if [ -z "$labels" ] || [ "$labels" = asan ]; then
   # -O1 with line tables: readable reports at a bearable speed. Every finding is fatal.
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
         -DPANOPTES_SANITIZE=address,undefined -DPANOPTES_BUILD_BENCHMARKS=OFF
-  cmake --build build-asan -j "$(nproc)" --target panoptes core_tests hw_tests scenes_tests sim_tests validation_tests
+  cmake --build build-asan -j "$(nproc)" --target panoptes core_tests rosbag_tests hw_tests scenes_tests sim_tests validation_tests
   export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
   export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp:print_suppressions=0"

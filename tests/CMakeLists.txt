@@ -20,15 +20,15 @@ add_test(NAME e2e_cli_rig COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_rig_test.s
 set_tests_properties(e2e_cli_rig PROPERTIES LABELS e2e TIMEOUT 300)
 add_test(NAME cli_record COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_record_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_record PROPERTIES LABELS unit TIMEOUT 120)
+panoptes_add_test(rosbag_tests
+  SOURCES core/rosbag_test.cc
+  LINKS panoptes::ros)
 if(NOT PANOPTES_WITH_SIM)
   return()
 endif()
 
 add_test(NAME readme_headline_bounds COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/readme_bounds_test.sh $<TARGET_FILE:panoptes> ${PROJECT_SOURCE_DIR})
 set_tests_properties(readme_headline_bounds PROPERTIES LABELS unit TIMEOUT 60)
-panoptes_add_test(rosbag_tests
-  SOURCES core/rosbag_test.cc
-  LINKS panoptes::ros)
 panoptes_add_test(scenes_tests
   SOURCES scenes/gltf_loader_test.cc scenes/target_generator_test.cc scenes/city_generator_test.cc scenes/gltf_fuzz_test.cc
   LINKS panoptes::scenes nlohmann_json::nlohmann_json)

@@ -21,6 +21,7 @@
 #include "core/io/ros/dataset_rosbag.h"
 #include "core/io/ros/ros_messages.h"
 #include "core/io/vlp16_pcap.h"
+#include "tests/common/test_files.h"
 #include "tests/common/vlp16_revolution.h"
 
 namespace panoptes::io::ros {
@@ -36,19 +37,7 @@ fs::path Scratch(const std::string& name) {
   return p;
 }
 
-std::string Bytes(const fs::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // The sums ROS publishes for these types (their .msg files through genmsg; the same in Debian's
 // ROS 1 headers and in every bag recorded with them).
@@ -115,12 +104,12 @@ TEST(RosMessages, RoundTripsAndRefusals) {
   // Short, overlong and inconsistent messages: one line naming the message, never a crash.
   auto imu_bytes = EncodeImu(s, "imu0");
   imu_bytes.pop_back();
-  EXPECT_NE(ErrorOf([&] { DecodeImu(imu_bytes, "msg 3"); }).find("msg 3: ends at byte"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { DecodeImu(imu_bytes, "msg 3"); }).find("msg 3: ends at byte"), std::string::npos);
   imu_bytes.push_back(0), imu_bytes.push_back(0);
-  EXPECT_NE(ErrorOf([&] { DecodeImu(imu_bytes, "msg 3"); }).find("bytes left"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { DecodeImu(imu_bytes, "msg 3"); }).find("bytes left"), std::string::npos);
   auto image = EncodeImage({kT0, "cam0", bgr, {}});
   image[4 + 8 + 4 + 4] = 200;  // height 200 rows in 72 bytes
-  EXPECT_NE(ErrorOf([&] { DecodeImage(image, "cam0", "msg 4"); }).find("does not fit"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { DecodeImage(image, "cam0", "msg 4"); }).find("does not fit"), std::string::npos);
   std::mt19937 g(3);
   const auto good = EncodePointCloud2(scan);
   for (int trial = 0; trial < 300; ++trial) {
@@ -139,7 +128,7 @@ TEST(Bag, WrittenAndReadWithEachCompression) {
     const fs::path path = Scratch(std::string("panoptes_bag_") + c + ".bag");
     {
       BagWriter w(path.string(), ParseBagCompression(c, "test"));
-      for (int i = 0; i < 50; ++i) w.Write("/imu0", kT0 + i * 5'000'000, RosType("sensor_msgs/Imu"), EncodeImu({kT0 + i * 5'000'000, {double(i), 0, 0}, {}}, "imu0"));
+      for (int i = 0; i < 50; ++i) w.Write("/imu0", kT0 + i * 5'000'000, RosType("sensor_msgs/Imu"), EncodeImu({kT0 + i * 5'000'000, {double(i), 0, 0}, Eigen::Vector3d::Zero()}, "imu0"));
       w.Write("/note", kT0, RosType("std_msgs/String"), EncodeString("hello"));
       w.Close();
     }
@@ -157,7 +146,7 @@ TEST(Bag, WrittenAndReadWithEachCompression) {
     EXPECT_EQ(i, 50);
     fs::remove(path);
   }
-  EXPECT_NE(ErrorOf([] { ParseBagCompression("zip", "--compression"); }).find("not one of none, bz2, lz4"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([] { ParseBagCompression("zip", "--compression"); }).find("not one of none, bz2, lz4"), std::string::npos);
 }
 
 TEST(Bag, RealLz4BagItsTopicsAndItsCloud) {
@@ -207,19 +196,19 @@ TEST(Bag, RealLz4BagItsTopicsAndItsCloud) {
 // followed by its index data records (op 0x04), and the index the bag header points to (its
 // connection records, op 0x07) from 3827141.
 TEST(Bag, CorruptAndTruncatedBagsNameTheOffset) {
-  const std::string good = Bytes(kEmbag);
+  const std::string good = testing::FileBytes(kEmbag);
   const fs::path path = Scratch("panoptes_bad.bag");
   std::ofstream(path, std::ios::binary) << good.substr(0, 3'000'000);
-  const std::string cut = ErrorOf([&] { BagReader{path.string()}; });
+  const std::string cut = testing::InputErrorOf([&] { BagReader{path.string()}; });
   EXPECT_NE(cut.find("its index should start at byte 3827141 but the file ends at byte 3000000"), std::string::npos) << cut;
   std::string corrupt = good;
   for (size_t i = 4117 + 200'000; i < 4117 + 200'064; ++i) corrupt[i] = char(0x5A);
   std::ofstream(path, std::ios::binary | std::ios::trunc) << corrupt;
   const BagReader bag(path.string());  // the index is whole
-  const std::string e = ErrorOf([&] { bag.ForEach({}, [](const BagMessage&) {}); });
+  const std::string e = testing::InputErrorOf([&] { bag.ForEach({}, [](const BagMessage&) {}); });
   EXPECT_NE(e.find("the chunk at byte 4117 "), std::string::npos) << e;
   std::ofstream(path, std::ios::binary | std::ios::trunc) << "#ROSBAG V1.2\n";
-  EXPECT_NE(ErrorOf([&] { BagReader{path.string()}; }).find("not a ROS 1 bag of format 2.0"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { BagReader{path.string()}; }).find("not a ROS 1 bag of format 2.0"), std::string::npos);
   fs::remove(path);
 }
 
@@ -280,7 +269,7 @@ TEST(Bag, OutOfOrderAndRepeatedStampsPutRightOrCounted) {
   {
     BagWriter w(bag_path.string(), BagCompression::kNone);
     for (size_t i = 0; i < stamps.size(); ++i)
-      w.Write("/imu", kT0 + int64_t(i) * 5'000'000, RosType("sensor_msgs/Imu"), EncodeImu({stamps[i], {double(stamps[i] - kT0), 0, 0}, {}}, "imu"));
+      w.Write("/imu", kT0 + int64_t(i) * 5'000'000, RosType("sensor_msgs/Imu"), EncodeImu({stamps[i], {double(stamps[i] - kT0), 0, 0}, Eigen::Vector3d::Zero()}, "imu"));
     w.Close();
   }
   RosbagMap map;
@@ -354,24 +343,24 @@ TEST(Bag, DatasetThroughABagComesBackTheSame) {
   EXPECT_TRUE(r.embedded);
   EXPECT_TRUE(r.warnings.empty()) << r.warnings[0];
 
-  EXPECT_EQ(Bytes(back / "dataset.yaml"), Bytes(src / "dataset.yaml"));
+  EXPECT_EQ(testing::FileBytes((back / "dataset.yaml").string()), testing::FileBytes((src / "dataset.yaml").string()));
   for (const char* f : {"camera_imu/mav0/cam0/sensor.yaml", "camera_imu/mav0/imu0/sensor.yaml", "camera_imu/mav0/imu0/data.csv",
                         "camera_imu/mav0/target0/data.csv", "lidar/mav0/lidar0/sensor.yaml", "lidar/mav0/lidar0/data.csv",
                         "lidar/mav0/range0/sensor.yaml"})
-    EXPECT_EQ(Bytes(back / f), Bytes(src / f)) << f;
+    EXPECT_EQ(testing::FileBytes((back / f).string()), testing::FileBytes((src / f).string())) << f;
   const DatasetReader a(src.string()), b(back.string());
   for (const char* seq : {"camera_imu", "lidar"}) {
     const auto fa = a.Frames(seq, "cam0"), fb = b.Frames(seq, "cam0");
     ASSERT_EQ(fa.size(), fb.size());
     for (size_t k = 0; k < fa.size(); ++k) {
       EXPECT_EQ(fa[k].t_ns, fb[k].t_ns);
-      EXPECT_EQ(Bytes(fa[k].path), Bytes(fb[k].path));  // the same PNG
+      EXPECT_EQ(testing::FileBytes(fa[k].path), testing::FileBytes(fb[k].path));  // the same PNG
       EXPECT_EQ(fb[k].meta.host_t_ns, fb[k].t_ns);      // recorded at its stamp
     }
   }
   const auto sa = a.Frames("lidar", "lidar0"), sb = b.Frames("lidar", "lidar0");
   ASSERT_EQ(sa.size(), 2u);
-  for (size_t k = 0; k < 2; ++k) EXPECT_EQ(Bytes(sa[k].path), Bytes(sb[k].path));
+  for (size_t k = 0; k < 2; ++k) EXPECT_EQ(testing::FileBytes(sa[k].path), testing::FileBytes(sb[k].path));
   const auto ra = a.Ranges("lidar", "range0"), rb = b.Ranges("lidar", "range0");
   ASSERT_EQ(rb.size(), 2u);
   EXPECT_EQ(rb[0].range_m, double(float(ra[0].range_m)));  // sensor_msgs/Range is float32

@@ -16,6 +16,7 @@
 #include "core/io/pcap.h"
 #include "core/io/pcd.h"
 #include "core/io/vlp16_pcap.h"
+#include "tests/common/test_files.h"
 #include "tests/common/vlp16_revolution.h"
 
 namespace panoptes::io {
@@ -25,15 +26,11 @@ namespace fs = std::filesystem;
 constexpr int64_t kHour = 3600LL * 1'000'000'000LL;
 const std::string kReal = std::string(PANOPTES_TEST_DATA_DIR) + "/vlp16-real/vlp16_capture.pcap";
 
-std::string Bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
 
 std::string PcdBytes(const rig::LidarScan& scan) {
   const std::string path = (fs::temp_directory_path() / "panoptes_capture_ref.pcd").string();
   WritePcd(path, scan);
-  return Bytes(path);
+  return testing::FileBytes(path);
 }
 
 std::vector<UdpDatagram> Datagrams(const std::string& path) {
@@ -91,10 +88,10 @@ TEST(Vlp16Capture, ConvertGivesTheReadersScansToTheByte) {
   for (size_t k = 0; k < 4; ++k) {
     char name[32];
     std::snprintf(name, sizeof name, "scan_%06zu.pcd", k);
-    EXPECT_EQ(Bytes((dir / "pcd" / name).string()), PcdBytes(want[k])) << name;
+    EXPECT_EQ(testing::FileBytes((dir / "pcd" / name).string()), PcdBytes(want[k])) << name;
     EXPECT_EQ(s.revolutions[k].points, want[k].points.size());
   }
-  std::istringstream index(Bytes((dir / "pcd" / "revolutions.csv").string()));
+  std::istringstream index(testing::FileBytes((dir / "pcd" / "revolutions.csv").string()));
   std::string line;
   int rows = 0;
   std::getline(index, line);
@@ -107,7 +104,7 @@ TEST(Vlp16Capture, ConvertGivesTheReadersScansToTheByte) {
   EXPECT_EQ(rows, 4);
 
   ConvertVlp16Capture(pcap, (dir / "csv").string(), ScanFileFormat::kCsv, {});
-  std::istringstream csv(Bytes((dir / "csv" / "scan_000001.csv").string()));
+  std::istringstream csv(testing::FileBytes((dir / "csv" / "scan_000001.csv").string()));
   std::getline(csv, line);
   EXPECT_EQ(line, "# panoptes scan t0_ns=" + std::to_string(want[1].t_ns) + " sensor=lidar0");
   std::getline(csv, line);
@@ -182,7 +179,7 @@ TEST(Vlp16Capture, RealShapedCaptureIsTakenAsItComes) {
   }
   // Snap the record of `snapped` (its original length beyond what was kept) and cut the file
   // 300 bytes into the last record.
-  std::string bytes = Bytes(path);
+  std::string bytes = testing::FileBytes(path);
   size_t at = 24, snapped_at = 0;
   for (const auto& d : shaped) {
     if (&d - shaped.data() == long(snapped + 4)) snapped_at = at;  // four datagrams were added before it

@@ -13,6 +13,8 @@
 #include "core/common/error.h"
 #include "hw/emulators/mpu9150_emulator.h"
 
+#include "tests/common/test_files.h"
+
 namespace panoptes::hw {
 namespace {
 
@@ -84,14 +86,6 @@ void ExpectTruth(const std::vector<rig::ImuSample>& got, const std::vector<int64
   }
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(Mpu9150, ConfiguresTheRegistersAsAsked) {
   Bench b;
@@ -127,7 +121,7 @@ TEST(Mpu9150, ConfiguresTheRegistersAsAsked) {
     Mpu9150Options o;
     o.*bad = 333;
     EXPECT_FALSE(o.IsValid(&why));
-    EXPECT_NE(ErrorOf([&] { Bench x({}, o); }).find("imu0: "), std::string::npos);
+    EXPECT_NE(testing::InputErrorOf([&] { Bench x({}, o); }).find("imu0: "), std::string::npos);
   }
 }
 
@@ -278,18 +272,18 @@ TEST(Mpu9150, Mpu6050HasNoMagnetometer) {
   const Mpu9150Reading r = b.ReadFor(20, 20, 5);
   EXPECT_TRUE(r.mag.empty());
   ExpectTruth(r.imu, b.emu.read_times());
-  const std::string err = ErrorOf([&] { Bench x(e); });  // asking for the AK8975 of an MPU-6050
+  const std::string err = testing::InputErrorOf([&] { Bench x(e); });  // asking for the AK8975 of an MPU-6050
   EXPECT_NE(err.find("0x0c"), std::string::npos) << err;
 }
 
 TEST(Mpu9150, AWrongWhoAmIIsAOneLineInputError) {
   Mpu9150EmulatorOptions e;
   e.who_am_i = 0x70;
-  const std::string err = ErrorOf([&] { Bench b(e); });
+  const std::string err = testing::InputErrorOf([&] { Bench b(e); });
   EXPECT_EQ(err, "mpu9150 emulator: imu0 at 0x68: WHO_AM_I (0x75) reads 0x70, expected 0x68 (an MPU-6050 / MPU-9150)");
   Mpu9150EmulatorOptions slow;
   slow.reset_ns = 2'000'000'000;  // DEVICE_RESET never clears within the driver's 200 ms
-  EXPECT_EQ(ErrorOf([&] { Bench b(slow); }), "mpu9150 emulator: imu0 at 0x68: PWR_MGMT_1 DEVICE_RESET did not clear");
+  EXPECT_EQ(testing::InputErrorOf([&] { Bench b(slow); }), "mpu9150 emulator: imu0 at 0x68: PWR_MGMT_1 DEVICE_RESET did not clear");
 }
 
 // Every 3rd FIFO_COUNT 5 bytes more or fewer than the FIFO holds: whole records only, none lost
@@ -311,7 +305,7 @@ TEST(Mpu9150, BusErrorsPropagateAndTheFifoRestarts) {
   Mpu9150Reading all = b.ReadFor(5, 20, 0);
   b.emu.FailReads(0x68, kIntStatus, 1);  // before any FIFO byte: nothing to recover
   b.clock.t += 20 * kMs;
-  EXPECT_NE(ErrorOf([&] { b.imu.Read(); }).find("0x68: read of register 0x3a failed: Remote I/O error"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { b.imu.Read(); }).find("0x68: read of register 0x3a failed: Remote I/O error"), std::string::npos);
   Bench::Append(b.ReadFor(5, 20, 0), &all);
   EXPECT_EQ(b.imu.stats().fifo_resets, 0);
   ASSERT_EQ(all.imu.size(), b.emu.read_times().size());  // none lost
@@ -334,10 +328,10 @@ TEST(Mpu9150, BusErrorsPropagateAndTheFifoRestarts) {
 }
 
 TEST(Mpu9150Bus, LinuxI2cBusErrorsNameThePathAndAddress) {
-  EXPECT_NE(ErrorOf([] { LinuxI2cBus bus("/dev/panoptes-no-such-i2c"); }).find("/dev/panoptes-no-such-i2c: cannot open"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([] { LinuxI2cBus bus("/dev/panoptes-no-such-i2c"); }).find("/dev/panoptes-no-such-i2c: cannot open"), std::string::npos);
   LinuxI2cBus null("/dev/null");  // not an i2c adapter: the transfer fails
   uint8_t v = 0;
-  const std::string err = ErrorOf([&] { null.Read(0x68, kWhoAmI, &v, 1); });
+  const std::string err = testing::InputErrorOf([&] { null.Read(0x68, kWhoAmI, &v, 1); });
   EXPECT_NE(err.find("/dev/null: address 0x68: read of 1 bytes from register 0x75 failed"), std::string::npos) << err;
   EXPECT_EQ(err.find('\n'), std::string::npos);
 }

@@ -12,24 +12,14 @@
 
 #include "core/common/error.h"
 
+#include "tests/common/test_files.h"
+
 namespace panoptes::validation {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string Bytes(const fs::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 fs::path Scratch(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / name;
@@ -51,14 +41,14 @@ TEST(CampaignDirectory, NeverOverwrittenOnlyResumedWithTheSameConfiguration) {
   const CampaignDirectory d(dir.string());
   const auto c = ImuConfig(3);
   d.Prepare(c, false);
-  EXPECT_EQ(nlohmann::json::parse(Bytes(dir / "campaign.json")), c.ToJson());
+  EXPECT_EQ(nlohmann::json::parse(testing::FileBytes((dir / "campaign.json").string())), c.ToJson());
   EXPECT_EQ(d.PendingTrials(3), (std::vector<int>{0, 1, 2}));
   d.WriteTrial(1, {{"trial", 1}});
   EXPECT_EQ(d.PendingTrials(3), (std::vector<int>{0, 2}));
-  EXPECT_NE(ErrorOf([&] { d.Prepare(c, false); }).find("holds a campaign already"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { d.Prepare(c, false); }).find("holds a campaign already"), std::string::npos);
   auto other = c;
   other.trials = 4;
-  EXPECT_NE(ErrorOf([&] { d.Prepare(other, true); }).find("another configuration"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { d.Prepare(other, true); }).find("another configuration"), std::string::npos);
   std::ofstream(dir / "trials" / ".trial_000002.json.tmp") << "{\"tri";  // a killed rank's half-written file
   d.Prepare(c, true);
   EXPECT_FALSE(fs::exists(dir / "trials" / ".trial_000002.json.tmp"));
@@ -67,7 +57,7 @@ TEST(CampaignDirectory, NeverOverwrittenOnlyResumedWithTheSameConfiguration) {
   const fs::path orphan = Scratch("panoptes_campaign_orphan");
   fs::create_directories(orphan / "trials");
   std::ofstream(orphan / "trials" / "trial_000000.json") << "{}\n";
-  EXPECT_NE(ErrorOf([&] { CampaignDirectory(orphan.string()).Prepare(c, false); }).find("has trials but no campaign.json"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { CampaignDirectory(orphan.string()).Prepare(c, false); }).find("has trials but no campaign.json"), std::string::npos);
   fs::remove_all(dir);
   fs::remove_all(orphan);
 }
@@ -78,14 +68,14 @@ TEST(CampaignDirectory, AssemblyNamesAMissingOrCorruptTrial) {
   const auto c = ImuConfig(2);
   d.Prepare(c, false);
   d.WriteTrial(0, {{"trial", 0}, {"imu", {{"x", 1.0}}}});
-  EXPECT_NE(ErrorOf([&] { d.Assemble(c); }).find("trial_000001.json: missing"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { d.Assemble(c); }).find("trial_000001.json: missing"), std::string::npos);
   std::ofstream(d.TrialFile(1)) << "{\"trial\": 1, \"imu\n";
-  EXPECT_NE(ErrorOf([&] { d.Assemble(c); }).find("trial_000001.json: not JSON"), std::string::npos);
+  EXPECT_NE(testing::InputErrorOf([&] { d.Assemble(c); }).find("trial_000001.json: not JSON"), std::string::npos);
   d.WriteTrial(1, {{"trial", 1}, {"imu", {{"x", 3.0}}}});
   const auto r = d.Assemble(c);
   ASSERT_EQ(r.trials.size(), 2u);
-  EXPECT_EQ(Bytes(dir / "trials.jsonl"), r.trials[0].dump() + "\n" + r.trials[1].dump() + "\n");
-  EXPECT_EQ(nlohmann::json::parse(Bytes(dir / "summary.json")), SummariseTrials(c, r.trials));
+  EXPECT_EQ(testing::FileBytes((dir / "trials.jsonl").string()), r.trials[0].dump() + "\n" + r.trials[1].dump() + "\n");
+  EXPECT_EQ(nlohmann::json::parse(testing::FileBytes((dir / "summary.json").string())), SummariseTrials(c, r.trials));
   EXPECT_EQ(d.ReadTrials(), r.trials);
   EXPECT_EQ(d.ReadConfig().ToJson(), c.ToJson());
   fs::remove_all(dir);
@@ -100,7 +90,7 @@ TEST(RunCampaign, ResumedRunEndsAsTheFirstAndTheReportRebuildsFromTheFolder) {
   ASSERT_TRUE(out);
   EXPECT_TRUE(out->plots.empty());
   EXPECT_NE(out->plots_skipped.find("--no-plots"), std::string::npos);
-  const std::string trials = Bytes(dir / "trials.jsonl"), report = Bytes(dir / "report.html");
+  const std::string trials = testing::FileBytes((dir / "trials.jsonl").string()), report = testing::FileBytes((dir / "report.html").string());
   EXPECT_NE(report.find("Plots skipped"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / ".scratch"));
 
@@ -110,11 +100,11 @@ TEST(RunCampaign, ResumedRunEndsAsTheFirstAndTheReportRebuildsFromTheFolder) {
   o.resume = true;
   ASSERT_TRUE(RunCampaign(c, dir.string(), o));
   EXPECT_EQ(fs::last_write_time(CampaignDirectory(dir.string()).TrialFile(0)), t0);
-  EXPECT_EQ(Bytes(dir / "trials.jsonl"), trials);
+  EXPECT_EQ(testing::FileBytes((dir / "trials.jsonl").string()), trials);
 
   fs::remove(dir / "report.html");
   RebuildCampaignReport(CampaignDirectory(dir.string()), false);
-  EXPECT_EQ(Bytes(dir / "report.html"), report);
+  EXPECT_EQ(testing::FileBytes((dir / "report.html").string()), report);
   fs::remove_all(dir);
 }
 
