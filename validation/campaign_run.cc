@@ -142,6 +142,9 @@ std::optional<CampaignOutputs> RunCampaign(const CampaignConfig& config, const s
     } catch (const fs::filesystem_error& e) {
       if (!mpi.active()) throw;
       mpi.Abort(dir_path + ": " + e.code().message(), 2);
+    } catch (const std::exception& e) {  // never unwind into MPI_Finalize while the others wait
+      if (!mpi.active()) throw;
+      mpi.Abort(std::string("campaign: ") + e.what(), 1);
     }
   }
   mpi.Barrier();
@@ -185,6 +188,9 @@ std::optional<CampaignOutputs> RunCampaign(const CampaignConfig& config, const s
   } catch (const InputError& e) {
     if (!mpi.active()) throw;
     mpi.Abort(e.what(), 2);
+  } catch (const std::exception& e) {
+    if (!mpi.active()) throw;
+    mpi.Abort(std::string("campaign: ") + e.what(), 1);
   }
 }
 

@@ -69,8 +69,9 @@ struct CampaignRunOptions {
 };
 
 // Runs the campaign on this process and the ranks MPI gives it. A bad configuration or folder is
-// an InputError on one process, and the same error then MPI_Abort across ranks; a trial that
-// throws ends every rank (a failure a trial records as "failed" does not). Rank 0 returns the
+// an InputError on one process, and under MPI rank 0's one-line error then MPI_Abort across ranks
+// (a config file the CLI reads before is refused by every rank alike); a trial that throws ends
+// every rank (a failure a trial records as "failed" does not). Rank 0 returns the
 // outputs; the other ranks nullopt once every trial is done.
 std::optional<CampaignOutputs> RunCampaign(const CampaignConfig& config, const std::string& dir, const CampaignRunOptions& options);
 

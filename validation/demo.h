@@ -29,7 +29,8 @@ struct DemoResult {
   double seconds = 0;          // every stage together
 };
 
-// InputError("demo", ...) for options a stage refuses, before any work.
+// InputError("demo", ...) for options a stage refuses: the first three stages' before any work,
+// the pano stage's once its IMU (from the IMU stage) is known.
 DemoResult RunDemo(const DemoOptions& options);
 
 }  // namespace panoptes::validation

@@ -66,22 +66,25 @@ void MpiSession::Dispatch(const std::vector<int>& todo, std::atomic<size_t>* nex
     Wait(&r, &st);
     const size_t i = (*next)++;
     const int trial = i < todo.size() ? todo[i] : -1;
+    MPI_Request sent;
     {
       std::lock_guard<std::mutex> lock(mpi_);
-      MPI_Send(&trial, 1, MPI_INT, st.MPI_SOURCE, kTagTrial, MPI_COMM_WORLD);  // one int: sent eagerly
+      MPI_Isend(&trial, 1, MPI_INT, st.MPI_SOURCE, kTagTrial, MPI_COMM_WORLD, &sent);
     }
+    Wait(&sent);
     if (trial < 0) ++stopped;
   }
 }
 
 int MpiSession::RequestTrial() {
   int dummy = 0, trial = -1;
-  MPI_Request r;
+  MPI_Request sent, r;
   {
     std::lock_guard<std::mutex> lock(mpi_);
-    MPI_Send(&dummy, 1, MPI_INT, 0, kTagRequest, MPI_COMM_WORLD);
+    MPI_Isend(&dummy, 1, MPI_INT, 0, kTagRequest, MPI_COMM_WORLD, &sent);
     MPI_Irecv(&trial, 1, MPI_INT, 0, kTagTrial, MPI_COMM_WORLD, &r);
   }
+  Wait(&sent);
   Wait(&r);
   return trial;
 }

@@ -2,7 +2,8 @@
 // srun: OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK set), else one process without MPI. Rank 0
 // runs a dispatcher thread beside its own trials, so the library is initialised with
 // MPI_THREAD_SERIALIZED and every MPI call of this class (Abort's included) holds one mutex: no
-// two threads are ever inside MPI at once.
+// two threads are ever inside MPI at once. Every call under the mutex returns at once (the
+// sends and receives are non-blocking, their completion polled by MPI_Test).
 #pragma once
 
 #include <mpi.h>

@@ -149,9 +149,12 @@ int BitErrors(const cv::Mat& gray, const cv::Matx33d& H, const AprilGridSpec& s,
 
 bool AprilGridSpec::IsValid(std::string* why) const {
   std::ostringstream os;
-  if (cols < 1 || rows < 1 || cols * rows > 587) os << "a grid of " << cols << "x" << rows << " tags (1 to 587 tags: tag36h11 has 587 codes)";
+  if (cols < 1 || rows < 1 || cols > 587 || rows > 587 || cols * rows > 587)
+    os << "a grid of " << cols << "x" << rows << " tags (1 to 587 tags: tag36h11 has 587 codes)";
   else if (!(tag_size_m > 0) || !std::isfinite(tag_size_m)) os << "tag size " << tag_size_m << " m must be > 0";
-  else if (!(spacing > 0 && spacing < 2)) os << "spacing " << spacing << " (the gap over the tag size) must be in (0, 2)";
+  // The corner refinement looks 1.5 cells around a corner: a joining square narrower than that
+  // (a gap under 0.15 of the tag) would put its far corners inside the window.
+  else if (!(spacing >= 0.15 && spacing < 2)) os << "spacing " << spacing << " (the gap over the tag size) must be in [0.15, 2)";
   else return true;
   if (why) *why = os.str();
   return false;
@@ -190,7 +193,8 @@ AprilGridSpec ReadKalibrAprilGridYaml(const std::string& path) {
   AprilGridSpec s;
   s.cols = io::yaml::Required<int>(root, "tagCols", path), s.rows = io::yaml::Required<int>(root, "tagRows", path);
   s.tag_size_m = io::yaml::Required<double>(root, "tagSize", path), s.spacing = io::yaml::Required<double>(root, "tagSpacing", path);
-  if (root["codeOffset"]) PANOPTES_INPUT_CHECK(root["codeOffset"].as<int>() == 0, path + ": codeOffset", "only 0 (the first tag is id 0)");
+  if (root["codeOffset"])
+    PANOPTES_INPUT_CHECK(io::yaml::Required<int>(root, "codeOffset", path) == 0, path + ": codeOffset", "only 0 (the first tag is id 0)");
   std::string why;
   PANOPTES_INPUT_CHECK(s.IsValid(&why), path, why);
   return s;

@@ -32,7 +32,7 @@ namespace panoptes::calib {
 struct AprilGridSpec {
   int cols = 6, rows = 6;
   double tag_size_m = 0.088;
-  double spacing = 0.3;  // gap / tag size
+  double spacing = 0.3;  // gap / tag size, at least 0.15 (Kalibr's grids: 0.2-0.3)
   int Tags() const { return cols * rows; }
   bool IsValid(std::string* why) const;
   std::string Text() const;  // "aprilgrid:6x6:0.088:0.3"
@@ -81,7 +81,8 @@ std::vector<Eigen::AlignedBox2d> AprilGridDarkRegions(const AprilGridSpec& spec)
 // The printed extent: [-margin, width + margin] x [-margin, height + margin], margin two gaps.
 Eigen::AlignedBox2d AprilGridExtent(const AprilGridSpec& spec);
 
-// The target as an image (white margin of one gap around the grid, `px_per_m` pixels a metre),
+// The target as an image (AprilGridExtent: a margin of two gaps around the tags, `px_per_m` pixels
+// a metre; a PNG written from it carries no resolution, so print it at its pixels' size),
 // drawn cell by cell from the family's codes, for printing and for the tests that warp it into
 // views. Image coordinates (c, r) (pixel centres at .5) are target x = c / px_per_m - margin,
 // y = (height - r) / px_per_m - margin (y up); `margin_m` (if given) gets the margin.

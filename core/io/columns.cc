@@ -105,14 +105,14 @@ bool HeaderTimeUnit(std::string_view line, TimeUnit* unit) {
   return false;
 }
 
-// Streams the data rows of a numeric-column file, handing `on_row` the fields of the wanted
-// columns (indices; -1: the last column). '#' lines and one header row of names before the data
-// are skipped; a header naming a time unit in brackets after its first column ("#timestamp
-// [ns],...") sets `header_unit`. The first data row is checked in full and fixes the column
-// count; later rows must match it and only the wanted fields are parsed by the caller.
-// Comma-separated files (EuRoC) take a fast path: fields between commas, counted vectorised.
-// `required_count`: the first wanted columns that must exist; the others are left empty where
-// a file has fewer columns.
+// Streams the data rows of a numeric-column file (core/io/text_table.h), handing `on_row` the
+// fields of the wanted columns (indices; -1: the last column). '#' lines, rows of separators only
+// and header rows of names before the data are skipped; a header naming a time unit in brackets
+// after its first column ("#timestamp [ns],...") sets `header_unit`. The first data row is checked
+// in full and fixes the column count; later rows must match it and only the wanted fields are
+// parsed by the caller. Comma-separated files (EuRoC) are split at every comma from then on.
+// `required_count`: the first wanted columns that must exist; the others are left empty where a
+// file has fewer columns.
 template <typename OnRow>
 void ScanColumns(const std::string& path, std::vector<int> wanted, size_t required_count, int* columns,
                  bool* has_header_unit, TimeUnit* header_unit, size_t* expected_rows, OnRow on_row) {
@@ -129,6 +129,7 @@ void ScanColumns(const std::string& path, std::vector<int> wanted, size_t requir
       continue;
     }
     SplitFields(line, separators, &all);
+    if (all.empty()) continue;  // a row of separators only (a spreadsheet's empty row)
     if (*columns == 0) {
       if (!ParseDouble(all[0])) {  // the header row
         if (HeaderTimeUnit(line, header_unit)) *has_header_unit = true;

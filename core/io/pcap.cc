@@ -54,6 +54,8 @@ std::optional<UdpDatagram> PcapUdpReader::Next() {
     if (size_t(f_.gcount()) != len)
       return cut("truncated (" + std::to_string(f_.gcount()) + " of " + std::to_string(len) + " bytes)");
     if (original > len) {  // cut at the capture's snap length: its datagram is incomplete
+      PANOPTES_INPUT_CHECK(cut_tail_mode_ == PcapCutTail::kEnd, path_,
+                           "record " << record_ << ": cut at the capture's snap length (" << len << " of " << original << " bytes)");
       ++snapped_;
       continue;
     }

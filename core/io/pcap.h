@@ -30,8 +30,9 @@ class PcapUdpReader {
  public:
   // Throws InputError: cannot open, not PCAP, not Ethernet.
   explicit PcapUdpReader(const std::string& path, PcapCutTail cut_tail = PcapCutTail::kError);
-  // The next UDP datagram, or nullopt at the end of the file. Records the capture cut short
-  // (its snap length below the frame's length) are skipped and counted.
+  // The next UDP datagram, or nullopt at the end of the file. With PcapCutTail::kEnd, records the
+  // capture cut short (its snap length below the frame's length) are skipped and counted; with
+  // kError they are an error naming the record.
   std::optional<UdpDatagram> Next();
   const std::string& path() const { return path_; }
   long records() const { return record_; }  // records read so far, of any protocol

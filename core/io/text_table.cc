@@ -31,7 +31,7 @@ std::string_view WithoutPlus(std::string_view t) {
 
 }  // namespace
 
-TextLines::TextLines(const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "rb"), &std::fclose), buf_(size_t(1) << 22) {
+TextLines::TextLines(const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "rb"), &std::fclose), buf_(size_t(1) << 18) {
   PANOPTES_INPUT_CHECK(file_ != nullptr, path, "cannot open file");
   std::fseek(file_.get(), 0, SEEK_END);
   file_bytes_ = std::ftell(file_.get());

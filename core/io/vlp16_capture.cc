@@ -29,8 +29,12 @@ Vlp16Revolution Describe(const rig::LidarScan& scan, double cut_azimuth_deg) {
   r.t0_ns = scan.points.front().t_ns, r.t1_ns = scan.points.back().t_ns;
   r.azimuth_start_deg = AzimuthDeg(scan.points.front());
   // Relative to the cut, as the assembler cuts: the span is the last return's minus the first's.
+  // A first return at the cut itself may come out a hair below it (its azimuth recomputed from
+  // float coordinates): within 0.5 deg below the cut it counts as at the cut.
   auto relative = [&](const rig::LidarPoint& p) { return std::fmod(AzimuthDeg(p) - cut_azimuth_deg + 720.0, 360.0); };
-  r.azimuth_span_deg = std::max(0.0, relative(scan.points.back()) - relative(scan.points.front()));
+  double first = relative(scan.points.front());
+  if (first > 359.5) first -= 360;
+  r.azimuth_span_deg = std::max(0.0, relative(scan.points.back()) - first);
   r.complete = r.azimuth_span_deg >= 360 - 0.8;
   return r;
 }
@@ -80,7 +84,7 @@ Vlp16CaptureSummary ReadVlp16Capture(const std::string& path, const Vlp16Assembl
   while (auto d = reader.Next()) {
     if (s.udp_datagrams++ == 0) s.first_host_ns = d->t_ns;
     s.last_host_ns = d->t_ns;
-    if (d->dst_port == kVlp16DataPort && d->payload.size() == kVlp16PayloadBytes) {
+    if (d->dst_port == kVlp16DataPort) {  // the assembler counts what is not a data packet as foreign
       ++s.data_datagrams;
       if (assembler.Feed(d->payload.data(), d->payload.size(), d->t_ns, done)) {
         ++s.return_modes[Vlp16ReturnModeByte(d->payload.data())];
@@ -104,6 +108,12 @@ Vlp16CaptureSummary ReadVlp16Capture(const std::string& path, const Vlp16Assembl
   s.assembler = assembler.stats();
   if (!spin_hz.empty()) s.spin_hz = Median(spin_hz);
   return s;
+}
+
+void RequireVlp16Data(const Vlp16CaptureSummary& s) {
+  PANOPTES_INPUT_CHECK(s.assembler.packets > 0, s.path,
+                       "no VLP-16 data packet (" << s.udp_datagrams << " UDP datagrams, " << s.assembler.foreign
+                                                 << " to port 2368 not data packets" << (s.assembler.foreign ? ": " + s.assembler.last_foreign : "") << ")");
 }
 
 std::string FormatCaptureSummaryLine(const Vlp16CaptureSummary& s) {
@@ -159,6 +169,8 @@ std::string FormatCaptureInfo(const Vlp16CaptureSummary& s) {
 Vlp16CaptureSummary ConvertVlp16Capture(const std::string& path, const std::string& out_dir, ScanFileFormat format,
                                         const Vlp16AssemblerOptions& options) {
   std::error_code ec;
+  PANOPTES_INPUT_CHECK(!fs::exists(fs::path(out_dir) / "revolutions.csv"), out_dir,
+                       "holds a conversion already (revolutions.csv); choose a new --out");
   fs::create_directories(out_dir, ec);
   PANOPTES_INPUT_CHECK(!ec && fs::is_directory(out_dir), out_dir, "cannot create the output folder");
   const char* ext = format == ScanFileFormat::kPcd ? ".pcd" : ".csv";
@@ -171,6 +183,7 @@ Vlp16CaptureSummary ConvertVlp16Capture(const std::string& path, const std::stri
     else WriteScanCsv(file, scan);
     files.push_back(name);
   });
+  RequireVlp16Data(s);
 
   const std::string index = (fs::path(out_dir) / "revolutions.csv").string();
   std::ofstream r(index);

@@ -2,8 +2,8 @@
 // comes: every datagram counted, data packets to port 2368 through the one assembler of
 // core/io/vlp16_packets.h, position packets to port 8308 kept with their NMEA and PPS status.
 // Unlike a dataset's capture (vlp16_pcap.h, strict), a real one is taken as it is: datagrams to
-// other ports are counted and skipped, a payload to 2368 that is not a data packet is counted
-// as foreign, a file that ends inside a record ends the capture (said in the summary), and the
+// other ports are counted and skipped, a payload to 2368 that is not a data packet (another
+// length, a wrong flag) is counted as foreign, a file that ends inside a record ends the capture (said in the summary), and the
 // first and last revolutions may be partial (flagged). `panoptes lidar info` / `lidar convert`.
 #pragma once
 
@@ -37,10 +37,10 @@ struct Vlp16CaptureSummary {
   std::string path;
   long records = 0;              // capture records, of any protocol
   long udp_datagrams = 0;
-  long data_datagrams = 0;       // to port 2368 with a data packet's length
+  long data_datagrams = 0;       // to port 2368
   long position_packets = 0;     // to port 8308, decoded
   long position_malformed = 0;   // to port 8308 but not a position packet
-  long other_datagrams = 0;      // to other ports or of other lengths
+  long other_datagrams = 0;      // to other ports
   long snapped = 0;              // records cut at the capture's snap length, skipped
   std::string cut_tail;          // where the file ended inside a record; empty when it did not
   std::map<int, long> return_modes, products;  // data packets per mode / product byte
@@ -61,6 +61,9 @@ struct Vlp16CaptureSummary {
 Vlp16CaptureSummary ReadVlp16Capture(const std::string& path, const Vlp16AssemblerOptions& options,
                                      const std::function<void(const rig::LidarScan&)>& on_revolution = {});
 
+// A capture without a single data packet holds nothing to describe or convert: InputError(path).
+void RequireVlp16Data(const Vlp16CaptureSummary& s);
+
 // `lidar info`: several lines (packets by kind, return mode, product id, spin rate, time range,
 // revolutions, warnings). `lidar convert`'s summary: one line.
 std::string FormatCaptureInfo(const Vlp16CaptureSummary& s);
@@ -71,7 +74,8 @@ enum class ScanFileFormat { kPcd, kCsv };
 // `lidar convert`: one file per revolution, DIR/scan_NNNNNN.{pcd,csv} (core/io/pcd.h), and
 // DIR/revolutions.csv (file, times, points, azimuths, complete) and DIR/positions.csv (each
 // position packet's record time, PPS status, NMEA, its UTC). Throws InputError(DIR) when the
-// folder cannot be written.
+// folder cannot be written or holds a conversion already, InputError(path) for a capture without a
+// data packet.
 Vlp16CaptureSummary ConvertVlp16Capture(const std::string& path, const std::string& out_dir, ScanFileFormat format,
                                         const Vlp16AssemblerOptions& options);
 

@@ -86,6 +86,8 @@ TEST(AprilGrid, SpecAndKalibrYaml) {
   EXPECT_EQ(kSpec.Text(), "aprilgrid:6x6:0.088:0.3");
   for (const char* bad : {"aprilgrid:6x6:0.088", "aprilgrid:6by6:0.088:0.3", "chessboard:9x6", "aprilgrid:6x6:-1:0.3", "aprilgrid:6x6:0.088:0.3:1"})
     EXPECT_THROW(ParseAprilGridSpec(bad, "--board"), InputError) << bad;
+  EXPECT_THROW(ParseAprilGridSpec("aprilgrid:6x6:0.088:0.1", "--board"), InputError);  // a gap too narrow for the refinement
+  EXPECT_THROW(ParseAprilGridSpec("aprilgrid:100000x100000:0.088:0.3", "--board"), InputError);
   const auto path = (std::filesystem::temp_directory_path() / "panoptes_aprilgrid.yaml").string();
   std::ofstream(path) << "target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 7\ntagSize: 0.088\ntagSpacing: 0.3\n";
   const auto k = ReadKalibrAprilGridYaml(path);
@@ -110,11 +112,12 @@ TEST(AprilGrid, EveryTagOfARenderedViewFoundWhereItIs) {
   const Eigen::Vector3d centre(0.35, 0.35, 0);
   int views = 0;
   for (const Eigen::Vector3d& eye : {Eigen::Vector3d(0.35, 0.35, 0.75), Eigen::Vector3d(-0.1, 0.2, 0.7), Eigen::Vector3d(0.8, 0.6, 0.65)}) {
-    const auto r = Render(cam, centre + Eigen::Vector3d(0, 0, 0) + (eye - centre), centre, 11 + views);
+    const auto r = Render(cam, eye, centre, 11 + views);
     const auto tags = DetectAprilGrid(r.image, kSpec);
     // Every tag whose corners all project inside the frame, 4 px in.
     int visible = 0;
     double sq = 0, worst = 0;
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
     int n = 0;
     std::vector<int> seen;
     for (const auto& t : tags) seen.push_back(t.id);
@@ -133,14 +136,15 @@ TEST(AprilGrid, EveryTagOfARenderedViewFoundWhereItIs) {
         Eigen::Vector2d uv;
         ASSERT_TRUE(cam.Project(r.T_cam_target * AprilGridCorner(kSpec, t.id, j), &uv));
         const double e = (uv - t.corners[size_t(j)]).norm();
-        sq += e * e, worst = std::max(worst, e), ++n;
+        sq += e * e, worst = std::max(worst, e), sum += uv - t.corners[size_t(j)], ++n;
       }
     EXPECT_GT(visible, 20) << "view " << views;
-    // Unbiased (the mean error is under 0.01 px) with the noise of X-junction refinement at this
+    // Unbiased (the mean error under 0.03 px) with the noise of X-junction refinement at this
     // image noise (measured 0.12-0.16 px RMS): no corner a whole cell's tenth off. What the
     // calibration makes of it is checked against the truth below.
     EXPECT_LT(std::sqrt(sq / n), 0.25) << "view " << views;
     EXPECT_LT(worst, 0.6) << "view " << views;
+    EXPECT_LT((sum / n).norm(), 0.03) << "view " << views;  // no bias: a tenth of the RMS over 100+ corners
     ++views;
   }
 }

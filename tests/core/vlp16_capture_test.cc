@@ -168,6 +168,9 @@ TEST(Vlp16Capture, RealShapedCaptureIsTakenAsItComes) {
       UdpDatagram foreign = datagrams[i];
       foreign.payload[0] = 0;  // not a block flag: the length of a data packet, not one
       shaped.push_back(foreign);
+      UdpDatagram short_one = datagrams[i];
+      short_one.payload.resize(512);  // to 2368, of a position packet's length
+      shaped.push_back(short_one);
     }
     if (i == data[20]) shaped.push_back(datagrams[i]);  // sent twice
   }
@@ -182,7 +185,7 @@ TEST(Vlp16Capture, RealShapedCaptureIsTakenAsItComes) {
   std::string bytes = testing::FileBytes(path);
   size_t at = 24, snapped_at = 0;
   for (const auto& d : shaped) {
-    if (&d - shaped.data() == long(snapped + 4)) snapped_at = at;  // four datagrams were added before it
+    if (&d - shaped.data() == long(snapped + 5)) snapped_at = at;  // five datagrams were added before it
     at += 16 + 42 + d.payload.size();
   }
   ASSERT_EQ(at, bytes.size());
@@ -192,14 +195,14 @@ TEST(Vlp16Capture, RealShapedCaptureIsTakenAsItComes) {
 
   const auto s = ReadVlp16Capture(path, {});
   EXPECT_EQ(s.other_datagrams, 2);
-  EXPECT_EQ(s.assembler.foreign, 1);
+  EXPECT_EQ(s.assembler.foreign, 2);
   EXPECT_EQ(s.assembler.duplicates, 1);
   EXPECT_EQ(s.snapped, 1);
   EXPECT_EQ(s.assembler.packets, 84 - 2);  // the snapped one and the cut one
   EXPECT_EQ(s.returns, clean.returns - returns_of(snapped) - returns_of(last));
   EXPECT_NE(s.cut_tail.find("record " + std::to_string(shaped.size() - 1) + ": truncated"), std::string::npos) << s.cut_tail;
   const std::string line = FormatCaptureSummaryLine(s);
-  for (const char* want : {"82 data packets", "2 packets dropped (1 foreign, 1 duplicates", "2 datagrams to other ports",
+  for (const char* want : {"82 data packets", "3 packets dropped (2 foreign, 1 duplicates", "2 datagrams to other ports",
                            "1 records cut at the snap length", "the file ends inside record"})
     EXPECT_NE(line.find(want), std::string::npos) << want << " in " << line;
   EXPECT_THROW(ReadVlp16Pcap(path), InputError);

@@ -49,6 +49,7 @@ void RegisterCampaign(CLI::App& app) {
                                                "campaign.json, trials.jsonl and summary.json (no trial is rerun): on any machine "
                                                "with an X display, or under `xvfb-run -a`.");
   report->add_option("DIR", o->report_dir, "the campaign's output directory")->required()->check(CLI::ExistingDirectory);
+  report->add_flag("--no-plots", o->no_plots, "report.html with the tables only");
   report->callback([o] {
     const auto out = validation::RebuildCampaignReport(validation::CampaignDirectory(o->report_dir), !o->no_plots);
     PrintOutputs(o->report_dir, out);

@@ -39,11 +39,13 @@ void RegisterDataset(CLI::App& app) {
   from->add_option("--out", o->out, "the dataset directory to write (must not hold a dataset)");
   from->callback([o] {
     const io::ros::BagReader bag(o->bag);
-    if (o->map.empty() && !io::ros::CarriesDataset(bag)) {
+    if (o->map.empty() && !io::ros::CarriesDataset(bag) && o->out.empty()) {
       std::printf("%s", io::ros::FormatBagTopics(bag).c_str());
       return;
     }
     if (o->out.empty()) throw InputError("dataset from-rosbag", "--out is required to write a dataset");
+    if (o->map.empty() && !io::ros::CarriesDataset(bag))
+      throw InputError(o->bag, "carries no dataset description: say which topic is which sensor with --map (its topics: run without --out)");
     std::optional<io::ros::RosbagMap> map;
     if (!o->map.empty()) map = io::ros::ReadRosbagMap(o->map);
     const auto r = io::ros::DatasetFromRosbag(bag, map ? &*map : nullptr, o->out);

@@ -23,8 +23,9 @@ void RegisterGenerate(CLI::App& app) {
   cmd->add_option("--out", *out, "output .gltf (buffer embedded) or .glb")->required();
   cmd->add_option("--board", *board, "aprilgrid:COLSxROWS:TAG_SIZE_M:SPACING for Kalibr's AprilGrid (tag36h11, 2-bit border; "
                                      "its frame Kalibr's: view it from +z); default the chessboard of --cols, --rows, --square");
-  cmd->add_option("--print", *print, "with an AprilGrid: also the pattern as a PNG to print (white margin of two gaps)");
-  cmd->add_option("--dpi", *dpi, "the PNG's resolution, dots per inch")->capture_default_str()->check(Positive());
+  cmd->add_option("--print", *print, "with an AprilGrid: also the pattern as a PNG to print (a margin of two gaps around the "
+                                     "tags); the PNG carries no resolution: print it at --dpi so the tags get their size");
+  cmd->add_option("--dpi", *dpi, "pixels per inch of the PNG")->capture_default_str()->check(Positive());
   cmd->add_option("--cols", t->cols, "inner corners along x")->capture_default_str();
   cmd->add_option("--rows", t->rows, "inner corners along y")->capture_default_str();
   cmd->add_option("--square", t->square_m, "square side, metres")->capture_default_str();

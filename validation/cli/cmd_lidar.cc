@@ -27,14 +27,6 @@ void AddCaptureOptions(CLI::App* c, LidarOpts& o) {
       ->check(CLI::Range(0.0, 359.999));
 }
 
-// A capture with no data packet holds nothing to describe or convert: bad input, not an empty result.
-void RequireDataPackets(const io::Vlp16CaptureSummary& s) {
-  if (s.assembler.packets == 0)
-    throw InputError(s.path, "no VLP-16 data packet (" + std::to_string(s.udp_datagrams) + " UDP datagrams, " +
-                                        std::to_string(s.assembler.foreign) + " to port 2368 not data packets" +
-                                        (s.assembler.foreign ? ": " + s.assembler.last_foreign : std::string()) + ")");
-}
-
 }  // namespace
 
 void RegisterLidar(CLI::App& app) {
@@ -47,7 +39,7 @@ void RegisterLidar(CLI::App& app) {
   AddCaptureOptions(info, *o);
   info->callback([o] {
     const auto s = io::ReadVlp16Capture(o->pcap, o->Assembler());
-    RequireDataPackets(s);
+    io::RequireVlp16Data(s);
     std::printf("%s", io::FormatCaptureInfo(s).c_str());
   });
 
@@ -62,7 +54,6 @@ void RegisterLidar(CLI::App& app) {
   convert->callback([o] {
     const auto format = o->format == "csv" ? io::ScanFileFormat::kCsv : io::ScanFileFormat::kPcd;
     const auto s = io::ConvertVlp16Capture(o->pcap, o->out, format, o->Assembler());
-    RequireDataPackets(s);
     std::printf("%s\n", io::FormatCaptureSummaryLine(s).c_str());
     for (const auto& w : s.assembler.warnings) std::printf("warning: %s\n", w.c_str());
   });

@@ -215,11 +215,14 @@ BagCompression ParseBagCompression(const std::string& name, const std::string& w
 
 struct BagWriter::Impl {
   rosbag::Bag bag;
+  std::string temp;  // written here, renamed to the path by Close()
 };
 
 BagWriter::BagWriter(const std::string& path, BagCompression compression) : path_(path), impl_(std::make_unique<Impl>()) {
+  const fs::path p(path);
+  impl_->temp = (p.parent_path() / ("." + p.filename().string() + ".part")).string();
   try {
-    impl_->bag.open(path, rosbag::bagmode::Write);
+    impl_->bag.open(impl_->temp, rosbag::bagmode::Write);
     impl_->bag.setCompression(compression == BagCompression::kBz2   ? rosbag::compression::BZ2
                               : compression == BagCompression::kLz4 ? rosbag::compression::LZ4
                                                                     : rosbag::compression::Uncompressed);
@@ -229,10 +232,13 @@ BagWriter::BagWriter(const std::string& path, BagCompression compression) : path
 }
 
 BagWriter::~BagWriter() {
+  // Not closed: a conversion that failed. Its partial bag is removed, never left looking whole.
   try {
     if (impl_->bag.isOpen()) impl_->bag.close();
   } catch (...) {
   }
+  std::error_code ignored;
+  fs::remove(impl_->temp, ignored);
 }
 
 void BagWriter::Write(const std::string& topic, int64_t record_ns, const RosMessageType& type, const std::vector<uint8_t>& bytes) {
@@ -253,6 +259,9 @@ void BagWriter::Close() {
   } catch (const rosbag::BagException& e) {
     throw InputError(path_, std::string("write failed: rosbag: ") + e.what());
   }
+  std::error_code ec;
+  fs::rename(impl_->temp, path_, ec);
+  PANOPTES_INPUT_CHECK(!ec, path_, "cannot be written: " << ec.message());
 }
 
 }  // namespace panoptes::io::ros

@@ -49,10 +49,11 @@ BagCompression ParseBagCompression(const std::string& name, const std::string& w
 
 class BagWriter {
  public:
-  BagWriter(const std::string& path, BagCompression compression);  // InputError(path) when it cannot be written
-  ~BagWriter();
+  // Writes `.<name>.part` beside `path`; InputError(path) when it cannot be written.
+  BagWriter(const std::string& path, BagCompression compression);
+  ~BagWriter();  // without Close(): the partial bag is removed
   void Write(const std::string& topic, int64_t record_ns, const RosMessageType& type, const std::vector<uint8_t>& bytes);
-  void Close();  // the index written; InputError(path) on a failed write
+  void Close();  // the index written, the bag renamed to `path`; InputError(path) on a failed write
 
  private:
   struct Impl;

@@ -163,12 +163,15 @@ RosbagMap ReadRosbagMap(const std::string& path) {
     d.reference = yaml::Required<std::string>(root, "reference", path);
     if (root["auxiliary"]) d.auxiliary = root["auxiliary"].as<std::string>();
     if (root["gravity_mps2"]) d.gravity_mps2 = root["gravity_mps2"].as<double>();
-    if (const YAML::Node b = root["board"]) {
-      yaml::CheckKeys(b, {"cols", "rows", "square_m"}, path + ": board");
-      d.cols = yaml::Required<int>(b, "cols", path + ": board"), d.rows = yaml::Required<int>(b, "rows", path + ": board");
-      d.square_m = yaml::Required<double>(b, "square_m", path + ": board");
-      PANOPTES_INPUT_CHECK(d.cols >= 2 && d.rows >= 2 && d.square_m > 0, path + ": board", "needs at least 2x2 inner corners and square_m > 0");
-    }
+    // The chessboard the dataset's calibrations detect (dataset.yaml holds no other board yet).
+    const YAML::Node b = root["board"];
+    PANOPTES_INPUT_CHECK(b, path, "missing 'board: {cols, rows, square_m}' (the chessboard of the calibrations)");
+    yaml::CheckKeys(b, {"cols", "rows", "square_m"}, path + ": board");
+    d.cols = yaml::Required<int>(b, "cols", path + ": board"), d.rows = yaml::Required<int>(b, "rows", path + ": board");
+    d.square_m = yaml::Required<double>(b, "square_m", path + ": board");
+    PANOPTES_INPUT_CHECK(d.cols >= 2 && d.rows >= 2 && d.cols <= 100 && d.rows <= 100, path + ": board",
+                         "needs 2x2 to 100x100 inner corners");
+    PANOPTES_INPUT_CHECK(d.square_m > 0 && d.square_m < 10, path + ": board: square_m", "must be in (0, 10) m");
     const YAML::Node seqs = root["sequences"];
     PANOPTES_INPUT_CHECK(seqs && seqs.IsSequence() && seqs.size() > 0, path, "'sequences' must be a non-empty list");
     for (size_t i = 0; i < seqs.size(); ++i) {
@@ -204,7 +207,7 @@ RosbagMap ReadRosbagMap(const std::string& path) {
       }
     }
   } catch (const YAML::Exception& e) {
-    throw InputError(path, std::string("wrong type: ") + e.msg);
+    throw InputError(path, std::string("wrong type: ") + e.what());
   }
   return m;
 }
@@ -243,6 +246,11 @@ FromRosbagResult DatasetFromRosbag(const BagReader& bag, const RosbagMap* given,
       continue;
     }
     tr.type = bt->second->type, tr.messages = bt->second->messages;
+    if (tr.messages == 0) {
+      tr.skipped = "no messages";
+      r.warnings.push_back("topic " + topic + " (" + t.sensor + "): no messages; skipped");
+      continue;
+    }
     const auto type = SensorTypeOf(tr.type);
     if (!type) {
       tr.skipped = tr.type + " is not a type panoptes reads";
@@ -341,10 +349,15 @@ FromRosbagResult DatasetFromRosbag(const BagReader& bag, const RosbagMap* given,
                       BuiltSensorYaml(types.at(topic), t, bag_topics.at(topic)->type, *sink));
     }
   }
-  for (const auto& tr : r.topics)
+  for (const auto& tr : r.topics) {
     if (tr.late || tr.duplicates)
       r.warnings.push_back("topic " + tr.topic + ": " + std::to_string(tr.late) + " messages older than one already written and " +
                            std::to_string(tr.duplicates) + " with a stamp already written, dropped");
+    // Most of a topic's stamps repeating is a driver that does not stamp: its data would be lost.
+    PANOPTES_INPUT_CHECK(tr.duplicates <= tr.messages / 2, bag.path(),
+                         "topic " << tr.topic << ": " << tr.duplicates << " of " << tr.messages
+                                  << " messages repeat a header stamp (a driver that does not stamp its messages?)");
+  }
   w.Finish();
   return r;
 }
@@ -399,7 +412,10 @@ std::map<std::string, size_t> DatasetToRosbag(const std::string& dataset_dir, co
     }
     for (; m; m = source.Next()) {
       const std::string topic = "/" + seq.name + "/" + m->sensor + "/";
-      const int64_t t = m->stamp.rig_ns;
+      // Recorded when the host received it where the recording knew (a frame's host time), else
+      // at its stamp: from-rosbag gives the record time back as the host time.
+      const auto* frame = std::get_if<rig::ImageFrame>(&m->data);
+      const int64_t t = frame && frame->meta.host_t_ns >= 0 ? frame->meta.host_t_ns : m->stamp.rig_ns;
       std::visit(
           [&](const auto& v) {
             using T = std::decay_t<decltype(v)>;

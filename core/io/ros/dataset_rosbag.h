@@ -6,7 +6,7 @@
 // of which sequence (docs/formats.md):
 //   reference: cam0                            # the rig frame's camera
 //   auxiliary: aux0                            # optional
-//   board: {cols: 9, rows: 6, square_m: 0.1}   # optional (the chessboard of the calibrations)
+//   board: {cols: 9, rows: 6, square_m: 0.1}   # the chessboard of the calibrations
 //   sequences:
 //     - name: flight
 //       kind: flight                           # intrinsics | extrinsics | accel | camera_imu | rangefinder | lidar | flight
@@ -75,8 +75,10 @@ std::string FormatFromRosbag(const FromRosbagResult& r);
 // IMU samples as sensor_msgs/Imu on /<sequence>/<sensor>/imu, revolutions as
 // sensor_msgs/PointCloud2 on /<sequence>/<sensor>/points, rangefinder readings as
 // sensor_msgs/Range on /<sequence>/<sensor>/range (float32: within 2^-24 of the dataset's), each
-// recorded at its stamp; and the dataset's description under /panoptes/. Returns the messages
-// written per topic.
+// recorded at its stamp (a frame at its host time where it has one); and the dataset's
+// description under /panoptes/. A camera's other metadata (device time, exposure, gain, counter,
+// temperature) is not carried. The bag appears at `bag_path` only once whole. Returns the
+// messages written per topic.
 std::map<std::string, size_t> DatasetToRosbag(const std::string& dataset_dir, const std::string& bag_path, BagCompression compression);
 
 }  // namespace panoptes::io::ros

@@ -1,6 +1,7 @@
 #include "core/io/ros/ros_messages.h"
 
 #include <boost/uuid/detail/md5.hpp>
+#include <boost/version.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -75,6 +76,8 @@ std::string Md5Hex(const std::string& text) {
   boost::uuids::detail::md5 h;
   h.process_bytes(text.data(), text.size());
   boost::uuids::detail::md5::digest_type d;
+  // The byte order below is Boost 1.74's (Debian 12): four words; later Boosts hand out bytes.
+  static_assert(std::is_same_v<boost::uuids::detail::md5::digest_type, unsigned int[4]>, "check Md5Hex's byte order for this Boost");
   h.get_digest(d);
   const auto* bytes = reinterpret_cast<const uint8_t*>(&d);
   std::string hex;
@@ -380,14 +383,21 @@ rig::LidarScan DecodePointCloud2(const std::vector<uint8_t>& bytes, const std::s
       if (intensity.Present()) q.intensity = float(PointFieldValue(p + intensity.offset, intensity.type));
       if (ring.Present()) q.ring = uint16_t(std::clamp(PointFieldValue(p + ring.offset, ring.type), 0.0, 65535.0));
       q.t_ns = h.stamp_ns;
+      // A time field in floating point is seconds; in an integer type nanoseconds (Ouster's t).
+      auto ns = [&](const PointFieldAt& f, bool absolute) {
+        const double v = PointFieldValue(p + f.offset, f.type);
+        const double t = f.type == kFloat32 || f.type == kFloat64 ? v * 1e9 : v;
+        PANOPTES_INPUT_CHECK(std::isfinite(t) && std::abs(t) < 9e18, what, "a point's time field holds " << v);
+        return absolute ? int64_t(std::llround(t)) : q.t_ns + int64_t(std::llround(t));
+      };
       if (t_sec.Present() && t_nsec.Present())
         q.t_ns = int64_t(PointFieldValue(p + t_sec.offset, t_sec.type)) * 1'000'000'000 + int64_t(PointFieldValue(p + t_nsec.offset, t_nsec.type));
       else if (t_abs.Present())
-        q.t_ns = std::llround(PointFieldValue(p + t_abs.offset, t_abs.type) * 1e9);
+        q.t_ns = ns(t_abs, true);
       else if (t_rel_ns.Present())
-        q.t_ns += int64_t(PointFieldValue(p + t_rel_ns.offset, t_rel_ns.type));
+        q.t_ns = ns(t_rel_ns, false);
       else if (t_rel.Present())
-        q.t_ns += std::llround(PointFieldValue(p + t_rel.offset, t_rel.type) * 1e9);
+        q.t_ns = ns(t_rel, false);
       scan.points.push_back(q);
     }
   // A scan starts at its header stamp or at its earliest return, whichever is earlier (drivers

@@ -11,9 +11,10 @@
 //   sensor_msgs/CompressedImage  png, jpeg (any format OpenCV decodes)
 //   sensor_msgs/Imu              angular_velocity (rad/s), linear_acceleration (m/s^2)
 //   sensor_msgs/PointCloud2      x y z (float32/64); intensity; ring or laser_id; per-point time
-//                                as t / time / time_offset (s, relative to the header stamp),
-//                                offset_time (uint32 ns, relative), timestamp (float64 s,
-//                                absolute), or time_sec + time_nsec (absolute)
+//                                as t / time / time_offset or offset_time relative to the header
+//                                stamp (s in floating point, ns in an integer type: Ouster's t,
+//                                Livox's offset_time), timestamp (absolute, s or ns alike), or
+//                                time_sec + time_nsec (absolute)
 //   sensor_msgs/Range            range (float32, m), valid within [min_range, max_range]
 //   velodyne_msgs/VelodyneScan   the VLP-16's UDP packets, decoded by core/io/vlp16_packets.h
 //   std_msgs/String              the dataset's own files, carried along (dataset_rosbag.h)
