@@ -164,6 +164,36 @@ TEST(AprilGrid, HiddenTagsAreAbsentNotWrong) {
   }
 }
 
+// A tag cut in two by a white stroke (between two columns of cells, top to bottom): the quad
+// search finds no quad there; the grid pass predicts it from its neighbours, reads its bits beside
+// the stroke and finds it, where it is.
+TEST(AprilGrid, TheGridRecoversATagTheQuadSearchMisses) {
+  const auto cam = TrueCamera();
+  const Eigen::Vector3d centre(0.35, 0.35, 0);
+  auto r = Render(cam, centre + Eigen::Vector3d(0.02, 0.03, 0.75), centre, 21);
+  const int id = 14;
+  const Eigen::Vector3d lower_left = AprilGridCorner(kSpec, id, 0);
+  const double cell = kSpec.tag_size_m / 10;
+  Eigen::Vector2d a, b;
+  ASSERT_TRUE(cam.Project(r.T_cam_target * (lower_left + Eigen::Vector3d(5 * cell, -cell, 0)), &a));
+  ASSERT_TRUE(cam.Project(r.T_cam_target * (lower_left + Eigen::Vector3d(5 * cell, 11 * cell, 0)), &b));
+  cv::line(r.image, cv::Point2d(a.x(), a.y()), cv::Point2d(b.x(), b.y()), cv::Scalar(225), 2, cv::LINE_AA);
+  AprilGridOptions first_pass;
+  first_pass.recover = false;
+  const auto without = DetectAprilGrid(r.image, kSpec, first_pass);
+  for (const auto& t : without) ASSERT_NE(t.id, id) << "the quad search found the cut tag: the test no longer tests the grid";
+  const auto with = DetectAprilGrid(r.image, kSpec);
+  EXPECT_EQ(with.size(), without.size() + 1);
+  const auto it = std::find_if(with.begin(), with.end(), [&](const AprilTagSighting& t) { return t.id == id; });
+  ASSERT_NE(it, with.end());
+  EXPECT_TRUE(it->from_grid);
+  for (int j = 0; j < 4; ++j) {
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(cam.Project(r.T_cam_target * AprilGridCorner(kSpec, id, j), &uv));
+    EXPECT_LT((uv - it->corners[size_t(j)]).norm(), 0.5) << "corner " << j;
+  }
+}
+
 TEST(AprilGrid, IntrinsicsFromRenderedViewsWithinTheChessboardsBounds) {
   const auto cam = TrueCamera();
   const Eigen::Vector3d centre(0.35, 0.35, 0);
