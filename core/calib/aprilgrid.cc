@@ -109,7 +109,10 @@ bool CornersAreJunctions(const cv::Mat& gray, const std::array<Eigen::Vector2d, 
     const Eigen::Vector2d in = (centre - p).normalized() * reach, side(-in.y(), in.x());
     const double dark = std::max(Bilinear(gray, (p + in).x() + 0.5, (p + in).y() + 0.5), Bilinear(gray, (p - in).x() + 0.5, (p - in).y() + 0.5));
     const double light = std::min(Bilinear(gray, (p + side).x() + 0.5, (p + side).y() + 0.5), Bilinear(gray, (p - side).x() + 0.5, (p - side).y() + 0.5));
-    if (!(light - dark > 20)) return false;  // NaN off the image fails too
+    // Scale-free: a dim (vignetted, cold) corner has a junction as clear as a bright one.
+    const double hi = std::max(Bilinear(gray, (p + side).x() + 0.5, (p + side).y() + 0.5), Bilinear(gray, (p - side).x() + 0.5, (p - side).y() + 0.5));
+    const double lo = std::min(Bilinear(gray, (p + in).x() + 0.5, (p + in).y() + 0.5), Bilinear(gray, (p - in).x() + 0.5, (p - in).y() + 0.5));
+    if (!(light - dark > std::max(6.0, 0.4 * (hi - lo)))) return false;  // NaN off the image fails too
   }
   return true;
 }
@@ -264,7 +267,9 @@ std::vector<AprilTagSighting> DetectAprilGrid(const cv::Mat& image, const AprilG
         t.corners[size_t(j)] = {p.x, p.y};
       }
       const double side = (t.corners[0] - t.corners[1]).norm();
-      if (!RefineCorners(gray, &t.corners, 1.0 + 0.8 * side / kCells) || !CornersAreJunctions(gray, t.corners)) continue;
+      // Up to 1.5 cells from the prediction (the lens bends the neighbours' plane near the rim):
+      // the junction check and the bits below decide.
+      if (!RefineCorners(gray, &t.corners, 1.0 + 1.5 * side / kCells) || !CornersAreJunctions(gray, t.corners)) continue;
       std::vector<cv::Point2f> from, to;
       for (int j = 0; j < 4; ++j) {
         const Eigen::Vector3d p = AprilGridCorner(spec, id, j);
