@@ -1,3 +1,4 @@
+#include "core/common/statistics.h"
 #include "core/calib/chessboard.h"
 
 #include <algorithm>
@@ -43,11 +44,8 @@ cv::Mat ToGray8(const cv::Mat& image, bool invert) {
     cv::Mat f;
     gray.convertTo(f, CV_32F);
     std::vector<float> v(f.begin<float>(), f.end<float>());
-    const size_t lo_i = v.size() / 200, hi_i = v.size() - 1 - v.size() / 200;
-    std::nth_element(v.begin(), v.begin() + lo_i, v.end());
-    const float lo = v[lo_i];
-    std::nth_element(v.begin(), v.begin() + hi_i, v.end());
-    const float hi = std::max(v[hi_i], lo + 1.0f);
+    const float lo = float(QuantileInPlace(&v, 0.005));
+    const float hi = std::max(float(QuantileInPlace(&v, 0.995)), lo + 1.0f);
     f.convertTo(out, CV_8U, 255.0 / (hi - lo), -255.0 * lo / (hi - lo));
   }
   if (invert) cv::bitwise_not(out, out);
@@ -145,8 +143,7 @@ BoardFit FitBoardImage(const std::vector<Eigen::Vector2d>& corners, int cols, in
     used_residuals.push_back(fit.residual_px.back());
     if (fit.worst_index < 0 || fit.residual_px.back() > fit.worst_px) fit.worst_px = fit.residual_px.back(), fit.worst_index = int(i);
   }
-  std::nth_element(used_residuals.begin(), used_residuals.begin() + used_residuals.size() / 2, used_residuals.end());
-  fit.median_px = used_residuals[used_residuals.size() / 2];
+  fit.median_px = Median(std::move(used_residuals));
   return fit;
 }
 
@@ -343,8 +340,7 @@ BoardDetections DetectBoardViews(const std::vector<NamedImage>& images, const Ch
     auto& r = flagged[size_t(i)];
     if (int(r.size()) < 3 || double(r.size()) < options.board_defect_fraction * found) continue;
     defect[size_t(i)] = true;
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    out.board_defects.push_back({i, int(r.size()), r[r.size() / 2]});
+    out.board_defects.push_back({i, int(r.size()), QuantileInPlace(&r, 0.5)});
   }
 
   const auto object = ChessboardObjectPoints(options.cols, options.rows, square_m);
