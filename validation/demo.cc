@@ -19,12 +19,6 @@ namespace panoptes::validation {
 namespace fs = std::filesystem;
 namespace {
 
-template <typename StageOptions>
-void RequireValid(const StageOptions& options) {
-  std::string why;
-  if (!options.IsValid(&why)) throw InputError("demo", why);
-}
-
 class Clock {
  public:
   double Lap() {  // seconds since the last lap
@@ -64,7 +58,7 @@ Stages RunStages(const DemoOptions& o, bool plots) {
   PanoStageOptions po;
   po.out_dir = o.out, po.write_images = o.images, po.plots = plots;
   if (o.quick) po.roi.width = 512, po.roi.height = 384;
-  RequireValid(so), RequireValid(io), RequireValid(ro);
+  RequireValid(so, "demo"), RequireValid(io, "demo"), RequireValid(ro, "demo");
   Clock clock;
   s.intrinsics = RunIntrinsicsStage(s.scenario, so);
   s.timing_s["intrinsics"] = clock.Lap();
@@ -75,7 +69,7 @@ Stages RunStages(const DemoOptions& o, bool plots) {
   s.timing_s["rig"] = clock.Lap();
   progress("pano (city, rig frames, ROI with and without range, registration error)")(0, 1, "");
   po.imu = s.imu.model, po.accel_calibration = s.imu.accel;  // the flight's IMU: the IMU stage's device, levelled with its calibration
-  RequireValid(po);
+  RequireValid(po, "demo");
   s.pano = RunPanoStage(s.scenario, s.rig.calibration.rig, po);
   s.timing_s["pano"] = clock.Lap();
   return s;

@@ -25,6 +25,14 @@ class InputError : public std::runtime_error {
   std::string source_;
 };
 
+// An options struct checked before any work (its IsValid(std::string* why)): InputError(from, why)
+// when it is refused. The CLI names the flags it came from, a library the stage.
+template <typename Options>
+void RequireValid(const Options& options, const std::string& from) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError(from, why);
+}
+
 // A solver that did not converge, a singular system the pipeline cannot do without. what() is
 // one line: "<stage>: <what failed>".
 class NumericalError : public std::runtime_error {

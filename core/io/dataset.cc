@@ -148,11 +148,7 @@ static SensorYaml ParseSensorYaml(const YAML::Node& root, const std::string& pat
 DatasetDescription ReadDatasetYaml(const std::string& path) { return ParseDatasetYaml(yaml::Load(path), path); }
 
 DatasetDescription ParseDatasetYaml(const std::string& text, const std::string& path) {
-  try {
-    return ParseDatasetYaml(YAML::Load(text), path);
-  } catch (const YAML::ParserException& e) {
-    throw InputError(path, std::string("not valid YAML: ") + e.what());
-  }
+  return ParseDatasetYaml(yaml::LoadText(text, path), path);
 }
 
 static DatasetDescription ParseDatasetYaml(const YAML::Node& root, const std::string& path) {
@@ -224,11 +220,7 @@ void WriteDatasetYaml(const std::string& path, const DatasetDescription& d) {
 SensorYaml ReadSensorYaml(const std::string& path) { return ParseSensorYaml(yaml::Load(path), path); }
 
 SensorYaml ParseSensorYaml(const std::string& text, const std::string& path) {
-  try {
-    return ParseSensorYaml(YAML::Load(text), path);
-  } catch (const YAML::ParserException& e) {
-    throw InputError(path, std::string("not valid YAML: ") + e.what());
-  }
+  return ParseSensorYaml(yaml::LoadText(text, path), path);
 }
 
 static SensorYaml ParseSensorYaml(const YAML::Node& root, const std::string& path) {

@@ -29,6 +29,16 @@ std::string_view WithoutPlus(std::string_view t) {
   return t;
 }
 
+// The whole token as a T by std::from_chars; nullopt for an empty or partly numeric token.
+template <typename T>
+std::optional<T> ParseWhole(std::string_view token) {
+  token = WithoutPlus(token);
+  T v{};
+  const auto r = std::from_chars(token.data(), token.data() + token.size(), v);
+  if (token.empty() || r.ec != std::errc() || r.ptr != token.data() + token.size()) return std::nullopt;
+  return v;
+}
+
 }  // namespace
 
 TextLines::TextLines(const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "rb"), &std::fclose), buf_(size_t(1) << 18) {
@@ -86,20 +96,7 @@ bool IsDataLine(std::string_view line) {
   return p < line.size() && line[p] != '#';
 }
 
-std::optional<double> ParseDouble(std::string_view token) {
-  token = WithoutPlus(token);
-  double v = 0;
-  const auto r = std::from_chars(token.data(), token.data() + token.size(), v);
-  if (token.empty() || r.ec != std::errc() || r.ptr != token.data() + token.size()) return std::nullopt;
-  return v;
-}
-
-std::optional<int64_t> ParseInt64(std::string_view token) {
-  token = WithoutPlus(token);
-  int64_t v = 0;
-  const auto r = std::from_chars(token.data(), token.data() + token.size(), v);
-  if (token.empty() || r.ec != std::errc() || r.ptr != token.data() + token.size()) return std::nullopt;
-  return v;
-}
+std::optional<double> ParseDouble(std::string_view token) { return ParseWhole<double>(token); }
+std::optional<int64_t> ParseInt64(std::string_view token) { return ParseWhole<int64_t>(token); }
 
 }  // namespace panoptes::io

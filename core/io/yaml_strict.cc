@@ -42,6 +42,14 @@ YAML::Node Load(const std::string& path) {
   }
 }
 
+YAML::Node LoadText(const std::string& text, const std::string& source) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source, std::string("not valid YAML: ") + e.what());
+  }
+}
+
 void EmitMatrix(YAML::Emitter& out, const geometry::Pose& T) {
   out << YAML::Flow << YAML::BeginSeq;
   for (double v : geometry::PoseToRowMajor(T)) out << v;

@@ -15,6 +15,8 @@ namespace panoptes::io::yaml {
 
 // The parsed file; InputError(path) when it cannot be opened or is not YAML.
 YAML::Node Load(const std::string& path);
+// The same from a file's text (a bag carries them); `source` names it in errors.
+YAML::Node LoadText(const std::string& text, const std::string& source);
 // Writes the emitter's document atomically (temp + rename: a reader never sees a part of it);
 // InputError(path) on failure.
 void Write(const std::string& path, const YAML::Emitter& out);

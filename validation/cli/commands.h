@@ -13,12 +13,8 @@
 namespace panoptes::cli {
 
 // Usage errors are bad input like any other (one line, exit 2): an Options struct that the
-// command line filled is checked before any work, naming the options it came from.
-template <typename Options>
-void RequireValid(const Options& options, const std::string& from) {
-  std::string why;
-  if (!options.IsValid(&why)) throw InputError(from, why);
-}
+// command line filled is checked before any work with panoptes::RequireValid (core/common/error.h),
+// naming the options it came from.
 
 // `--board <cols>x<rows>` (inner corners, at least 2x2); InputError("--board") otherwise.
 void ParseBoard(const std::string& s, int* cols, int* rows);
