@@ -53,9 +53,10 @@ panoptes_add_library(core
   PRIVATE_LINKS TBB::tbb yaml-cpp apriltag)
 # `#pragma omp simd` reductions in the Allan statistics (no OpenMP runtime is linked).
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
-# The ROI's per-pixel loops take square roots of values known positive: without errno, GCC
-# vectorises them (std::sqrt sets no errno a caller reads anywhere in the project).
-set_source_files_properties(pano/roi.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+# The ROI's per-pixel loops take square roots of values known positive and convert only the
+# samples they keep: without errno and without trapping floating point (the project enables no
+# floating-point exception), GCC vectorises them; IEEE results are unchanged.
+set_source_files_properties(pano/roi.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 # ROS 1 bags (issue 21): the bag container through Debian's librosbag-storage, the messages in
 # the project's own codec; `panoptes dataset from-rosbag / to-rosbag`.

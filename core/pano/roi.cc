@@ -94,9 +94,10 @@ void FillFacetSpan(bool step, const std::array<cv::Point2d, 3>& q, const std::ar
                    int v, int ul, int ur, double fx, double fy, double cx, double cy, double* row) {
   if (step) {
     const double ey0 = (q[0].y - v) * (q[0].y - v), ey1 = (q[1].y - v) * (q[1].y - v), ey2 = (q[2].y - v) * (q[2].y - v);
+    const double x0 = q[0].x, x1 = q[1].x, x2 = q[2].x, D0 = dist[0], D1 = dist[1], D2 = dist[2];  // not aliased by the row
     for (int u = ul; u <= ur; ++u) {
-      const double d0 = (q[0].x - u) * (q[0].x - u) + ey0, d1 = (q[1].x - u) * (q[1].x - u) + ey1, d2 = (q[2].x - u) * (q[2].x - u) + ey2;
-      row[u] = d1 < d0 ? (d2 < d1 ? dist[2] : dist[1]) : (d2 < d0 ? dist[2] : dist[0]);
+      const double d0 = (x0 - u) * (x0 - u) + ey0, d1 = (x1 - u) * (x1 - u) + ey1, d2 = (x2 - u) * (x2 - u) + ey2;
+      row[u] = d1 < d0 ? (d2 < d1 ? D2 : D1) : (d2 < d0 ? D2 : D0);
     }
     return;
   }
@@ -281,16 +282,67 @@ bool LayerOptions::IsValid(std::string* why) const {
 
 namespace {
 
-// What every source's mapping of one frame shares (eq. 10-12): the ROI's pinhole, each pixel's
-// point in the reference frame, and the grid of `grid` px whose cells are smooth where the
-// surface they show is planar enough. 1/z (z along the ROI's axis) is affine in the image for a
-// plane, so its departure from the corners' bilinear interpolation, times the farthest camera's
-// distance from the eye (the parallax base) and the largest focal length, bounds how far any
-// camera's image moves.
-class FrameGeometry {
+// A camera's view of the ROI's rays (eq. 10-12): pixel (u, v)'s point eye + D d in the camera's
+// frame is a + D / |r| M r with r = (x, y, 1) = ((u - cx) / fx, (v - cy) / fy, 1), M = R R_ref_roi and
+// a = R eye + t (R, t: the reference frame into the camera's).
+struct CameraRays {
+  Eigen::Matrix3d M;
+  Eigen::Vector3d a;
+  void PointAt(double x, double y, double D, double p[3]) const {
+    const double s = D / std::sqrt(1 + x * x + y * y);
+    for (int r = 0; r < 3; ++r) p[r] = a[r] + s * (M(r, 0) * x + M(r, 1) * y + M(r, 2));
+  }
+};
+
+// A camera's projection (eq. 11): into its model's domain (its monotone radius; nothing there
+// is folded back into the image), and the image, a 32nd of a pixel short of the last column and
+// row so that every bilinear sample has its right and lower neighbours.
+struct Projector {
+  explicit Projector(const camera::CameraModel& m)
+      : params(m.params.data()), r2_domain(camera::BrownConrady::MonotoneRadius2(params)), last_u(m.width - 1 - 1.0 / 32),
+        last_v(m.height - 1 - 1.0 / 32) {}
+  bool InDomain(const double p[3]) const {
+    return (p[2] > camera::BrownConrady::kMinDepth) & (p[0] * p[0] + p[1] * p[1] < r2_domain * p[2] * p[2]);
+  }
+  // The pixel of a point in the domain (BrownConrady::Project).
+  void Image(const double p[3], double uv[2]) const {
+    const double xn[2] = {p[0] / p[2], p[1] / p[2]};
+    double xd[2];
+    camera::BrownConrady::Distort(params, xn, xd);
+    using B = camera::BrownConrady;
+    uv[0] = params[B::kFx] * xd[0] + params[B::kCx], uv[1] = params[B::kFy] * xd[1] + params[B::kCy];
+  }
+  bool InImage(const double uv[2]) const { return (uv[0] >= 0) & (uv[1] >= 0) & (uv[0] <= last_u) & (uv[1] <= last_v); }
+  const double* params;
+  double r2_domain, last_u, last_v;
+};
+
+// n exact map entries of one row at its columns 0, step, 2 step, ... (`x`, `depth`: the row's
+// tables from its first column; `y`: the row's): the source pixel each sees, -1 where it sees
+// nothing. Branch-free, built for AVX2 too (the same IEEE results: no fused multiply-add).
+__attribute__((target_clones("avx2", "default")))
+void ProjectSpan(const CameraRays& c, const Projector& pr, const double* x, double y, const double* depth, int step, int n, float* pu,
+                 float* pv) {
+  for (int k = 0; k < n; ++k) {
+    double p[3], uv[2];
+    c.PointAt(x[size_t(k) * step], y, depth[size_t(k) * step], p);
+    pr.Image(p, uv);
+    const bool in = pr.InDomain(p) & pr.InImage(uv);
+    pu[k] = in ? float(uv[0]) : -1.f, pv[k] = in ? float(uv[1]) : -1.f;
+  }
+}
+
+}  // namespace
+
+// The ROI's pinhole, each pixel's point in the reference frame, and the grid of `grid` px whose
+// cells are smooth where the surface they show is planar enough. 1/z (z along the ROI's axis)
+// is affine in the image for a plane, so its departure from the corners' bilinear
+// interpolation, times the farthest camera's distance from the eye (the parallax base) and the
+// largest focal length, bounds how far any camera's image moves.
+class RoiFrameGeometry::Impl {
  public:
-  FrameGeometry(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
-                const LayerOptions& o)
+  Impl(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
+       const LayerOptions& o)
       : W(roi.width), H(roi.height), g(o.grid), nx(g > 1 ? (W - 1 + g - 1) / g + 1 : W), ny(g > 1 ? (H - 1 + g - 1) / g + 1 : H),
         fx_(roi.fx()), fy_(roi.fy()), cx_(W / 2.0 - 0.5), cy_(H / 2.0 - 0.5), R_ref_roi_(R_ref_H * RoiOrientation(roi)),
         eye_ref_(R_ref_H * roi.eye_H), depth_(depth) {
@@ -302,22 +354,22 @@ class FrameGeometry {
     x_.resize(size_t(W)), y_.resize(size_t(H));
     for (int u = 0; u < W; ++u) x_[size_t(u)] = (u - cx_) / fx_;
     for (int v = 0; v < H; ++v) y_[size_t(v)] = (v - cy_) / fy_;
-    for (const auto& s : sources)
-      PANOPTES_INPUT_CHECK(!s.image.empty() && s.image.cols == s.model.width && s.image.rows == s.model.height, s.name,
-                           "image is " << s.image.cols << "x" << s.image.rows << ", its camera model " << s.model.width << "x" << s.model.height);
-    if (g > 1) FindSmoothCells(sources, o.tolerance_px);
+    for (const auto& s : sources) base_px_ = std::max(base_px_, BasePx(s));
+    if (g > 1) FindSmoothCells(o.tolerance_px);
   }
-  // Pixel (u, v)'s point eye + D d in a camera whose frame takes reference vectors by R and
-  // whose origin is at t: R eye + t + D / |r| (R R_ref_roi) r with r = ((u - cx) / fx, (v - cy) / fy, 1).
-  struct CameraRays {
-    Eigen::Matrix3d M;  // R R_ref_roi
-    Eigen::Vector3d a;  // R eye + t
-  };
+  // A source this frame's cells hold for: its frame matches its model, and it is no farther
+  // from the eye than the geometry's parallax base.
+  void Check(const RoiSource& s) const {
+    PANOPTES_INPUT_CHECK(!s.image.empty() && s.image.cols == s.model.width && s.image.rows == s.model.height, s.name,
+                         "image is " << s.image.cols << "x" << s.image.rows << ", its camera model " << s.model.width << "x" << s.model.height);
+    PANOPTES_CHECK_MSG(BasePx(s) <= base_px_, s.name << " is farther from the eye than the cameras the frame's geometry was made for");
+  }
+  // The rays in a camera whose frame takes reference vectors by R and whose origin is at t.
   CameraRays RaysInto(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) const { return {R * R_ref_roi_, R * eye_ref_ + t}; }
-  Eigen::Vector3d Point(const CameraRays& c, int u, int v) const {
-    const double x = x_[size_t(u)], y = y_[size_t(v)];
-    return c.a + (depth_.at<double>(v, u) / std::sqrt(1 + x * x + y * y)) * (c.M.col(0) * x + c.M.col(1) * y + c.M.col(2));
-  }
+  // Row v's tables from column 0: each column's x = (u - cx) / fx, each pixel's D.
+  const double* X() const { return x_.data(); }
+  double Y(int v) const { return y_[size_t(v)]; }
+  const double* DepthRow(int v) const { return depth_.ptr<double>(v); }
   // Grid nodes at every g-th pixel and at the last; cell (i, j) between nodes i, i + 1 and
   // j, j + 1 holds its pixels up to, not including, its right and lower edges (the last column
   // and row of cells include theirs).
@@ -331,10 +383,11 @@ class FrameGeometry {
   const int W, H, g, nx, ny;  // g = 1: no grid (every pixel exact)
 
  private:
-  void FindSmoothCells(const std::vector<RoiSource>& sources, double tolerance_px) {
-    double base_px = 0;
-    for (const auto& s : sources)
-      base_px = std::max(base_px, (s.T_cam_ref.inverse().translation() - eye_ref_).norm() * std::max(s.model.fx(), s.model.fy()));
+  // A camera's parallax base in pixels: its distance from the eye times its largest focal length.
+  double BasePx(const RoiSource& s) const {
+    return (s.T_cam_ref.inverse().translation() - eye_ref_).norm() * std::max(s.model.fx(), s.model.fy());
+  }
+  void FindSmoothCells(double tolerance_px) {
     std::vector<float> a2(size_t(W), 0.f), b2(size_t(H), 0.f);
     for (int u = 0; u < W; ++u) a2[size_t(u)] = float(x_[size_t(u)] * x_[size_t(u)]);
     for (int v = 0; v < H; ++v) b2[size_t(v)] = float(y_[size_t(v)] * y_[size_t(v)]);
@@ -347,7 +400,7 @@ class FrameGeometry {
         for (int u = 0; u < W; ++u) w[u] = std::sqrt(b + a2[size_t(u)]) / float(d[u]);
       }
     });
-    const float tol = float(tolerance_px / std::max(base_px, 1e-300));  // in 1/z
+    const float tol = float(tolerance_px / std::max(base_px_, 1e-300));  // in 1/z
     smooth_.assign(size_t(nx - 1) * size_t(ny - 1), 0);
     cv::parallel_for_(cv::Range(0, ny - 1), [&](const cv::Range& rows) {
       for (int j = rows.start; j < rows.end; ++j)
@@ -370,21 +423,59 @@ class FrameGeometry {
   const double fx_, fy_, cx_, cy_;
   const Eigen::Matrix3d R_ref_roi_;
   const Eigen::Vector3d eye_ref_;
-  const cv::Mat& depth_;
+  const cv::Mat depth_;
+  double base_px_ = 0;
   std::vector<double> x_, y_;    // each column's (u - cx) / fx, each row's (v - cy) / fy
   std::vector<uint8_t> smooth_;  // (nx - 1) x (ny - 1)
 };
 
-// A smooth cell's row of map (SourceMap::FillRow): n columns from the cell's k0-th, linear from
-// (lx, ly) by (sx, sy) a column, -1 where it leaves the image [0, lu] x [0, lv]. Branch-free, built
-// for AVX2 too where the processor has it (the same IEEE results: no fused multiply-add).
+RoiFrameGeometry::RoiFrameGeometry(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
+                                   const std::vector<RoiSource>& sources, const LayerOptions& options)
+    : impl_(std::make_unique<const Impl>(roi, R_ref_H, depth, sources, options)) {}
+RoiFrameGeometry::~RoiFrameGeometry() = default;
+
+namespace {
+
+using FrameGeometry = RoiFrameGeometry::Impl;
+
+// One row's map through the cells it crosses (SourceMap::FillRow): in each, n columns, every
+// `step`-th from the cell's k0-th, written from index k on, linear from (lx, ly) by (sx, sy) a
+// column, -1 where it leaves the image [0, lu] x [0, lv] (a cell of -1 seen nowhere).
+struct CellSpan {
+  int k, n, k0;
+  float lx, ly, sx, sy;
+};
+// Branch-free, built for AVX2 too where the processor has it (the same IEEE results: no fused
+// multiply-add). One call a row: the dispatch is not paid per cell.
 __attribute__((target_clones("avx2", "default")))
-void InterpolateMapSpan(float lx, float ly, float sx, float sy, int k0, int n, float lu, float lv, float* pu, float* pv) {
-  for (int k = 0; k < n; ++k) {
-    const float x = lx + float(k0 + k) * sx, y = ly + float(k0 + k) * sy;
-    const bool in = (x >= 0) & (y >= 0) & (x <= lu) & (y <= lv);
-    pu[k] = in ? x : -1.f, pv[k] = in ? y : -1.f;
+void InterpolateCells(const CellSpan* cells, int count, int step, float lu, float lv, float* pu, float* pv) {
+  for (int c = 0; c < count; ++c) {
+    const CellSpan s = cells[c];
+    for (int k = 0; k < s.n; ++k) {
+      const float x = s.lx + float(s.k0 + k * step) * s.sx, y = s.ly + float(s.k0 + k * step) * s.sy;
+      const bool in = (x >= 0) & (y >= 0) & (x <= lu) & (y <= lv);
+      pu[s.k + k] = in ? x : -1.f, pv[s.k + k] = in ? y : -1.f;
+    }
   }
+}
+
+// The feather weight of a source pixel: its distance to the frame's border over a tenth of the
+// frame, at most 1 (> 0 inside the image).
+struct Feather {
+  Feather(int width, int height)
+      : wmax(float(width - 1)), hmax(float(height - 1)), inv(float(1 / (0.1 * std::min(width, height)))) {}
+  float operator()(float u, float v) const {
+    const float border = std::min(std::min(u, v), std::min(wmax - u, hmax - v));
+    return std::min(1.f, (border + 0.5f) * inv);
+  }
+  float wmax, hmax, inv;
+};
+
+// The feather weights of n map entries, 0 where the map is -1 (sees nothing). Branch-free, built
+// for AVX2 too (the same IEEE results).
+__attribute__((target_clones("avx2", "default")))
+void FeatherSpan(const Feather f, const float* map_u, const float* map_v, int n, float* w) {  // f by value: not aliased by w
+  for (int k = 0; k < n; ++k) w[k] = map_u[k] >= 0 ? f(map_u[k], map_v[k]) : 0.f;
 }
 
 // One source's map over the ROI for one frame (eq. 10-11): exact at the grid's nodes; inside a
@@ -395,12 +486,8 @@ void InterpolateMapSpan(float lx, float ly, float sx, float sy, int k0, int n, f
 class SourceMap {
  public:
   SourceMap(const FrameGeometry& geo, const RoiSource& s)
-      : geo_(geo), params_(s.model.params.data()), r2_domain_(camera::BrownConrady::MonotoneRadius2(params_)),
-        rays_(geo.RaysInto(s.T_cam_ref.linear(), s.T_cam_ref.translation())),
-        // Inside the image, a 32nd of a pixel short of the last column and row, so that every
-        // bilinear sample has its right and lower neighbours.
-        last_u_(s.model.width - 1 - 1.0 / 32), last_v_(s.model.height - 1 - 1.0 / 32), wmax_(float(s.model.width - 1)),
-        hmax_(float(s.model.height - 1)), inv_feather_(float(1 / (0.1 * std::min(s.model.width, s.model.height)))) {
+      : geo_(geo), rays_(geo.RaysInto(s.T_cam_ref.linear(), s.T_cam_ref.translation())), proj_(s.model),
+        feather_(s.model.width, s.model.height) {
     if (geo.g == 1) return;
     const int nx = geo.nx, ny = geo.ny;
     node_.resize(size_t(nx) * size_t(ny));
@@ -417,7 +504,7 @@ class SourceMap {
         for (size_t k : n) {
           if (!node_ok[k]) continue;
           ++in_domain;
-          left += node_[k].x() < 0, right += node_[k].x() > last_u_, above += node_[k].y() < 0, below += node_[k].y() > last_v_;
+          left += node_[k].x() < 0, right += node_[k].x() > proj_.last_u, above += node_[k].y() < 0, below += node_[k].y() > proj_.last_v;
         }
         Cell& c = cell_[size_t(j) * (nx - 1) + i];
         if (!geo.Smooth(i, j) || (in_domain > 0 && in_domain < 4)) c = Cell::kExact;
@@ -426,44 +513,50 @@ class SourceMap {
       }
   }
 
-  // Row v's map over columns [u_begin, u_end] into map_u[0..], map_v[0..]: the source pixel
-  // each column sees, -1 where it sees nothing (outside the image or the model's domain).
-  void FillRow(int v, int u_begin, int u_end, float* map_u, float* map_v) const {
-    Eigen::Vector2d uv;
-    auto exact = [&](int u) {
-      const bool ok = Project(u, v, &uv);
-      map_u[u - u_begin] = ok ? float(uv.x()) : -1.f, map_v[u - u_begin] = ok ? float(uv.y()) : -1.f;
+  // Row v's map at columns u_begin, u_begin + step, ... up to u_end into map_u[0..], map_v[0..]:
+  // the source pixel each column sees, -1 where it sees nothing (outside the image or the
+  // model's domain). Every column's value is the same whatever the step.
+  void FillRow(int v, int u_begin, int u_end, int step, float* map_u, float* map_v) const {
+    // Columns ua, ua + step, ... up to ub exactly.
+    const double* depth = geo_.DepthRow(v);
+    auto exact = [&](int ua, int ub) {
+      const int k = (ua - u_begin) / step;
+      ProjectSpan(rays_, proj_, geo_.X() + ua, geo_.Y(v), depth + ua, step, (ub - ua) / step + 1, map_u + k, map_v + k);
     };
     if (geo_.g == 1) {
-      for (int u = u_begin; u <= u_end; ++u) exact(u);
+      if (u_begin <= u_end) exact(u_begin, u_end);
       return;
     }
     const int nx = geo_.nx, j = geo_.CellRow(v), v0 = geo_.NodeV(j), v1 = geo_.NodeV(j + 1);
     const double b = double(v - v0) / (v1 - v0);
-    const float lu = float(last_u_), lv = float(last_v_);
+    // Every cell interpolated (one seen nowhere, or computed exactly after, as -1), then the
+    // runs of exact cells projected.
+    thread_local std::vector<CellSpan> spans;
+    thread_local std::vector<std::pair<int, int>> exact_runs;
+    spans.clear(), exact_runs.clear();
     for (int i = geo_.CellCol(u_begin); i <= geo_.CellCol(u_end); ++i) {
-      const int u0 = geo_.NodeU(i), u1 = geo_.NodeU(i + 1), ua = std::max(u0, u_begin), ub = std::min(geo_.CellLastU(i), u_end);
+      const int u0 = geo_.NodeU(i), u1 = geo_.NodeU(i + 1), ub = std::min(geo_.CellLastU(i), u_end);
+      const int ua = u_begin + (std::max(u0 - u_begin, 0) + step - 1) / step * step;  // the cell's first column sampled
+      if (ua > ub) continue;
+      CellSpan span{(ua - u_begin) / step, (ub - ua) / step + 1, ua - u0, -1.f, -1.f, 0.f, 0.f};
       const Cell c = cell_[size_t(j) * (nx - 1) + i];
-      if (c == Cell::kUnseen) {
-        std::fill(map_u + (ua - u_begin), map_u + (ub - u_begin + 1), -1.f), std::fill(map_v + (ua - u_begin), map_v + (ub - u_begin + 1), -1.f);
-      } else if (c == Cell::kExact) {
-        for (int u = ua; u <= ub; ++u) exact(u);
-      } else {  // the corners' bilinear interpolation, in the map's own precision
+      if (c == Cell::kExact) {
+        if (!exact_runs.empty() && exact_runs.back().second + step == ua) exact_runs.back().second = ub - (ub - ua) % step;
+        else exact_runs.push_back({ua, ub - (ub - ua) % step});
+      } else if (c == Cell::kInterpolated) {  // the corners' bilinear interpolation, in the map's own precision
         const size_t n00 = size_t(j) * nx + i, n01 = n00 + nx;
         const Eigen::Vector2d left = (1 - b) * node_[n00] + b * node_[n01], right = (1 - b) * node_[n00 + 1] + b * node_[n01 + 1];
-        const Eigen::Vector2d step = (right - left) / double(u1 - u0);
-        InterpolateMapSpan(float(left.x()), float(left.y()), float(step.x()), float(step.y()), ua - u0, ub - ua + 1, lu, lv,
-                           map_u + (ua - u_begin), map_v + (ua - u_begin));
+        const Eigen::Vector2d d = (right - left) / double(u1 - u0);
+        span.lx = float(left.x()), span.ly = float(left.y()), span.sx = float(d.x()), span.sy = float(d.y());
       }
+      spans.push_back(span);
     }
+    InterpolateCells(spans.data(), int(spans.size()), step, float(proj_.last_u), float(proj_.last_v), map_u, map_v);
+    for (const auto& [ua, ub] : exact_runs) exact(ua, ub);
   }
+  void FillRow(int v, int u_begin, int u_end, float* map_u, float* map_v) const { FillRow(v, u_begin, u_end, 1, map_u, map_v); }
 
-  // The feather weight of a source pixel: its distance to the frame's border over a tenth of
-  // the frame, at most 1 (> 0 inside the image).
-  float Weight(float u, float v) const {
-    const float border = std::min(std::min(u, v), std::min(wmax_ - u, hmax_ - v));
-    return std::min(1.f, (border + 0.5f) * inv_feather_);
-  }
+  const Feather& feather() const { return feather_; }
 
   // The pixels of rows [v0, v1) it may see lie inside this box (empty if none).
   cv::Rect Box(int v0, int v1) const {
@@ -483,22 +576,19 @@ class SourceMap {
 
  private:
   enum class Cell : uint8_t { kUnseen, kInterpolated, kExact };
-  bool InImage(const Eigen::Vector2d& uv) const { return uv.x() >= 0 && uv.y() >= 0 && uv.x() <= last_u_ && uv.y() <= last_v_; }
-  // Into the model's domain (its monotone radius; the pixel may lie outside the image).
+  // Into the model's domain (the pixel may lie outside the image).
   bool ProjectDomain(int u, int v, Eigen::Vector2d* uv) const {
-    const Eigen::Vector3d p = geo_.Point(rays_, u, v);
-    if (!(p.z() > camera::BrownConrady::kMinDepth) || !(p.head<2>().squaredNorm() < r2_domain_ * p.z() * p.z())) return false;
-    camera::BrownConrady::Project(params_, p.data(), uv->data());
+    double p[3];
+    rays_.PointAt(geo_.X()[u], geo_.Y(v), geo_.DepthRow(v)[u], p);
+    if (!proj_.InDomain(p)) return false;
+    proj_.Image(p, uv->data());
     return true;
   }
-  bool Project(int u, int v, Eigen::Vector2d* uv) const { return ProjectDomain(u, v, uv) && InImage(*uv); }
 
   const FrameGeometry& geo_;
-  const double* params_;
-  const double r2_domain_;
-  const FrameGeometry::CameraRays rays_;
-  const double last_u_, last_v_;
-  const float wmax_, hmax_, inv_feather_;
+  const CameraRays rays_;
+  const Projector proj_;
+  const Feather feather_;
   std::vector<Eigen::Vector2d> node_;
   std::vector<Cell> cell_;
 };
@@ -525,7 +615,7 @@ void Sample(const RoiSource& s, const cv::Mat& map_u, const cv::Mat& map_v, cv::
 // Gain compensation's statistics (Brown & Lowe 2007): over every `kGainStride`-th pixel of every
 // `kGainStride`-th row (the means are statistics of the overlaps), for each ordered pair (i, j)
 // of layers both seen at a pixel, the count and the sum of layer i's channel-mean value there.
-constexpr int kGainStride = 4;
+constexpr int kGainStride = 8;
 struct OverlapSums {
   explicit OverlapSums(int n) : n(n), sum(size_t(n) * n, 0.0), count(size_t(n) * n, 0.0) {}
   // The layers `here[0..k)` seen at one pixel with their values.
@@ -587,7 +677,9 @@ std::vector<double> GainsOver(int n, int height, AddRow&& add_row) {
   return total.Gains();
 }
 
-double ChannelMean(const float* p, int channels) {
+// A pixel's channels' mean (each channel exactly as float).
+template <class T>
+double ChannelMean(const T* p, int channels) {
   double m = 0;
   for (int ch = 0; ch < channels; ++ch) m += p[ch];
   return m / channels;
@@ -604,11 +696,16 @@ std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d&
 
 void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
                          const std::vector<RoiSource>& sources, const LayerOptions& o, std::vector<RoiLayer>* layers) {
-  const FrameGeometry geo(roi, R_ref_H, depth, sources, o);
+  RenderRoiLayersInto(RoiFrameGeometry(roi, R_ref_H, depth, sources, o), sources, layers);
+}
+
+void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, std::vector<RoiLayer>* layers) {
+  const FrameGeometry& geo = geometry.impl();
   const int W = geo.W, H = geo.H;
   layers->resize(sources.size());
   for (size_t si = 0; si < sources.size(); ++si) {
     const RoiSource& s = sources[si];
+    geo.Check(s);
     RoiLayer& L = (*layers)[si];
     L.name = s.name;
     L.map_u.create(H, W, CV_32F);
@@ -621,7 +718,8 @@ void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, con
         float *mu = L.map_u.ptr<float>(v), *mv = L.map_v.ptr<float>(v), *w = L.weight.ptr<float>(v);
         uint8_t* ok = L.valid.ptr<uint8_t>(v);
         map.FillRow(v, 0, W - 1, mu, mv);
-        for (int u = 0; u < W; ++u) ok[u] = mu[u] >= 0 ? 255 : 0, w[u] = mu[u] >= 0 ? map.Weight(mu[u], mv[u]) : 0.f;
+        FeatherSpan(map.feather(), mu, mv, W, w);
+        for (int u = 0; u < W; ++u) ok[u] = mu[u] >= 0 ? 255 : 0;
       }
     });
     // Sampled inside the box it may see; 0 outside.
@@ -652,12 +750,16 @@ void NormaliseRow(const float* acc, const float* wsum, int width, int channels, 
   }
 }
 
-// One pixel's value p (C channels, any type: as float exactly) into the sums with its gain and weight.
+// n pixels' values p (C channels, any type: as float exactly) into the sums with their gain and
+// weights w, as BlendLayersInto adds them. Built for AVX2 too (the same IEEE results).
 template <int C, class T>
-void Accumulate(float gain, float w, const T* p, float* acc, float* wsum) {
-  const float gw = gain * w;
-  for (int ch = 0; ch < C; ++ch) acc[ch] += gw * float(p[ch]);
-  *wsum += w;
+__attribute__((target_clones("avx2", "default")))
+void AccumulateSpan(float gain, const float* w, const T* p, int n, float* acc, float* wsum) {
+  for (int k = 0; k < n; ++k) {
+    const float gw = gain * w[k];
+    for (int ch = 0; ch < C; ++ch) acc[size_t(k) * C + ch] += gw * float(p[size_t(k) * C + ch]);
+    wsum[k] += w[k];
+  }
 }
 
 }  // namespace
@@ -706,83 +808,133 @@ void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, c
   if (gains_out) *gains_out = gains;
 }
 
+namespace {
+
+// The gains of sources blended straight from their frames: BlendLayersInto's statistics, each
+// sample's value taken where BlendLayersInto takes it (a remapped pixel does not depend on the
+// others remapped with it), so the gains are the same to the bit.
+std::vector<double> SourceGains(const FrameGeometry& geo, const std::vector<RoiSource>& sources, const std::vector<SourceMap>& maps) {
+  const int n = int(sources.size()), rows = (geo.H + kGainStride - 1) / kGainStride, cols = (geo.W + kGainStride - 1) / kGainStride;
+  // value[(row * cols + col) * n + i]: source i's channel mean at the sample, NaN where it sees nothing.
+  std::vector<double> value(size_t(rows) * cols * n, std::nan(""));
+  cv::Mat mu(rows, cols, CV_32F), mv(rows, cols, CV_32F), native;
+  for (int i = 0; i < n; ++i) {
+    const SourceMap& map = maps[size_t(i)];
+    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+      for (int k = r.start; k < r.end; ++k) {
+        const int v = k * kGainStride;
+        float *pu = mu.ptr<float>(k), *pv = mv.ptr<float>(k);
+        std::fill(pu, pu + cols, -1.f), std::fill(pv, pv + cols, -1.f);
+        const cv::Rect box = map.Box(v, v + 1);
+        const int c0 = (box.x + kGainStride - 1) / kGainStride, u_last = box.x + box.width - 1;
+        if (!box.empty() && c0 * kGainStride <= u_last) map.FillRow(v, c0 * kGainStride, u_last, kGainStride, pu + c0, pv + c0);
+      }
+    });
+    SampleNative(sources[size_t(i)], mu, mv, &native);
+    const int C = native.channels();
+    for (int k = 0; k < rows; ++k)
+      for (int c = 0; c < cols; ++c) {
+        if (mu.at<float>(k, c) < 0) continue;
+        double& x = value[(size_t(k) * cols + c) * n + i];
+        if (native.depth() == CV_8U) x = ChannelMean(native.ptr<uint8_t>(k) + size_t(c) * C, C);
+        else if (native.depth() == CV_16U) x = ChannelMean(native.ptr<uint16_t>(k) + size_t(c) * C, C);
+        else x = ChannelMean(native.ptr<float>(k) + size_t(c) * C, C);
+      }
+  }
+  return GainsOver(n, geo.H, [&](int v, OverlapSums* sums) {
+    std::vector<double> seen(size_t(n), 0.0);
+    std::vector<int> here(size_t(n), 0);
+    const size_t k = size_t(v / kGainStride);
+    for (int c = 0; c < cols; ++c) {
+      int m = 0;
+      for (int i = 0; i < n; ++i)
+        if (const double x = value[(k * cols + c) * n + i]; !std::isnan(x)) seen[size_t(m)] = x, here[size_t(m++)] = i;
+      sums->Add(here.data(), seen.data(), m);
+    }
+  });
+}
+
+// One source's part of the feather blend's sums over rows [v0, v1) (`acc`, `wsum`: row-major
+// over the ROI's W columns from row v0, C channels): its maps over the box it may see, its frame
+// remapped over the extent those maps see, each pixel there added with the gain and its weight.
+struct BandScratch {
+  cv::Mat mu, mv, native;
+  std::vector<float> weight;
+  std::vector<std::pair<int, int>> seen;  // each row's first and last column seen (box columns)
+};
+void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0, int v1, int W, BandScratch* b, float* acc, float* wsum) {
+  const cv::Rect box = map.Box(v0, v1);
+  if (box.empty()) return;
+  b->mu.create(box.height, box.width, CV_32F), b->mv.create(box.height, box.width, CV_32F);
+  b->seen.assign(size_t(box.height), {0, -1});
+  int u_lo = box.width, u_hi = -1, r_lo = box.height, r_hi = -1;
+  for (int r = 0; r < box.height; ++r) {
+    const float* pu = b->mu.ptr<float>(r);
+    map.FillRow(box.y + r, box.x, box.x + box.width - 1, b->mu.ptr<float>(r), b->mv.ptr<float>(r));
+    int first = 0, last = box.width - 1;
+    while (first <= last && pu[first] < 0) ++first;
+    while (last > first && pu[last] < 0) --last;
+    if (first > last) continue;
+    b->seen[size_t(r)] = {first, last};
+    u_lo = std::min(u_lo, first), u_hi = std::max(u_hi, last), r_lo = std::min(r_lo, r), r_hi = r;
+  }
+  if (u_hi < 0) return;
+  const cv::Rect seen(u_lo, r_lo, u_hi - u_lo + 1, r_hi - r_lo + 1);
+  SampleNative(s, b->mu(seen), b->mv(seen), &b->native);  // accumulated from its own type (as BlendLayers' float, exactly)
+  b->weight.resize(size_t(box.width));
+  const int C = s.image.channels(), depth = s.image.depth();
+  for (int r = r_lo; r <= r_hi; ++r) {
+    const auto [first, last] = b->seen[size_t(r)];
+    if (first > last) continue;
+    const int n = last - first + 1;
+    FeatherSpan(map.feather(), b->mu.ptr<float>(r) + first, b->mv.ptr<float>(r) + first, n, b->weight.data());
+    const size_t at = size_t(box.y + r - v0) * W + box.x + first;
+    const size_t from = size_t(first - u_lo) * C;
+    float *a = acc + at * C, *ws = wsum + at;
+    const float* w = b->weight.data();
+    const uchar* p = b->native.ptr(r - r_lo);
+    if (depth == CV_8U) C == 3 ? AccumulateSpan<3>(gain, w, reinterpret_cast<const uint8_t*>(p) + from, n, a, ws)
+                               : AccumulateSpan<1>(gain, w, reinterpret_cast<const uint8_t*>(p) + from, n, a, ws);
+    else if (depth == CV_16U) C == 3 ? AccumulateSpan<3>(gain, w, reinterpret_cast<const uint16_t*>(p) + from, n, a, ws)
+                                     : AccumulateSpan<1>(gain, w, reinterpret_cast<const uint16_t*>(p) + from, n, a, ws);
+    else C == 3 ? AccumulateSpan<3>(gain, w, reinterpret_cast<const float*>(p) + from, n, a, ws)
+                : AccumulateSpan<1>(gain, w, reinterpret_cast<const float*>(p) + from, n, a, ws);
+  }
+}
+
+}  // namespace
+
 void BlendSourcesInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
                       const LayerOptions& o, cv::Mat* out, cv::Mat* coverage, std::vector<double>* gains_out) {
+  BlendSourcesInto(RoiFrameGeometry(roi, R_ref_H, depth, sources, o), sources, out, coverage, gains_out);
+}
+
+void BlendSourcesInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, cv::Mat* out, cv::Mat* coverage,
+                      std::vector<double>* gains_out) {
   PANOPTES_CHECK(!sources.empty());
-  for (const auto& s : sources)
+  const FrameGeometry& geo = geometry.impl();
+  for (const auto& s : sources) {
+    geo.Check(s);
     PANOPTES_INPUT_CHECK(s.image.type() == sources[0].image.type(), s.name, "image type " << cv::typeToString(s.image.type())
         << " differs from " << sources[0].name << "'s " << cv::typeToString(sources[0].image.type()) << " (one blend, one type)");
-  const FrameGeometry geo(roi, R_ref_H, depth, sources, o);
-  const int n = int(sources.size()), W = geo.W, H = geo.H, C = sources[0].image.channels();
+  }
+  const int W = geo.W, H = geo.H, C = sources[0].image.channels();
   std::vector<SourceMap> maps;
   maps.reserve(sources.size());
   for (const auto& s : sources) maps.emplace_back(geo, s);
-  // The gains from the same statistics as BlendLayers', sampled where it samples them (one
-  // sample's value does not depend on the others remapped with it).
-  const std::vector<double> gains = GainsOver(n, H, [&](int v, OverlapSums* sums) {
-    const int cols = (W + kGainStride - 1) / kGainStride;
-    std::vector<double> value(static_cast<size_t>(n) * cols, std::nan(""));
-    std::vector<float> row_u(static_cast<size_t>(W)), row_v(static_cast<size_t>(W)), mu, mv;
-    std::vector<int> at;
-    cv::Mat native, img;
-    for (int i = 0; i < n; ++i) {
-      mu.clear(), mv.clear(), at.clear();
-      maps[size_t(i)].FillRow(v, 0, W - 1, row_u.data(), row_v.data());
-      for (int u = 0; u < W; u += kGainStride)
-        if (row_u[size_t(u)] >= 0) mu.push_back(row_u[size_t(u)]), mv.push_back(row_v[size_t(u)]), at.push_back(u);
-      if (at.empty()) continue;
-      Sample(sources[size_t(i)], cv::Mat(1, int(at.size()), CV_32F, mu.data()), cv::Mat(1, int(at.size()), CV_32F, mv.data()), &native, &img);
-      for (size_t k = 0; k < at.size(); ++k) value[size_t(at[k] / kGainStride) * n + i] = ChannelMean(img.ptr<float>(0) + k * C, C);
-    }
-    std::vector<double> seen(static_cast<size_t>(n));
-    std::vector<int> here(static_cast<size_t>(n));
-    for (int c = 0; c < cols; ++c) {
-      int k = 0;
-      for (int i = 0; i < n; ++i)
-        if (const double x = value[size_t(c) * n + i]; !std::isnan(x)) seen[size_t(k)] = x, here[size_t(k++)] = i;
-      sums->Add(here.data(), seen.data(), k);
-    }
-  });
-  // The blend in bands of rows, in parallel: each source's maps over the columns it may see in
-  // the band, its frame remapped there, accumulated with its gain and feather weight.
+  const std::vector<double> gains = SourceGains(geo, sources, maps);
+  // The blend in bands of rows, in parallel.
   out->create(H, W, CV_MAKETYPE(CV_32F, C));
   if (coverage) coverage->create(H, W, CV_8U);
   constexpr int kBand = 16;
   cv::parallel_for_(cv::Range(0, (H + kBand - 1) / kBand), [&](const cv::Range& bands) {
     std::vector<float> acc, wsum;
-    cv::Mat mu, mv, native;
+    BandScratch scratch;
     for (int band = bands.start; band < bands.end; ++band) {
       const int v0 = band * kBand, v1 = std::min(H, v0 + kBand);
       acc.assign(size_t(v1 - v0) * W * C, 0.f), wsum.assign(size_t(v1 - v0) * W, 0.f);
-      for (int i = 0; i < n; ++i) {
-        const SourceMap& map = maps[size_t(i)];
-        const cv::Rect box = map.Box(v0, v1);
-        if (box.empty()) continue;
-        mu.create(box.height, box.width, CV_32F), mv.create(box.height, box.width, CV_32F);
-        for (int v = box.y; v < box.y + box.height; ++v)
-          map.FillRow(v, box.x, box.x + box.width - 1, mu.ptr<float>(v - box.y), mv.ptr<float>(v - box.y));
-        SampleNative(sources[size_t(i)], mu, mv, &native);  // accumulated from its own type (as BlendLayers' float, exactly)
-        const float gain = float(gains[size_t(i)]);
-        for (int v = box.y; v < box.y + box.height; ++v) {
-          const float *pu = mu.ptr<float>(v - box.y), *pv = mv.ptr<float>(v - box.y);
-          float *a = &acc[(size_t(v - v0) * W + box.x) * C], *ws = &wsum[size_t(v - v0) * W + box.x];
-          auto accumulate = [&](auto channels, auto pixel) {
-            constexpr int kC = decltype(channels)::value;
-            using T = decltype(pixel);
-            const T* p = native.ptr<T>(v - box.y);
-            for (int k = 0; k < box.width; ++k)  // an unseen pixel adds 0 (its sample is 0)
-              Accumulate<kC>(gain, pu[k] >= 0 ? map.Weight(pu[k], pv[k]) : 0.f, p + size_t(k) * kC, a + size_t(k) * kC, ws + k);
-          };
-          auto by_type = [&](auto channels) {
-            const int depth = native.depth();
-            if (depth == CV_8U) accumulate(channels, uint8_t());
-            else if (depth == CV_16U) accumulate(channels, uint16_t());
-            else accumulate(channels, float());
-          };
-          if (C == 3) by_type(std::integral_constant<int, 3>());
-          else by_type(std::integral_constant<int, 1>());
-        }
-      }
+      for (size_t i = 0; i < sources.size(); ++i)
+        AccumulateBand(maps[i], sources[i], float(gains[i]), v0, v1, W, &scratch, acc.data(), wsum.data());
       for (int v = v0; v < v1; ++v)
         NormaliseRow(&acc[size_t(v - v0) * W * C], &wsum[size_t(v - v0) * W], W, C, out->ptr<float>(v), coverage ? coverage->ptr<uint8_t>(v) : nullptr);
     }

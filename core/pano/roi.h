@@ -9,6 +9,7 @@
 // reference camera's.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -98,6 +99,24 @@ struct LayerOptions {
   bool IsValid(std::string* why) const;
 };
 
+// What every camera's mapping of one frame shares (eq. 10-12): each ROI pixel's point eye + D d
+// in the reference frame, and the grid's smooth cells (LayerOptions), whose tolerance holds for
+// the farthest of `sources` from the eye (the parallax base). Made once per frame for all of its
+// cameras, whichever band each is rendered in. Holds `depth` (a shared cv::Mat header).
+class RoiFrameGeometry {
+ public:
+  RoiFrameGeometry(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
+                   const LayerOptions& options = {});
+  ~RoiFrameGeometry();
+  RoiFrameGeometry(const RoiFrameGeometry&) = delete;
+  RoiFrameGeometry& operator=(const RoiFrameGeometry&) = delete;
+  class Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<const Impl> impl_;
+};
+
 // Eq. 10-12: for each ROI pixel, the point eye + D d of its ray in H, R_ref_H into the
 // reference frame, into each camera, projected through its model (nothing outside the model's
 // domain or the image), sampled bilinearly.
@@ -106,6 +125,8 @@ std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d&
 // The same into `layers` (one per source), reusing their buffers when the sizes hold.
 void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
                          const std::vector<RoiSource>& sources, const LayerOptions& options, std::vector<RoiLayer>* layers);
+// The same over a frame's geometry made for these sources or more.
+void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, std::vector<RoiLayer>* layers);
 
 // Feather blend of same-band layers (docs/method.md 7 step 4) with gain compensation: each layer's
 // gain equalises its mean against its neighbours' in the overlaps (least squares, held near 1).
@@ -121,6 +142,8 @@ void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, c
 // image type.
 void BlendSourcesInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth, const std::vector<RoiSource>& sources,
                       const LayerOptions& options, cv::Mat* out, cv::Mat* coverage = nullptr, std::vector<double>* gains = nullptr);
+void BlendSourcesInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, cv::Mat* out, cv::Mat* coverage = nullptr,
+                      std::vector<double>* gains = nullptr);
 
 // Multi-band blending (Burt & Adelson 1983; Brown & Lowe 2007 sec. 6), the option beside the
 // feather: the gain-compensated layers split into `bands` Laplacian bands; each band blended

@@ -316,7 +316,8 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   const bool vis_direct = !o_.keep_layers && !estimate && o_.blend_bands == 0;
   std::vector<RoiSource> vis_sources, layer_sources;
   for (auto& src : sources) (vis_direct && band(src.name) == rig::Band::kVis ? vis_sources : layer_sources).push_back(src);
-  if (!layer_sources.empty()) RenderRoiLayersInto(o_.roi, out.R_ref_H, depth_, layer_sources, {}, &out.layers);
+  const RoiFrameGeometry geometry(o_.roi, out.R_ref_H, depth_, sources);  // one for every band's cameras
+  if (!layer_sources.empty()) RenderRoiLayersInto(geometry, layer_sources, &out.layers);
 
   // Fusion: the visible layers blended; the first LWIR layer.
   std::vector<const RoiLayer*> vis;
@@ -326,7 +327,7 @@ RoiFrame RoiPipeline::Render(int64_t t) {
     else if (band(L.name) == rig::Band::kLwir && !lwir) lwir = &L;
   }
   cv::Mat vis_img, vis_cov;
-  if (!vis_sources.empty()) BlendSourcesInto(o_.roi, out.R_ref_H, depth_, vis_sources, {}, &vis_img, &vis_cov);
+  if (!vis_sources.empty()) BlendSourcesInto(geometry, vis_sources, &vis_img, &vis_cov);
   else if (!vis.empty()) vis_img = o_.blend_bands > 0 ? BlendLayersMultiBand(vis, o_.blend_bands, &vis_cov) : BlendLayers(vis, &vis_cov);
   const bool any_vis = !vis_img.empty();
   FusionMode mode = o_.fusion;

@@ -10,6 +10,7 @@
 //   BM_Depth*/N         the depth alone
 #include <chrono>
 #include <map>
+#include <optional>
 #include <string>
 #include <random>
 
@@ -131,7 +132,8 @@ class Steps {
   std::map<std::string, double> ms_;
 };
 
-// The frame a live view renders (RoiPipeline with keep_layers off): the depth, the VIS blend
+// The frame a live view renders (RoiPipeline with keep_layers off): the depth, the frame's
+// geometry (every camera's rays and the grid's smooth cells, once for all four), the VIS blend
 // straight from the three VIS frames (maps and sampling fused into the blend), the LWIR layer
 // (for the fusion). The counters: each step's milliseconds per frame.
 void BM_RoiFrame(benchmark::State& state) {
@@ -148,8 +150,10 @@ void BM_RoiFrame(benchmark::State& state) {
   for (auto _ : state) {
     const Eigen::Matrix3d R_ref_H = motion.Next(&roi);
     steps.Time("depth", [&] { panoptes::pano::RoiDepthInto(roi, pts, DepthMethod::kContinuous, panoptes::pano::kNoRangeDepthM, 180, &depth); });
-    steps.Time("vis_blend", [&] { panoptes::pano::BlendSourcesInto(roi, R_ref_H, depth, vis, lo, &blend, &coverage); });
-    steps.Time("lwir_layer", [&] { panoptes::pano::RenderRoiLayersInto(roi, R_ref_H, depth, lwir, lo, &layers); });
+    std::optional<panoptes::pano::RoiFrameGeometry> geo;
+    steps.Time("geometry", [&] { geo.emplace(roi, R_ref_H, depth, all, lo); });
+    steps.Time("vis_blend", [&] { panoptes::pano::BlendSourcesInto(*geo, vis, &blend, &coverage); });
+    steps.Time("lwir_layer", [&] { panoptes::pano::RenderRoiLayersInto(*geo, lwir, &layers); });
     benchmark::DoNotOptimize(blend.data);
   }
   steps.Report(state);
