@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <limits>
 #include <vector>
 
@@ -24,6 +25,12 @@ double QuantileInPlace(std::vector<T>* v, double q) {
   if (lo + 1 >= v->size() || h == double(lo)) return x_lo;
   const double x_hi = double(*std::min_element(v->begin() + std::ptrdiff_t(lo) + 1, v->end()));  // the next order statistic
   return x_lo + (h - double(lo)) * (x_hi - x_lo);
+}
+// The order statistic of rank k (0-based) of `v` (reordering it).
+template <class T>
+T OrderStatistic(std::vector<T>* v, size_t k) {
+  std::nth_element(v->begin(), v->begin() + std::ptrdiff_t(k), v->end());
+  return (*v)[k];
 }
 template <class T>
 double Quantile(std::vector<T> v, double q) {
@@ -52,6 +59,44 @@ double QuantileOfCounts(const std::vector<Count>& counts, uint64_t n, double q) 
     do ++w;
     while (w < counts.size() && counts[w] == 0);
   return x_lo + (h - double(lo)) * (double(w) - x_lo);
+}
+
+// QuantileInPlace's values at each of `qs`, exactly, without reordering `v`: one histogram of
+// the values between their extremes finds the bins holding the order statistics at floor h and
+// floor h + 1 (the bin is a non-decreasing function of the value, so the bins keep the order),
+// a selection among those bins' values alone gives them. O(n) in passes that move nothing: for
+// the large float samples a display stretch takes its quantiles of. NaN for an empty sample.
+template <class T>
+std::vector<double> QuantilesByHistogram(const std::vector<T>& v, std::initializer_list<double> qs) {
+  std::vector<double> out;
+  if (v.empty()) return std::vector<double>(qs.size(), std::numeric_limits<double>::quiet_NaN());
+  const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
+  const double lo = double(*lo_it), hi = double(*hi_it);
+  if (!(hi > lo)) return std::vector<double>(qs.size(), lo);
+  constexpr int kBins = 4096;
+  const double scale = kBins / (hi - lo);
+  auto bin = [&](T x) { return std::min(kBins - 1, int((double(x) - lo) * scale)); };
+  std::vector<uint32_t> counts(kBins, 0);
+  for (const T& x : v) ++counts[size_t(bin(x))];
+  std::vector<T> in;
+  for (double q : qs) {
+    const double h = std::clamp(q, 0.0, 1.0) * double(v.size() - 1);
+    const uint64_t k = uint64_t(std::floor(h));
+    const uint64_t k_next = std::min<uint64_t>(k + 1, v.size() - 1);
+    // The bins of order statistics k and k_next, and how many values lie below the first.
+    uint64_t below = 0;
+    int b = 0;
+    while (below + counts[size_t(b)] <= k) below += counts[size_t(b++)];
+    int b_next = b;
+    for (uint64_t through = below + counts[size_t(b)]; through <= k_next;) through += counts[size_t(++b_next)];
+    in.clear();
+    for (const T& x : v)
+      if (const int i = bin(x); i >= b && i <= b_next) in.push_back(x);
+    const double x_k = double(OrderStatistic(&in, size_t(k - below)));
+    const double x_next = k_next == k || h == double(k) ? x_k : double(OrderStatistic(&in, size_t(k_next - below)));
+    out.push_back(x_k + (h - double(k)) * (x_next - x_k));
+  }
+  return out;
 }
 
 // The standard error of a sample's median under a normal model, sqrt(pi / 2) sigma / sqrt(n) (the

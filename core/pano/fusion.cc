@@ -37,24 +37,49 @@ std::vector<double> Quantiles(const cv::Mat& one, const cv::Mat& mask, std::init
     return out;
   }
   cv::Mat f;
-  one.convertTo(f, CV_32F);
+  if (one.depth() == CV_32F) f = one;
+  else one.convertTo(f, CV_32F);
   std::vector<float> v;
   v.reserve(one.total());
   each(f, float(), [&](float x) { v.push_back(x); });
-  for (double q : qs) out.push_back(v.empty() ? 0.0 : QuantileInPlace(&v, q));
+  if (v.empty()) return std::vector<double>(qs.size(), 0.0);
+  return QuantilesByHistogram(v, qs);
+}
+
+// Every 2nd row and column of an image (a display stretch's statistics), its pixels copied as
+// whole values of their size.
+cv::Mat EverySecond(const cv::Mat& m) {
+  cv::Mat out((m.rows + 1) / 2, (m.cols + 1) / 2, m.type());
+  auto copy = [&](auto size) {
+    struct Px {
+      uint8_t b[decltype(size)::value];
+    };
+    for (int r = 0; r < out.rows; ++r) {
+      const Px* in = m.ptr<Px>(2 * r);
+      Px* o = out.ptr<Px>(r);
+      for (int c = 0; c < out.cols; ++c) o[c] = in[2 * c];
+    }
+  };
+  switch (m.elemSize()) {
+    case 1: copy(std::integral_constant<size_t, 1>()); break;
+    case 2: copy(std::integral_constant<size_t, 2>()); break;
+    case 3: copy(std::integral_constant<size_t, 3>()); break;
+    case 4: copy(std::integral_constant<size_t, 4>()); break;
+    case 6: copy(std::integral_constant<size_t, 6>()); break;
+    case 12: copy(std::integral_constant<size_t, 12>()); break;
+    default:
+      for (int r = 0; r < out.rows; ++r)
+        for (int c = 0; c < out.cols; ++c) std::memcpy(out.ptr(r, c), m.ptr(2 * r, 2 * c), m.elemSize());
+  }
   return out;
 }
 
-// Every 2nd row and column of an image (a display stretch's statistics).
-cv::Mat EverySecond(const cv::Mat& m) {
-  cv::Mat out((m.rows + 1) / 2, (m.cols + 1) / 2, m.type());
-  const size_t px = m.elemSize();
-  for (int r = 0; r < out.rows; ++r) {
-    const uint8_t* in = m.ptr<uint8_t>(2 * r);
-    uint8_t* o = out.ptr<uint8_t>(r);
-    for (int c = 0; c < out.cols; ++c) std::memcpy(o + c * px, in + 2 * c * px, px);
-  }
-  return out;
+// f(r) for every row r of `rows`, the rows shared among threads (each row's result its own).
+template <class F>
+void ForEachRow(int rows, F&& f) {
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) f(i);
+  });
 }
 
 cv::Mat Gray(const cv::Mat& image) {
@@ -70,7 +95,12 @@ cv::Mat Gray(const cv::Mat& image) {
 // fraction of its own variation, at a small part of the cost.
 cv::Mat MaskedBlur(const cv::Mat& f, const cv::Mat& m, double sigma) {
   cv::Mat num, den;
-  const cv::Mat fm = f.mul(m);
+  cv::Mat fm(f.size(), CV_32F);
+  ForEachRow(f.rows, [&](int r) {
+    const float *pf = f.ptr<float>(r), *pm = m.ptr<float>(r);
+    float* o = fm.ptr<float>(r);
+    for (int c = 0; c < f.cols; ++c) o[c] = pf[c] * pm[c];
+  });
   const int k = int(sigma / 3);
   if (k >= 2 && f.cols >= 8 * k && f.rows >= 8 * k) {
     const cv::Size coarse((f.cols + k - 1) / k, (f.rows + k - 1) / k);
@@ -86,7 +116,12 @@ cv::Mat MaskedBlur(const cv::Mat& f, const cv::Mat& m, double sigma) {
     cv::GaussianBlur(fm, num, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
     cv::GaussianBlur(m, den, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
   }
-  return num / cv::max(den, 1e-6);
+  ForEachRow(num.rows, [&](int r) {  // num / max(den, 1e-6), in place
+    float* n = num.ptr<float>(r);
+    const float* d = den.ptr<float>(r);
+    for (int c = 0; c < num.cols; ++c) n[c] /= std::max(d[c], 1e-6f);
+  });
+  return num;
 }
 
 cv::Mat ToBgr(const cv::Mat& image8) {
@@ -184,38 +219,66 @@ cv::Mat HotRegionWeight(const cv::Mat& lwir, const cv::Mat& valid, const FusionO
   PANOPTES_INPUT_CHECK(o.IsValid(&why), "fusion options", why);
   PANOPTES_CHECK_EQ(lwir.channels(), 1);
   PANOPTES_CHECK_EQ(valid.size(), lwir.size());
-  cv::Mat f, m;
+  cv::Mat f, m(lwir.size(), CV_32F);
   lwir.convertTo(f, CV_32F);
-  valid.convertTo(m, CV_32F, 1.0 / 255);
-  m.setTo(1, m > 0);
+  ForEachRow(m.rows, [&](int r) {
+    const uint8_t* ok = valid.ptr<uint8_t>(r);
+    float* pm = m.ptr<float>(r);
+    for (int c = 0; c < m.cols; ++c) pm[c] = ok[c] ? 1.f : 0.f;
+  });
   const double sigma = o.noise_std > 0 ? o.noise_std : ImageNoiseStd(lwir, valid);
   cv::Mat weight(lwir.size(), CV_32F, cv::Scalar(0));
   if (!(sigma > 0)) return weight;  // no noise to scale by: a synthetic or empty layer shows nothing hot
   const cv::Mat denoised = MaskedBlur(f, m, o.denoise_px);
-  const cv::Mat excess = (denoised - MaskedBlur(denoised, m, o.background_px)) / sigma;
+  const cv::Mat background = MaskedBlur(denoised, m, o.background_px);
+  // The excess over the background in noise stds; warm and hot where it reaches warm_sigma and
+  // hot_sigma inside the layer.
+  cv::Mat excess(lwir.size(), CV_32F), warm(lwir.size(), CV_8U), hot(lwir.size(), CV_8U);
+  const float inv_sigma = float(1 / sigma), warm_at = float(o.warm_sigma), hot_at = float(o.hot_sigma);
+  ForEachRow(f.rows, [&](int r) {
+    const float *d = denoised.ptr<float>(r), *b = background.ptr<float>(r);
+    const uint8_t* ok = valid.ptr<uint8_t>(r);
+    float* e = excess.ptr<float>(r);
+    uint8_t *pw = warm.ptr<uint8_t>(r), *ph = hot.ptr<uint8_t>(r);
+    for (int c = 0; c < f.cols; ++c) {
+      e[c] = (d[c] - b[c]) * inv_sigma;
+      pw[c] = ok[c] && e[c] >= warm_at ? 255 : 0, ph[c] = ok[c] && e[c] >= hot_at ? 255 : 0;
+    }
+  });
   // Hysteresis: the regions above warm_sigma that hold a pixel above hot_sigma, of min_area_px or more.
-  const cv::Mat warm = (excess >= o.warm_sigma) & valid, hot = (excess >= o.hot_sigma) & valid;
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(warm, labels, stats, centroids, 8, CV_32S);
   std::vector<uint8_t> keep(size_t(n), 0);
-  for (int r = 0; r < f.rows; ++r)
+  for (int r = 0; r < f.rows; ++r) {
+    const uint8_t* ph = hot.ptr<uint8_t>(r);
+    const int* l = labels.ptr<int>(r);
     for (int c = 0; c < f.cols; ++c)
-      if (hot.at<uint8_t>(r, c)) keep[size_t(labels.at<int>(r, c))] = 1;
+      if (ph[c]) keep[size_t(l[c])] = 1;
+  }
   for (int k = 1; k < n; ++k)
     if (stats.at<int>(k, cv::CC_STAT_AREA) < o.min_area_px) keep[size_t(k)] = 0;
   keep[0] = 0;
-  for (int r = 0; r < f.rows; ++r)
+  const double ramp = std::max(o.hot_sigma - o.warm_sigma, 1e-9);
+  ForEachRow(f.rows, [&](int r) {
+    const int* l = labels.ptr<int>(r);
+    const float* e = excess.ptr<float>(r);
+    float* w = weight.ptr<float>(r);
     for (int c = 0; c < f.cols; ++c)
-      if (keep[size_t(labels.at<int>(r, c))])
-        weight.at<float>(r, c) = float(std::clamp((excess.at<float>(r, c) - o.warm_sigma) / std::max(o.hot_sigma - o.warm_sigma, 1e-9), 0.0, 1.0));
+      if (keep[size_t(l[c])]) w[c] = float(std::clamp((e[c] - o.warm_sigma) / ramp, 0.0, 1.0));
+  });
+  cv::Mat fringe;
   if (o.blend_px > 0) {  // a soft fringe of 1 + 2 blend_px px outside each region; inside, the ramp stands
-    cv::Mat grown, fringe;
+    cv::Mat grown;
     cv::dilate(weight, grown, cv::Mat());
     const int k = 2 * int(std::ceil(2 * o.blend_px)) + 1;
     cv::GaussianBlur(grown, fringe, cv::Size(k, k), o.blend_px, o.blend_px, cv::BORDER_REPLICATE);
-    weight = cv::max(weight, fringe);
   }
-  weight.setTo(0, valid == 0);
+  ForEachRow(f.rows, [&](int r) {  // max(weight, fringe), 0 outside the layer
+    const uint8_t* ok = valid.ptr<uint8_t>(r);
+    float* w = weight.ptr<float>(r);
+    const float* fr = fringe.empty() ? nullptr : fringe.ptr<float>(r);
+    for (int c = 0; c < f.cols; ++c) w[c] = ok[c] ? (fr ? std::max(w[c], fr[c]) : w[c]) : 0.f;
+  });
   return weight;
 }
 
@@ -240,14 +303,16 @@ cv::Mat Fuse(const cv::Mat& vis, const cv::Mat& vis_cov, const cv::Mat& lwir, co
   cv::Mat out = vis8.clone();
   if (mode == FusionMode::kThermalPriority) {
     const cv::Mat w = HotRegionWeight(lwir, lwir_valid, o);
-    for (int r = 0; r < out.rows; ++r)
+    ForEachRow(out.rows, [&](int r) {
+      const float* pw = w.ptr<float>(r);
+      cv::Vec3b* px = out.ptr<cv::Vec3b>(r);
+      const cv::Vec3b* t = thermal.ptr<cv::Vec3b>(r);
       for (int c = 0; c < out.cols; ++c) {
-        const float a = w.at<float>(r, c);
+        const float a = pw[c];
         if (a <= 0) continue;
-        cv::Vec3b& px = out.at<cv::Vec3b>(r, c);
-        const cv::Vec3b& t = thermal.at<cv::Vec3b>(r, c);
-        for (int k = 0; k < 3; ++k) px[k] = cv::saturate_cast<uint8_t>((1 - a) * px[k] + a * t[k]);
+        for (int k = 0; k < 3; ++k) px[c][k] = cv::saturate_cast<uint8_t>((1 - a) * px[c][k] + a * t[c][k]);
       }
+    });
     ToBgr(lwir8).copyTo(out, only_lwir);
   } else {  // alpha
     cv::Mat mixed;

@@ -334,6 +334,26 @@ void ProjectSpan(const CameraRays& c, const Projector& pr, const double* x, doub
 
 }  // namespace
 
+namespace {
+
+// Whether 1/z over a cell of nu x nv pixels (w: its top-left corner, rows `stride` apart) departs
+// from its corners' bilinear interpolation by more than tol anywhere, or is not finite (NaN
+// compares false). Built for AVX2 too.
+__attribute__((target_clones("avx2", "default")))
+bool CellRough(const float* w, size_t stride, int nu, int nv, float tol) {
+  const float w00 = w[0], w10 = w[nu], w01 = w[size_t(nv) * stride], w11 = w[size_t(nv) * stride + nu];
+  int rough = 0;
+  for (int r = 0; r <= nv; ++r) {
+    const float b = float(r) / float(nv), left = (1 - b) * w00 + b * w01, right = (1 - b) * w10 + b * w11;
+    const float step = (right - left) / float(nu);
+    const float* row = w + size_t(r) * stride;
+    for (int k = 0; k <= nu; ++k) rough |= !(std::abs(row[k] - (left + float(k) * step)) <= tol);
+  }
+  return rough != 0;
+}
+
+}  // namespace
+
 // The ROI's pinhole, each pixel's point in the reference frame, and the grid of `grid` px whose
 // cells are smooth where the surface they show is planar enough. 1/z (z along the ROI's axis)
 // is affine in the image for a plane, so its departure from the corners' bilinear
@@ -355,7 +375,10 @@ class RoiFrameGeometry::Impl {
     for (int u = 0; u < W; ++u) x_[size_t(u)] = (u - cx_) / fx_;
     for (int v = 0; v < H; ++v) y_[size_t(v)] = (v - cy_) / fy_;
     for (const auto& s : sources) base_px_ = std::max(base_px_, BasePx(s));
-    if (g > 1) FindSmoothCells(o.tolerance_px);
+    if (g > 1) {
+      for (int i = 0; i + 1 < nx; ++i) inv_width_.push_back(1.0 / (NodeU(i + 1) - NodeU(i)));
+      FindSmoothCells(o.tolerance_px);
+    }
   }
   // A source this frame's cells hold for: its frame matches its model, and it is no farther
   // from the eye than the geometry's parallax base.
@@ -377,6 +400,7 @@ class RoiFrameGeometry::Impl {
   int NodeV(int j) const { return std::min(j * g, H - 1); }
   int CellRow(int v) const { return std::min(v / g, ny - 2); }
   int CellCol(int u) const { return std::min(u / g, nx - 2); }
+  double InvCellWidth(int i) const { return inv_width_[size_t(i)]; }  // 1 / (NodeU(i + 1) - NodeU(i))
   int CellLastU(int i) const { return i + 2 == nx ? NodeU(i + 1) : NodeU(i + 1) - 1; }
   bool Smooth(int i, int j) const { return smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] != 0; }
 
@@ -406,16 +430,7 @@ class RoiFrameGeometry::Impl {
       for (int j = rows.start; j < rows.end; ++j)
         for (int i = 0; i + 1 < nx; ++i) {
           const int u0 = NodeU(i), u1 = NodeU(i + 1), v0 = NodeV(j), v1 = NodeV(j + 1);
-          const float w00 = inv_z.at<float>(v0, u0), w10 = inv_z.at<float>(v0, u1), w01 = inv_z.at<float>(v1, u0),
-                      w11 = inv_z.at<float>(v1, u1);
-          bool rough = false;  // a departure beyond the tolerance, or not finite (NaN compares false)
-          for (int v = v0; v <= v1 && !rough; ++v) {
-            const float b = float(v - v0) / float(v1 - v0), left = (1 - b) * w00 + b * w01, right = (1 - b) * w10 + b * w11;
-            const float step = (right - left) / float(u1 - u0);
-            const float* w = inv_z.ptr<float>(v) + u0;
-            for (int k = 0; k <= u1 - u0; ++k) rough |= !(std::abs(w[k] - (left + float(k) * step)) <= tol);
-          }
-          smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] = !rough;
+          smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] = !CellRough(inv_z.ptr<float>(v0) + u0, inv_z.step1(), u1 - u0, v1 - v0, tol);
         }
     });
   }
@@ -427,6 +442,7 @@ class RoiFrameGeometry::Impl {
   double base_px_ = 0;
   std::vector<double> x_, y_;    // each column's (u - cx) / fx, each row's (v - cy) / fy
   std::vector<uint8_t> smooth_;  // (nx - 1) x (ny - 1)
+  std::vector<double> inv_width_;  // each column of cells'
 };
 
 RoiFrameGeometry::RoiFrameGeometry(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
@@ -449,13 +465,16 @@ struct CellSpan {
 // multiply-add). One call a row: the dispatch is not paid per cell.
 __attribute__((target_clones("avx2", "default")))
 void InterpolateCells(const CellSpan* cells, int count, int step, float lu, float lv, float* pu, float* pv) {
-  for (int c = 0; c < count; ++c) {
-    const CellSpan s = cells[c];
-    for (int k = 0; k < s.n; ++k) {
+  auto span = [&](const CellSpan& s, int n) {
+    for (int k = 0; k < n; ++k) {
       const float x = s.lx + float(s.k0 + k * step) * s.sx, y = s.ly + float(s.k0 + k * step) * s.sy;
       const bool in = (x >= 0) & (y >= 0) & (x <= lu) & (y <= lv);
       pu[s.k + k] = in ? x : -1.f, pv[s.k + k] = in ? y : -1.f;
     }
+  };
+  for (int c = 0; c < count; ++c) {
+    if (cells[c].n == 8) span(cells[c], 8);  // the default grid's whole cell: one vector
+    else span(cells[c], cells[c].n);
   }
 }
 
@@ -535,18 +554,21 @@ class SourceMap {
     thread_local std::vector<std::pair<int, int>> exact_runs;
     spans.clear(), exact_runs.clear();
     for (int i = geo_.CellCol(u_begin); i <= geo_.CellCol(u_end); ++i) {
-      const int u0 = geo_.NodeU(i), u1 = geo_.NodeU(i + 1), ub = std::min(geo_.CellLastU(i), u_end);
-      const int ua = u_begin + (std::max(u0 - u_begin, 0) + step - 1) / step * step;  // the cell's first column sampled
+      const int u0 = geo_.NodeU(i), ub = std::min(geo_.CellLastU(i), u_end);
+      // The cell's first column sampled, its index and count.
+      const int ua = step == 1 ? std::max(u0, u_begin) : u_begin + (std::max(u0 - u_begin, 0) + step - 1) / step * step;
       if (ua > ub) continue;
-      CellSpan span{(ua - u_begin) / step, (ub - ua) / step + 1, ua - u0, -1.f, -1.f, 0.f, 0.f};
+      CellSpan span = step == 1 ? CellSpan{ua - u_begin, ub - ua + 1, ua - u0, -1.f, -1.f, 0.f, 0.f}
+                                : CellSpan{(ua - u_begin) / step, (ub - ua) / step + 1, ua - u0, -1.f, -1.f, 0.f, 0.f};
       const Cell c = cell_[size_t(j) * (nx - 1) + i];
       if (c == Cell::kExact) {
-        if (!exact_runs.empty() && exact_runs.back().second + step == ua) exact_runs.back().second = ub - (ub - ua) % step;
-        else exact_runs.push_back({ua, ub - (ub - ua) % step});
+        const int last = ua + (span.n - 1) * step;
+        if (!exact_runs.empty() && exact_runs.back().second + step == ua) exact_runs.back().second = last;
+        else exact_runs.push_back({ua, last});
       } else if (c == Cell::kInterpolated) {  // the corners' bilinear interpolation, in the map's own precision
         const size_t n00 = size_t(j) * nx + i, n01 = n00 + nx;
         const Eigen::Vector2d left = (1 - b) * node_[n00] + b * node_[n01], right = (1 - b) * node_[n00 + 1] + b * node_[n01 + 1];
-        const Eigen::Vector2d d = (right - left) / double(u1 - u0);
+        const Eigen::Vector2d d = (right - left) * geo_.InvCellWidth(i);
         span.lx = float(left.x()), span.ly = float(left.y()), span.sx = float(d.x()), span.sy = float(d.y());
       }
       spans.push_back(span);
@@ -699,7 +721,40 @@ void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, con
   RenderRoiLayersInto(RoiFrameGeometry(roi, R_ref_H, depth, sources, o), sources, layers);
 }
 
-void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, std::vector<RoiLayer>* layers) {
+namespace {
+
+// A layer's `native` and `valid` alone, in bands of rows in parallel: the maps of the box each
+// band may see, the frame remapped there.
+void RenderNativeAndValid(const FrameGeometry& geo, const RoiSource& s, RoiLayer* L) {
+  const int W = geo.W, H = geo.H;
+  L->map_u.release(), L->map_v.release(), L->weight.release(), L->image.release();
+  L->native.create(H, W, s.image.type()), L->valid.create(H, W, CV_8U);
+  const SourceMap map(geo, s);
+  constexpr int kBand = 16;
+  cv::parallel_for_(cv::Range(0, (H + kBand - 1) / kBand), [&](const cv::Range& bands) {
+    cv::Mat mu, mv;
+    for (int band = bands.start; band < bands.end; ++band) {
+      const int v0 = band * kBand, v1 = std::min(H, v0 + kBand);
+      L->native.rowRange(v0, v1).setTo(cv::Scalar::all(0)), L->valid.rowRange(v0, v1).setTo(0);
+      const cv::Rect box = map.Box(v0, v1);
+      if (box.empty()) continue;
+      mu.create(box.height, box.width, CV_32F), mv.create(box.height, box.width, CV_32F);
+      for (int r = 0; r < box.height; ++r) {
+        const float* pu = mu.ptr<float>(r);
+        map.FillRow(box.y + r, box.x, box.x + box.width - 1, mu.ptr<float>(r), mv.ptr<float>(r));
+        uint8_t* ok = L->valid.ptr<uint8_t>(box.y + r) + box.x;
+        for (int k = 0; k < box.width; ++k) ok[k] = pu[k] >= 0 ? 255 : 0;
+      }
+      cv::Mat native = L->native(box);
+      SampleNative(s, mu, mv, &native);
+    }
+  });
+}
+
+}  // namespace
+
+void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, std::vector<RoiLayer>* layers,
+                         LayerParts parts) {
   const FrameGeometry& geo = geometry.impl();
   const int W = geo.W, H = geo.H;
   layers->resize(sources.size());
@@ -708,6 +763,10 @@ void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<Roi
     geo.Check(s);
     RoiLayer& L = (*layers)[si];
     L.name = s.name;
+    if (parts == LayerParts::kNativeAndValid) {
+      RenderNativeAndValid(geo, s, &L);
+      continue;
+    }
     L.map_u.create(H, W, CV_32F);
     L.map_v.create(H, W, CV_32F);
     L.valid.create(H, W, CV_8U);
@@ -740,14 +799,24 @@ cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverag
 
 namespace {
 
-// The feather blend sum_i g_i w_i x_i / sum_i w_i of one row from its accumulated sums; 0 and
-// uncovered where no layer sees the pixel.
-void NormaliseRow(const float* acc, const float* wsum, int width, int channels, float* out, uint8_t* coverage) {
-  for (int u = 0; u < width; ++u) {
+// The feather blend sum_i g_i w_i x_i / sum_i w_i of n pixels from their accumulated sums; 0
+// where no layer sees the pixel. Built for AVX2 too.
+template <int C>
+__attribute__((target_clones("avx2", "default")))
+void NormaliseSpan(const float* acc, const float* wsum, int n, float* out) {
+  for (int u = 0; u < n; ++u) {
     const float inv = wsum[u] > 0 ? 1.f / wsum[u] : 0.f;
-    for (int ch = 0; ch < channels; ++ch) out[size_t(u) * channels + ch] = acc[size_t(u) * channels + ch] * inv;
-    if (coverage) coverage[u] = wsum[u] > 0 ? 255 : 0;
+    for (int ch = 0; ch < C; ++ch) out[size_t(u) * C + ch] = acc[size_t(u) * C + ch] * inv;
   }
+}
+// The same for one row of `channels`, and its coverage (255 where a layer sees the pixel) when not null.
+void NormaliseRow(const float* acc, const float* wsum, int width, int channels, float* out, uint8_t* coverage) {
+  if (channels == 3) NormaliseSpan<3>(acc, wsum, width, out);
+  else if (channels == 1) NormaliseSpan<1>(acc, wsum, width, out);
+  else if (channels == 2) NormaliseSpan<2>(acc, wsum, width, out);
+  else NormaliseSpan<4>(acc, wsum, width, out);
+  if (coverage)
+    for (int u = 0; u < width; ++u) coverage[u] = wsum[u] > 0 ? 255 : 0;
 }
 
 // n pixels' values p (C channels, any type: as float exactly) into the sums with their gain and
@@ -854,6 +923,18 @@ std::vector<double> SourceGains(const FrameGeometry& geo, const std::vector<RoiS
   });
 }
 
+// The first and last of n map entries that see something (first > last: none). Branch-free,
+// built for AVX2 too.
+__attribute__((target_clones("avx2", "default")))
+std::pair<int, int> SeenColumns(const float* map_u, int n) {
+  int first = n, last = -1;
+  for (int k = 0; k < n; ++k) {
+    const bool seen = map_u[k] >= 0;
+    first = std::min(first, seen ? k : n), last = std::max(last, seen ? k : -1);
+  }
+  return {first, last};
+}
+
 // One source's part of the feather blend's sums over rows [v0, v1) (`acc`, `wsum`: row-major
 // over the ROI's W columns from row v0, C channels): its maps over the box it may see, its frame
 // remapped over the extent those maps see, each pixel there added with the gain and its weight.
@@ -871,9 +952,7 @@ void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0
   for (int r = 0; r < box.height; ++r) {
     const float* pu = b->mu.ptr<float>(r);
     map.FillRow(box.y + r, box.x, box.x + box.width - 1, b->mu.ptr<float>(r), b->mv.ptr<float>(r));
-    int first = 0, last = box.width - 1;
-    while (first <= last && pu[first] < 0) ++first;
-    while (last > first && pu[last] < 0) --last;
+    const auto [first, last] = SeenColumns(pu, box.width);
     if (first > last) continue;
     b->seen[size_t(r)] = {first, last};
     u_lo = std::min(u_lo, first), u_hi = std::max(u_hi, last), r_lo = std::min(r_lo, r), r_hi = r;

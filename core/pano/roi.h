@@ -125,8 +125,12 @@ std::vector<RoiLayer> RenderRoiLayers(const RoiSpec& roi, const Eigen::Matrix3d&
 // The same into `layers` (one per source), reusing their buffers when the sizes hold.
 void RenderRoiLayersInto(const RoiSpec& roi, const Eigen::Matrix3d& R_ref_H, const cv::Mat& depth,
                          const std::vector<RoiSource>& sources, const LayerOptions& options, std::vector<RoiLayer>* layers);
+// What RenderRoiLayersInto fills of each layer: every field, or only `name`, `native` and `valid`
+// (a live view's fusion; the other fields left empty).
+enum class LayerParts { kAll, kNativeAndValid };
 // The same over a frame's geometry made for these sources or more.
-void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, std::vector<RoiLayer>* layers);
+void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<RoiSource>& sources, std::vector<RoiLayer>* layers,
+                         LayerParts parts = LayerParts::kAll);
 
 // Feather blend of same-band layers (docs/method.md 7 step 4) with gain compensation: each layer's
 // gain equalises its mean against its neighbours' in the overlaps (least squares, held near 1).

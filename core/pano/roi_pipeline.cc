@@ -317,7 +317,8 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   std::vector<RoiSource> vis_sources, layer_sources;
   for (auto& src : sources) (vis_direct && band(src.name) == rig::Band::kVis ? vis_sources : layer_sources).push_back(src);
   const RoiFrameGeometry geometry(o_.roi, out.R_ref_H, depth_, sources);  // one for every band's cameras
-  if (!layer_sources.empty()) RenderRoiLayersInto(geometry, layer_sources, &out.layers);
+  // A live view's layers between the estimates feed only the fusion: their frames sampled and valid.
+  if (!layer_sources.empty()) RenderRoiLayersInto(geometry, layer_sources, &out.layers, vis_direct ? LayerParts::kNativeAndValid : LayerParts::kAll);
 
   // Fusion: the visible layers blended; the first LWIR layer.
   std::vector<const RoiLayer*> vis;

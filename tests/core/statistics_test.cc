@@ -69,6 +69,27 @@ TEST(Statistics, QuantileOfCountsIsTheSelectionsQuantile) {
   EXPECT_TRUE(std::isnan(QuantileOfCounts(std::vector<uint32_t>(4, 0), 0, 0.5)));
 }
 
+// The histogram's quantiles of float samples are the selection's, to the bit: continuous values,
+// heavy ties, one outlier that crowds every other value into the first bin, a constant sample,
+// the extreme q; the sample is left as it was.
+TEST(Statistics, QuantilesByHistogramAreTheSelectionsQuantiles) {
+  std::mt19937 g(13);
+  std::normal_distribution<float> N(100.f, 30.f);
+  std::uniform_int_distribution<int> few(0, 4);
+  for (int kind = 0; kind < 4; ++kind)
+    for (int n : {1, 2, 7, 1000, 196608}) {
+      std::vector<float> v;
+      for (int i = 0; i < n; ++i) v.push_back(kind == 0 ? N(g) : kind == 1 ? float(few(g)) * 0.25f : kind == 2 ? N(g) : 42.f);
+      if (kind == 2) v[size_t(n / 2)] = 1e30f;
+      const std::vector<float> before = v;
+      const std::vector<double> q = QuantilesByHistogram(v, {0.0, 0.01, 0.25, 0.5, 0.7311, 0.99, 1.0});
+      int at = 0;
+      for (double p : {0.0, 0.01, 0.25, 0.5, 0.7311, 0.99, 1.0}) EXPECT_EQ(q[size_t(at++)], Quantile(v, p)) << kind << " " << n << " " << p;
+      EXPECT_EQ(v, before);
+    }
+  EXPECT_TRUE(std::isnan(QuantilesByHistogram(std::vector<float>{}, {0.5})[0]));
+}
+
 // The median's standard error from the MAD against the scatter of medians of normal samples
 // (20,000 of each size): within 5 % from 11 values on (the MAD's own scatter is what the e2e
 // registration bound takes on; tests/e2e/pano_expectations.h).

@@ -135,7 +135,7 @@ class Steps {
 // The frame a live view renders (RoiPipeline with keep_layers off): the depth, the frame's
 // geometry (every camera's rays and the grid's smooth cells, once for all four), the VIS blend
 // straight from the three VIS frames (maps and sampling fused into the blend), the LWIR layer
-// (for the fusion). The counters: each step's milliseconds per frame.
+// (its frame sampled and where it is valid: what the fusion reads). The counters: each step's milliseconds per frame.
 void BM_RoiFrame(benchmark::State& state) {
   RoiSpec roi = Roi();
   panoptes::pano::LayerOptions lo;
@@ -153,7 +153,7 @@ void BM_RoiFrame(benchmark::State& state) {
     std::optional<panoptes::pano::RoiFrameGeometry> geo;
     steps.Time("geometry", [&] { geo.emplace(roi, R_ref_H, depth, all, lo); });
     steps.Time("vis_blend", [&] { panoptes::pano::BlendSourcesInto(*geo, vis, &blend, &coverage); });
-    steps.Time("lwir_layer", [&] { panoptes::pano::RenderRoiLayersInto(*geo, lwir, &layers); });
+    steps.Time("lwir_layer", [&] { panoptes::pano::RenderRoiLayersInto(*geo, lwir, &layers, panoptes::pano::LayerParts::kNativeAndValid); });
     benchmark::DoNotOptimize(blend.data);
   }
   steps.Report(state);
@@ -184,7 +184,8 @@ void BM_RoiLayers(benchmark::State& state) {
 BENCHMARK(BM_RoiLayers)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The fusion for display after the ROI frame (a live view's next step): the VIS blend and the
-// LWIR layer of one frame into 8-bit BGR, thermal priority (the default) or visible only.
+// LWIR layer of one frame into 8-bit BGR, thermal priority (the default) or visible only, the
+// LWIR frame's noise measured on the frame as RoiPipeline does.
 void BM_Fuse(benchmark::State& state) {
   RoiSpec roi = Roi();
   const auto all = Sources();
@@ -195,7 +196,11 @@ void BM_Fuse(benchmark::State& state) {
   panoptes::pano::BlendSourcesInto(roi, Eigen::Matrix3d::Identity(), depth, vis, {}, &blend, &coverage);
   panoptes::pano::RenderRoiLayersInto(roi, Eigen::Matrix3d::Identity(), depth, lwir, {}, &layers);
   const auto mode = state.range(0) ? panoptes::pano::FusionMode::kThermalPriority : panoptes::pano::FusionMode::kVisible;
-  for (auto _ : state) benchmark::DoNotOptimize(panoptes::pano::Fuse(blend, coverage, layers[0].native, layers[0].valid, mode).data);
+  for (auto _ : state) {
+    panoptes::pano::FusionOptions fo;  // as the ROI path: the LWIR frame's own noise
+    fo.noise_std = panoptes::pano::ImageNoiseStd(lwir[0].image);
+    benchmark::DoNotOptimize(panoptes::pano::Fuse(blend, coverage, layers[0].native, layers[0].valid, mode, fo).data);
+  }
   state.SetLabel(panoptes::pano::FusionModeName(mode));
 }
 BENCHMARK(BM_Fuse)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
