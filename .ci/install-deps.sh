@@ -7,6 +7,7 @@ PKGS=(
   libvtk9-dev libtinygltf-dev libstb-dev libtbb-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth python3
+  x11-apps  # xwd: the live window's screenshot (e2e_cli_live)
   libopenmpi-dev openmpi-bin chromium
   libapriltag-dev  # Kalibr's AprilGrid (AprilTag 3 with the 2-bit border family)
   librosbag-storage-dev pluginlib-dev libboost-filesystem-dev  # ROS 1 bags without ROS (its .pc needs pluginlib's headers)

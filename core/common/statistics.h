@@ -75,9 +75,10 @@ std::vector<double> QuantilesByHistogram(const std::vector<T>& v, std::initializ
   if (!(hi > lo)) return std::vector<double>(qs.size(), lo);
   constexpr int kBins = 4096;
   const double scale = kBins / (hi - lo);
-  auto bin = [&](T x) { return std::min(kBins - 1, int((double(x) - lo) * scale)); };
+  std::vector<uint16_t> bin(v.size());  // each value's, once
+  for (size_t i = 0; i < v.size(); ++i) bin[i] = uint16_t(std::min(kBins - 1, int((double(v[i]) - lo) * scale)));
   std::vector<uint32_t> counts(kBins, 0);
-  for (const T& x : v) ++counts[size_t(bin(x))];
+  for (const uint16_t b : bin) ++counts[b];
   std::vector<T> in;
   for (double q : qs) {
     const double h = std::clamp(q, 0.0, 1.0) * double(v.size() - 1);
@@ -90,8 +91,8 @@ std::vector<double> QuantilesByHistogram(const std::vector<T>& v, std::initializ
     int b_next = b;
     for (uint64_t through = below + counts[size_t(b)]; through <= k_next;) through += counts[size_t(++b_next)];
     in.clear();
-    for (const T& x : v)
-      if (const int i = bin(x); i >= b && i <= b_next) in.push_back(x);
+    for (size_t i = 0; i < v.size(); ++i)
+      if (bin[i] >= b && bin[i] <= b_next) in.push_back(v[i]);
     const double x_k = double(OrderStatistic(&in, size_t(k - below)));
     const double x_next = k_next == k || h == double(k) ? x_k : double(OrderStatistic(&in, size_t(k_next - below)));
     out.push_back(x_k + (h - double(k)) * (x_next - x_k));

@@ -258,27 +258,39 @@ cv::Mat HotRegionWeight(const cv::Mat& lwir, const cv::Mat& valid, const FusionO
   for (int k = 1; k < n; ++k)
     if (stats.at<int>(k, cv::CC_STAT_AREA) < o.min_area_px) keep[size_t(k)] = 0;
   keep[0] = 0;
+  // The weight inside the kept regions, their fringe around them: all of it within the regions'
+  // bounding box grown by the fringe's reach (outside it every step gives 0).
+  cv::Rect kept;
+  for (int k = 1; k < n; ++k)
+    if (keep[size_t(k)])
+      kept |= cv::Rect(stats.at<int>(k, cv::CC_STAT_LEFT), stats.at<int>(k, cv::CC_STAT_TOP), stats.at<int>(k, cv::CC_STAT_WIDTH),
+                       stats.at<int>(k, cv::CC_STAT_HEIGHT));
+  if (kept.empty()) return weight;
   const double ramp = std::max(o.hot_sigma - o.warm_sigma, 1e-9);
-  ForEachRow(f.rows, [&](int r) {
+  ForEachRow(kept.height, [&](int i) {
+    const int r = kept.y + i;
     const int* l = labels.ptr<int>(r);
     const float* e = excess.ptr<float>(r);
     float* w = weight.ptr<float>(r);
-    for (int c = 0; c < f.cols; ++c)
+    for (int c = kept.x; c < kept.x + kept.width; ++c)
       if (keep[size_t(l[c])]) w[c] = float(std::clamp((e[c] - o.warm_sigma) / ramp, 0.0, 1.0));
   });
-  cv::Mat fringe;
   if (o.blend_px > 0) {  // a soft fringe of 1 + 2 blend_px px outside each region; inside, the ramp stands
-    cv::Mat grown;
-    cv::dilate(weight, grown, cv::Mat());
-    const int k = 2 * int(std::ceil(2 * o.blend_px)) + 1;
+    const int k = 2 * int(std::ceil(2 * o.blend_px)) + 1, reach = 1 + k / 2;  // the dilation's and the blur's
+    const cv::Rect around = cv::Rect(kept.x - reach, kept.y - reach, kept.width + 2 * reach, kept.height + 2 * reach) &
+                            cv::Rect(0, 0, weight.cols, weight.rows);
+    // On the whole image's rows and columns: a sub-matrix's filters read their true neighbours.
+    cv::Mat grown, fringe;
+    cv::dilate(weight(around), grown, cv::Mat());
     cv::GaussianBlur(grown, fringe, cv::Size(k, k), o.blend_px, o.blend_px, cv::BORDER_REPLICATE);
+    ForEachRow(around.height, [&](int i) {  // max(weight, fringe), 0 outside the layer
+      const int r = around.y + i;
+      const uint8_t* ok = valid.ptr<uint8_t>(r) + around.x;
+      float* w = weight.ptr<float>(r) + around.x;
+      const float* fr = fringe.ptr<float>(i);
+      for (int c = 0; c < around.width; ++c) w[c] = ok[c] ? std::max(w[c], fr[c]) : 0.f;
+    });
   }
-  ForEachRow(f.rows, [&](int r) {  // max(weight, fringe), 0 outside the layer
-    const uint8_t* ok = valid.ptr<uint8_t>(r);
-    float* w = weight.ptr<float>(r);
-    const float* fr = fringe.empty() ? nullptr : fringe.ptr<float>(r);
-    for (int c = 0; c < f.cols; ++c) w[c] = ok[c] ? (fr ? std::max(w[c], fr[c]) : w[c]) : 0.f;
-  });
   return weight;
 }
 
@@ -295,28 +307,38 @@ cv::Mat Fuse(const cv::Mat& vis, const cv::Mat& vis_cov, const cv::Mat& lwir, co
   PANOPTES_CHECK_EQ(lwir.size(), size);
   PANOPTES_CHECK_EQ(lwir.channels(), 1);
   const cv::Mat lwir8 = StretchTo8Bit(lwir, lwir_valid, o.clip);
-  cv::Mat thermal;
-  cv::applyColorMap(lwir8, thermal, o.colormap);
-  thermal.setTo(cv::Scalar::all(0), lwir_valid == 0);
-  if (mode == FusionMode::kColormap) return thermal;
+  auto colour_mapped = [&] {  // the LWIR layer colour-mapped, black where it sees nothing
+    cv::Mat thermal;
+    cv::applyColorMap(lwir8, thermal, o.colormap);
+    thermal.setTo(cv::Scalar::all(0), lwir_valid == 0);
+    return thermal;
+  };
+  if (mode == FusionMode::kColormap) return colour_mapped();
   const cv::Mat only_lwir = lwir_valid & (has_vis ? vis_cov == 0 : cv::Mat(size, CV_8U, cv::Scalar(255)));
-  cv::Mat out = vis8.clone();
+  cv::Mat out = vis8;  // its own image (the stretch's)
   if (mode == FusionMode::kThermalPriority) {
+    // The colour map's 256 colours, taken where a hot region is shown.
+    cv::Mat ramp(1, 256, CV_8U), colours;
+    for (int i = 0; i < 256; ++i) ramp.at<uint8_t>(0, i) = uint8_t(i);
+    cv::applyColorMap(ramp, colours, o.colormap);
+    const cv::Vec3b* colour = colours.ptr<cv::Vec3b>(0);
     const cv::Mat w = HotRegionWeight(lwir, lwir_valid, o);
-    ForEachRow(out.rows, [&](int r) {
+    ForEachRow(out.rows, [&](int r) {  // grey LWIR where only it sees; else its colours blended over the hot regions
       const float* pw = w.ptr<float>(r);
+      const uint8_t *only = only_lwir.ptr<uint8_t>(r), *t = lwir8.ptr<uint8_t>(r);
       cv::Vec3b* px = out.ptr<cv::Vec3b>(r);
-      const cv::Vec3b* t = thermal.ptr<cv::Vec3b>(r);
       for (int c = 0; c < out.cols; ++c) {
         const float a = pw[c];
-        if (a <= 0) continue;
-        for (int k = 0; k < 3; ++k) px[c][k] = cv::saturate_cast<uint8_t>((1 - a) * px[c][k] + a * t[c][k]);
+        if (only[c]) px[c] = cv::Vec3b(t[c], t[c], t[c]);
+        else if (a > 0)
+          for (int k = 0; k < 3; ++k) px[c][k] = cv::saturate_cast<uint8_t>((1 - a) * px[c][k] + a * colour[t[c]][k]);
       }
     });
-    ToBgr(lwir8).copyTo(out, only_lwir);
   } else {  // alpha
+    const cv::Mat thermal = colour_mapped();
     cv::Mat mixed;
     cv::addWeighted(vis8, o.alpha, thermal, 1 - o.alpha, 0, mixed);
+    out = vis8.clone();
     mixed.copyTo(out, lwir_valid & vis_cov);
     thermal.copyTo(out, only_lwir);
   }

@@ -54,5 +54,9 @@ cv::Mat RegistrationFeature(const cv::Mat& image);
 // edges show in every band, their brightness does not), refined by ECC to about 0.1 px.
 PairRegistration EstimatePairRegistration(const RoiSpec& roi, const RoiLayer& a, const RoiLayer& b,
                                           const RegistrationOptions& options = {});
+// The same from the layers' features made beforehand (RegistrationFeature of each layer's image:
+// once per layer for all of its pairs).
+PairRegistration EstimatePairRegistration(const RoiSpec& roi, const RoiLayer& a, const RoiLayer& b, const cv::Mat& feature_a,
+                                          const cv::Mat& feature_b, const RegistrationOptions& options = {});
 
 }  // namespace panoptes::pano

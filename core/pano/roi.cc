@@ -1,6 +1,7 @@
 #include "core/pano/roi.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -84,14 +85,24 @@ void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, 
   }
 }
 
+// A triangle of the continuous depth (DepthContinuous): its corners in the ROI's image, their
+// distances, whether it spans a depth step, its plane.
+struct Facet {
+  std::array<cv::Point2d, 3> q;
+  std::array<double, 3> dist;
+  bool step;
+  Eigen::Vector3d n;  // the plane n . (X - eye) = c in the ROI frame
+  double c;
+  int v0, v1;         // the rows it spans
+};
+
 // One row's span [ul, ur] of a facet (DepthContinuous). Across a depth step each pixel takes the
 // distance of its nearest corner in the image (the first of equals); otherwise the plane gives
 // it: c |r| / (n . r) along the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1) (a plane seen
-// edge-on gives none, the row keeps its value). Both loops branch-free, built for AVX2 too where
-// the processor has it (the same IEEE results: no fused multiply-add).
-__attribute__((target_clones("avx2", "default")))
-void FillFacetSpan(bool step, const std::array<cv::Point2d, 3>& q, const std::array<double, 3>& dist, const Eigen::Vector3d& n, double c,
-                   int v, int ul, int ur, double fx, double fy, double cx, double cy, double* row) {
+// edge-on gives none, the row keeps its value). Both loops branch-free.
+[[gnu::always_inline]] inline void FillFacetSpan(bool step, const std::array<cv::Point2d, 3>& q, const std::array<double, 3>& dist,
+                                                 const Eigen::Vector3d& n, double c, int v, int ul, int ur, double fx, double fy, double cx,
+                                                 double cy, double* row) {
   if (step) {
     const double ey0 = (q[0].y - v) * (q[0].y - v), ey1 = (q[1].y - v) * (q[1].y - v), ey2 = (q[2].y - v) * (q[2].y - v);
     const double x0 = q[0].x, x1 = q[1].x, x2 = q[2].x, D0 = dist[0], D1 = dist[1], D2 = dist[2];  // not aliased by the row
@@ -108,16 +119,49 @@ void FillFacetSpan(bool step, const std::array<cv::Point2d, 3>& q, const std::ar
   }
 }
 
+// Rows [v0, v1] of the depth: every pixel centre inside a facet, once (scanline). Built for AVX2
+// too where the processor has it (the same IEEE results: no fused multiply-add); one dispatch a
+// band of rows.
+__attribute__((target_clones("avx2", "default")))
+void ScanFacets(const std::vector<Facet>& facets, int v0, int v1, double fx, double fy, double cx, double cy, cv::Mat* depth) {
+  for (const Facet& f : facets) {
+    const auto& q = f.q;
+    for (int v = std::max(f.v0, v0); v <= std::min(f.v1, v1); ++v) {
+      double xl = 1e300, xr = -1e300;
+      for (int k = 0; k < 3; ++k) {
+        const cv::Point2d &p0 = q[k], &p1 = q[(k + 1) % 3];
+        if ((v - p0.y) * (v - p1.y) > 0 || p0.y == p1.y) continue;
+        const double x = p0.x + (v - p0.y) / (p1.y - p0.y) * (p1.x - p0.x);
+        xl = std::min(xl, x), xr = std::max(xr, x);
+      }
+      const int ul = std::max(0, int(std::ceil(xl - 1e-9))), ur = std::min(depth->cols - 1, int(std::floor(xr + 1e-9)));
+      if (ul <= ur) FillFacetSpan(f.step, q, f.dist, f.n, f.c, v, ul, ur, fx, fy, cx, cy, depth->ptr<double>(v));
+    }
+  }
+}
+
 void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, double max_edge_rad, cv::Mat* depth) {
   // The points' directions in the ROI's image plane (pixels); those behind the eye or nearly
   // sideways drop out.
   const Eigen::Matrix3d R_roi_H = RoiOrientation(roi).transpose();
   const double fx = roi.fx(), fy = roi.fy(), cx = roi.width / 2.0 - 0.5, cy = roi.height / 2.0 - 0.5;
+  // The ROI's field, a cone of four planes through the eye (outward normals): a point farther
+  // than max_edge from it (n . q > |q| sin(max_edge) for a plane) is no corner of a triangle
+  // narrower than that over the ROI. Every such triangle of all the points is one of those
+  // kept (its circumcircle, empty of all, is empty of the kept), so dropping them changes no
+  // depth a narrow triangle gives, and a lidar's revolution around the rig triangulates as
+  // the ROI's part of it.
+  const double tx = (roi.width / 2.0) / fx, ty = (roi.height / 2.0) / fy;
+  const std::array<Eigen::Vector3d, 4> side = {Eigen::Vector3d(1, 0, -tx).normalized(), Eigen::Vector3d(-1, 0, -tx).normalized(),
+                                               Eigen::Vector3d(0, 1, -ty).normalized(), Eigen::Vector3d(0, -1, -ty).normalized()};
+  const double reach = max_edge_rad < std::acos(-1.0) / 2 ? std::sin(max_edge_rad) : std::numeric_limits<double>::infinity();
   std::vector<Eigen::Vector3d> pts;
   std::vector<cv::Point2f> img;
   for (const auto& p : points) {
     const Eigen::Vector3d q = R_roi_H * (p - roi.eye_H);
     if (!(q.z() > 1e-3 * q.norm()) || std::abs(q.x()) > 50 * q.z() || std::abs(q.y()) > 50 * q.z()) continue;
+    const double far = reach * q.norm();
+    if (side[0].dot(q) > far || side[1].dot(q) > far || side[2].dot(q) > far || side[3].dot(q) > far) continue;
     img.emplace_back(float(fx * q.x() / q.z() + cx), float(fy * q.y() / q.z() + cy));
     pts.push_back(p);
   }
@@ -147,14 +191,6 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
   std::vector<cv::Vec6f> triangles;
   subdiv.getTriangleList(triangles);
   // Each triangle once: its corners, whether it spans a depth step, its plane.
-  struct Facet {
-    std::array<cv::Point2d, 3> q;
-    std::array<double, 3> dist;
-    bool step;
-    Eigen::Vector3d n;  // the plane n . (X - eye) = c in the ROI frame
-    double c;
-    int v0, v1;         // the rows it spans
-  };
   std::vector<Facet> facets;
   facets.reserve(triangles.size());
   for (const auto& tri : triangles) {
@@ -195,21 +231,7 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
   // Scanline, in bands of rows in parallel: every pixel centre inside a facet, once.
   constexpr int kBand = 16;
   cv::parallel_for_(cv::Range(0, (roi.height + kBand - 1) / kBand), [&](const cv::Range& bands) {
-    const int band_v0 = bands.start * kBand, band_v1 = std::min(roi.height, bands.end * kBand) - 1;
-    for (const Facet& f : facets) {
-      const auto& q = f.q;
-      for (int v = std::max(f.v0, band_v0); v <= std::min(f.v1, band_v1); ++v) {
-        double xl = 1e300, xr = -1e300;
-        for (int k = 0; k < 3; ++k) {
-          const cv::Point2d &p0 = q[k], &p1 = q[(k + 1) % 3];
-          if ((v - p0.y) * (v - p1.y) > 0 || p0.y == p1.y) continue;
-          const double x = p0.x + (v - p0.y) / (p1.y - p0.y) * (p1.x - p0.x);
-          xl = std::min(xl, x), xr = std::max(xr, x);
-        }
-        const int ul = std::max(0, int(std::ceil(xl - 1e-9))), ur = std::min(roi.width - 1, int(std::floor(xr + 1e-9)));
-        if (ul <= ur) FillFacetSpan(f.step, q, f.dist, f.n, f.c, v, ul, ur, fx, fy, cx, cy, depth->ptr<double>(v));
-      }
-    }
+    ScanFacets(facets, bands.start * kBand, std::min(roi.height, bands.end * kBand) - 1, fx, fy, cx, cy, depth);
   });
 }
 

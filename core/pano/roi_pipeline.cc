@@ -3,7 +3,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
 #include <sstream>
+#include <thread>
+#include <utility>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include "core/common/error.h"
 #include "core/io/images.h"
@@ -70,6 +78,7 @@ bool RoiPipelineOptions::IsValid(std::string* why) const {
   else if (blend_bands < 0 || blend_bands > 12) os << "blend bands must be within 0..12";
   else if (accel_calibration && !(accel_gravity > 0)) os << "the accelerometer calibration's gravity must be > 0";
   else if (registration_every < 1 || registration_every > 100000) os << "registration_every must be within 1..100000";
+  else if (!(registration_duty > 0 && registration_duty <= 1)) os << "registration_duty must be within (0, 1]";
   else if (!registration_options.IsValid(why) || !monitor.IsValid(why)) return false;
   else return true;
   *why = os.str();
@@ -168,7 +177,119 @@ void RoiPipeline::SetLook(double az_deg, double el_deg) {
 
 std::vector<RoiFrame> RoiPipeline::Finish() {
   attitude_.Finish();
-  return Ready(true);
+  std::vector<RoiFrame> frames = Ready(true);
+  nlohmann::json after = {{"t_ns", -1}, {"image_registration", nlohmann::json::array()}, {"warnings", nlohmann::json::array()}};
+  for (const auto& e : FinishedEstimates(true)) TakeEstimate(e, frames.empty() ? &after : &frames.back().info);
+  return frames;
+}
+
+// ---- The image-based registration -----------------------------------------------------------
+
+// A frame whose estimate the worker makes: its own copies (a driver may reuse its buffers).
+struct RegistrationJob {
+  RoiSpec roi;
+  int64_t t_ns;
+  Eigen::Matrix3d R_ref_H;
+  cv::Mat depth;
+  std::vector<RoiSource> sources;
+};
+
+struct RoiPipeline::Background {
+  std::mutex m;
+  std::condition_variable cv;
+  bool busy = false, stop = false;
+  std::chrono::steady_clock::time_point next_start;  // the duty cycle's: the last one's end and rest
+  std::optional<RegistrationJob> job;
+  std::vector<Estimate> done;
+  std::exception_ptr error;
+  std::thread worker;
+};
+
+RoiPipeline::~RoiPipeline() {
+  if (!background_) return;
+  {
+    std::lock_guard<std::mutex> lock(background_->m);
+    background_->stop = true;
+  }
+  background_->cv.notify_all();
+  background_->worker.join();
+}
+
+RoiPipeline::Estimate RoiPipeline::EstimateRegistration(const RoiSpec& roi, int64_t t, const std::vector<RoiLayer>& layers,
+                                                        const RegistrationOptions& o) {
+  Estimate e;
+  e.t_ns = t;
+  std::vector<cv::Mat> feature(layers.size());  // each layer's, made for its first pair
+  auto feature_of = [&](size_t i) -> const cv::Mat& {
+    if (feature[i].empty()) feature[i] = RegistrationFeature(layers[i].image);
+    return feature[i];
+  };
+  for (size_t i = 0; i < layers.size(); ++i)
+    for (size_t k = i + 1; k < layers.size(); ++k)
+      if (cv::countNonZero(layers[i].valid & layers[k].valid) > 0)
+        e.pairs.push_back(EstimatePairRegistration(roi, layers[i], layers[k], feature_of(i), feature_of(k), o));
+  return e;
+}
+
+void RoiPipeline::TakeEstimate(const Estimate& e, nlohmann::json* info) {
+  const double arcmin_per_px = 1 / o_.roi.fx() / kArcmin;  // at the ROI centre
+  ++estimates_;
+  for (const auto& reg : e.pairs) {
+    nlohmann::json j = RegistrationJson(reg);
+    if (o_.registration_in_background) j["t_ns"] = e.t_ns;
+    (*info)["image_registration"].push_back(std::move(j));
+    if (const auto w = monitor_.Add(e.t_ns, reg, arcmin_per_px)) (*info)["warnings"].push_back(w->message);
+  }
+}
+
+void RoiPipeline::StartEstimate(int64_t t, const Eigen::Matrix3d& R_ref_H, const std::vector<RoiSource>& sources) {
+  if (!background_) {
+    background_ = std::make_unique<Background>();
+    background_->worker = std::thread([b = background_.get(), ro = o_.registration_options, rest = 1 / o_.registration_duty - 1] {
+      setpriority(PRIO_PROCESS, pid_t(gettid()), 10);  // below the view's threads (best effort: unprivileged may lower only)
+      std::unique_lock<std::mutex> lock(b->m);
+      for (;;) {
+        b->cv.wait(lock, [&] { return b->stop || b->job; });
+        if (!b->job) return;
+        const RegistrationJob job = std::move(*b->job);
+        b->job.reset();
+        lock.unlock();
+        const auto begin = std::chrono::steady_clock::now();
+        Estimate e;
+        std::exception_ptr error;
+        try {
+          e = EstimateRegistration(job.roi, job.t_ns, RenderRoiLayers(job.roi, job.R_ref_H, job.depth, job.sources), ro);
+        } catch (...) {
+          error = std::current_exception();
+        }
+        const auto end = std::chrono::steady_clock::now();
+        lock.lock();
+        b->next_start = end + std::chrono::duration_cast<std::chrono::steady_clock::duration>((end - begin) * rest);
+        if (error) b->error = error;
+        else b->done.push_back(std::move(e));
+        b->busy = false;
+        b->cv.notify_all();
+      }
+    });
+  }
+  std::lock_guard<std::mutex> lock(background_->m);
+  if (background_->busy || std::chrono::steady_clock::now() < background_->next_start) {
+    ++estimates_passed_over_;
+    return;
+  }
+  RegistrationJob job{o_.roi, t, R_ref_H, depth_.clone(), sources};
+  for (auto& s : job.sources) s.image = s.image.clone();
+  background_->job = std::move(job);
+  background_->busy = true;
+  background_->cv.notify_all();
+}
+
+std::vector<RoiPipeline::Estimate> RoiPipeline::FinishedEstimates(bool wait) {
+  if (!background_) return {};
+  std::unique_lock<std::mutex> lock(background_->m);
+  if (wait) background_->cv.wait(lock, [&] { return !background_->busy; });
+  if (background_->error) std::rethrow_exception(std::exchange(background_->error, nullptr));
+  return std::exchange(background_->done, {});
 }
 
 // A frame is due once the stream has passed it by the hold (every camera's frame and the IMU
@@ -309,11 +430,12 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   }
   info["cameras_missing"] = missing;
   RoiDepthInto(o_.roi, points_H, o_.depth, kNoRangeDepthM, o_.max_edge_deg, &depth_);
-  const bool estimate = o_.registration && rendered_++ % o_.registration_every == 0;
+  const bool estimate_due = o_.registration && rendered_++ % o_.registration_every == 0;
+  const bool estimate_here = estimate_due && !o_.registration_in_background;
   // The visible frames blended straight from the sources where no layer of theirs is kept
   // (a live view's frames between the registration estimates), else from their layers.
   auto band = [&](const std::string& name) { return rig_.Get(name, "rig").band; };
-  const bool vis_direct = !o_.keep_layers && !estimate && o_.blend_bands == 0;
+  const bool vis_direct = !o_.keep_layers && !estimate_here && o_.blend_bands == 0;
   std::vector<RoiSource> vis_sources, layer_sources;
   for (auto& src : sources) (vis_direct && band(src.name) == rig::Band::kVis ? vis_sources : layer_sources).push_back(src);
   const RoiFrameGeometry geometry(o_.roi, out.R_ref_H, depth_, sources);  // one for every band's cameras
@@ -342,17 +464,12 @@ RoiFrame RoiPipeline::Render(int64_t t) {
   out.fused = Fuse(vis_img, vis_cov, lwir ? lwir->native : cv::Mat(), lwir ? lwir->valid : cv::Mat(), mode, fo);
   info["fusion"] = FusionModeName(mode);
 
-  // The image-based registration estimate for every pair of layers that overlap.
-  nlohmann::json pairs = nlohmann::json::array();
-  const double arcmin_per_px = 1 / o_.roi.fx() / kArcmin;  // at the ROI centre
-  for (size_t i = 0; i < out.layers.size() && estimate; ++i)
-    for (size_t k = i + 1; k < out.layers.size(); ++k) {
-      if (cv::countNonZero(out.layers[i].valid & out.layers[k].valid) == 0) continue;
-      const auto reg = EstimatePairRegistration(o_.roi, out.layers[i], out.layers[k], o_.registration_options);
-      pairs.push_back(RegistrationJson(reg));
-      if (const auto w = monitor_.Add(t, reg, arcmin_per_px)) info["warnings"].push_back(w->message);
-    }
-  info["image_registration"] = pairs;
+  // The image-based registration estimate for every pair of layers that overlap: here, or on the
+  // worker (those it finished meanwhile go with this frame).
+  info["image_registration"] = nlohmann::json::array();
+  if (estimate_here) TakeEstimate(EstimateRegistration(o_.roi, t, out.layers, o_.registration_options), &info);
+  for (const auto& e : FinishedEstimates(false)) TakeEstimate(e, &info);
+  if (estimate_due && o_.registration_in_background) StartEstimate(t, out.R_ref_H, sources);
   info["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return out;
 }

@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -71,6 +72,14 @@ struct RoiPipelineOptions {
   // never queued behind a slow render), and the registration estimate runs on every Nth.
   bool newest_only = false;
   int registration_every = 1;
+  // A live view: the estimate on a worker thread (at a lower priority) from the frame's sources,
+  // so that no frame waits for it; its pairs join the monitor, and the `image_registration` of
+  // the next frame rendered after it (each pair with the estimated frame's `t_ns`). An estimate
+  // due while the worker is busy, or sooner after the last than keeps the worker busy at most
+  // `registration_duty` of the time, is passed over (registration_passed_over()). Off: on the
+  // frame itself, in order (`pano`: the same result every run).
+  bool registration_in_background = false;
+  double registration_duty = 0.1;
   // Every camera's layer in each frame (RoiFrame::layers: `pano`'s outputs, the scoring). Off
   // (a live view): the visible frames are blended straight from the sources and only the other
   // bands' layers are kept, except on the frames the registration estimate runs.
@@ -94,6 +103,7 @@ class RoiPipeline {
   RoiPipeline(rig::Rig rig, std::string reference, RoiPipelineOptions options);
   RoiPipeline(const RoiPipeline&) = delete;  // holds pointers into its rig
   RoiPipeline& operator=(const RoiPipeline&) = delete;
+  ~RoiPipeline();  // waits for an estimate in the background to end
   // One measurement of the stream (rig-time order; a sensor the rig lacks is passed over).
   // Returns the frames it completed, in time order. InputError on a frame that does not match
   // its camera's calibration, or an IMU that is not at rest at the start.
@@ -107,6 +117,8 @@ class RoiPipeline {
   int64_t frames_passed_over() const { return passed_over_; }  // buffers full, not `wanted`, a newer one due (live)
   int64_t frames_without_attitude() const { return without_attitude_; }  // live: passed over, the IMU not covering them
   const RegistrationMonitor& monitor() const { return monitor_; }
+  int64_t registration_estimates() const { return estimates_; }        // estimates made (their frames)
+  int64_t registration_passed_over() const { return estimates_passed_over_; }  // due while the worker was busy
   // A live view's controls, from the next frame on (InputError for an invalid line of sight).
   void SetLook(double az_deg, double el_deg);
   void SetFusion(FusionMode mode) { o_.fusion = mode; }
@@ -126,6 +138,15 @@ class RoiPipeline {
   int64_t ScanEnd(int64_t t) const;
   std::vector<Eigen::Vector3d> RangePoints(int64_t t, const Eigen::Matrix3d& R_ref_H, nlohmann::json* info) const;
   void Prune();
+  // The image-based registration (RoiPipelineOptions::registration).
+  struct Estimate {
+    int64_t t_ns = 0;
+    std::vector<PairRegistration> pairs;
+  };
+  static Estimate EstimateRegistration(const RoiSpec& roi, int64_t t, const std::vector<RoiLayer>& layers, const RegistrationOptions& o);
+  void StartEstimate(int64_t t, const Eigen::Matrix3d& R_ref_H, const std::vector<RoiSource>& sources);
+  void TakeEstimate(const Estimate& e, nlohmann::json* info);  // into the monitor and the frame's info
+  std::vector<Estimate> FinishedEstimates(bool wait);
 
   rig::Rig rig_;
   std::string reference_;
@@ -146,6 +167,10 @@ class RoiPipeline {
   cv::Mat depth_;  // the last frame's (its buffer reused)
   std::string vis_sensor_;  // the first visible frame's camera and type: every other must match
   int vis_type_ = -1;
+  int64_t estimates_ = 0, estimates_passed_over_ = 0;
+  // The worker of registration_in_background: one estimate at a time.
+  struct Background;
+  std::unique_ptr<Background> background_;
 };
 
 }  // namespace panoptes::pano

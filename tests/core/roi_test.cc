@@ -129,6 +129,33 @@ TEST(Roi, DepthOnAPlaneIsExact) {
   EXPECT_EQ(RoiDepth(roi, {}, DepthMethod::kPaper).at<double>(10, 10), kNoRangeDepthM);
 }
 
+// A lidar's revolution of the street around the rig (rings every degree from 15 to 5 below the
+// horizon, near enough that no triangle spans a depth step; a point every 0.2 deg of azimuth:
+// 19,800), the triangles at most 3 deg wide: the ROI's part of it gives the plane's exact depth
+// over every pixel whose ray meets the street within the rings, and nothing above the horizon.
+TEST(Roi, ARevolutionAroundTheRigGivesItsPartOfTheROI) {
+  RoiSpec roi;
+  roi.width = 320, roi.height = 240, roi.look_az_deg = 22, roi.look_el_deg = -10;
+  std::vector<Eigen::Vector3d> pts;
+  for (double el = -15; el <= -5; el += 1)
+    for (double az = 0; az < 360; az += 0.2) {
+      const Eigen::Vector3d d(std::sin(az * kDeg) * std::cos(el * kDeg), -std::sin(el * kDeg), std::cos(az * kDeg) * std::cos(el * kDeg));
+      pts.push_back(12 / d.y() * d);  // the street 12 m below the eye (H: y down)
+    }
+  const cv::Mat depth = RoiDepth(roi, pts, DepthMethod::kContinuous, kNoRangeDepthM, 3);
+  int inside = 0, covered = 0;
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
+      const Eigen::Vector3d d = (RoiOrientation(roi) * RoiPixelRay(roi, u, v)).normalized();
+      const double el = std::asin(-d.y()) / kDeg, D = depth.at<double>(v, u);
+      if (el >= 0) ASSERT_EQ(D, kNoRangeDepthM) << u << "," << v;
+      if (D != kNoRangeDepthM) ASSERT_NEAR(D, 12 / d.y(), 1e-9 * D) << u << "," << v;
+      if (el > -14.9 && el < -5.1) ++inside, covered += D != kNoRangeDepthM;
+    }
+  ASSERT_GT(inside, 10000);
+  EXPECT_GT(double(covered) / inside, 0.99) << covered << " of " << inside;
+}
+
 // Points on a sphere about the eye: the continuous depth is continuous (neighbouring pixels
 // differ by no more than the sphere's slope allows), lies between the sphere and its chords,
 // and the paper's method agrees where its triangle holds the ray.

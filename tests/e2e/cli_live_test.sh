@@ -24,10 +24,14 @@ for _ in range(400):
     time.sleep(0.05)
 PY
 tracker=$!
+# The window's screenshot, 4 s in (the IMU's rest and the first frames behind it), with its time.
+(sleep 4; date +%s%N >shot.t; xwd -root -silent -out shot.xwd) &
+shot=$!
 "$BIN" live --devices devices.yaml --rig "$DS/truth/rig.yaml" --look opentrack:4242 --size 320x240 --fusion vis --window \
   --out-video live.mp4 --out-frames frames --duration "$PANOPTES_EMULATE_SECONDS_LEFT" --monitor-every 1 --record rec
 rc=$?
 kill $tracker 2>/dev/null
+wait $shot
 echo "offset_ns $PANOPTES_EMULATE_OFFSET_NS"
 exit $rc
 SH
@@ -61,13 +65,17 @@ ok &= said.get("cam0_vis", (0, 0))[0] >= shown
 sys.exit(0 if ok else 1)
 PY
 # Latency: from the reference camera's exposure to the display. Frames are never queued behind
-# a slow render, so it stays under 5 frame periods (1 s); the head tracker was heard.
-check "live: frames shown, latency and passed-over frames reported, the tracker heard" python3 - "$tmp/live.out" <<'PY'
+# a slow render, so it stays under 5 frame periods (1 s); the head tracker was heard. The
+# calibration monitor's estimates ran beside the view (on its worker) and, with the true rig,
+# warned about no pair.
+check "live: frames shown, latency and passed-over frames reported, the tracker heard, the monitor quiet" python3 - "$tmp/live.out" <<'PY'
 import re, sys
 out = open(sys.argv[1]).read()
-m = re.search(r"live: (\d+) ROI frames shown in [\d.]+ s \(([\d.]+) fps\), (\d+) passed over .*latency \(exposure to display\) p50 (\d+) ms, p95 (\d+) ms", out)
+m = re.search(r"live: (\d+) ROI frames shown in [\d.]+ s \(([\d.]+) fps\), (\d+) passed over .*latency \(exposure to display\) p50 (\d+) ms, p95 (\d+) ms.*; (\d+) monitor warnings", out)
 t = re.search(r"live: head tracker (\d+) poses, (\d+) foreign", out)
-ok = bool(m and t) and int(m.group(1)) >= 5 and 0 < int(m.group(4)) <= int(m.group(5)) < 1000 and int(t.group(1)) > 0 and int(t.group(2)) == 0
+e = re.search(r"live: (\d+) registration estimates in the background", out)
+ok = bool(m and t and e) and int(m.group(1)) >= 5 and 0 < int(m.group(4)) <= int(m.group(5)) < 1000 and int(t.group(1)) > 0 and int(t.group(2)) == 0
+ok = ok and int(e.group(1)) >= 3 and int(m.group(6)) == 0
 sys.exit(0 if ok else 1)
 PY
 # A frame of the flight through `pano` from the recording (the source time: live's rig time less
@@ -126,6 +134,80 @@ r, dx, dy = max((corr(dx, dy)[0], dx, dy) for dx in range(-4, 5) for dy in range
 r0, var = corr(0, 0)
 print(f"  correlation {r0:.3f} as rendered, {r:.3f} with live shifted by ({dx}, {dy}) px (grey variance {var:.0f})")
 sys.exit(0 if r > 0.95 and abs(dx) <= 1 and abs(dy) <= 1 and var > 25 else 1)
+PY
+
+# The window itself (xwd's screenshot of the X root): not blank, one of
+# the frames live showed up to the moment of the shot (correlation > 0.95 below the overlay's bar
+# and off its horizon line, the frames already matched to pano's above), and the overlay's
+# horizon line across it where the line of sight's elevation (0) puts the horizon: the middle
+# row of 240.
+check "live's window: a frame it showed, the horizon line where the attitude puts it" python3 - "$tmp/shot.xwd" "$(cat "$tmp/shot.t" 2>/dev/null)" frames <<'PY'
+import os, struct, sys, zlib
+def xwd(path):  # a ZPixmap of 24-bit depth (Xvfb's default screen) in 24- or 32-bit pixels to rows of (r, g, b)
+    d = open(path, "rb").read()
+    h = struct.unpack(">25I", d[:100])
+    size, fmt, depth, w, hgt, order, bpp, bpl, rm, gm, bm, ncol = h[0], h[2], h[3], h[4], h[5], h[7], h[11], h[12], h[14], h[15], h[16], h[19]
+    assert fmt == 2 and depth == 24 and bpp in (24, 32) and (rm, gm, bm) == (0xff0000, 0xff00, 0xff), (fmt, depth, bpp, rm, gm, bm)
+    pix, rows, n = d[size + 12 * ncol:], [], bpp // 8
+    for y in range(hgt):
+        line = pix[y * bpl:y * bpl + n * w]
+        vals = [int.from_bytes(line[i:i + n], "little" if order == 0 else "big") for i in range(0, n * w, n)]
+        rows.append([(v >> 16 & 255, v >> 8 & 255, v & 255) for v in vals])
+    return rows
+def png(path):  # 8-bit RGB/RGBA PNG (what OpenCV writes) to rows of grey
+    data = open(path, "rb").read()
+    w, h, depth, ctype = struct.unpack(">IIBB", data[16:26])
+    idat, pos = b"", 8
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        if kind == b"IDAT": idat += data[pos + 8:pos + 8 + n]
+        pos += 12 + n
+    raw, ch = zlib.decompress(idat), {0: 1, 2: 3, 6: 4}[ctype]
+    stride, rows, prev = w * ch, [], bytearray(w * ch)
+    for y in range(h):
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - ch] if i >= ch else 0
+            b, c = prev[i], prev[i - ch] if i >= ch else 0
+            p = a + b - c
+            pr = a if abs(p - a) <= abs(p - b) and abs(p - a) <= abs(p - c) else (b if abs(p - b) <= abs(p - c) else c)
+            line[i] = (line[i] + (0, a, b, (a + b) // 2, pr)[f]) & 255
+        rows.append([sum(line[x * ch:x * ch + 3]) / 3 for x in range(w)])
+        prev = line
+    return rows
+shot, t_shot, frames = xwd(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+W, H = 320, 240
+# The ROI inside the window (highgui's GTK window: a toolbar above, the image centred): its top
+# row is the overlay's black bar, the first run of W black pixels (the screen's black beyond the
+# window runs wider).
+def runs(row):
+    x, out = 0, []
+    while x < len(row):
+        if max(row[x]) < 10:
+            e = x
+            while e < len(row) and max(row[e]) < 10: e += 1
+            out.append((x, e - x)); x = e
+        else: x += 1
+    return out
+top = next(((x, y) for y, row in enumerate(shot) for x, n in runs(row) if n == W), None)
+if top is None: print(f"  no {W} px overlay bar in the screenshot (blank or no window)"); sys.exit(1)
+x0, y0 = top
+win = [[sum(p) / 3 for p in shot[y][x0:x0 + W]] for y in range(y0, min(y0 + H, len(shot)))]
+if len(win) < H: print(f"  the window at ({x0}, {y0}) is cut by the screen"); sys.exit(1)
+def corr(a, b):
+    xs, ys = [], []
+    for y in range(26, H - 4):
+        if abs(y - (H / 2 - 0.5)) <= 2: continue
+        for x in range(4, W - 4, 2): xs.append(a[y][x]); ys.append(b[y][x])
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys)); sxx = sum((x - mx) ** 2 for x in xs); syy = sum((y - my) ** 2 for y in ys)
+    return sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else 0, sxx / len(xs)
+shown = sorted(int(f[:-4]) for f in os.listdir(frames) if f.endswith(".png") and int(f[:-4]) <= t_shot)[-8:]  # the last shown before the shot
+best = max((corr(win, png(f"{frames}/{t}.png")) + (t,) for t in shown), default=(0, 0, 0))
+row = int(H / 2 - 0.5)
+yellow = sum(1 for x in range(W) if any(shot[y0 + r][x0 + x][0] > 150 and shot[y0 + r][x0 + x][1] > 150 and shot[y0 + r][x0 + x][2] < 100 for r in (row - 1, row, row + 1)))
+print(f"  window at ({x0}, {y0}); best of the {len(shown)} frames shown before the shot: correlation {best[0]:.3f} (frame {best[2]}, grey variance {best[1]:.0f}); horizon line on {yellow} of {W} columns at row {row}")
+sys.exit(0 if best[0] > 0.95 and best[1] > 25 and yellow > 0.9 * W else 1)
 PY
 
 expect_error "--window: needs an X display" env -u DISPLAY "$bin" live --devices "$tmp/devices.yaml" --rig "$ds/truth/rig.yaml" --window

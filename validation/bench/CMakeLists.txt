@@ -2,6 +2,9 @@
 if(PANOPTES_WITH_SIM)
   add_executable(render_bench render_bench.cc)
   target_link_libraries(render_bench PRIVATE panoptes::validation panoptes::sim benchmark::benchmark TBB::tbb)
+  # Issue 20: the simulated 30 Hz flight through the ROI path with `live`'s settings.
+  add_executable(live_bench live_bench.cc)
+  target_link_libraries(live_bench PRIVATE panoptes::validation panoptes::sim benchmark::benchmark)
 endif()
 add_executable(allan_bench allan_bench.cc)
 target_link_libraries(allan_bench PRIVATE panoptes::core benchmark::benchmark)

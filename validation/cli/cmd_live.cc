@@ -67,7 +67,7 @@ void Run(const LiveCli& c) {
   PANOPTES_INPUT_CHECK(!reference.empty(), c.rig, "no camera has role: reference (the rig frame's camera)");
   const bool tracker = c.roi.look.rfind("opentrack:", 0) == 0;
   pano::RoiPipelineOptions po = ParseRoiOptions(c.roi, !tracker);
-  po.newest_only = true, po.registration_every = c.monitor_every, po.keep_layers = false;
+  po.newest_only = true, po.registration_every = c.monitor_every, po.keep_layers = false, po.registration_in_background = true;
   std::unique_ptr<hw::OpenTrackListener> head;
   if (tracker) {
     hw::OpenTrackOptions to;
@@ -179,6 +179,8 @@ void Run(const LiveCli& c) {
               shown, secs, double(shown) / std::max(secs, 1e-3), static_cast<long long>(pipeline.frames_passed_over()),
               static_cast<long long>(source.dropped()), Quantile(latency_ms, 0.5), Quantile(latency_ms, 0.95),
               Quantile(latency_ms, 1.0), pipeline.monitor().warnings().size());
+  std::printf("live: %lld registration estimates in the background, %lld due while one was running (passed over)\n",
+              static_cast<long long>(pipeline.registration_estimates()), static_cast<long long>(pipeline.registration_passed_over()));
   if (repeated > 0) std::printf("live: %lld repeated warnings not printed\n", static_cast<long long>(repeated));
   if (last_t_ns >= 0) std::printf("live: last frame t_ns %lld\n", static_cast<long long>(last_t_ns));
   if (head) std::printf("live: head tracker %lld poses, %lld foreign datagrams\n", static_cast<long long>(head->poses()), static_cast<long long>(head->foreign()));
