@@ -65,16 +65,23 @@ double QuantileOfCounts(const std::vector<Count>& counts, uint64_t n, double q) 
 // the values between their extremes finds the bins holding the order statistics at floor h and
 // floor h + 1 (the bin is a non-decreasing function of the value, so the bins keep the order),
 // a selection among those bins' values alone gives them. O(n) in passes that move nothing: for
-// the large float samples a display stretch takes its quantiles of. NaN for an empty sample.
+// the large float samples a display stretch takes its quantiles of. NaN for an empty sample; a
+// sample with NaN or infinite values goes to the selection itself.
 template <class T>
 std::vector<double> QuantilesByHistogram(const std::vector<T>& v, std::initializer_list<double> qs) {
   std::vector<double> out;
   if (v.empty()) return std::vector<double>(qs.size(), std::numeric_limits<double>::quiet_NaN());
-  const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
-  const double lo = double(*lo_it), hi = double(*hi_it);
-  if (!(hi > lo)) return std::vector<double>(qs.size(), lo);
+  double lo = double(v[0]), hi = lo;
+  bool nan = false;
+  for (const T& x : v) lo = std::min(lo, double(x)), hi = std::max(hi, double(x)), nan |= std::isnan(double(x));
+  if (!nan && !(hi > lo)) return std::vector<double>(qs.size(), lo);
   constexpr int kBins = 4096;
   const double scale = kBins / (hi - lo);
+  if (nan || !std::isfinite(lo) || !std::isfinite(hi) || !std::isfinite(scale)) {  // NaN, infinite extremes or a subnormal range: the selection itself
+    std::vector<T> copy = v;
+    for (double q : qs) out.push_back(QuantileInPlace(&copy, q));
+    return out;
+  }
   std::vector<uint16_t> bin(v.size());  // each value's, once
   for (size_t i = 0; i < v.size(); ++i) bin[i] = uint16_t(std::min(kBins - 1, int((double(v[i]) - lo) * scale)));
   std::vector<uint32_t> counts(kBins, 0);

@@ -338,7 +338,6 @@ cv::Mat Fuse(const cv::Mat& vis, const cv::Mat& vis_cov, const cv::Mat& lwir, co
     const cv::Mat thermal = colour_mapped();
     cv::Mat mixed;
     cv::addWeighted(vis8, o.alpha, thermal, 1 - o.alpha, 0, mixed);
-    out = vis8.clone();
     mixed.copyTo(out, lwir_valid & vis_cov);
     thermal.copyTo(out, only_lwir);
   }

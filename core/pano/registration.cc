@@ -69,8 +69,10 @@ PairRegistration EstimatePairRegistration(const RoiSpec& roi, const RoiLayer& a,
       const cv::Point2d coarse = cv::phaseCorrelate(ga(r).clone(), gb(r).clone(), window, &response);
       if (!(response >= o.min_response) || std::abs(coarse.x) > o.tile / 4.0 || std::abs(coarse.y) > o.tile / 4.0) continue;
       // ECC on the part of b the tile can reach (its gradients are taken over the whole input):
-      // the correlation's shift, a pixel of ECC's own, and its filters' reach.
-      const int reach = o.tile / 4 + 4;
+      // the correlation's shift, a pixel of ECC's own, and its filters' reach (the same estimate
+      // as on the whole image but for float rounding and excursions beyond the reach, which
+      // the check below rejects either way).
+      const int reach = (o.tile + 3) / 4 + 4;
       const cv::Rect around = cv::Rect(x - reach, y - reach, o.tile + 2 * reach, o.tile + 2 * reach) & cv::Rect(0, 0, gb.cols, gb.rows);
       cv::Mat warp = (cv::Mat_<float>(2, 3) << 1, 0, float(x - around.x + coarse.x), 0, 1, float(y - around.y + coarse.y));
       try {

@@ -18,6 +18,19 @@
 namespace panoptes::pano {
 namespace {
 
+// The rows of the ROI's image one parallel task takes (the depth's scanline, the blend, a layer's
+// native and valid): enough to spread a band's setup, few enough to keep both cores busy.
+constexpr int kBandRows = 16;
+
+// The ROI's loops: over both cores (cv::parallel_for_), or serially on a thread inside a
+// SerialRoiScope.
+thread_local int serial_scopes = 0;
+template <class Body>
+void ParallelFor(const cv::Range& range, const Body& body) {
+  if (serial_scopes > 0) body(range);
+  else cv::parallel_for_(range, body);
+}
+
 
 // ROI pixel (u, v)'s unit ray in H, from the ROI's orientation and pinhole.
 struct RayMaker {
@@ -147,10 +160,12 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
   const double fx = roi.fx(), fy = roi.fy(), cx = roi.width / 2.0 - 0.5, cy = roi.height / 2.0 - 0.5;
   // The ROI's field, a cone of four planes through the eye (outward normals): a point farther
   // than max_edge from it (n . q > |q| sin(max_edge) for a plane) is no corner of a triangle
-  // narrower than that over the ROI. Every such triangle of all the points is one of those
-  // kept (its circumcircle, empty of all, is empty of the kept), so dropping them changes no
-  // depth a narrow triangle gives, and a lidar's revolution around the rig triangulates as
-  // the ROI's part of it.
+  // narrower than that over the ROI. For points in general position every such triangle of
+  // all the points is one of those kept (its circumcircle, empty of all, is empty of the kept),
+  // so dropping them changes no depth a narrow triangle gives (tests/core/roi_test.cc
+  // PruningThePointsKeepsEveryNarrowTrianglesDepth), and a lidar's revolution around the rig
+  // triangulates as the ROI's part of it. (Among cocircular points Subdiv2D's choice of
+  // diagonal, and a pixel left to the fallback by a wide triangle, may differ.)
   const double tx = (roi.width / 2.0) / fx, ty = (roi.height / 2.0) / fy;
   const std::array<Eigen::Vector3d, 4> side = {Eigen::Vector3d(1, 0, -tx).normalized(), Eigen::Vector3d(-1, 0, -tx).normalized(),
                                                Eigen::Vector3d(0, 1, -ty).normalized(), Eigen::Vector3d(0, -1, -ty).normalized()};
@@ -229,13 +244,15 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
     if (f.v0 <= f.v1) facets.push_back(f);
   }
   // Scanline, in bands of rows in parallel: every pixel centre inside a facet, once.
-  constexpr int kBand = 16;
-  cv::parallel_for_(cv::Range(0, (roi.height + kBand - 1) / kBand), [&](const cv::Range& bands) {
-    ScanFacets(facets, bands.start * kBand, std::min(roi.height, bands.end * kBand) - 1, fx, fy, cx, cy, depth);
+  ParallelFor(cv::Range(0, (roi.height + kBandRows - 1) / kBandRows), [&](const cv::Range& bands) {
+    ScanFacets(facets, bands.start * kBandRows, std::min(roi.height, bands.end * kBandRows) - 1, fx, fy, cx, cy, depth);
   });
 }
 
 }  // namespace
+
+SerialRoiScope::SerialRoiScope() { ++serial_scopes; }
+SerialRoiScope::~SerialRoiScope() { --serial_scopes; }
 
 bool RoiSpec::IsValid(std::string* why) const {
   std::ostringstream os;
@@ -438,7 +455,7 @@ class RoiFrameGeometry::Impl {
     for (int u = 0; u < W; ++u) a2[size_t(u)] = float(x_[size_t(u)] * x_[size_t(u)]);
     for (int v = 0; v < H; ++v) b2[size_t(v)] = float(y_[size_t(v)] * y_[size_t(v)]);
     cv::Mat inv_z(H, W, CV_32F);
-    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+    ParallelFor(cv::Range(0, H), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         const double* d = depth_.ptr<double>(v);
         float* w = inv_z.ptr<float>(v);
@@ -448,7 +465,7 @@ class RoiFrameGeometry::Impl {
     });
     const float tol = float(tolerance_px / std::max(base_px_, 1e-300));  // in 1/z
     smooth_.assign(size_t(nx - 1) * size_t(ny - 1), 0);
-    cv::parallel_for_(cv::Range(0, ny - 1), [&](const cv::Range& rows) {
+    ParallelFor(cv::Range(0, ny - 1), [&](const cv::Range& rows) {
       for (int j = rows.start; j < rows.end; ++j)
         for (int i = 0; i + 1 < nx; ++i) {
           const int u0 = NodeU(i), u1 = NodeU(i + 1), v0 = NodeV(j), v1 = NodeV(j + 1);
@@ -533,7 +550,7 @@ class SourceMap {
     const int nx = geo.nx, ny = geo.ny;
     node_.resize(size_t(nx) * size_t(ny));
     std::vector<uint8_t> node_ok(node_.size());
-    cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& rows) {
+    ParallelFor(cv::Range(0, ny), [&](const cv::Range& rows) {
       for (int j = rows.start; j < rows.end; ++j)
         for (int i = 0; i < nx; ++i) node_ok[size_t(j) * nx + i] = ProjectDomain(geo.NodeU(i), geo.NodeV(j), &node_[size_t(j) * nx + i]);
     });
@@ -713,12 +730,20 @@ struct OverlapSums {
 template <class AddRow>
 std::vector<double> GainsOver(int n, int height, AddRow&& add_row) {
   std::vector<OverlapSums> rows(size_t((height + kGainStride - 1) / kGainStride), OverlapSums(n));
-  cv::parallel_for_(cv::Range(0, int(rows.size())), [&](const cv::Range& r) {
+  ParallelFor(cv::Range(0, int(rows.size())), [&](const cv::Range& r) {
     for (int k = r.start; k < r.end; ++k) add_row(k * kGainStride, &rows[size_t(k)]);
   });
   OverlapSums total(n);
   for (const auto& row : rows) total.Merge(row);
   return total.Gains();
+}
+
+// f(T()) for the pixel type T of a frame's depth (8/16-bit or float: what SampleNative takes).
+template <class F>
+void ForPixelType(int depth, F&& f) {
+  if (depth == CV_8U) f(uint8_t());
+  else if (depth == CV_16U) f(uint16_t());
+  else f(float());
 }
 
 // A pixel's channels' mean (each channel exactly as float).
@@ -752,11 +777,10 @@ void RenderNativeAndValid(const FrameGeometry& geo, const RoiSource& s, RoiLayer
   L->map_u.release(), L->map_v.release(), L->weight.release(), L->image.release();
   L->native.create(H, W, s.image.type()), L->valid.create(H, W, CV_8U);
   const SourceMap map(geo, s);
-  constexpr int kBand = 16;
-  cv::parallel_for_(cv::Range(0, (H + kBand - 1) / kBand), [&](const cv::Range& bands) {
+  ParallelFor(cv::Range(0, (H + kBandRows - 1) / kBandRows), [&](const cv::Range& bands) {
     cv::Mat mu, mv;
     for (int band = bands.start; band < bands.end; ++band) {
-      const int v0 = band * kBand, v1 = std::min(H, v0 + kBand);
+      const int v0 = band * kBandRows, v1 = std::min(H, v0 + kBandRows);
       L->native.rowRange(v0, v1).setTo(cv::Scalar::all(0)), L->valid.rowRange(v0, v1).setTo(0);
       const cv::Rect box = map.Box(v0, v1);
       if (box.empty()) continue;
@@ -794,7 +818,7 @@ void RenderRoiLayersInto(const RoiFrameGeometry& geometry, const std::vector<Roi
     L.valid.create(H, W, CV_8U);
     L.weight.create(H, W, CV_32F);
     const SourceMap map(geo, s);
-    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+    ParallelFor(cv::Range(0, H), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         float *mu = L.map_u.ptr<float>(v), *mv = L.map_v.ptr<float>(v), *w = L.weight.ptr<float>(v);
         uint8_t* ok = L.valid.ptr<uint8_t>(v);
@@ -879,7 +903,7 @@ void BlendLayersInto(const std::vector<const RoiLayer*>& layers, cv::Mat* out, c
   });
   out->create(size, CV_MAKETYPE(CV_32F, channels));
   if (coverage) coverage->create(size, CV_8U);
-  cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
+  ParallelFor(cv::Range(0, size.height), [&](const cv::Range& rows) {
     std::vector<float> acc(size_t(size.width) * channels), wsum(size_t(size.width));
     for (int v = rows.start; v < rows.end; ++v) {
       std::fill(acc.begin(), acc.end(), 0.f), std::fill(wsum.begin(), wsum.end(), 0.f);
@@ -906,12 +930,13 @@ namespace {
 // others remapped with it), so the gains are the same to the bit.
 std::vector<double> SourceGains(const FrameGeometry& geo, const std::vector<RoiSource>& sources, const std::vector<SourceMap>& maps) {
   const int n = int(sources.size()), rows = (geo.H + kGainStride - 1) / kGainStride, cols = (geo.W + kGainStride - 1) / kGainStride;
-  // value[(row * cols + col) * n + i]: source i's channel mean at the sample, NaN where it sees nothing.
-  std::vector<double> value(size_t(rows) * cols * n, std::nan(""));
+  // [(row * cols + col) * n + i]: whether source i sees the sample, and its channel mean there.
+  std::vector<uint8_t> seen_by(size_t(rows) * cols * n, 0);
+  std::vector<double> value(size_t(rows) * cols * n, 0.0);
   cv::Mat mu(rows, cols, CV_32F), mv(rows, cols, CV_32F), native;
   for (int i = 0; i < n; ++i) {
     const SourceMap& map = maps[size_t(i)];
-    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+    ParallelFor(cv::Range(0, rows), [&](const cv::Range& r) {
       for (int k = r.start; k < r.end; ++k) {
         const int v = k * kGainStride;
         float *pu = mu.ptr<float>(k), *pv = mv.ptr<float>(k);
@@ -926,10 +951,9 @@ std::vector<double> SourceGains(const FrameGeometry& geo, const std::vector<RoiS
     for (int k = 0; k < rows; ++k)
       for (int c = 0; c < cols; ++c) {
         if (mu.at<float>(k, c) < 0) continue;
+        seen_by[(size_t(k) * cols + c) * n + i] = 1;
         double& x = value[(size_t(k) * cols + c) * n + i];
-        if (native.depth() == CV_8U) x = ChannelMean(native.ptr<uint8_t>(k) + size_t(c) * C, C);
-        else if (native.depth() == CV_16U) x = ChannelMean(native.ptr<uint16_t>(k) + size_t(c) * C, C);
-        else x = ChannelMean(native.ptr<float>(k) + size_t(c) * C, C);
+        ForPixelType(native.depth(), [&](auto pixel) { x = ChannelMean(native.ptr<decltype(pixel)>(k) + size_t(c) * C, C); });
       }
   }
   return GainsOver(n, geo.H, [&](int v, OverlapSums* sums) {
@@ -939,7 +963,7 @@ std::vector<double> SourceGains(const FrameGeometry& geo, const std::vector<RoiS
     for (int c = 0; c < cols; ++c) {
       int m = 0;
       for (int i = 0; i < n; ++i)
-        if (const double x = value[(k * cols + c) * n + i]; !std::isnan(x)) seen[size_t(m)] = x, here[size_t(m++)] = i;
+        if (const size_t at = (k * cols + c) * n + i; seen_by[at]) seen[size_t(m)] = value[at], here[size_t(m++)] = i;
       sums->Add(here.data(), seen.data(), m);
     }
   });
@@ -993,13 +1017,11 @@ void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0
     const size_t from = size_t(first - u_lo) * C;
     float *a = acc + at * C, *ws = wsum + at;
     const float* w = b->weight.data();
-    const uchar* p = b->native.ptr(r - r_lo);
-    if (depth == CV_8U) C == 3 ? AccumulateSpan<3>(gain, w, reinterpret_cast<const uint8_t*>(p) + from, n, a, ws)
-                               : AccumulateSpan<1>(gain, w, reinterpret_cast<const uint8_t*>(p) + from, n, a, ws);
-    else if (depth == CV_16U) C == 3 ? AccumulateSpan<3>(gain, w, reinterpret_cast<const uint16_t*>(p) + from, n, a, ws)
-                                     : AccumulateSpan<1>(gain, w, reinterpret_cast<const uint16_t*>(p) + from, n, a, ws);
-    else C == 3 ? AccumulateSpan<3>(gain, w, reinterpret_cast<const float*>(p) + from, n, a, ws)
-                : AccumulateSpan<1>(gain, w, reinterpret_cast<const float*>(p) + from, n, a, ws);
+    ForPixelType(depth, [&](auto pixel) {
+      const auto* p = b->native.ptr<decltype(pixel)>(r - r_lo) + from;
+      if (C == 3) AccumulateSpan<3>(gain, w, p, n, a, ws);
+      else AccumulateSpan<1>(gain, w, p, n, a, ws);
+    });
   }
 }
 
@@ -1027,12 +1049,11 @@ void BlendSourcesInto(const RoiFrameGeometry& geometry, const std::vector<RoiSou
   // The blend in bands of rows, in parallel.
   out->create(H, W, CV_MAKETYPE(CV_32F, C));
   if (coverage) coverage->create(H, W, CV_8U);
-  constexpr int kBand = 16;
-  cv::parallel_for_(cv::Range(0, (H + kBand - 1) / kBand), [&](const cv::Range& bands) {
+  ParallelFor(cv::Range(0, (H + kBandRows - 1) / kBandRows), [&](const cv::Range& bands) {
     std::vector<float> acc, wsum;
     BandScratch scratch;
     for (int band = bands.start; band < bands.end; ++band) {
-      const int v0 = band * kBand, v1 = std::min(H, v0 + kBand);
+      const int v0 = band * kBandRows, v1 = std::min(H, v0 + kBandRows);
       acc.assign(size_t(v1 - v0) * W * C, 0.f), wsum.assign(size_t(v1 - v0) * W, 0.f);
       for (size_t i = 0; i < sources.size(); ++i)
         AccumulateBand(maps[i], sources[i], float(gains[i]), v0, v1, W, &scratch, acc.data(), wsum.data());

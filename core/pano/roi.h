@@ -70,6 +70,18 @@ cv::Mat RoiDepth(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_
 void RoiDepthInto(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points_H, DepthMethod method, double fallback_m,
                   double max_edge_deg, cv::Mat* depth);
 
+// While one lives on a thread, the ROI's own loops on that thread run serially: for a background
+// worker beside a live view. OpenCV's parallel_for_ runs one parallel region at a time in the
+// whole process (a call while another runs is run serially), so a worker's parallel loops would
+// leave the view's on one core.
+class SerialRoiScope {
+ public:
+  SerialRoiScope();
+  ~SerialRoiScope();
+  SerialRoiScope(const SerialRoiScope&) = delete;
+  SerialRoiScope& operator=(const SerialRoiScope&) = delete;
+};
+
 struct RoiSource {
   std::string name;
   camera::CameraModel model;

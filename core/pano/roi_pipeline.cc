@@ -244,9 +244,10 @@ void RoiPipeline::TakeEstimate(const Estimate& e, nlohmann::json* info) {
 
 void RoiPipeline::StartEstimate(int64_t t, const Eigen::Matrix3d& R_ref_H, const std::vector<RoiSource>& sources) {
   if (!background_) {
-    background_ = std::make_unique<Background>();
-    background_->worker = std::thread([b = background_.get(), ro = o_.registration_options, rest = 1 / o_.registration_duty - 1] {
+    auto background = std::make_unique<Background>();
+    background->worker = std::thread([b = background.get(), ro = o_.registration_options, rest = 1 / o_.registration_duty - 1] {
       setpriority(PRIO_PROCESS, pid_t(gettid()), 10);  // below the view's threads (best effort: unprivileged may lower only)
+      const SerialRoiScope serial;  // the view keeps OpenCV's one parallel region (OpenCV's own calls here still take it briefly)
       std::unique_lock<std::mutex> lock(b->m);
       for (;;) {
         b->cv.wait(lock, [&] { return b->stop || b->job; });
@@ -255,7 +256,7 @@ void RoiPipeline::StartEstimate(int64_t t, const Eigen::Matrix3d& R_ref_H, const
         b->job.reset();
         lock.unlock();
         const auto begin = std::chrono::steady_clock::now();
-        Estimate e;
+        std::optional<Estimate> e;
         std::exception_ptr error;
         try {
           e = EstimateRegistration(job.roi, job.t_ns, RenderRoiLayers(job.roi, job.R_ref_H, job.depth, job.sources), ro);
@@ -265,12 +266,17 @@ void RoiPipeline::StartEstimate(int64_t t, const Eigen::Matrix3d& R_ref_H, const
         const auto end = std::chrono::steady_clock::now();
         lock.lock();
         b->next_start = end + std::chrono::duration_cast<std::chrono::steady_clock::duration>((end - begin) * rest);
+        try {
+          if (e) b->done.push_back(std::move(*e));
+        } catch (...) {
+          error = std::current_exception();
+        }
         if (error) b->error = error;
-        else b->done.push_back(std::move(e));
         b->busy = false;
         b->cv.notify_all();
       }
     });
+    background_ = std::move(background);  // only with its thread running (the destructor joins it)
   }
   std::lock_guard<std::mutex> lock(background_->m);
   if (background_->busy || std::chrono::steady_clock::now() < background_->next_start) {

@@ -74,10 +74,11 @@ struct RoiPipelineOptions {
   int registration_every = 1;
   // A live view: the estimate on a worker thread (at a lower priority) from the frame's sources,
   // so that no frame waits for it; its pairs join the monitor, and the `image_registration` of
-  // the next frame rendered after it (each pair with the estimated frame's `t_ns`). An estimate
-  // due while the worker is busy, or sooner after the last than keeps the worker busy at most
-  // `registration_duty` of the time, is passed over (registration_passed_over()). Off: on the
-  // frame itself, in order (`pano`: the same result every run).
+  // the next frame rendered after it (each pair with the estimated frame's `t_ns`; those still
+  // running at Finish() go with its last frame, or to the monitor alone when it has none). An
+  // estimate due while the worker is busy, or sooner after the last than keeps the worker busy
+  // at most `registration_duty` of the time, is passed over (registration_passed_over()). Off:
+  // on the frame itself, in order (`pano`: the same result every run).
   bool registration_in_background = false;
   double registration_duty = 0.1;
   // Every camera's layer in each frame (RoiFrame::layers: `pano`'s outputs, the scoring). Off
@@ -118,7 +119,7 @@ class RoiPipeline {
   int64_t frames_without_attitude() const { return without_attitude_; }  // live: passed over, the IMU not covering them
   const RegistrationMonitor& monitor() const { return monitor_; }
   int64_t registration_estimates() const { return estimates_; }        // estimates made (their frames)
-  int64_t registration_passed_over() const { return estimates_passed_over_; }  // due while the worker was busy
+  int64_t registration_passed_over() const { return estimates_passed_over_; }  // due while it was busy or resting
   // A live view's controls, from the next frame on (InputError for an invalid line of sight).
   void SetLook(double az_deg, double el_deg);
   void SetFusion(FusionMode mode) { o_.fusion = mode; }

@@ -156,6 +156,34 @@ TEST(Roi, ARevolutionAroundTheRigGivesItsPartOfTheROI) {
   EXPECT_GT(double(covered) / inside, 0.99) << covered << " of " << inside;
 }
 
+// The points farther than max_edge from the ROI's field are dropped before the triangulation:
+// on a jittered revolution (points in general position) every pixel the narrow triangles give
+// a depth has the depth the triangulation of all the points gives it (max_edge 89 deg keeps
+// every point in front).
+TEST(Roi, PruningThePointsKeepsEveryNarrowTrianglesDepth) {
+  RoiSpec roi;
+  roi.width = 320, roi.height = 240, roi.look_az_deg = -35, roi.look_el_deg = -8;
+  std::mt19937 g(17);
+  std::uniform_real_distribution<double> az(0, 360), el(-15, -4), wobble(-0.4, 0.4);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 12000; ++i) {
+    const double a = az(g) * kDeg, e = el(g) * kDeg;
+    const Eigen::Vector3d d(std::sin(a) * std::cos(e), -std::sin(e), std::cos(a) * std::cos(e));
+    pts.push_back((12 + wobble(g)) / d.y() * d);  // a rough street 12 m below
+  }
+  const cv::Mat narrow = RoiDepth(roi, pts, DepthMethod::kContinuous, kNoRangeDepthM, 3);
+  const cv::Mat all = RoiDepth(roi, pts, DepthMethod::kContinuous, kNoRangeDepthM, 89);
+  int compared = 0;
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
+      const double D = narrow.at<double>(v, u);
+      if (D == kNoRangeDepthM) continue;
+      ++compared;
+      ASSERT_NEAR(D, all.at<double>(v, u), 1e-9 * D) << u << "," << v;
+    }
+  EXPECT_GT(compared, 20000);  // of 76,800: the street within the points' elevations
+}
+
 // Points on a sphere about the eye: the continuous depth is continuous (neighbouring pixels
 // differ by no more than the sphere's slope allows), lies between the sphere and its chords,
 // and the paper's method agrees where its triangle holds the ray.
@@ -366,25 +394,62 @@ TEST(Roi, MultiBandBlendKeepsTheWinnersDetail) {
 // What a live view shows (the blend straight from the frames) is what `pano` blends from its
 // layers: the same maps, samples, weights, gains, in the same order, on the grid and exactly,
 // for 8-bit colour and 16-bit frames.
+// Over one frame geometry made for all four cameras (as the ROI path makes it) as well as one
+// of the VIS cameras' own; 8-bit colour and grey, 16-bit, and float with a NaN pixel (a dead
+// detector element: where it is sampled both blends hold NaN, and the gains leave it alike).
 TEST(Roi, BlendFromTheSourcesIsTheBlendOfTheLayers) {
-  for (const int type : {CV_8UC3, CV_16UC1})
-    for (const int grid : {8, 1}) {
-      GridScene scene(type, type);
-      scene.sources.pop_back();  // the three VIS cameras
-      LayerOptions o;
-      o.grid = grid;
-      const auto layers = RenderRoiLayers(scene.roi, scene.R_ref_H, scene.depth, scene.sources, o);
-      std::vector<double> gains_layers, gains_sources;
-      cv::Mat cov_layers, cov_sources, from_sources;
-      const cv::Mat from_layers = BlendLayers({&layers[0], &layers[1], &layers[2]}, &cov_layers, &gains_layers);
-      BlendSourcesInto(scene.roi, scene.R_ref_H, scene.depth, scene.sources, o, &from_sources, &cov_sources, &gains_sources);
-      ASSERT_EQ(from_sources.type(), from_layers.type());
-      EXPECT_EQ(cv::norm(from_sources, from_layers, cv::NORM_INF), 0) << cv::typeToString(type) << " grid " << grid;
-      EXPECT_EQ(cv::norm(cov_sources, cov_layers, cv::NORM_INF), 0);
-      EXPECT_EQ(gains_sources, gains_layers);
-      EXPECT_GT(cv::countNonZero(cov_sources), scene.roi.width * scene.roi.height * 8 / 10);
-      EXPECT_NE(gains_sources[0], 1.0);  // the gains were estimated, not left at 1
-    }
+  for (const int type : {CV_8UC3, CV_8UC1, CV_16UC1, CV_32FC1})
+    for (const int grid : {8, 1})
+      for (const bool all_cameras : {false, true}) {
+        GridScene scene(type, type);
+        if (type == CV_32FC1) scene.sources[0].image.at<float>(500, 600) = std::nanf("");
+        const std::vector<RoiSource> vis(scene.sources.begin(), scene.sources.begin() + 3);
+        LayerOptions o;
+        o.grid = grid;
+        const RoiFrameGeometry geometry(scene.roi, scene.R_ref_H, scene.depth, all_cameras ? scene.sources : vis, o);
+        std::vector<RoiLayer> layers;
+        RenderRoiLayersInto(geometry, vis, &layers);
+        std::vector<double> gains_layers, gains_sources;
+        cv::Mat cov_layers, cov_sources, from_sources;
+        cv::Mat from_layers = BlendLayers({&layers[0], &layers[1], &layers[2]}, &cov_layers, &gains_layers);
+        BlendSourcesInto(geometry, vis, &from_sources, &cov_sources, &gains_sources);
+        const std::string what = cv::typeToString(type) + " grid " + std::to_string(grid) + (all_cameras ? " all cameras" : " VIS");
+        ASSERT_EQ(from_sources.type(), from_layers.type());
+        const cv::Mat nan_differs = (from_sources != from_sources) != (from_layers != from_layers);
+        EXPECT_EQ(cv::countNonZero(nan_differs.reshape(1)), 0) << what;  // NaN alike
+        cv::patchNaNs(from_sources, 0), cv::patchNaNs(from_layers, 0);
+        EXPECT_EQ(cv::norm(from_sources, from_layers, cv::NORM_INF), 0) << what;
+        EXPECT_EQ(cv::norm(cov_sources, cov_layers, cv::NORM_INF), 0) << what;
+        EXPECT_EQ(gains_sources, gains_layers) << what;
+        EXPECT_GT(cv::countNonZero(cov_sources), scene.roi.width * scene.roi.height * 8 / 10);
+        EXPECT_NE(gains_sources[0], 1.0);  // the gains were estimated, not left at 1
+      }
+}
+
+// A live view's LWIR layer (its frame sampled and where it is valid) is the full layer's `native`
+// and `valid`, to the bit; a camera farther from the eye than the geometry was made for is refused.
+TEST(Roi, TheFusionsLayerIsTheFullLayersNativeAndValid) {
+  for (const int grid : {8, 1}) {
+    GridScene scene(CV_8UC3, CV_16UC1);
+    LayerOptions o;
+    o.grid = grid;
+    const RoiFrameGeometry geometry(scene.roi, scene.R_ref_H, scene.depth, scene.sources, o);
+    const std::vector<RoiSource> lwir{scene.sources[3]};
+    std::vector<RoiLayer> full, fused;
+    RenderRoiLayersInto(geometry, lwir, &full);
+    RenderRoiLayersInto(geometry, lwir, &fused, LayerParts::kNativeAndValid);
+    ASSERT_EQ(fused[0].native.type(), CV_16UC1);
+    EXPECT_EQ(cv::norm(fused[0].native, full[0].native, cv::NORM_INF), 0) << grid;
+    EXPECT_EQ(cv::norm(fused[0].valid, full[0].valid, cv::NORM_INF), 0) << grid;
+    EXPECT_GT(cv::countNonZero(fused[0].valid), 10000);
+    EXPECT_TRUE(fused[0].map_u.empty() && fused[0].image.empty());
+    RoiSource at_eye = scene.sources[0];  // a camera at the eye: no parallax, so a geometry for it holds for no other
+    at_eye.T_cam_ref = geometry::Pose::Identity();
+    at_eye.T_cam_ref.translation() = -(scene.R_ref_H * scene.roi.eye_H);
+    const RoiFrameGeometry for_it(scene.roi, scene.R_ref_H, scene.depth, {at_eye}, o);
+    std::vector<RoiLayer> refused;
+    EXPECT_DEATH(RenderRoiLayersInto(for_it, {scene.sources[0]}, &refused), "farther from the eye than the cameras");
+  }
 }
 
 TEST(Roi, BlendEqualisesGain) {

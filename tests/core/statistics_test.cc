@@ -4,6 +4,7 @@
 #include "core/common/statistics.h"
 
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -71,16 +72,17 @@ TEST(Statistics, QuantileOfCountsIsTheSelectionsQuantile) {
 
 // The histogram's quantiles of float samples are the selection's, to the bit: continuous values,
 // heavy ties, one outlier that crowds every other value into the first bin, a constant sample,
-// the extreme q; the sample is left as it was.
+// an infinite value, the extreme q; the sample is left as it was.
 TEST(Statistics, QuantilesByHistogramAreTheSelectionsQuantiles) {
   std::mt19937 g(13);
   std::normal_distribution<float> N(100.f, 30.f);
   std::uniform_int_distribution<int> few(0, 4);
-  for (int kind = 0; kind < 4; ++kind)
+  for (int kind = 0; kind < 5; ++kind)
     for (int n : {1, 2, 7, 1000, 196608}) {
       std::vector<float> v;
       for (int i = 0; i < n; ++i) v.push_back(kind == 0 ? N(g) : kind == 1 ? float(few(g)) * 0.25f : kind == 2 ? N(g) : 42.f);
       if (kind == 2) v[size_t(n / 2)] = 1e30f;
+      if (kind == 4) v[size_t(n / 2)] = std::numeric_limits<float>::infinity();  // to the selection
       const std::vector<float> before = v;
       const std::vector<double> q = QuantilesByHistogram(v, {0.0, 0.01, 0.25, 0.5, 0.7311, 0.99, 1.0});
       int at = 0;

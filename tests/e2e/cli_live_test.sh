@@ -97,29 +97,10 @@ print(f"frames/{t}.png {r}")
 PY
 )
 "$bin" pano --dataset "$ds" --rig "$ds/truth/rig.yaml" --frame "$frame" --look 22,0 --size 320x240 --fusion vis --out "$tmp/pano" >/dev/null 2>&1
-check "live's frame is pano's at the same frame (correlation > 0.95 within 1 px)" python3 - "$live_png" "$tmp/pano/roi_$frame.png" <<'PY'
-import sys, zlib, struct
-def png(path):  # 8-bit RGB/RGBA PNG (what OpenCV writes) to rows of grey
-    data = open(path, "rb").read()
-    w, h, depth, ctype = struct.unpack(">IIBB", data[16:26])
-    idat, pos = b"", 8
-    while pos < len(data):
-        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        if kind == b"IDAT": idat += data[pos + 8:pos + 8 + n]
-        pos += 12 + n
-    raw, ch = zlib.decompress(idat), {0: 1, 2: 3, 6: 4}[ctype]
-    stride, rows, prev = w * ch, [], bytearray(w * ch)
-    for y in range(h):
-        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
-        for i in range(stride):
-            a = line[i - ch] if i >= ch else 0
-            b, c = prev[i], prev[i - ch] if i >= ch else 0
-            p = a + b - c
-            pr = a if abs(p - a) <= abs(p - b) and abs(p - a) <= abs(p - c) else (b if abs(p - b) <= abs(p - c) else c)
-            line[i] = (line[i] + (0, a, b, (a + b) // 2, pr)[f]) & 255
-        rows.append([sum(line[x * ch:x * ch + 3]) / 3 for x in range(w)])
-        prev = line
-    return rows
+check "live's frame is pano's at the same frame (correlation > 0.95 within 1 px)" python3 - "$live_png" "$tmp/pano/roi_$frame.png" "$src/tests/e2e" <<'PY'
+import sys
+sys.path.insert(0, sys.argv[3])
+from images import png
 a, b = png(sys.argv[1]), png(sys.argv[2])
 h, w, m = len(a), len(a[0]), 6
 def corr(dx, dy):  # live shifted by (dx, dy) against pano, below the overlay's bar and off its horizon line
@@ -141,40 +122,10 @@ PY
 # and off its horizon line, the frames already matched to pano's above), and the overlay's
 # horizon line across it where the line of sight's elevation (0) puts the horizon: the middle
 # row of 240.
-check "live's window: a frame it showed, the horizon line where the attitude puts it" python3 - "$tmp/shot.xwd" "$(cat "$tmp/shot.t" 2>/dev/null)" frames <<'PY'
-import os, struct, sys, zlib
-def xwd(path):  # a ZPixmap of 24-bit depth (Xvfb's default screen) in 24- or 32-bit pixels to rows of (r, g, b)
-    d = open(path, "rb").read()
-    h = struct.unpack(">25I", d[:100])
-    size, fmt, depth, w, hgt, order, bpp, bpl, rm, gm, bm, ncol = h[0], h[2], h[3], h[4], h[5], h[7], h[11], h[12], h[14], h[15], h[16], h[19]
-    assert fmt == 2 and depth == 24 and bpp in (24, 32) and (rm, gm, bm) == (0xff0000, 0xff00, 0xff), (fmt, depth, bpp, rm, gm, bm)
-    pix, rows, n = d[size + 12 * ncol:], [], bpp // 8
-    for y in range(hgt):
-        line = pix[y * bpl:y * bpl + n * w]
-        vals = [int.from_bytes(line[i:i + n], "little" if order == 0 else "big") for i in range(0, n * w, n)]
-        rows.append([(v >> 16 & 255, v >> 8 & 255, v & 255) for v in vals])
-    return rows
-def png(path):  # 8-bit RGB/RGBA PNG (what OpenCV writes) to rows of grey
-    data = open(path, "rb").read()
-    w, h, depth, ctype = struct.unpack(">IIBB", data[16:26])
-    idat, pos = b"", 8
-    while pos < len(data):
-        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        if kind == b"IDAT": idat += data[pos + 8:pos + 8 + n]
-        pos += 12 + n
-    raw, ch = zlib.decompress(idat), {0: 1, 2: 3, 6: 4}[ctype]
-    stride, rows, prev = w * ch, [], bytearray(w * ch)
-    for y in range(h):
-        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
-        for i in range(stride):
-            a = line[i - ch] if i >= ch else 0
-            b, c = prev[i], prev[i - ch] if i >= ch else 0
-            p = a + b - c
-            pr = a if abs(p - a) <= abs(p - b) and abs(p - a) <= abs(p - c) else (b if abs(p - b) <= abs(p - c) else c)
-            line[i] = (line[i] + (0, a, b, (a + b) // 2, pr)[f]) & 255
-        rows.append([sum(line[x * ch:x * ch + 3]) / 3 for x in range(w)])
-        prev = line
-    return rows
+check "live's window: a frame it showed, the horizon line where the attitude puts it" python3 - "$tmp/shot.xwd" "$(cat "$tmp/shot.t" 2>/dev/null)" frames "$src/tests/e2e" <<'PY'
+import os, sys
+sys.path.insert(0, sys.argv[4])
+from images import png, xwd
 shot, t_shot, frames = xwd(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 W, H = 320, 240
 # The ROI inside the window (highgui's GTK window: a toolbar above, the image centred): its top

@@ -179,7 +179,7 @@ void Run(const LiveCli& c) {
               shown, secs, double(shown) / std::max(secs, 1e-3), static_cast<long long>(pipeline.frames_passed_over()),
               static_cast<long long>(source.dropped()), Quantile(latency_ms, 0.5), Quantile(latency_ms, 0.95),
               Quantile(latency_ms, 1.0), pipeline.monitor().warnings().size());
-  std::printf("live: %lld registration estimates in the background, %lld due while one was running (passed over)\n",
+  std::printf("live: %lld registration estimates in the background, %lld due while one ran or the worker rested (passed over)\n",
               static_cast<long long>(pipeline.registration_estimates()), static_cast<long long>(pipeline.registration_passed_over()));
   if (repeated > 0) std::printf("live: %lld repeated warnings not printed\n", static_cast<long long>(repeated));
   if (last_t_ns >= 0) std::printf("live: last frame t_ns %lld\n", static_cast<long long>(last_t_ns));
