@@ -208,6 +208,35 @@ TEST(Fusion, ASmallHotObjectIsShownWhole) {
   }
 }
 
+// The fringe is computed within the kept regions' bounding box grown by its reach: the same
+// weight, to the bit, as the whole image's dilation, blur and maximum of the regions' weight
+// (blend_px 0), 0 where the layer sees nothing. Hot objects at the image's corners, one far
+// from them (the box spans the frame) and the layer's left stripe invalid.
+TEST(Fusion, TheFringeWithinTheRegionsBoxIsTheWholeImagesFringe) {
+  const cv::Size size(320, 240);
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    cv::Mat kelvin(size, CV_32F, cv::Scalar(305));
+    kelvin(cv::Rect(0, 0, 7, 6)).setTo(315);
+    kelvin(cv::Rect(size.width - 8, size.height - 7, 8, 7)).setTo(316);
+    if (seed > 1) kelvin(cv::Rect(150 + 10 * int(seed), 100, 6, 6)).setTo(314);
+    cv::Mat valid(size, CV_8U, cv::Scalar(255));
+    valid(cv::Rect(0, 40, 12, 60)).setTo(0);
+    const cv::Mat lwir = ThermalCore(kelvin, seed);
+    FusionOptions bare;
+    bare.blend_px = 0;
+    const cv::Mat regions = HotRegionWeight(lwir, valid, bare), w = HotRegionWeight(lwir, valid);
+    ASSERT_GT(cv::countNonZero(regions), 60) << "seed " << seed;
+    const FusionOptions o;
+    const int k = 2 * int(std::ceil(2 * o.blend_px)) + 1;
+    cv::Mat grown, fringe, expected;
+    cv::dilate(regions, grown, cv::Mat());
+    cv::GaussianBlur(grown, fringe, cv::Size(k, k), o.blend_px, o.blend_px, cv::BORDER_REPLICATE);
+    expected = cv::max(regions, fringe);
+    expected.setTo(0, valid == 0);
+    EXPECT_EQ(cv::norm(w, expected, cv::NORM_INF), 0) << "seed " << seed;
+  }
+}
+
 TEST(Fusion, StretchIgnoresWhatTheMaskLeavesOut) {
   cv::Mat img(10, 10, CV_32F, cv::Scalar(50));
   img(cv::Rect(0, 0, 5, 10)).setTo(60);

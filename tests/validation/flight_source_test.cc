@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <map>
+#include <memory>
 
 #include <gtest/gtest.h>
 
@@ -122,6 +123,39 @@ TEST_F(FlightSourceTest, TheRoiPathGivesTheSameFramesLiveAndReplayed) {
       EXPECT_EQ(a["lidar_points_deskewed"], a["range_points"]);
     }
   }
+}
+
+// A live view (the visible layers blended straight from the frames, the LWIR layer for the
+// fusion alone, the registration estimate on the worker thread) shows the frame `pano` renders
+// with every layer and the estimate on the frame, bit for bit, and its monitor holds the same
+// estimates.
+TEST_F(FlightSourceTest, TheLiveViewAndItsBackgroundEstimateAreTheFramesOwn) {
+  const rig::Rig rig = scenario_->TruthRig();
+  pano::RoiPipelineOptions p;
+  p.roi.width = 256, p.roi.height = 192, p.roi.look_az_deg = 22;
+  p.gravity_mps2 = imu_->gravity, p.imu_rate_hz = ImuSensorYaml(*scenario_, *imu_).rate_hz, p.lidar_rate_hz = o_.lidar.rotation_hz;
+  struct Run {
+    std::unique_ptr<pano::RoiPipeline> pipeline;
+    std::vector<pano::RoiFrame> frames;
+  };
+  auto run = [&](bool live) {
+    pano::RoiPipelineOptions o = p;
+    o.keep_layers = !live, o.registration_in_background = live, o.newest_only = live;
+    Run r{std::make_unique<pano::RoiPipeline>(rig, scenario_->rig.reference, o), {}};
+    FlightSource source(*scenario_, *imu_, o_);
+    while (auto m = source.Next())
+      for (auto& f : r.pipeline->Feed(*m)) r.frames.push_back(std::move(f));
+    for (auto& f : r.pipeline->Finish()) r.frames.push_back(std::move(f));
+    return r;
+  };
+  const Run on_frame = run(false), beside = run(true);
+  ASSERT_EQ(on_frame.frames.size(), 1u);
+  ASSERT_EQ(beside.frames.size(), 1u);
+  EXPECT_EQ(cv::norm(beside.frames[0].fused, on_frame.frames[0].fused, cv::NORM_INF), 0);
+  EXPECT_EQ(on_frame.pipeline->registration_estimates(), 1);
+  EXPECT_EQ(beside.pipeline->registration_estimates(), 1);
+  EXPECT_GT(on_frame.frames[0].info["image_registration"].size(), 0u);
+  EXPECT_EQ(beside.pipeline->monitor().ToJson(), on_frame.pipeline->monitor().ToJson());
 }
 
 }  // namespace

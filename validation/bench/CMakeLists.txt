@@ -3,12 +3,12 @@ if(PANOPTES_WITH_SIM)
   add_executable(render_bench render_bench.cc)
   target_link_libraries(render_bench PRIVATE panoptes::validation panoptes::sim benchmark::benchmark TBB::tbb)
   # Issue 20: the simulated 30 Hz flight through the ROI path with `live`'s settings.
-  add_executable(live_bench live_bench.cc)
+  add_executable(live_bench live_bench.cc live_main.cc)
   target_link_libraries(live_bench PRIVATE panoptes::validation panoptes::sim benchmark::benchmark)
 endif()
 add_executable(allan_bench allan_bench.cc)
 target_link_libraries(allan_bench PRIVATE panoptes::core benchmark::benchmark)
-add_executable(roi_bench roi_bench.cc)
+add_executable(roi_bench roi_bench.cc live_main.cc)
 target_link_libraries(roi_bench PRIVATE panoptes::core benchmark::benchmark)
 # Issue 19: hw::Record of 5 emulated GigE cameras + IMU + VLP-16 against DatasetWriter alone (run it in a
 # network namespace with 127.0.0.2..6 on lo: the command is in record_bench.cc and README.md).

@@ -17,7 +17,6 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/common/reuse_freed_memory.h"
 #include "core/common/statistics.h"
 #include "core/pano/roi_pipeline.h"
 #include "validation/flight_dataset.h"
@@ -85,13 +84,3 @@ void BM_LiveFlight(benchmark::State& state) {
 BENCHMARK(BM_LiveFlight)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace
-
-// As `panoptes live` runs (core/common/reuse_freed_memory.h).
-int main(int argc, char** argv) {
-  panoptes::ReuseFreedMemory();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

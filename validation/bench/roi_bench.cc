@@ -18,7 +18,6 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "core/common/reuse_freed_memory.h"
 #include "core/pano/fusion.h"
 #include "core/pano/roi.h"
 #include "core/common/units.h"
@@ -229,13 +228,3 @@ BENCHMARK(BM_DepthContinuous)->Arg(8)->Arg(64)->Arg(512)->Arg(4096)->Unit(benchm
 BENCHMARK(BM_DepthPaper)->Arg(8)->Arg(512)->Arg(4096)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
-
-// As `panoptes live` runs (core/common/reuse_freed_memory.h).
-int main(int argc, char** argv) {
-  panoptes::ReuseFreedMemory();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

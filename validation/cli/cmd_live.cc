@@ -210,7 +210,8 @@ void RegisterLive(CLI::App& app) {
   cmd->add_option("--video-fps", c->video_fps, "the video's frame rate (default 10)")->check(Positive());
   cmd->add_option("--duration", c->duration_s, "seconds, then end (default: until stopped)")->check(Positive());
   cmd->add_option("--idle-end-s", c->idle_end_s, "end when every device has been silent this long")->capture_default_str()->check(Positive());
-  cmd->add_option("--monitor-every", c->monitor_every, "the registration estimate on every Nth shown frame")->capture_default_str()
+  cmd->add_option("--monitor-every", c->monitor_every, "the registration estimate due every Nth rendered frame (on a worker thread "
+                                                       "beside the view; passed over while it runs or rests)")->capture_default_str()
       ->check(CLI::Range(1, 100000));
   cmd->callback([c] {
     PANOPTES_INPUT_CHECK(c->window || !c->out_video.empty() || !c->out_frames.empty(), "live",
