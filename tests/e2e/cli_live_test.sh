@@ -24,8 +24,9 @@ for _ in range(400):
     time.sleep(0.05)
 PY
 tracker=$!
-# The window's screenshot, 4 s in (the IMU's rest and the first frames behind it), with its time.
-(sleep 4; date +%s%N >shot.t; xwd -root -silent -out shot.xwd) &
+# The window's screenshots, every 1.25 s from 2.5 s to 7.5 s in (the IMU's rest and the first frames behind
+# them; a loaded machine may be late to show the window), each with its time.
+(sleep 2.5; for i in 1 2 3 4 5; do date +%s%N >shot$i.t; xwd -root -silent -out shot$i.xwd; sleep 1.25; done) &
 shot=$!
 "$BIN" live --devices devices.yaml --rig "$DS/truth/rig.yaml" --look opentrack:4242 --size 320x240 --fusion vis --window \
   --out-video live.mp4 --out-frames frames --duration "$PANOPTES_EMULATE_SECONDS_LEFT" --monitor-every 1 --record rec
@@ -122,11 +123,11 @@ PY
 # and off its horizon line, the frames already matched to pano's above), and the overlay's
 # horizon line across it where the line of sight's elevation (0) puts the horizon: the middle
 # row of 240.
-check "live's window: a frame it showed, the horizon line where the attitude puts it" python3 - "$tmp/shot.xwd" "$(cat "$tmp/shot.t" 2>/dev/null)" frames "$src/tests/e2e" <<'PY'
+check "live's window: a frame it showed, the horizon line where the attitude puts it" python3 - "$tmp" frames "$src/tests/e2e" <<'PY'
 import os, sys
-sys.path.insert(0, sys.argv[4])
+sys.path.insert(0, sys.argv[3])
 from images import png, xwd
-shot, t_shot, frames = xwd(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+tmp, frames = sys.argv[1], sys.argv[2]
 W, H = 320, 240
 # The ROI inside the window (highgui's GTK window: a toolbar above, the image centred): its top
 # row is the overlay's black bar, the first run of W black pixels (the screen's black beyond the
@@ -140,8 +141,13 @@ def runs(row):
             out.append((x, e - x)); x = e
         else: x += 1
     return out
-top = next(((x, y) for y, row in enumerate(shot) for x, n in runs(row) if n == W), None)
-if top is None: print(f"  no {W} px overlay bar in the screenshot (blank or no window)"); sys.exit(1)
+top = None
+for i in (1, 2, 3, 4, 5):  # the first screenshot that shows the window
+    if not os.path.exists(f"{tmp}/shot{i}.xwd"): continue
+    shot, t_shot = xwd(f"{tmp}/shot{i}.xwd"), int(open(f"{tmp}/shot{i}.t").read())
+    top = next(((x, y) for y, row in enumerate(shot) for x, n in runs(row) if n == W), None)
+    if top: break
+if top is None: print(f"  no {W} px overlay bar in any screenshot (blank or no window)"); sys.exit(1)
 x0, y0 = top
 win = [[sum(p) / 3 for p in shot[y][x0:x0 + W]] for y in range(y0, min(y0 + H, len(shot)))]
 if len(win) < H: print(f"  the window at ({x0}, {y0}) is cut by the screen"); sys.exit(1)
@@ -157,7 +163,7 @@ shown = sorted(int(f[:-4]) for f in os.listdir(frames) if f.endswith(".png") and
 best = max((corr(win, png(f"{frames}/{t}.png")) + (t,) for t in shown), default=(0, 0, 0))
 row = int(H / 2 - 0.5)
 yellow = sum(1 for x in range(W) if any(shot[y0 + r][x0 + x][0] > 150 and shot[y0 + r][x0 + x][1] > 150 and shot[y0 + r][x0 + x][2] < 100 for r in (row - 1, row, row + 1)))
-print(f"  window at ({x0}, {y0}); best of the {len(shown)} frames shown before the shot: correlation {best[0]:.3f} (frame {best[2]}, grey variance {best[1]:.0f}); horizon line on {yellow} of {W} columns at row {row}")
+print(f"  screenshot {i}: window at ({x0}, {y0}); best of the {len(shown)} frames shown before the shot: correlation {best[0]:.3f} (frame {best[2]}, grey variance {best[1]:.0f}); horizon line on {yellow} of {W} columns at row {row}")
 sys.exit(0 if best[0] > 0.95 and best[1] > 25 and yellow > 0.9 * W else 1)
 PY
 
