@@ -448,6 +448,7 @@ TEST(Roi, TheFusionsLayerIsTheFullLayersNativeAndValid) {
     at_eye.T_cam_ref.translation() = -(scene.R_ref_H * scene.roi.eye_H);
     const RoiFrameGeometry for_it(scene.roi, scene.R_ref_H, scene.depth, {at_eye}, o);
     std::vector<RoiLayer> refused;
+    GTEST_FLAG_SET(death_test_style, "threadsafe");  // the process has OpenCV's worker threads
     EXPECT_DEATH(RenderRoiLayersInto(for_it, {scene.sources[0]}, &refused), "farther from the eye than the cameras");
   }
 }
