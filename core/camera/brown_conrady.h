@@ -39,12 +39,17 @@ struct BrownConrady {
   template <typename T>
   static bool Project(const T* params, const T p_cam[3], T uv[2]) {
     if (!(p_cam[2] > T(kMinDepth))) return false;
+    ProjectInFront(params, p_cam, uv);
+    return true;
+  }
+  // The same without the test (branch-free, for loops that mask the points behind afterwards).
+  template <typename T>
+  static void ProjectInFront(const T* params, const T p_cam[3], T uv[2]) {
     const T xn[2] = {p_cam[0] / p_cam[2], p_cam[1] / p_cam[2]};
     T xd[2];
     Distort(params, xn, xd);
     uv[0] = params[kFx] * xd[0] + params[kCx];
     uv[1] = params[kFy] * xd[1] + params[kCy];
-    return true;
   }
 
   // Jacobian d(xd)/d(xn) of Distort, row-major 2x2.

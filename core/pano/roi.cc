@@ -31,7 +31,6 @@ void ParallelFor(const cv::Range& range, const Body& body) {
   else cv::parallel_for_(range, body);
 }
 
-
 // ROI pixel (u, v)'s unit ray in H, from the ROI's orientation and pinhole.
 struct RayMaker {
   explicit RayMaker(const RoiSpec& roi)
@@ -343,14 +342,8 @@ struct Projector {
   bool InDomain(const double p[3]) const {
     return (p[2] > camera::BrownConrady::kMinDepth) & (p[0] * p[0] + p[1] * p[1] < r2_domain * p[2] * p[2]);
   }
-  // The pixel of a point in the domain (BrownConrady::Project).
-  void Image(const double p[3], double uv[2]) const {
-    const double xn[2] = {p[0] / p[2], p[1] / p[2]};
-    double xd[2];
-    camera::BrownConrady::Distort(params, xn, xd);
-    using B = camera::BrownConrady;
-    uv[0] = params[B::kFx] * xd[0] + params[B::kCx], uv[1] = params[B::kFy] * xd[1] + params[B::kCy];
-  }
+  // The pixel of a point in the domain.
+  void Image(const double p[3], double uv[2]) const { camera::BrownConrady::ProjectInFront(params, p, uv); }
   bool InImage(const double uv[2]) const { return (uv[0] >= 0) & (uv[1] >= 0) & (uv[0] <= last_u) & (uv[1] <= last_v); }
   const double* params;
   double r2_domain, last_u, last_v;
@@ -370,10 +363,6 @@ void ProjectSpan(const CameraRays& c, const Projector& pr, const double* x, doub
     pu[k] = in ? float(uv[0]) : -1.f, pv[k] = in ? float(uv[1]) : -1.f;
   }
 }
-
-}  // namespace
-
-namespace {
 
 // Whether 1/z over a cell of nu x nv pixels (w: its top-left corner, rows `stride` apart) departs
 // from its corners' bilinear interpolation by more than tol anywhere, or is not finite (NaN
