@@ -43,6 +43,7 @@ panoptes_add_library(core
     io/dataset_source.cc
     rig/rig.cc
     rig/clock.cc
+    pano/bilinear.cc
     pano/fusion.cc
     pano/registration.cc
     pano/registration_monitor.cc

@@ -14,6 +14,7 @@
 
 #include "core/common/error.h"
 #include "core/common/units.h"
+#include "core/pano/bilinear.h"
 
 namespace panoptes::pano {
 namespace {
@@ -644,13 +645,22 @@ class SourceMap {
 };
 
 // The source frame sampled at the maps: OpenCV's fixed-point bilinear remap in the frame's own
-// type; a pixel whose map is -1 keeps 0.
+// type (RemapBilinear, the same to the bit, for 8-bit and 16-bit frames); a pixel whose map is -1
+// keeps 0. In bands of rows in parallel (serially inside a parallel loop).
 void SampleNative(const RoiSource& s, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* native) {
   const int depth = s.image.depth(), channels = s.image.channels();
   PANOPTES_INPUT_CHECK((depth == CV_8U || depth == CV_16U || depth == CV_32F) && (channels == 1 || channels == 3), s.name,
                        "image type " << cv::typeToString(s.image.type()) << " is not 8/16-bit or float with 1 or 3 channels");
   native->create(map_u.size(), s.image.type());
   native->setTo(cv::Scalar::all(0));
+  if (RemapBilinearTakes(s.image.type())) {
+    ParallelFor(cv::Range(0, (map_u.rows + kBandRows - 1) / kBandRows), [&](const cv::Range& bands) {
+      const cv::Range rows(bands.start * kBandRows, std::min(map_u.rows, bands.end * kBandRows));
+      cv::Mat part = native->rowRange(rows);
+      RemapBilinear(s.image, map_u.rowRange(rows), map_v.rowRange(rows), &part);
+    });
+    return;
+  }
   // (Transparent borders: OpenCV's constant-border path is slow on the many pixels a camera
   // does not see.)
   cv::remap(s.image, *native, map_u, map_v, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);

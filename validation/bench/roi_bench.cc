@@ -7,6 +7,7 @@
 //   BM_Remap*           the baseline
 //   BM_RoiFrame/grid    depth + four layers + the VIS blend; grid 1 = every pixel exact,
 //                       8 = LayerOptions' default (bounded against exact in tests/core/roi_test.cc)
+//   BM_Sampler*         the ROI's bilinear sampler against OpenCV's remap, one core
 //   BM_Depth*/N         the depth alone
 #include <chrono>
 #include <map>
@@ -18,6 +19,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/pano/bilinear.h"
 #include "core/pano/fusion.h"
 #include "core/pano/roi.h"
 #include "core/common/units.h"
@@ -86,6 +88,34 @@ void BM_RemapFixedMaps(benchmark::State& state) { Remap(state, true); }
 void BM_RemapFloatMaps(benchmark::State& state) { Remap(state, false); }
 BENCHMARK(BM_RemapFixedMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RemapFloatMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The ROI's sampler (RemapBilinear, serial) against OpenCV's on one core, on the same float maps:
+// a VIS frame (8UC3, as the baseline) and an LWIR frame (16-bit) into 1024 x 768, every map
+// entry inside the frame.
+void Sampler(benchmark::State& state, bool opencv) {
+  const bool lwir = state.range(0) != 0;
+  const int w = lwir ? 640 : 1280, h = lwir ? 512 : 1024;
+  cv::Mat mu(768, 1024, CV_32F), mv(768, 1024, CV_32F);
+  for (int v = 0; v < mu.rows; ++v)  // a slightly rotated, scaled view
+    for (int u = 0; u < mu.cols; ++u) {
+      mu.at<float>(v, u) = float(0.1 * w + 0.6 * w * (u + 0.05 * v) / 1024), mv.at<float>(v, u) = float(0.1 * h + 0.7 * h * (v - 0.04 * u) / 768 + 0.05 * h);
+    }
+  const cv::Mat src = Noise(w, h, lwir ? CV_16U : CV_8UC3);
+  cv::Mat dst(mu.size(), src.type(), cv::Scalar::all(0));
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  for (auto _ : state) {
+    if (opencv) cv::remap(src, dst, mu, mv, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+    else panoptes::pano::RemapBilinear(src, mu, mv, &dst);
+    benchmark::DoNotOptimize(dst.data);
+  }
+  cv::setNumThreads(threads);
+  state.SetLabel(lwir ? "16UC1" : "8UC3");
+}
+void BM_SamplerOpenCV(benchmark::State& state) { Sampler(state, true); }
+void BM_SamplerRoi(benchmark::State& state) { Sampler(state, false); }
+BENCHMARK(BM_SamplerOpenCV)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SamplerRoi)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The four cameras of the ROI frame: 3 VIS 1280 x 1024 8UC3 40 deg apart, 1 LWIR 640 x 512 16-bit.
 std::vector<panoptes::pano::RoiSource> Sources() {

@@ -1,0 +1,82 @@
+#include "core/pano/bilinear.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace panoptes::pano {
+namespace {
+
+// Maps as the ROI makes them over a frame of cols x rows: -1 (seen nowhere) or within
+// [0, cols - 1 - 1/32] x [0, rows - 1 - 1/32]; every one of the 32 x 32 fractions, the halves
+// between them (rounded to even), the frame's first and last interior pixels, random positions.
+void Maps(int cols, int rows, int width, int height, cv::Mat* mu, cv::Mat* mv) {
+  std::mt19937 g(7);
+  std::uniform_real_distribution<float> U(0, float(cols) - 1 - 1.f / 32), V(0, float(rows) - 1 - 1.f / 32);
+  std::uniform_int_distribution<int> X(0, cols - 2), Y(0, rows - 2), F(0, 62);
+  mu->create(height, width, CV_32F), mv->create(height, width, CV_32F);
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      float& a = mu->at<float>(v, u);
+      float& b = mv->at<float>(v, u);
+      const int kind = (v * width + u) % 7;
+      if (kind == 0) a = b = -1;
+      else if (kind == 1) a = float(X(g)) + float(u % 32) / 32, b = float(Y(g)) + float(v % 32) / 32;  // every fraction
+      else if (kind == 2) a = float(X(g)) + float(F(g)) / 64, b = float(Y(g)) + float(F(g)) / 64;      // halves: ties
+      else if (kind == 3) a = u % 2 ? 0.f : float(cols) - 1 - 1.f / 32, b = v % 2 ? 0.f : float(rows) - 1 - 1.f / 32;
+      else a = U(g), b = V(g);
+    }
+}
+
+// Frames of large contrasts (every value from 0 to the type's maximum, and neighbours differing
+// by more than half of it: OpenCV's weights at a whole pixel leave 1 of 2^15 to the lower right).
+cv::Mat Frame(int cols, int rows, int type) {
+  cv::Mat f(rows, cols, type);
+  cv::randu(f, 0, CV_MAT_DEPTH(type) == CV_16U ? 65536 : 256);
+  for (int v = 0; v < rows; v += 3) f.row(v).setTo(cv::Scalar::all(0));
+  return f;
+}
+
+TEST(Bilinear, IsOpenCVsRemapToTheBit) {
+  for (int type : {CV_8UC1, CV_8UC3, CV_16UC1})
+    for (const cv::Size size : {cv::Size(640, 512), cv::Size(37, 5), cv::Size(2, 2)}) {
+      const cv::Mat src = Frame(size.width, size.height, type);
+      cv::Mat mu, mv;
+      Maps(size.width, size.height, 203, 61, &mu, &mv);  // rows not a multiple of the 8 lanes
+      cv::Mat expected(mu.size(), type, cv::Scalar::all(77)), got = expected.clone();
+      cv::remap(src, expected, mu, mv, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+      RemapBilinear(src, mu, mv, &got);
+      EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0) << cv::typeToString(type) << " " << size;
+      // Where the map sees nothing the destination keeps its value.
+      for (int v = 0; v < mu.rows; ++v)
+        for (int u = 0; u < mu.cols; ++u)
+          if (mu.at<float>(v, u) < 0) ASSERT_EQ(got.at<uint8_t>(v, u * int(got.elemSize())), 77);
+    }
+}
+
+TEST(Bilinear, AFrameWithinALargerImageIsSampledAsItsOwn) {
+  const cv::Mat whole = Frame(300, 200, CV_8UC3), part = whole(cv::Rect(13, 7, 250, 150));
+  cv::Mat mu, mv;
+  Maps(part.cols, part.rows, 64, 16, &mu, &mv);
+  cv::Mat expected(mu.size(), CV_8UC3, cv::Scalar::all(0)), got = expected.clone();
+  cv::remap(part.clone(), expected, mu, mv, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+  RemapBilinear(part, mu, mv, &got);
+  EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0);
+}
+
+TEST(BilinearDeathTest, AnEntryOutsideTheFramesInteriorIsRefused) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const cv::Mat src = Frame(64, 48, CV_16UC1);
+  for (const auto [u, v] : {std::pair{63.f, 0.f}, std::pair{0.f, 47.f}, std::pair{3e9f, 0.f}}) {
+    cv::Mat mu(1, 13, CV_32F, cv::Scalar(1.f)), mv(1, 13, CV_32F, cv::Scalar(1.f)), dst;
+    for (int k : {2, 11}) {  // in the vector loop and in its tail
+      mu.at<float>(0, k) = u, mv.at<float>(0, k) = v;
+      EXPECT_DEATH(RemapBilinear(src, mu, mv, &dst), "outside the 64x48 frame's interior");
+      mu.at<float>(0, k) = mv.at<float>(0, k) = 1;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace panoptes::pano
