@@ -44,6 +44,7 @@ panoptes_add_library(core
     rig/rig.cc
     rig/clock.cc
     pano/bilinear.cc
+    pano/delaunay.cc
     pano/fusion.cc
     pano/registration.cc
     pano/registration_monitor.cc
@@ -56,8 +57,10 @@ panoptes_add_library(core
 set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
 # The ROI's per-pixel loops take square roots of values known positive and convert only the
 # samples they keep: without errno and without trapping floating point (the project enables no
-# floating-point exception), GCC vectorises them; IEEE results are unchanged.
-set_source_files_properties(pano/roi.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# floating-point exception), GCC vectorises them; IEEE results are unchanged. Their AVX-512 and
+# AVX2 clones give the baseline's results to the bit: no multiply-add is fused (GCC's default for
+# C++ would fuse them where the clone's target has FMA).
+set_source_files_properties(pano/roi.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 
 # ROS 1 bags (issue 21): the bag container through Debian's librosbag-storage, the messages in
 # the project's own codec; `panoptes dataset from-rosbag / to-rosbag`.

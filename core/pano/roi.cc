@@ -15,6 +15,7 @@
 #include "core/common/error.h"
 #include "core/common/units.h"
 #include "core/pano/bilinear.h"
+#include "core/pano/delaunay.h"
 
 namespace panoptes::pano {
 namespace {
@@ -99,7 +100,7 @@ void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, 
 }
 
 // A triangle of the continuous depth (DepthContinuous): its corners in the ROI's image, their
-// distances, whether it spans a depth step, its plane.
+// distances, whether it spans a depth step, its plane, and each edge's x along the rows.
 struct Facet {
   std::array<cv::Point2d, 3> q;
   std::array<double, 3> dist;
@@ -107,53 +108,65 @@ struct Facet {
   Eigen::Vector3d n;  // the plane n . (X - eye) = c in the ROI frame
   double c;
   int v0, v1;         // the rows it spans
+  std::array<double, 3> dx_dy;  // edge k (corner k to k + 1): x = q[k].x + (v - q[k].y) dx_dy[k]
 };
 
-// One row's span [ul, ur] of a facet (DepthContinuous). Across a depth step each pixel takes the
-// distance of its nearest corner in the image (the first of equals); otherwise the plane gives
-// it: c |r| / (n . r) along the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1) (a plane seen
-// edge-on gives none, the row keeps its value). Both loops branch-free.
-[[gnu::always_inline]] inline void FillFacetSpan(bool step, const std::array<cv::Point2d, 3>& q, const std::array<double, 3>& dist,
-                                                 const Eigen::Vector3d& n, double c, int v, int ul, int ur, double fx, double fy, double cx,
-                                                 double cy, double* row) {
-  if (step) {
-    const double ey0 = (q[0].y - v) * (q[0].y - v), ey1 = (q[1].y - v) * (q[1].y - v), ey2 = (q[2].y - v) * (q[2].y - v);
-    const double x0 = q[0].x, x1 = q[1].x, x2 = q[2].x, D0 = dist[0], D1 = dist[1], D2 = dist[2];  // not aliased by the row
-    for (int u = ul; u <= ur; ++u) {
+// The blocks of pixels a facet's span is filled in (but for the row's last, partial one).
+constexpr int kDepthBlock = 8;
+
+// One row's span [ul, ur] of a facet into the row (`width` pixels), block by block: no pixel one
+// at a time but in the row's last block. Across a depth step each pixel takes the distance of its
+// nearest corner in the image (the first of equals); otherwise the plane gives it: c |r| / (n . r)
+// along the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1) (a plane seen edge-on gives none,
+// the row keeps its value). Branch-free, over whole blocks (no scalar remainder).
+[[gnu::always_inline]] inline void FillFacetSpan(const Facet& f, int v, int ul, int ur, double fx, double fy, double cx, double cy,
+                                                 int width, double* row) {
+  const int first = ul / kDepthBlock * kDepthBlock, end = std::min(width, (ur / kDepthBlock + 1) * kDepthBlock);  // whole blocks
+  if (f.step) {
+    const double ey0 = (f.q[0].y - v) * (f.q[0].y - v), ey1 = (f.q[1].y - v) * (f.q[1].y - v), ey2 = (f.q[2].y - v) * (f.q[2].y - v);
+    const double x0 = f.q[0].x, x1 = f.q[1].x, x2 = f.q[2].x, D0 = f.dist[0], D1 = f.dist[1], D2 = f.dist[2];  // not aliased by the row
+    for (int u = first; u < end; ++u) {
       const double d0 = (x0 - u) * (x0 - u) + ey0, d1 = (x1 - u) * (x1 - u) + ey1, d2 = (x2 - u) * (x2 - u) + ey2;
-      row[u] = d1 < d0 ? (d2 < d1 ? D2 : D1) : (d2 < d0 ? D2 : D0);
+      const double D = d1 < d0 ? (d2 < d1 ? D2 : D1) : (d2 < d0 ? D2 : D0);
+      row[u] = u >= ul && u <= ur ? D : row[u];
     }
     return;
   }
-  const double y = (v - cy) / fy, ny = n.y() * y + n.z(), r2y = 1 + y * y, inv_fx = 1 / fx, x0 = (ul - cx) * inv_fx;
-  for (int k = 0; k <= ur - ul; ++k) {
-    const double x = x0 + k * inv_fx, t = c * std::sqrt(r2y + x * x) / (n.x() * x + ny);
-    row[ul + k] = t > 0 && t < std::numeric_limits<double>::infinity() ? t : row[ul + k];
+  const double y = (v - cy) / fy, nx = f.n.x(), ny = f.n.y() * y + f.n.z(), c = f.c, r2y = 1 + y * y, inv_fx = 1 / fx;
+  for (int u = first; u < end; ++u) {
+    const double x = (u - cx) * inv_fx, t = c * std::sqrt(r2y + x * x) / (nx * x + ny);
+    row[u] = u >= ul && u <= ur && t > 0 && t < std::numeric_limits<double>::infinity() ? t : row[u];
   }
 }
 
-// Rows [v0, v1] of the depth: every pixel centre inside a facet, once (scanline). Built for AVX2
-// too where the processor has it (the same IEEE results: no fused multiply-add); one dispatch a
-// band of rows.
-__attribute__((target_clones("avx2", "default")))
-void ScanFacets(const std::vector<Facet>& facets, int v0, int v1, double fx, double fy, double cx, double cy, cv::Mat* depth) {
-  for (const Facet& f : facets) {
-    const auto& q = f.q;
-    for (int v = std::max(f.v0, v0); v <= std::min(f.v1, v1); ++v) {
+// Rows [v0, v1] of the depth from the facets that cross them (`band`: their indices, in order):
+// the fallback, then every pixel centre inside a facet (scanline; an edge's pixels take the later
+// facet's). Built for AVX-512 and AVX2 too where the processor has them (the same IEEE results:
+// no fused multiply-add); one dispatch a band of rows.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void ScanFacets(const std::vector<Facet>& facets, const std::vector<int>& band, int v0, int v1, double fallback, double fx, double fy,
+                double cx, double cy, cv::Mat* depth) {
+  const int W = depth->cols;
+  for (int v = v0; v <= v1; ++v) {
+    double* row = depth->ptr<double>(v);
+    std::fill(row, row + W, fallback);
+    for (int i : band) {
+      const Facet& f = facets[size_t(i)];
+      if (v < f.v0 || v > f.v1) continue;
       double xl = 1e300, xr = -1e300;
       for (int k = 0; k < 3; ++k) {
-        const cv::Point2d &p0 = q[k], &p1 = q[(k + 1) % 3];
+        const cv::Point2d &p0 = f.q[size_t(k)], &p1 = f.q[size_t((k + 1) % 3)];
         if ((v - p0.y) * (v - p1.y) > 0 || p0.y == p1.y) continue;
-        const double x = p0.x + (v - p0.y) / (p1.y - p0.y) * (p1.x - p0.x);
+        const double x = p0.x + (v - p0.y) * f.dx_dy[size_t(k)];
         xl = std::min(xl, x), xr = std::max(xr, x);
       }
-      const int ul = std::max(0, int(std::ceil(xl - 1e-9))), ur = std::min(depth->cols - 1, int(std::floor(xr + 1e-9)));
-      if (ul <= ur) FillFacetSpan(f.step, q, f.dist, f.n, f.c, v, ul, ur, fx, fy, cx, cy, depth->ptr<double>(v));
+      const int ul = std::max(0, int(std::ceil(xl - 1e-9))), ur = std::min(W - 1, int(std::floor(xr + 1e-9)));
+      if (ul <= ur) FillFacetSpan(f, v, ul, ur, fx, fy, cx, cy, W, row);
     }
   }
 }
 
-void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, double max_edge_rad, cv::Mat* depth) {
+void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, double max_edge_rad, double fallback, cv::Mat* depth) {
   // The points' directions in the ROI's image plane (pixels); those behind the eye or nearly
   // sideways drop out.
   const Eigen::Matrix3d R_roi_H = RoiOrientation(roi).transpose();
@@ -164,75 +177,47 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
   // all the points is one of those kept (its circumcircle, empty of all, is empty of the kept),
   // so dropping them changes no depth a narrow triangle gives (tests/core/roi_test.cc
   // PruningThePointsKeepsEveryNarrowTrianglesDepth), and a lidar's revolution around the rig
-  // triangulates as the ROI's part of it. (Among cocircular points Subdiv2D's choice of
-  // diagonal, and a pixel left to the fallback by a wide triangle, may differ.)
+  // triangulates as the ROI's part of it. (Among cocircular points the triangulation's choice
+  // of diagonal, and a pixel left to the fallback by a wide triangle, may differ.)
   const double tx = (roi.width / 2.0) / fx, ty = (roi.height / 2.0) / fy;
   const std::array<Eigen::Vector3d, 4> side = {Eigen::Vector3d(1, 0, -tx).normalized(), Eigen::Vector3d(-1, 0, -tx).normalized(),
                                                Eigen::Vector3d(0, 1, -ty).normalized(), Eigen::Vector3d(0, -1, -ty).normalized()};
   const double reach = max_edge_rad < std::acos(-1.0) / 2 ? std::sin(max_edge_rad) : std::numeric_limits<double>::infinity();
   std::vector<Eigen::Vector3d> pts;
-  std::vector<cv::Point2f> img;
+  std::vector<cv::Point2d> img;
   for (const auto& p : points) {
     const Eigen::Vector3d q = R_roi_H * (p - roi.eye_H);
     if (!(q.z() > 1e-3 * q.norm()) || std::abs(q.x()) > 50 * q.z() || std::abs(q.y()) > 50 * q.z()) continue;
     const double far = reach * q.norm();
     if (side[0].dot(q) > far || side[1].dot(q) > far || side[2].dot(q) > far || side[3].dot(q) > far) continue;
-    img.emplace_back(float(fx * q.x() / q.z() + cx), float(fy * q.y() / q.z() + cy));
+    img.emplace_back(fx * q.x() / q.z() + cx, fy * q.y() / q.z() + cy);
     pts.push_back(p);
   }
-  if (pts.size() < 3) return;
-  float x0 = img[0].x, x1 = x0, y0 = img[0].y, y1 = y0;
-  for (const auto& q : img) x0 = std::min(x0, q.x), x1 = std::max(x1, q.x), y0 = std::min(y0, q.y), y1 = std::max(y1, q.y);
-  cv::Subdiv2D subdiv(cv::Rect(int(std::floor(x0)) - 2, int(std::floor(y0)) - 2, int(std::ceil(x1 - x0)) + 5, int(std::ceil(y1 - y0)) + 5));
-  // Each image position once (the first point there), found again by its coordinates.
-  struct Vertex {
-    float x, y;
-    size_t index;
-    bool operator<(const Vertex& o) const { return x < o.x || (x == o.x && y < o.y); }
-  };
-  std::vector<Vertex> vertex;
-  vertex.reserve(img.size());
-  for (size_t i = 0; i < img.size(); ++i) vertex.push_back({img[i].x, img[i].y, i});
-  std::stable_sort(vertex.begin(), vertex.end());
-  vertex.erase(std::unique(vertex.begin(), vertex.end(), [](const Vertex& a, const Vertex& b) { return a.x == b.x && a.y == b.y; }), vertex.end());
-  std::vector<bool> first(img.size(), false);
-  for (const auto& v : vertex) first[v.index] = true;
-  for (size_t i = 0; i < img.size(); ++i)
-    if (first[i]) subdiv.insert(img[i]);  // in the points' order, as the triangulation's walk expects
-  auto find_vertex = [&](float x, float y) -> const Vertex* {
-    const auto it = std::lower_bound(vertex.begin(), vertex.end(), Vertex{x, y, 0});
-    return it != vertex.end() && it->x == x && it->y == y ? &*it : nullptr;
-  };
-  std::vector<cv::Vec6f> triangles;
-  subdiv.getTriangleList(triangles);
+  if (pts.size() < 3) {
+    depth->setTo(fallback);
+    return;
+  }
+  const std::vector<std::array<int, 3>> triangles = DelaunayTriangles(img);
+  // Each point's distance and direction from the eye.
+  std::vector<double> dist(pts.size());
+  std::vector<Eigen::Vector3d> dir(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) dist[i] = (pts[i] - roi.eye_H).norm(), dir[i] = (pts[i] - roi.eye_H) / dist[i];
+  const double cos_max_edge = std::cos(max_edge_rad);
   // Each triangle once: its corners, whether it spans a depth step, its plane.
   std::vector<Facet> facets;
   facets.reserve(triangles.size());
-  for (const auto& tri : triangles) {
+  for (const auto& id : triangles) {
     Facet f;
-    std::array<size_t, 3> id;
-    bool known = true;
-    for (int k = 0; k < 3; ++k) {
-      const Vertex* it = find_vertex(tri[2 * k], tri[2 * k + 1]);
-      known &= it != nullptr;
-      if (!known) break;
-      id[k] = it->index;
-      f.q[k] = {tri[2 * k], tri[2 * k + 1]};
-    }
-    if (!known) continue;
+    for (int k = 0; k < 3; ++k) f.q[size_t(k)] = img[size_t(id[size_t(k)])], f.dist[size_t(k)] = dist[size_t(id[size_t(k)])];
     // A triangle whose corners' distances differ by more than `kStep` spans a depth step (an
     // edge of a building against what lies behind it): no surface is interpolated across it;
     // each pixel takes its nearest corner's distance (the step falls between the points).
-    for (int k = 0; k < 3; ++k) f.dist[size_t(k)] = (pts[id[size_t(k)]] - roi.eye_H).norm();
     constexpr double kStep = 1.25;
     f.step = *std::max_element(f.dist.begin(), f.dist.end()) > kStep * *std::min_element(f.dist.begin(), f.dist.end());
     // A triangle wider than `max_edge_rad` bridges a gap in the points (sky between roofs, the
     // field above the lidar's): nothing is known there, the fallback stays.
     bool wide = false;
-    for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d a = pts[id[size_t(k)]] - roi.eye_H, b = pts[id[size_t((k + 1) % 3)]] - roi.eye_H;
-      wide |= a.normalized().dot(b.normalized()) < std::cos(max_edge_rad);
-    }
+    for (int k = 0; k < 3; ++k) wide |= dir[size_t(id[size_t(k)])].dot(dir[size_t(id[size_t((k + 1) % 3)])]) < cos_max_edge;
     if (wide) continue;
     // Along the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1) the distance is c |r| / (n . r).
     const Eigen::Vector3d n_H = (pts[id[1]] - pts[id[0]]).cross(pts[id[2]] - pts[id[0]]);
@@ -241,11 +226,21 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
     const double ylo = std::min({f.q[0].y, f.q[1].y, f.q[2].y}), yhi = std::max({f.q[0].y, f.q[1].y, f.q[2].y});
     f.v0 = std::max(0, int(std::ceil(ylo - 1e-9)));
     f.v1 = std::min(roi.height - 1, int(std::floor(yhi + 1e-9)));
+    for (int k = 0; k < 3; ++k) {
+      const cv::Point2d &p0 = f.q[size_t(k)], &p1 = f.q[size_t((k + 1) % 3)];
+      f.dx_dy[size_t(k)] = p0.y == p1.y ? 0 : (p1.x - p0.x) / (p1.y - p0.y);
+    }
     if (f.v0 <= f.v1) facets.push_back(f);
   }
+  // Each band of rows' facets.
+  const int bands = (roi.height + kBandRows - 1) / kBandRows;
+  std::vector<std::vector<int>> in_band(static_cast<size_t>(bands));
+  for (size_t i = 0; i < facets.size(); ++i)
+    for (int b = facets[i].v0 / kBandRows; b <= facets[i].v1 / kBandRows; ++b) in_band[size_t(b)].push_back(int(i));
   // Scanline, in bands of rows in parallel: every pixel centre inside a facet, once.
-  ParallelFor(cv::Range(0, (roi.height + kBandRows - 1) / kBandRows), [&](const cv::Range& bands) {
-    ScanFacets(facets, bands.start * kBandRows, std::min(roi.height, bands.end * kBandRows) - 1, fx, fy, cx, cy, depth);
+  ParallelFor(cv::Range(0, bands), [&](const cv::Range& r) {
+    for (int b = r.start; b < r.end; ++b)
+      ScanFacets(facets, in_band[size_t(b)], b * kBandRows, std::min(roi.height, (b + 1) * kBandRows) - 1, fallback, fx, fy, cx, cy, depth);
   });
 }
 
@@ -305,9 +300,12 @@ void RoiDepthInto(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points
   std::string why;
   PANOPTES_INPUT_CHECK(roi.IsValid(&why), "roi", why);
   depth->create(roi.height, roi.width, CV_64F);
-  depth->setTo(fallback_m);
-  if (method == DepthMethod::kPaper) DepthPaper(roi, points_H, depth);
-  else DepthContinuous(roi, points_H, max_edge_deg * kDeg, depth);
+  if (method == DepthMethod::kPaper) {
+    depth->setTo(fallback_m);
+    DepthPaper(roi, points_H, depth);
+  } else {
+    DepthContinuous(roi, points_H, max_edge_deg * kDeg, fallback_m, depth);
+  }
 }
 
 bool LayerOptions::IsValid(std::string* why) const {
@@ -352,8 +350,8 @@ struct Projector {
 
 // n exact map entries of one row at its columns 0, step, 2 step, ... (`x`, `depth`: the row's
 // tables from its first column; `y`: the row's): the source pixel each sees, -1 where it sees
-// nothing. Branch-free, built for AVX2 too (the same IEEE results: no fused multiply-add).
-__attribute__((target_clones("avx2", "default")))
+// nothing. Branch-free, built for AVX-512 and AVX2 too (the same IEEE results: no fused multiply-add).
+__attribute__((target_clones("avx512f", "avx2", "default")))
 void ProjectSpan(const CameraRays& c, const Projector& pr, const double* x, double y, const double* depth, int step, int n, float* pu,
                  float* pv) {
   for (int k = 0; k < n; ++k) {
@@ -367,8 +365,8 @@ void ProjectSpan(const CameraRays& c, const Projector& pr, const double* x, doub
 
 // Whether 1/z over a cell of nu x nv pixels (w: its top-left corner, rows `stride` apart) departs
 // from its corners' bilinear interpolation by more than tol anywhere, or is not finite (NaN
-// compares false). Built for AVX2 too.
-__attribute__((target_clones("avx2", "default")))
+// compares false). Built for AVX-512 and AVX2 too.
+__attribute__((target_clones("avx512f", "avx2", "default")))
 bool CellRough(const float* w, size_t stride, int nu, int nv, float tol) {
   const float w00 = w[0], w10 = w[nu], w01 = w[size_t(nv) * stride], w11 = w[size_t(nv) * stride + nu];
   int rough = 0;
@@ -379,6 +377,13 @@ bool CellRough(const float* w, size_t stride, int nu, int nv, float tol) {
     for (int k = 0; k <= nu; ++k) rough |= !(std::abs(row[k] - (left + float(k) * step)) <= tol);
   }
   return rough != 0;
+}
+
+// One row's 1/z = |r| / D from its distances D along the rays r = (x, y, 1) (b = 1 + y^2,
+// a2: each column's x^2). Built for AVX-512 and AVX2 too.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void InvDepthRow(float b, const float* a2, const double* depth, int n, float* inv_z) {
+  for (int u = 0; u < n; ++u) inv_z[u] = std::sqrt(b + a2[u]) / float(depth[u]);
 }
 
 }  // namespace
@@ -449,8 +454,7 @@ class RoiFrameGeometry::Impl {
       for (int v = rows.start; v < rows.end; ++v) {
         const double* d = depth_.ptr<double>(v);
         float* w = inv_z.ptr<float>(v);
-        const float b = 1 + b2[size_t(v)];
-        for (int u = 0; u < W; ++u) w[u] = std::sqrt(b + a2[size_t(u)]) / float(d[u]);
+        InvDepthRow(1 + b2[size_t(v)], a2.data(), d, W, w);
       }
     });
     const float tol = float(tolerance_px / std::max(base_px_, 1e-300));  // in 1/z
@@ -490,9 +494,9 @@ struct CellSpan {
   int k, n, k0;
   float lx, ly, sx, sy;
 };
-// Branch-free, built for AVX2 too where the processor has it (the same IEEE results: no fused
-// multiply-add). One call a row: the dispatch is not paid per cell.
-__attribute__((target_clones("avx2", "default")))
+// Branch-free, built for AVX-512 and AVX2 too where the processor has them (the same IEEE
+// results: no fused multiply-add). One call a row: the dispatch is not paid per cell.
+__attribute__((target_clones("avx512f", "avx2", "default")))
 void InterpolateCells(const CellSpan* cells, int count, int step, float lu, float lv, float* pu, float* pv) {
   auto span = [&](const CellSpan& s, int n) {
     for (int k = 0; k < n; ++k) {
@@ -521,7 +525,7 @@ struct Feather {
 
 // The feather weights of n map entries, 0 where the map is -1 (sees nothing). Branch-free, built
 // for AVX2 too (the same IEEE results).
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("avx512f", "avx2", "default")))
 void FeatherSpan(const Feather f, const float* map_u, const float* map_v, int n, float* w) {  // f by value: not aliased by w
   for (int k = 0; k < n; ++k) w[k] = map_u[k] >= 0 ? f(map_u[k], map_v[k]) : 0.f;
 }
@@ -845,9 +849,9 @@ cv::Mat BlendLayers(const std::vector<const RoiLayer*>& layers, cv::Mat* coverag
 namespace {
 
 // The feather blend sum_i g_i w_i x_i / sum_i w_i of n pixels from their accumulated sums; 0
-// where no layer sees the pixel. Built for AVX2 too.
+// where no layer sees the pixel. Built for AVX-512 and AVX2 too.
 template <int C>
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("avx512f", "avx2", "default")))
 void NormaliseSpan(const float* acc, const float* wsum, int n, float* out) {
   for (int u = 0; u < n; ++u) {
     const float inv = wsum[u] > 0 ? 1.f / wsum[u] : 0.f;
@@ -865,9 +869,9 @@ void NormaliseRow(const float* acc, const float* wsum, int width, int channels, 
 }
 
 // n pixels' values p (C channels, any type: as float exactly) into the sums with their gain and
-// weights w, as BlendLayersInto adds them. Built for AVX2 too (the same IEEE results).
+// weights w, as BlendLayersInto adds them. Built for AVX-512 and AVX2 too (the same IEEE results).
 template <int C, class T>
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("avx512f", "avx2", "default")))
 void AccumulateSpan(float gain, const float* w, const T* p, int n, float* acc, float* wsum) {
   for (int k = 0; k < n; ++k) {
     const float gw = gain * w[k];
@@ -968,16 +972,13 @@ std::vector<double> SourceGains(const FrameGeometry& geo, const std::vector<RoiS
   });
 }
 
-// The first and last of n map entries that see something (first > last: none). Branch-free,
-// built for AVX2 too.
-__attribute__((target_clones("avx2", "default")))
+// The first and last of n map entries that see something (first > last: none), from either end
+// (a row's box is its band's: the unseen margins are short).
 std::pair<int, int> SeenColumns(const float* map_u, int n) {
-  int first = n, last = -1;
-  for (int k = 0; k < n; ++k) {
-    const bool seen = map_u[k] >= 0;
-    first = std::min(first, seen ? k : n), last = std::max(last, seen ? k : -1);
-  }
-  return {first, last};
+  int first = 0, last = n - 1;
+  while (first < n && !(map_u[first] >= 0)) ++first;
+  while (last > first && !(map_u[last] >= 0)) --last;
+  return {first, first < n ? last : -1};
 }
 
 // One source's part of the feather blend's sums over rows [v0, v1) (`acc`, `wsum`: row-major
