@@ -102,9 +102,22 @@ __attribute__((target("avx2"))) inline __m128i To8(__m256i x) { return _mm_packu
 // (bytes 0-5; the next row exists), its lower pair one at 3x - 2 on the next row (bytes 2-7; the
 // row before exists); each pair of a channel weighted by x (maddubs), then the two rows by y
 // (madd). at: the upper pairs' offsets; wx: wx0 | wx1 << 8; wy: wy0 | wy1 << 16.
-__attribute__((target("avx2"))) inline void BgrQuad(const char* base, int step, __m128i at, __m128i wx, __m128i wy, uint8_t* o) {
-  const __m256i top = _mm256_i32gather_epi64(reinterpret_cast<const long long*>(base), at, 1);
-  const __m256i bottom = _mm256_i32gather_epi64(reinterpret_cast<const long long*>(base + step - 2), at, 1);
+// Loads at base + at[k] one by one: faster than AVX2's gathers on the processors measured
+// (roi_bench's BM_SamplerRoi), and the same values.
+__attribute__((target("avx2"))) inline __m256i Load4x64(const char* base, const int* at) {
+  auto load = [&](int k) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(base + at[k])); };
+  return _mm256_setr_m128i(_mm_unpacklo_epi64(load(0), load(1)), _mm_unpacklo_epi64(load(2), load(3)));
+}
+__attribute__((target("avx2"))) inline __m256i Load8x32(const char* base, const int* at) {
+  auto load = [&](int k) {
+    int v;
+    std::memcpy(&v, base + at[k], 4);
+    return v;
+  };
+  return _mm256_setr_epi32(load(0), load(1), load(2), load(3), load(4), load(5), load(6), load(7));
+}
+__attribute__((target("avx2"))) inline void BgrQuad(const char* base, int step, const int* at, __m128i wx, __m128i wy, uint8_t* o) {
+  const __m256i top = Load4x64(base, at), bottom = Load4x64(base + step - 2, at);
   // Per 128-bit lane (two pixels a, b): (B0 B1 G0 G1 R0 R1) of a, then of b.
   const __m256i pairs_top = _mm256_setr_epi8(0, 3, 1, 4, 2, 5, 8, 11, 9, 12, 10, 13, -1, -1, -1, -1,  //
                                              0, 3, 1, 4, 2, 5, 8, 11, 9, 12, 10, 13, -1, -1, -1, -1);
@@ -146,16 +159,18 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
     const __m256i row = _mm256_mullo_epi32(y, vstep);
     if constexpr (sizeof(T) == 2) {  // 16-bit grey
       const __m256i at = _mm256_add_epi32(row, _mm256_slli_epi32(x, 1));
-      const __m256i top = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base), at, 1);
-      const __m256i bottom = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base + step), at, 1);
+      alignas(32) int offsets[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(offsets), at);
+      const __m256i top = Load8x32(base, offsets), bottom = Load8x32(base + step, offsets);
       const __m128i v = To16(BlendLanes<16, 0, 16, 0, 16>(top, bottom, fx, fy));
       T* o = out + k;
       const __m128i keep = _mm_loadu_si128(reinterpret_cast<const __m128i*>(o));
       _mm_storeu_si128(reinterpret_cast<__m128i*>(o), _mm_blendv_epi8(keep, v, To16(_mm256_srli_epi32(l.seen, 16))));
     } else if constexpr (C == 1) {  // 8-bit grey
       const __m256i at = _mm256_add_epi32(row, x);
-      const __m256i top = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base), at, 1);
-      const __m256i bottom = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base + step - 2), at, 1);
+      alignas(32) int offsets[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(offsets), at);
+      const __m256i top = Load8x32(base, offsets), bottom = Load8x32(base + step - 2, offsets);
       const __m128i v = To8(BlendLanes<8, 0, 8, 16, 24>(top, bottom, fx, fy));
       T* o = out + k;
       const __m128i keep = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(o));
@@ -169,8 +184,10 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
       const __m256i at = _mm256_add_epi32(row, _mm256_add_epi32(x, _mm256_slli_epi32(x, 1)));
       const __m256i wx = _mm256_or_si256(_mm256_sub_epi32(_mm256_set1_epi32(32), fx), _mm256_slli_epi32(fx, 8));   // wx0 | wx1 << 8
       const __m256i wy = _mm256_or_si256(_mm256_sub_epi32(_mm256_set1_epi32(32), fy), _mm256_slli_epi32(fy, 16));  // wy0 | wy1 << 16
-      BgrQuad(base, step, _mm256_castsi256_si128(at), _mm256_castsi256_si128(wx), _mm256_castsi256_si128(wy), o);
-      BgrQuad(base, step, _mm256_extracti128_si256(at, 1), _mm256_extracti128_si256(wx, 1), _mm256_extracti128_si256(wy, 1), o + 12);
+      alignas(32) int offsets[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(offsets), at);
+      BgrQuad(base, step, offsets, _mm256_castsi256_si128(wx), _mm256_castsi256_si128(wy), o);
+      BgrQuad(base, step, offsets + 4, _mm256_extracti128_si256(wx, 1), _mm256_extracti128_si256(wy, 1), o + 12);
     }
   }
   return RowScalar<T, C>(src, mu, mv, k, n, out);
