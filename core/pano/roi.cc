@@ -363,6 +363,20 @@ void ProjectSpan(const CameraRays& c, const Projector& pr, const double* x, doub
   }
 }
 
+// n grid nodes of one row at its columns 0, step, 2 step, ... (as ProjectSpan): whether each lies
+// in the model's domain, and its pixel uv[2k], uv[2k + 1] (any value where it does not).
+// Branch-free, built for AVX-512 and AVX2 too.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void ProjectNodes(const CameraRays& c, const Projector& pr, const double* x, double y, const double* depth, int step, int n, double* uv,
+                  uint8_t* in_domain) {
+  for (int k = 0; k < n; ++k) {
+    double p[3];
+    c.PointAt(x[size_t(k) * step], y, depth[size_t(k) * step], p);
+    pr.Image(p, uv + 2 * size_t(k));
+    in_domain[k] = pr.InDomain(p);
+  }
+}
+
 // Whether 1/z over a cell of nu x nv pixels (w: its top-left corner, rows `stride` apart) departs
 // from its corners' bilinear interpolation by more than tol anywhere, or is not finite (NaN
 // compares false). Built for AVX-512 and AVX2 too.
@@ -434,7 +448,7 @@ class RoiFrameGeometry::Impl {
   int NodeV(int j) const { return std::min(j * g, H - 1); }
   int CellRow(int v) const { return std::min(v / g, ny - 2); }
   int CellCol(int u) const { return std::min(u / g, nx - 2); }
-  double InvCellWidth(int i) const { return inv_width_[size_t(i)]; }  // 1 / (NodeU(i + 1) - NodeU(i))
+  const double* InvCellWidths() const { return inv_width_.data(); }  // each column of cells' 1 / (NodeU(i + 1) - NodeU(i))
   int CellLastU(int i) const { return i + 2 == nx ? NodeU(i + 1) : NodeU(i + 1) - 1; }
   bool Smooth(int i, int j) const { return smooth_[size_t(j) * size_t(nx - 1) + size_t(i)] != 0; }
 
@@ -487,27 +501,34 @@ namespace {
 
 using FrameGeometry = RoiFrameGeometry::Impl;
 
-// One row's map through the cells it crosses (SourceMap::FillRow): in each, n columns, every
-// `step`-th from the cell's k0-th, written from index k on, linear from (lx, ly) by (sx, sy) a
-// column, -1 where it leaves the image [0, lu] x [0, lv] (a cell of -1 seen nowhere).
-struct CellSpan {
-  int k, n, k0;
-  float lx, ly, sx, sy;
-};
-// Branch-free, built for AVX-512 and AVX2 too where the processor has them (the same IEEE
-// results: no fused multiply-add). One call a row: the dispatch is not paid per cell.
+// One row's map through a run of interpolated cells [i0, i1] (SourceMap::FillRow): each cell's
+// corners' bilinear interpolation at the row's weight b between the nodes above (n0) and below
+// (n1), as (u, v) pairs from node i0 on, in double, then linear along the cell in the map's float
+// precision; -1 where it leaves the image [0, lu] x [0, lv]. Columns ua, ua + step, ... up to ub
+// (cell i holds g i .. g (i + 1) - 1, the last cell up to the last column: FrameGeometry's
+// NodeU, CellLastU), written from index 0. Branch-free within a cell, built for AVX-512 and AVX2
+// too (the same IEEE results: no fused multiply-add).
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void InterpolateCells(const CellSpan* cells, int count, int step, float lu, float lv, float* pu, float* pv) {
-  auto span = [&](const CellSpan& s, int n) {
-    for (int k = 0; k < n; ++k) {
-      const float x = s.lx + float(s.k0 + k * step) * s.sx, y = s.ly + float(s.k0 + k * step) * s.sy;
-      const bool in = (x >= 0) & (y >= 0) & (x <= lu) & (y <= lv);
-      pu[s.k + k] = in ? x : -1.f, pv[s.k + k] = in ? y : -1.f;
-    }
-  };
-  for (int c = 0; c < count; ++c) {
-    if (cells[c].n == 8) span(cells[c], 8);  // the default grid's whole cell: one vector
-    else span(cells[c], cells[c].n);
+void InterpolateRun(const double* n0, const double* n1, const double* inv_width, double b, int i0, int i1, int g, int last_cell,
+                    int last_column, int ua, int ub, int step, float lu, float lv, float* pu, float* pv) {
+  for (int i = i0; i <= i1; ++i) {
+    const int u0 = i * g, u_end = std::min(i == last_cell ? last_column : u0 + g - 1, ub);
+    const int first = u0 <= ua ? ua : ua + (u0 - ua + step - 1) / step * step;  // the cell's first column sampled
+    if (first > u_end) continue;
+    const size_t at = 2 * size_t(i - i0);
+    const double lx = (1 - b) * n0[at] + b * n1[at], ly = (1 - b) * n0[at + 1] + b * n1[at + 1];
+    const double rx = (1 - b) * n0[at + 2] + b * n1[at + 2], ry = (1 - b) * n0[at + 3] + b * n1[at + 3];
+    const float x0 = float(lx), y0 = float(ly), sx = float((rx - lx) * inv_width[i]), sy = float((ry - ly) * inv_width[i]);
+    const int k = (first - ua) / step, k0 = first - u0, n = (u_end - first) / step + 1;
+    auto span = [&](int count) {
+      for (int m = 0; m < count; ++m) {
+        const float x = x0 + float(k0 + m * step) * sx, y = y0 + float(k0 + m * step) * sy;
+        const bool in = (x >= 0) & (y >= 0) & (x <= lu) & (y <= lv);
+        pu[k + m] = in ? x : -1.f, pv[k + m] = in ? y : -1.f;
+      }
+    };
+    if (n == 8) span(8);  // the default grid's whole cell: one vector
+    else span(n);
   }
 }
 
@@ -545,8 +566,13 @@ class SourceMap {
     node_.resize(size_t(nx) * size_t(ny));
     std::vector<uint8_t> node_ok(node_.size());
     ParallelFor(cv::Range(0, ny), [&](const cv::Range& rows) {
-      for (int j = rows.start; j < rows.end; ++j)
-        for (int i = 0; i < nx; ++i) node_ok[size_t(j) * nx + i] = ProjectDomain(geo.NodeU(i), geo.NodeV(j), &node_[size_t(j) * nx + i]);
+      for (int j = rows.start; j < rows.end; ++j) {
+        // Every g-th column, then the last (NodeU).
+        const int v = geo.NodeV(j), regular = (geo.W - 1) / geo.g + 1;
+        const size_t at = size_t(j) * nx;
+        ProjectNodes(rays_, proj_, geo.X(), geo.Y(v), geo.DepthRow(v), geo.g, regular, node_[at].data(), &node_ok[at]);
+        for (int i = regular; i < nx; ++i) node_ok[at + i] = ProjectDomain(geo.NodeU(i), v, &node_[at + i]);
+      }
     });
     cell_.resize(size_t(nx - 1) * size_t(ny - 1));
     for (int j = 0; j + 1 < ny; ++j)
@@ -563,51 +589,45 @@ class SourceMap {
         else if (in_domain == 0 || left == 4 || right == 4 || above == 4 || below == 4) c = Cell::kUnseen;
         else c = Cell::kInterpolated;
       }
+    runs_.resize(size_t(ny - 1));
+    for (int j = 0; j + 1 < ny; ++j)
+      for (int i = 0; i + 1 < nx; ++i) {
+        const Cell c = cell_[size_t(j) * (nx - 1) + i];
+        if (runs_[size_t(j)].empty() || runs_[size_t(j)].back().cell != c) runs_[size_t(j)].push_back({c, i, i});
+        else runs_[size_t(j)].back().i1 = i;
+      }
   }
 
   // Row v's map at columns u_begin, u_begin + step, ... up to u_end into map_u[0..], map_v[0..]:
   // the source pixel each column sees, -1 where it sees nothing (outside the image or the
   // model's domain). Every column's value is the same whatever the step.
   void FillRow(int v, int u_begin, int u_end, int step, float* map_u, float* map_v) const {
-    // Columns ua, ua + step, ... up to ub exactly.
     const double* depth = geo_.DepthRow(v);
-    auto exact = [&](int ua, int ub) {
-      const int k = (ua - u_begin) / step;
-      ProjectSpan(rays_, proj_, geo_.X() + ua, geo_.Y(v), depth + ua, step, (ub - ua) / step + 1, map_u + k, map_v + k);
-    };
     if (geo_.g == 1) {
-      if (u_begin <= u_end) exact(u_begin, u_end);
+      if (u_begin <= u_end) ProjectSpan(rays_, proj_, geo_.X() + u_begin, geo_.Y(v), depth + u_begin, step, (u_end - u_begin) / step + 1, map_u, map_v);
       return;
     }
     const int nx = geo_.nx, j = geo_.CellRow(v), v0 = geo_.NodeV(j), v1 = geo_.NodeV(j + 1);
     const double b = double(v - v0) / (v1 - v0);
-    // Every cell interpolated (one seen nowhere, or computed exactly after, as -1), then the
-    // runs of exact cells projected.
-    thread_local std::vector<CellSpan> spans;
-    thread_local std::vector<std::pair<int, int>> exact_runs;
-    spans.clear(), exact_runs.clear();
-    for (int i = geo_.CellCol(u_begin); i <= geo_.CellCol(u_end); ++i) {
-      const int u0 = geo_.NodeU(i), ub = std::min(geo_.CellLastU(i), u_end);
-      // The cell's first column sampled, its index and count.
-      const int ua = step == 1 ? std::max(u0, u_begin) : u_begin + (std::max(u0 - u_begin, 0) + step - 1) / step * step;
+    const int c_first = geo_.CellCol(u_begin), c_last = geo_.CellCol(u_end);
+    // Each run of cells of one kind: seen nowhere (-1), projected exactly, or interpolated.
+    for (const Run& r : runs_[size_t(j)]) {
+      const int i0 = std::max(r.i0, c_first), i1 = std::min(r.i1, c_last);
+      if (i0 > i1) continue;
+      const int lo = std::max(geo_.NodeU(i0), u_begin), ub = std::min(geo_.CellLastU(i1), u_end);
+      const int ua = u_begin + (lo - u_begin + step - 1) / step * step;  // the run's first column sampled
       if (ua > ub) continue;
-      CellSpan span = step == 1 ? CellSpan{ua - u_begin, ub - ua + 1, ua - u0, -1.f, -1.f, 0.f, 0.f}
-                                : CellSpan{(ua - u_begin) / step, (ub - ua) / step + 1, ua - u0, -1.f, -1.f, 0.f, 0.f};
-      const Cell c = cell_[size_t(j) * (nx - 1) + i];
-      if (c == Cell::kExact) {
-        const int last = ua + (span.n - 1) * step;
-        if (!exact_runs.empty() && exact_runs.back().second + step == ua) exact_runs.back().second = last;
-        else exact_runs.push_back({ua, last});
-      } else if (c == Cell::kInterpolated) {  // the corners' bilinear interpolation, in the map's own precision
-        const size_t n00 = size_t(j) * nx + i, n01 = n00 + nx;
-        const Eigen::Vector2d left = (1 - b) * node_[n00] + b * node_[n01], right = (1 - b) * node_[n00 + 1] + b * node_[n01 + 1];
-        const Eigen::Vector2d d = (right - left) * geo_.InvCellWidth(i);
-        span.lx = float(left.x()), span.ly = float(left.y()), span.sx = float(d.x()), span.sy = float(d.y());
+      const int k = (ua - u_begin) / step, n = (ub - ua) / step + 1;
+      if (r.cell == Cell::kUnseen) {
+        std::fill(map_u + k, map_u + k + n, -1.f), std::fill(map_v + k, map_v + k + n, -1.f);
+      } else if (r.cell == Cell::kExact) {
+        ProjectSpan(rays_, proj_, geo_.X() + ua, geo_.Y(v), depth + ua, step, n, map_u + k, map_v + k);
+      } else {
+        const size_t n00 = size_t(j) * nx + i0;
+        InterpolateRun(node_[n00].data(), node_[n00 + nx].data(), geo_.InvCellWidths(), b, i0, i1, geo_.g, nx - 2, geo_.W - 1, ua, ub, step,
+                       float(proj_.last_u), float(proj_.last_v), map_u + k, map_v + k);
       }
-      spans.push_back(span);
     }
-    InterpolateCells(spans.data(), int(spans.size()), step, float(proj_.last_u), float(proj_.last_v), map_u, map_v);
-    for (const auto& [ua, ub] : exact_runs) exact(ua, ub);
   }
   void FillRow(int v, int u_begin, int u_end, float* map_u, float* map_v) const { FillRow(v, u_begin, u_end, 1, map_u, map_v); }
 
@@ -631,6 +651,10 @@ class SourceMap {
 
  private:
   enum class Cell : uint8_t { kUnseen, kInterpolated, kExact };
+  struct Run {  // cells i0..i1 of a row of cells, of one kind
+    Cell cell;
+    int i0, i1;
+  };
   // Into the model's domain (the pixel may lie outside the image).
   bool ProjectDomain(int u, int v, Eigen::Vector2d* uv) const {
     double p[3];
@@ -646,6 +670,7 @@ class SourceMap {
   const Feather feather_;
   std::vector<Eigen::Vector2d> node_;
   std::vector<Cell> cell_;
+  std::vector<std::vector<Run>> runs_;  // each row of cells'
 };
 
 // The source frame sampled at the maps: OpenCV's fixed-point bilinear remap in the frame's own
