@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <type_traits>
 
 #include <Eigen/Dense>
 #include <opencv2/flann.hpp>
@@ -379,18 +380,24 @@ void ProjectNodes(const CameraRays& c, const Projector& pr, const double* x, dou
 
 // Whether 1/z over a cell of nu x nv pixels (w: its top-left corner, rows `stride` apart) departs
 // from its corners' bilinear interpolation by more than tol anywhere, or is not finite (NaN
-// compares false). Built for AVX-512 and AVX2 too.
-__attribute__((target_clones("avx512f", "avx2", "default")))
-bool CellRough(const float* w, size_t stride, int nu, int nv, float tol) {
-  const float w00 = w[0], w10 = w[nu], w01 = w[size_t(nv) * stride], w11 = w[size_t(nv) * stride + nu];
+// compares false). Built for AVX-512 and AVX2 too; the default grid's whole cell unrolled.
+template <class Size>
+[[gnu::always_inline]] inline bool CellRoughOf(const float* w, size_t stride, Size nu, Size nv, float tol) {
+  const float w00 = w[0], w10 = w[int(nu)], w01 = w[size_t(nv) * stride], w11 = w[size_t(nv) * stride + size_t(nu)];
   int rough = 0;
-  for (int r = 0; r <= nv; ++r) {
+  for (int r = 0; r <= int(nv); ++r) {
     const float b = float(r) / float(nv), left = (1 - b) * w00 + b * w01, right = (1 - b) * w10 + b * w11;
     const float step = (right - left) / float(nu);
     const float* row = w + size_t(r) * stride;
-    for (int k = 0; k <= nu; ++k) rough |= !(std::abs(row[k] - (left + float(k) * step)) <= tol);
+    for (int k = 0; k <= int(nu); ++k) rough |= !(std::abs(row[k] - (left + float(k) * step)) <= tol);
   }
   return rough != 0;
+}
+__attribute__((target_clones("avx512f", "avx2", "default")))
+bool CellRough(const float* w, size_t stride, int nu, int nv, float tol) {
+  using Eight = std::integral_constant<int, 8>;
+  if (nu == 8 && nv == 8) return CellRoughOf(w, stride, Eight(), Eight(), tol);
+  return CellRoughOf(w, stride, nu, nv, tol);
 }
 
 // One row's 1/z = |r| / D from its distances D along the rays r = (x, y, 1) (b = 1 + y^2,
@@ -894,14 +901,15 @@ void NormaliseRow(const float* acc, const float* wsum, int width, int channels, 
 }
 
 // n pixels' values p (C channels, any type: as float exactly) into the sums with their gain and
-// weights w, as BlendLayersInto adds them. Built for AVX-512 and AVX2 too (the same IEEE results).
+// feather weights (FeatherSpan's, from their map entries), as BlendLayersInto adds them. Built for
+// AVX-512 and AVX2 too (the same IEEE results).
 template <int C, class T>
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void AccumulateSpan(float gain, const float* w, const T* p, int n, float* acc, float* wsum) {
+void AccumulateSpan(float gain, const Feather f, const float* map_u, const float* map_v, const T* p, int n, float* acc, float* wsum) {
   for (int k = 0; k < n; ++k) {
-    const float gw = gain * w[k];
+    const float w = map_u[k] >= 0 ? f(map_u[k], map_v[k]) : 0.f, gw = gain * w;
     for (int ch = 0; ch < C; ++ch) acc[size_t(k) * C + ch] += gw * float(p[size_t(k) * C + ch]);
-    wsum[k] += w[k];
+    wsum[k] += w;
   }
 }
 
@@ -1011,7 +1019,6 @@ std::pair<int, int> SeenColumns(const float* map_u, int n) {
 // remapped over the extent those maps see, each pixel there added with the gain and its weight.
 struct BandScratch {
   cv::Mat mu, mv, native;
-  std::vector<float> weight;
   std::vector<std::pair<int, int>> seen;  // each row's first and last column seen (box columns)
 };
 void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0, int v1, int W, BandScratch* b, float* acc, float* wsum) {
@@ -1031,21 +1038,19 @@ void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0
   if (u_hi < 0) return;
   const cv::Rect seen(u_lo, r_lo, u_hi - u_lo + 1, r_hi - r_lo + 1);
   SampleNative(s, b->mu(seen), b->mv(seen), &b->native);  // accumulated from its own type (as BlendLayers' float, exactly)
-  b->weight.resize(size_t(box.width));
   const int C = s.image.channels(), depth = s.image.depth();
   for (int r = r_lo; r <= r_hi; ++r) {
     const auto [first, last] = b->seen[size_t(r)];
     if (first > last) continue;
     const int n = last - first + 1;
-    FeatherSpan(map.feather(), b->mu.ptr<float>(r) + first, b->mv.ptr<float>(r) + first, n, b->weight.data());
     const size_t at = size_t(box.y + r - v0) * W + box.x + first;
     const size_t from = size_t(first - u_lo) * C;
     float *a = acc + at * C, *ws = wsum + at;
-    const float* w = b->weight.data();
+    const float *mu = b->mu.ptr<float>(r) + first, *mv = b->mv.ptr<float>(r) + first;
     ForPixelType(depth, [&](auto pixel) {
       const auto* p = b->native.ptr<decltype(pixel)>(r - r_lo) + from;
-      if (C == 3) AccumulateSpan<3>(gain, w, p, n, a, ws);
-      else AccumulateSpan<1>(gain, w, p, n, a, ws);
+      if (C == 3) AccumulateSpan<3>(gain, map.feather(), mu, mv, p, n, a, ws);
+      else AccumulateSpan<1>(gain, map.feather(), mu, mv, p, n, a, ws);
     });
   }
 }
