@@ -61,6 +61,8 @@ set_source_files_properties(imu/allan.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-si
 # AVX2 clones give the baseline's results to the bit: no multiply-add is fused (GCC's default for
 # C++ would fuse them where the clone's target has FMA).
 set_source_files_properties(pano/roi.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
+# The ROI's sampler is cv::remap to the bit, 16-bit frames by float sums: none fused either.
+set_source_files_properties(pano/bilinear.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # ROS 1 bags (issue 21): the bag container through Debian's librosbag-storage, the messages in
 # the project's own codec; `panoptes dataset from-rosbag / to-rosbag`.

@@ -51,7 +51,7 @@ bool RowScalar(const cv::Mat& src, const float* mu, const float* mv, int k0, int
 }
 
 // The vector loop: 8 columns at a time. Grey: each neighbour pair (p00, p01) and (p10, p11) one
-// 32-bit gather, as bits [lo, lo + w) and [hi, hi + w) of it, read within the frame's rows: 16-bit
+// 32-bit load, as bits [lo, lo + w) and [hi, hi + w) of it, read within the frame's rows: 16-bit
 // pairs at 2x; 8-bit grey's upper pair at x (bytes 0, 1; the next row exists) and its lower at
 // x - 2 (bytes 2, 3; the previous row exists). BGR: BgrQuad.
 struct Lanes {
@@ -66,7 +66,7 @@ __attribute__((target("avx2"))) inline Lanes LoadLanes(const float* mu, const fl
           seen};
 }
 
-// One channel's 8 samples (as 32-bit lanes) from its pair gathers `top` and `bottom`: bits
+// One channel's 8 samples (as 32-bit lanes) from its pairs' loads `top` and `bottom`: bits
 // [lo, lo + w) and [hi, hi + w) of each, as Blend8 or Blend16.
 template <int kWidth, int kTopLo, int kTopHi, int kBotLo, int kBotHi>
 __attribute__((target("avx2"))) inline __m256i BlendLanes(__m256i top, __m256i bottom, __m256i fx, __m256i fy) {
@@ -98,7 +98,7 @@ __attribute__((target("avx2"))) inline __m128i To16(__m256i x) {
 }
 __attribute__((target("avx2"))) inline __m128i To8(__m256i x) { return _mm_packus_epi16(To16(x), To16(x)); }
 
-// 4 BGR pixels into 12 bytes at o: each pixel's upper pair (p00, p01) one 8-byte gather at 3x
+// 4 BGR pixels into 12 bytes at o: each pixel's upper pair (p00, p01) one 8-byte load at 3x
 // (bytes 0-5; the next row exists), its lower pair one at 3x - 2 on the next row (bytes 2-7; the
 // row before exists); each pair of a channel weighted by x (maddubs), then the two rows by y
 // (madd). at: the upper pairs' offsets; wx: wx0 | wx1 << 8; wy: wy0 | wy1 << 16.
@@ -177,8 +177,9 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
       _mm_storel_epi64(reinterpret_cast<__m128i*>(o), _mm_blendv_epi8(keep, v, To8(_mm256_srli_epi32(l.seen, 24))));
     } else {  // 8-bit BGR, 4 pixels at a time
       T* o = out + size_t(k) * 3;
-      if (seen != 0xff) {  // some pixel keeps its value: one at a time
-        RowScalar<T, C>(src, mu + k, mv + k, 0, 8, o);
+      if (seen != 0xff) {  // some pixel keeps its value: one at a time (their entries checked above)
+        const bool inside = RowScalar<T, C>(src, mu + k, mv + k, 0, 8, o);
+        PANOPTES_CHECK(inside);
         continue;
       }
       const __m256i at = _mm256_add_epi32(row, _mm256_add_epi32(x, _mm256_slli_epi32(x, 1)));
@@ -197,14 +198,14 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
 
 bool RemapBilinearTakes(int type) { return type == CV_8UC1 || type == CV_8UC3 || type == CV_16UC1; }
 
-void RemapBilinear(const cv::Mat& src, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* dst) {
+void RemapBilinear(const cv::Mat& src, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* dst, bool allow_vector) {
   PANOPTES_CHECK_MSG(RemapBilinearTakes(src.type()), "RemapBilinear takes 8-bit grey or BGR and 16-bit grey, not " << cv::typeToString(src.type()));
   PANOPTES_CHECK(map_u.type() == CV_32FC1 && map_v.type() == CV_32FC1 && map_u.size() == map_v.size());
   PANOPTES_CHECK(src.cols >= 2 && src.rows >= 2);
   dst->create(map_u.size(), src.type());
-  // The gathers' offsets are ints.
+  // The loads' offsets are ints.
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  const bool vector = avx2 && double(src.step[0]) * src.rows < double(1 << 30);
+  const bool vector = allow_vector && avx2 && double(src.step[0]) * src.rows < double(1 << 30);
   bool inside = true;
   for (int v = 0; v < map_u.rows && inside; ++v) {
     const float *mu = map_u.ptr<float>(v), *mv = map_v.ptr<float>(v);

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 
 namespace panoptes::pano {
 namespace {
@@ -21,17 +20,11 @@ bool InCircle(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c, 
   return dx * (ey * cp - bp * fy) - dy * (ex * cp - bp * fx) + ap * (ex * fy - ey * fx) < 0;
 }
 
-double CircumRadius2(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c) {
+// The circumcentre of a, b, c less a (infinite or NaN for collinear points).
+cv::Point2d CircumOffset(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c) {
   const double dx = b.x - a.x, dy = b.y - a.y, ex = c.x - a.x, ey = c.y - a.y;
   const double bl = dx * dx + dy * dy, cl = ex * ex + ey * ey, d = 0.5 / (dx * ey - dy * ex);
-  const double x = (ey * bl - dy * cl) * d, y = (dx * cl - ex * bl) * d;
-  return x * x + y * y;  // infinite (or NaN) for collinear points
-}
-
-cv::Point2d CircumCentre(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c) {
-  const double dx = b.x - a.x, dy = b.y - a.y, ex = c.x - a.x, ey = c.y - a.y;
-  const double bl = dx * dx + dy * dy, cl = ex * ex + ey * ey, d = 0.5 / (dx * ey - dy * ex);
-  return {a.x + (ey * bl - dy * cl) * d, a.y + (dx * cl - ex * bl) * d};
+  return {(ey * bl - dy * cl) * d, (dx * cl - ex * bl) * d};
 }
 
 // The triangulation under construction: triangle t's corners are vertex[3t..3t+2], half-edge e
@@ -42,39 +35,42 @@ class Sweep {
 
   std::vector<std::array<int, 3>> Run() {
     const int n = int(p_.size());
-    if (n < 3) return {};
+    // The points with finite coordinates (no other is a vertex).
+    std::vector<int> order;
+    order.reserve(size_t(n));
+    for (int i = 0; i < n; ++i)
+      if (std::isfinite(p_[size_t(i)].x) && std::isfinite(p_[size_t(i)].y)) order.push_back(i);
+    if (order.size() < 3) return {};
     // The seed: the point nearest the centre of the bounding box, its nearest neighbour, and the
     // point making the smallest circumcircle with both.
-    double x0 = p_[0].x, x1 = x0, y0 = p_[0].y, y1 = y0;
-    for (const auto& q : p_) x0 = std::min(x0, q.x), x1 = std::max(x1, q.x), y0 = std::min(y0, q.y), y1 = std::max(y1, q.y);
+    double x0 = p_[size_t(order[0])].x, x1 = x0, y0 = p_[size_t(order[0])].y, y1 = y0;
+    for (int i : order) x0 = std::min(x0, p_[i].x), x1 = std::max(x1, p_[i].x), y0 = std::min(y0, p_[i].y), y1 = std::max(y1, p_[i].y);
     const cv::Point2d mid((x0 + x1) / 2, (y0 + y1) / 2);
-    auto nearest = [&](const cv::Point2d& to, int not_a, int not_b) {
+    auto nearest = [&](const cv::Point2d& to, int other) {  // other: a point it must not coincide with
       int best = -1;
       double d_best = std::numeric_limits<double>::infinity();
-      for (int i = 0; i < n; ++i) {
-        const double d = (p_[i].x - to.x) * (p_[i].x - to.x) + (p_[i].y - to.y) * (p_[i].y - to.y);
-        if (i != not_a && i != not_b && d < d_best && (not_a < 0 || d > 0)) best = i, d_best = d;
+      for (int i : order) {
+        const double d = (p_[i] - to).dot(p_[i] - to);
+        if (d < d_best && (other < 0 || d > 0)) best = i, d_best = d;
       }
       return best;
     };
-    const int i0 = nearest(mid, -1, -1), i1 = nearest(p_[i0], i0, -1);
-    if (i1 < 0) return {};
+    const int i0 = nearest(mid, -1), i1 = nearest(p_[i0], i0);
+    if (i1 < 0) return {};  // every point at one position
     int i2 = -1;
     double r_best = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) {
+    for (int i : order) {
       if (i == i0 || i == i1) continue;
-      const double r = CircumRadius2(p_[i0], p_[i1], p_[i]);
-      if (r < r_best) i2 = i, r_best = r;
+      const cv::Point2d o = CircumOffset(p_[i0], p_[i1], p_[i]);
+      if (const double r = o.dot(o); r < r_best) i2 = i, r_best = r;
     }
     if (i2 < 0) return {};  // every point on one line
     int a = i0, b = i1, c = i2;
     if (Turns(p_[a], p_[b], p_[c])) std::swap(b, c);
-    centre_ = CircumCentre(p_[a], p_[b], p_[c]);
+    centre_ = p_[a] + CircumOffset(p_[a], p_[b], p_[c]);
     // The rest by their distance from the seed's circumcentre: each new point lies outside the hull.
     std::vector<double> dist(static_cast<size_t>(n));
-    for (int i = 0; i < n; ++i) dist[size_t(i)] = (p_[i].x - centre_.x) * (p_[i].x - centre_.x) + (p_[i].y - centre_.y) * (p_[i].y - centre_.y);
-    std::vector<int> order(static_cast<size_t>(n));
-    std::iota(order.begin(), order.end(), 0);
+    for (int i : order) dist[size_t(i)] = (p_[i] - centre_).dot(p_[i] - centre_);
     std::stable_sort(order.begin(), order.end(), [&](int u, int v) { return dist[size_t(u)] < dist[size_t(v)]; });
 
     // The hull: a cycle through next_ / prev_ turning as the triangles, tri_[v] the half-edge of
@@ -91,8 +87,9 @@ class Sweep {
     cv::Point2d last(std::numeric_limits<double>::quiet_NaN(), 0);
     for (int i : order) {
       const cv::Point2d& q = p_[i];
-      if (q == last || i == a || i == b || i == c) continue;  // a repeated position: its first point only
+      if (q == last) continue;  // a repeated position: its first point only
       last = q;
+      if (i == a || i == b || i == c) continue;
       // A hull edge the point sees: from the hull vertex nearest its angle, along the hull.
       int start = 0;
       for (size_t j = 0, key = Key(q); j < hash_.size(); ++j) {

@@ -13,7 +13,8 @@ namespace panoptes::pano {
 
 // The triangles (indices into `points`, counter-clockwise in image coordinates: x right, y down)
 // covering the convex hull of the points; of points at the same position only the first is a
-// vertex. Fewer than 3 distinct points, or all on one line: none.
+// vertex, and a point with a non-finite coordinate is none. Fewer than 3 distinct points, or all
+// on one line: no triangle.
 std::vector<std::array<int, 3>> DelaunayTriangles(const std::vector<cv::Point2d>& points);
 
 }  // namespace panoptes::pano

@@ -161,6 +161,7 @@ void ScanFacets(const std::vector<Facet>& facets, const std::vector<int>& band, 
         const double x = p0.x + (v - p0.y) * f.dx_dy[size_t(k)];
         xl = std::min(xl, x), xr = std::max(xr, x);
       }
+      if (xl > xr) continue;  // the row only grazes a corner within the rows' slack
       const int ul = std::max(0, int(std::ceil(xl - 1e-9))), ur = std::min(W - 1, int(std::floor(xr + 1e-9)));
       if (ul <= ur) FillFacetSpan(f, v, ul, ur, fx, fy, cx, cy, W, row);
     }
@@ -548,14 +549,16 @@ struct Feather {
     const float border = std::min(std::min(u, v), std::min(wmax - u, hmax - v));
     return std::min(1.f, (border + 0.5f) * inv);
   }
+  // The weight of a map entry (u, v): 0 where the map is -1 (sees nothing).
+  float OfEntry(float u, float v) const { return u >= 0 ? (*this)(u, v) : 0.f; }
   float wmax, hmax, inv;
 };
 
-// The feather weights of n map entries, 0 where the map is -1 (sees nothing). Branch-free, built
-// for AVX2 too (the same IEEE results).
+// The feather weights of n map entries. Branch-free, built for AVX-512 and AVX2 too (the same
+// IEEE results).
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void FeatherSpan(const Feather f, const float* map_u, const float* map_v, int n, float* w) {  // f by value: not aliased by w
-  for (int k = 0; k < n; ++k) w[k] = map_u[k] >= 0 ? f(map_u[k], map_v[k]) : 0.f;
+  for (int k = 0; k < n; ++k) w[k] = f.OfEntry(map_u[k], map_v[k]);
 }
 
 // One source's map over the ROI for one frame (eq. 10-11): exact at the grid's nodes; inside a
@@ -901,13 +904,13 @@ void NormaliseRow(const float* acc, const float* wsum, int width, int channels, 
 }
 
 // n pixels' values p (C channels, any type: as float exactly) into the sums with their gain and
-// feather weights (FeatherSpan's, from their map entries), as BlendLayersInto adds them. Built for
-// AVX-512 and AVX2 too (the same IEEE results).
+// feather weights (from their map entries, as FeatherSpan's), as BlendLayersInto adds them. Built
+// for AVX-512 and AVX2 too (the same IEEE results).
 template <int C, class T>
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void AccumulateSpan(float gain, const Feather f, const float* map_u, const float* map_v, const T* p, int n, float* acc, float* wsum) {
   for (int k = 0; k < n; ++k) {
-    const float w = map_u[k] >= 0 ? f(map_u[k], map_v[k]) : 0.f, gw = gain * w;
+    const float w = f.OfEntry(map_u[k], map_v[k]), gw = gain * w;
     for (int ch = 0; ch < C; ++ch) acc[size_t(k) * C + ch] += gw * float(p[size_t(k) * C + ch]);
     wsum[k] += w;
   }

@@ -9,8 +9,10 @@ namespace panoptes::pano {
 namespace {
 
 // Maps as the ROI makes them over a frame of cols x rows: -1 (seen nowhere) or within
-// [0, cols - 1 - 1/32] x [0, rows - 1 - 1/32]; every one of the 32 x 32 fractions, the halves
-// between them (rounded to even), the frame's first and last interior pixels, random positions.
+// [0, cols - 1 - 1/32] x [0, rows - 1 - 1/32]. In blocks of 8 columns (the vector loop's): some
+// seen nowhere, some with one entry seen nowhere, the rest seen whole; their entries every one of
+// the 32 x 32 fractions, the halves between them (rounded to even), the frame's first and last
+// interior pixels, or random positions.
 void Maps(int cols, int rows, int width, int height, cv::Mat* mu, cv::Mat* mv) {
   std::mt19937 g(7);
   std::uniform_real_distribution<float> U(0, float(cols) - 1 - 1.f / 32), V(0, float(rows) - 1 - 1.f / 32);
@@ -20,11 +22,11 @@ void Maps(int cols, int rows, int width, int height, cv::Mat* mu, cv::Mat* mv) {
     for (int u = 0; u < width; ++u) {
       float& a = mu->at<float>(v, u);
       float& b = mv->at<float>(v, u);
-      const int kind = (v * width + u) % 7;
-      if (kind == 0) a = b = -1;
-      else if (kind == 1) a = float(X(g)) + float(u % 32) / 32, b = float(Y(g)) + float(v % 32) / 32;  // every fraction
-      else if (kind == 2) a = float(X(g)) + float(F(g)) / 64, b = float(Y(g)) + float(F(g)) / 64;      // halves: ties
-      else if (kind == 3) a = u % 2 ? 0.f : float(cols) - 1 - 1.f / 32, b = v % 2 ? 0.f : float(rows) - 1 - 1.f / 32;
+      const int block = (u / 8 + 3 * v) % 5, kind = (u + v) % 4;
+      if (block == 0 || (block == 1 && u % 8 == v % 8)) a = b = -1;
+      else if (kind == 0) a = float(X(g)) + float(u % 32) / 32, b = float(Y(g)) + float(v % 32) / 32;  // every fraction
+      else if (kind == 1) a = float(X(g)) + float(F(g)) / 64, b = float(Y(g)) + float(F(g)) / 64;      // halves: ties
+      else if (kind == 2) a = u % 3 ? 0.f : float(cols) - 1 - 1.f / 32, b = v % 2 ? 0.f : float(rows) - 1 - 1.f / 32;
       else a = U(g), b = V(g);
     }
 }
@@ -43,15 +45,22 @@ TEST(Bilinear, IsOpenCVsRemapToTheBit) {
     for (const cv::Size size : {cv::Size(640, 512), cv::Size(37, 5), cv::Size(2, 2)}) {
       const cv::Mat src = Frame(size.width, size.height, type);
       cv::Mat mu, mv;
-      Maps(size.width, size.height, 203, 61, &mu, &mv);  // rows not a multiple of the 8 lanes
-      cv::Mat expected(mu.size(), type, cv::Scalar::all(77)), got = expected.clone();
+      Maps(size.width, size.height, 205, 61, &mu, &mv);  // rows not a multiple of the 8 lanes
+      cv::Mat expected(mu.size(), type, cv::Scalar::all(77)), got = expected.clone(), portable = expected.clone();
       cv::remap(src, expected, mu, mv, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
       RemapBilinear(src, mu, mv, &got);
+      RemapBilinear(src, mu, mv, &portable, false);  // what a processor without AVX2 runs
       EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0) << cv::typeToString(type) << " " << size;
+      EXPECT_EQ(cv::norm(portable, expected, cv::NORM_INF), 0) << cv::typeToString(type) << " " << size;
       // Where the map sees nothing the destination keeps its value.
+      size_t kept = 0;
       for (int v = 0; v < mu.rows; ++v)
         for (int u = 0; u < mu.cols; ++u)
-          if (mu.at<float>(v, u) < 0) ASSERT_EQ(got.at<uint8_t>(v, u * int(got.elemSize())), 77);
+          if (mu.at<float>(v, u) < 0) {
+            ASSERT_EQ(got.at<uint8_t>(v, u * int(got.elemSize())), 77);
+            ++kept;
+          }
+      EXPECT_GT(kept, mu.total() / 6);
     }
 }
 

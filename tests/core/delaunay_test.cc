@@ -1,5 +1,7 @@
 #include "core/pano/delaunay.h"
 
+#include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -44,7 +46,7 @@ TEST(Delaunay, RandomPointsAreTriangulatedAsDelaunay) {
 }
 
 // A grid (every cell's four corners on one circle, many points on the hull's edges) with every
-// point repeated: each position's first point is the vertex.
+// third point repeated: each position's first point is the vertex.
 TEST(Delaunay, AGridWithRepeatsIsTriangulatedOncePerPosition) {
   std::vector<cv::Point2d> p;
   for (int y = 0; y < 12; ++y)
@@ -55,6 +57,31 @@ TEST(Delaunay, AGridWithRepeatsIsTriangulatedOncePerPosition) {
   for (const auto& t : tris)
     for (int v : t) ASSERT_LT(size_t(v), distinct);
   ExpectDelaunay(p, tris, distinct, 2 * (17 + 12) - 4);
+}
+
+// Points with a NaN or infinite coordinate among the others: none is a vertex, the rest are
+// triangulated as without them.
+TEST(Delaunay, NonFinitePointsAreNoVertices) {
+  std::mt19937 g(5);
+  std::uniform_real_distribution<double> U(0, 100);
+  std::vector<cv::Point2d> finite(60), mixed;
+  for (auto& q : finite) q = {U(g), U(g)};
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  mixed.push_back({nan, 1});
+  for (size_t i = 0; i < finite.size(); ++i) {
+    mixed.push_back(finite[i]);
+    if (i % 10 == 0) mixed.push_back({i % 20 ? inf : 3.0, i % 20 ? 2.0 : -inf});
+  }
+  auto as_points = [](const std::vector<cv::Point2d>& p, const std::vector<std::array<int, 3>>& tris) {
+    std::set<std::array<double, 6>> out;
+    for (const auto& t : tris) out.insert({p[size_t(t[0])].x, p[size_t(t[0])].y, p[size_t(t[1])].x, p[size_t(t[1])].y, p[size_t(t[2])].x, p[size_t(t[2])].y});
+    return out;
+  };
+  const auto tris = DelaunayTriangles(mixed);
+  for (const auto& t : tris)
+    for (int v : t) ASSERT_TRUE(std::isfinite(mixed[size_t(v)].x) && std::isfinite(mixed[size_t(v)].y));
+  EXPECT_EQ(as_points(mixed, tris), as_points(finite, DelaunayTriangles(finite)));
+  EXPECT_TRUE(DelaunayTriangles({{nan, 0}, {0, 0}, {1, 0}, {inf, inf}}).empty());
 }
 
 TEST(Delaunay, TooFewOrCollinearPointsGiveNone) {

@@ -99,7 +99,7 @@ TEST(Roi, CoincidentVirtualCameraReproducesTheUndistortedImage) {
 // points' hull; the paper's leaves every ray whose three nearest points' triangle misses it.
 TEST(Roi, DepthOnAPlaneIsExact) {
   RoiSpec roi;
-  roi.width = 200, roi.height = 150, roi.fov_w_deg = 60, roi.fov_h_deg = 45;
+  roi.width = 203, roi.height = 150, roi.fov_w_deg = 60, roi.fov_h_deg = 45;  // rows not whole 8-pixel blocks
   roi.eye_H = Eigen::Vector3d(0.3, -2, -2);
   const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.1, 1).normalized();
   const double h = 30;  // plane n . p = h

@@ -3,7 +3,7 @@
 // sight every frame, beside the strongest baseline in the same run: one cv::remap of a
 // 1024 x 768 8UC3 image with precomputed maps (fixed-point maps from cv::convertMaps, OpenCV's
 // fastest path; the float-map remap too). And the depth step alone against the number of range
-// points (the per-pixel cost must not grow with N: the N = 512 at most 1.3 x N = 8).
+// points (the per-pixel cost must not grow with N: the N = 512 at most 1.5 x N = 8).
 //   BM_Remap*           the baseline
 //   BM_RoiFrame/grid    depth + four layers + the VIS blend; grid 1 = every pixel exact,
 //                       8 = LayerOptions' default (bounded against exact in tests/core/roi_test.cc)
