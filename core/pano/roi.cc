@@ -904,15 +904,14 @@ void NormaliseRow(const float* acc, const float* wsum, int width, int channels, 
 }
 
 // n pixels' values p (C channels, any type: as float exactly) into the sums with their gain and
-// feather weights (from their map entries, as FeatherSpan's), as BlendLayersInto adds them. Built
-// for AVX-512 and AVX2 too (the same IEEE results).
+// weights w, as BlendLayersInto adds them. Built for AVX-512 and AVX2 too (the same IEEE results).
 template <int C, class T>
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void AccumulateSpan(float gain, const Feather f, const float* map_u, const float* map_v, const T* p, int n, float* acc, float* wsum) {
+void AccumulateSpan(float gain, const float* w, const T* p, int n, float* acc, float* wsum) {
   for (int k = 0; k < n; ++k) {
-    const float w = f.OfEntry(map_u[k], map_v[k]), gw = gain * w;
+    const float gw = gain * w[k];
     for (int ch = 0; ch < C; ++ch) acc[size_t(k) * C + ch] += gw * float(p[size_t(k) * C + ch]);
-    wsum[k] += w;
+    wsum[k] += w[k];
   }
 }
 
@@ -1022,6 +1021,7 @@ std::pair<int, int> SeenColumns(const float* map_u, int n) {
 // remapped over the extent those maps see, each pixel there added with the gain and its weight.
 struct BandScratch {
   cv::Mat mu, mv, native;
+  std::vector<float> weight;
   std::vector<std::pair<int, int>> seen;  // each row's first and last column seen (box columns)
 };
 void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0, int v1, int W, BandScratch* b, float* acc, float* wsum) {
@@ -1041,6 +1041,7 @@ void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0
   if (u_hi < 0) return;
   const cv::Rect seen(u_lo, r_lo, u_hi - u_lo + 1, r_hi - r_lo + 1);
   SampleNative(s, b->mu(seen), b->mv(seen), &b->native);  // accumulated from its own type (as BlendLayers' float, exactly)
+  b->weight.resize(size_t(box.width));
   const int C = s.image.channels(), depth = s.image.depth();
   for (int r = r_lo; r <= r_hi; ++r) {
     const auto [first, last] = b->seen[size_t(r)];
@@ -1049,11 +1050,12 @@ void AccumulateBand(const SourceMap& map, const RoiSource& s, float gain, int v0
     const size_t at = size_t(box.y + r - v0) * W + box.x + first;
     const size_t from = size_t(first - u_lo) * C;
     float *a = acc + at * C, *ws = wsum + at;
-    const float *mu = b->mu.ptr<float>(r) + first, *mv = b->mv.ptr<float>(r) + first;
+    FeatherSpan(map.feather(), b->mu.ptr<float>(r) + first, b->mv.ptr<float>(r) + first, n, b->weight.data());
+    const float* w = b->weight.data();
     ForPixelType(depth, [&](auto pixel) {
       const auto* p = b->native.ptr<decltype(pixel)>(r - r_lo) + from;
-      if (C == 3) AccumulateSpan<3>(gain, map.feather(), mu, mv, p, n, a, ws);
-      else AccumulateSpan<1>(gain, map.feather(), mu, mv, p, n, a, ws);
+      if (C == 3) AccumulateSpan<3>(gain, w, p, n, a, ws);
+      else AccumulateSpan<1>(gain, w, p, n, a, ws);
     });
   }
 }
