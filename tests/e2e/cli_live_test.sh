@@ -141,16 +141,6 @@ def runs(row):
             out.append((x, e - x)); x = e
         else: x += 1
     return out
-top = None
-for i in (1, 2, 3, 4, 5):  # the first screenshot that shows the window
-    if not os.path.exists(f"{tmp}/shot{i}.xwd"): continue
-    shot, t_shot = xwd(f"{tmp}/shot{i}.xwd"), int(open(f"{tmp}/shot{i}.t").read())
-    top = next(((x, y) for y, row in enumerate(shot) for x, n in runs(row) if n == W), None)
-    if top: break
-if top is None: print(f"  no {W} px overlay bar in any screenshot (blank or no window)"); sys.exit(1)
-x0, y0 = top
-win = [[sum(p) / 3 for p in shot[y][x0:x0 + W]] for y in range(y0, min(y0 + H, len(shot)))]
-if len(win) < H: print(f"  the window at ({x0}, {y0}) is cut by the screen"); sys.exit(1)
 def corr(a, b):
     xs, ys = [], []
     for y in range(26, H - 4):
@@ -159,6 +149,21 @@ def corr(a, b):
     mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
     sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys)); sxx = sum((x - mx) ** 2 for x in xs); syy = sum((y - my) ** 2 for y in ys)
     return sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else 0, sxx / len(xs)
+# The first screenshot whose window shows an image (a window mapped before highgui paints its
+# first frame is uniform: reported, and the next shot taken).
+found = None
+for i in (1, 2, 3, 4, 5):
+    if not os.path.exists(f"{tmp}/shot{i}.xwd"): continue
+    shot, t_shot = xwd(f"{tmp}/shot{i}.xwd"), int(open(f"{tmp}/shot{i}.t").read())
+    top = next(((x, y) for y, row in enumerate(shot) for x, n in runs(row) if n == W), None)
+    if not top: continue
+    x0, y0 = top
+    win = [[sum(p) / 3 for p in shot[y][x0:x0 + W]] for y in range(y0, min(y0 + H, len(shot)))]
+    if len(win) < H: print(f"  screenshot {i}: the window at ({x0}, {y0}) is cut by the screen"); sys.exit(1)
+    if corr(win, win)[1] <= 25: print(f"  screenshot {i}: window at ({x0}, {y0}), not painted yet (uniform)"); continue
+    found = i
+    break
+if found is None: print(f"  no screenshot shows the window with an image ({W} px overlay bar and grey variance > 25)"); sys.exit(1)
 shown = sorted(int(f[:-4]) for f in os.listdir(frames) if f.endswith(".png") and int(f[:-4]) <= t_shot)[-8:]  # the last shown before the shot
 best = max((corr(win, png(f"{frames}/{t}.png")) + (t,) for t in shown), default=(0, 0, 0))
 row = int(H / 2 - 0.5)
