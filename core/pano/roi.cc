@@ -908,10 +908,17 @@ void NormaliseRow(const float* acc, const float* wsum, int width, int channels, 
 template <int C, class T>
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void AccumulateSpan(float gain, const float* w, const T* p, int n, float* acc, float* wsum) {
-  for (int k = 0; k < n; ++k) {
-    const float gw = gain * w[k];
-    for (int ch = 0; ch < C; ++ch) acc[size_t(k) * C + ch] += gw * float(p[size_t(k) * C + ch]);
-    wsum[k] += w[k];
+  if constexpr (C == 1) {
+    for (int k = 0; k < n; ++k) acc[k] += gain * w[k] * float(p[k]), wsum[k] += w[k];
+  } else {
+    // Each pixel's gain times weight for each of its channels, then the channels as one run.
+    thread_local std::vector<float> gw;
+    gw.resize(size_t(n) * C);
+    for (int k = 0; k < n; ++k) {
+      for (int ch = 0; ch < C; ++ch) gw[size_t(k) * C + ch] = gain * w[k];
+      wsum[k] += w[k];
+    }
+    for (size_t j = 0; j < size_t(n) * C; ++j) acc[j] += gw[j] * float(p[j]);
   }
 }
 
