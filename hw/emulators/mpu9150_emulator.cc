@@ -66,8 +66,10 @@ void Mpu9150Emulator::Read(uint8_t addr, uint8_t reg, uint8_t* data, size_t n) {
     throw InputError(name_, "address " + Hex8(addr) + ": read of register " + Hex8(reg) + " failed: Remote I/O error");
   }
   for (size_t i = 0; i < n; ++i) {
-    uint8_t r = uint8_t(reg + i);
-    if (mpu && reg <= kFifoRw && r > kFifoRw) r = kFifoRw;  // the pointer stays on FIFO_R_W
+    // The pointer stays on FIFO_R_W (a burst of any length, 255 bytes and more); elsewhere it
+    // increments through the register file.
+    const size_t at = reg + i;
+    const uint8_t r = mpu && reg <= kFifoRw && at > kFifoRw ? kFifoRw : uint8_t(at);
     data[i] = mpu ? ReadMpu(r, i == 0) : ReadAk(r);
   }
 }

@@ -20,6 +20,7 @@ constexpr int64_t kGyroStartNs = 30 * kMs;    // gyro start-up before its PLL cl
 constexpr int64_t kAkModeWaitNs = kMs / 10;   // AK8975: 100 us between CNTL mode changes
 constexpr int64_t kAkTimeoutNs = 50 * kMs;    // a single measurement takes at most 9 ms
 constexpr double kPeriodBound = 0.04;         // +-4 %: the chip's clock tolerance
+constexpr double kDriftBound = 1e-3;          // its drift between two FIFO resets (temperature: ~100 ppm)
 
 int64_t RealtimeNs() {
   timespec ts{};
@@ -49,9 +50,20 @@ bool Mpu9150Options::IsValid(std::string* why) const {
   return true;
 }
 
+FifoClock::FifoClock(double nominal_period_ns)
+    : nominal_(nominal_period_ns), period_(nominal_period_ns), prior_lo_(nominal_ * (1 - kPeriodBound)),
+      prior_hi_(nominal_ * (1 + kPeriodBound)), allowed_lo_(prior_lo_), allowed_hi_(prior_hi_) {}
+
+// The chip's clock runs on through a FIFO reset: the periods the reads before it allowed (widened
+// by kDriftBound for the drift since) bound the period after it. Without them each epoch starts
+// again from +-4 %, and the first reads after a reset, all a few records apart, leave the period
+// one-sided there: the oldest records of a long first burst stamped up to a period off.
 void FifoClock::Reset() {
+  prior_lo_ = std::max(nominal_ * (1 - kPeriodBound), allowed_lo_ - kDriftBound * nominal_);
+  prior_hi_ = std::min(nominal_ * (1 + kPeriodBound), allowed_hi_ + kDriftBound * nominal_);
+  allowed_lo_ = prior_lo_, allowed_hi_ = prior_hi_;
+  period_ = 0.5 * (prior_lo_ + prior_hi_);
   obs_.clear();
-  period_ = nominal_;
   t0_ = 0;
 }
 
@@ -95,15 +107,18 @@ void FifoClock::Observe(int64_t m, int64_t before_ns, int64_t after_ns, bool exa
   obs_.push_back({m, double(before_ns - ref_ns_), double(after_ns - ref_ns_), exact});
   if (obs_.size() > kWindow) obs_.pop_front();
   if (obs_.back().m == 0) return;  // no record yet: nothing to stamp
-  const double lo = nominal_ * (1 - kPeriodBound), hi = nominal_ * (1 + kPeriodBound);
   for (;;) {
-    const double widest = Widest(lo, hi);
+    const double widest = Widest(prior_lo_, prior_hi_);
     if (Width(widest, nullptr) >= 0 || obs_.size() == 1) {
-      period_ = 0.5 * (Edge(widest, lo) + Edge(widest, hi));
+      allowed_lo_ = Edge(widest, prior_lo_), allowed_hi_ = Edge(widest, prior_hi_);
+      period_ = 0.5 * (allowed_lo_ + allowed_hi_);
       Width(period_, &t0_);
       return;
     }
-    obs_.pop_front();  // the window contradicts itself at every period (the chip's clock drifted)
+    // The window contradicts itself at every period (the chip's clock drifted, or further than the
+    // reads before a reset allowed): the oldest read goes, and the prior is the part's tolerance.
+    obs_.pop_front();
+    prior_lo_ = nominal_ * (1 - kPeriodBound), prior_hi_ = nominal_ * (1 + kPeriodBound);
   }
 }
 
@@ -181,25 +196,46 @@ Mpu9150Reading Mpu9150::Read() {
 void Mpu9150::ReadFifo(Mpu9150Reading* out) {
   const uint8_t a = o_.address;
   const uint8_t status = bus_.ReadByte(a, kIntStatus);  // read-to-clear (INT_PIN_CFG INT_RD_CLEAR 0)
-  uint8_t c[2];
-  const int64_t before = o_.now_ns();
-  bus_.Read(a, kFifoCountH, c, 2);  // FIFO_COUNT_H, FIFO_COUNT_L: big-endian
-  const int64_t after = o_.now_ns();
-  const int count = c[0] << 8 | c[1];
-  if ((status & kFifoOflowInt) || count > kFifoSize - 3 * record_) {
+  if (status & kFifoOflowInt) {
     ++stats_.overflows;  // the oldest bytes were overwritten: records are no longer aligned
     RestartFifo();
     return;
   }
-  const bool whole = count % record_ == 0;
-  if (!whole) ++stats_.bad_counts;  // a record being written, or a glitch: whole records only
-  const int n = count / record_;
-  clock_.Observe(records_ + n, before, after, whole);
+  // The count, bracketed by host times for the clock. A bracket wider than half a period (the host
+  // was preempted in it) says little of when the count was latched, and right after a reset it is
+  // all the clock knows: the count is read again, twice at most. Every read is an observation;
+  // the last one's records are read.
+  int n = 0;
+  for (int attempt = 0;; ++attempt) {
+    uint8_t c[2];
+    const int64_t before = o_.now_ns();
+    bus_.Read(a, kFifoCountH, c, 2);  // FIFO_COUNT_H, FIFO_COUNT_L: big-endian
+    const int64_t after = o_.now_ns();
+    const int count = c[0] << 8 | c[1];
+    if (count > kFifoSize - 3 * record_) {
+      ++stats_.overflows;  // full, or about to be while the burst runs
+      RestartFifo();
+      return;
+    }
+    const bool whole = count % record_ == 0;
+    if (!whole) ++stats_.bad_counts;  // a record being written, or a glitch: whole records only
+    n = count / record_;
+    clock_.Observe(records_ + n, before, after, whole);
+    if (double(after - before) <= 0.5 * clock_.period_ns() || attempt == 2) break;
+  }
   std::vector<uint8_t> buf(size_t(n * record_));
   const int chunk = (255 / record_) * record_;  // some adapters cap a message at 255 bytes
   needs_restart_ = true;  // until every byte counted is read: a failed transfer leaves the FIFO misaligned
   for (int off = 0; off < n * record_; off += chunk)
     bus_.Read(a, kFifoRw, buf.data() + off, size_t(std::min(chunk, n * record_ - off)));
+  // An overflow since the status read above (the host stalled between the count and the burst, or
+  // within it) overwrote the oldest bytes: the burst may have started inside a record, an
+  // accelerometer's bytes with another record's. Nothing in it is trusted.
+  if (bus_.ReadByte(a, kIntStatus) & kFifoOflowInt) {
+    ++stats_.overflows;
+    RestartFifo();
+    return;
+  }
   needs_restart_ = false;
   for (int i = 0; i < n; ++i) {
     last_t_ns_ = std::max(clock_.Stamp(records_ + i), last_t_ns_ + 1);  // never back as the estimate moves

@@ -102,14 +102,15 @@ struct Mpu9150Stats {
 // (t0 + (m-1) P <= the host time after that read), record m was not (t0 + m P > the time before).
 //   P  is the middle of the periods those bounds allow (those that leave t0 an interval), within
 //      nominal +-4 % as inv_sensors_timestamp bounds its chip period (the part's clock
-//      tolerance): nominal until the reads say otherwise;
+//      tolerance): nominal until the reads say otherwise; after a FIFO reset within what the
+//      reads before it allowed (the chip's clock runs on);
 //   t0 is the middle of its interval at that P. The oldest reads are dropped while the window
 //      allows no period (the chip's clock drifted). A first read stamps its newest record half a
 //      period before it; the intervals narrow as reads land near sample edges.
 class FifoClock {
  public:
   static constexpr size_t kWindow = 256;
-  explicit FifoClock(double nominal_period_ns) : nominal_(nominal_period_ns), period_(nominal_period_ns) {}
+  explicit FifoClock(double nominal_period_ns);
   void Reset();
   // A count read between host times before_ns and after_ns saw records [0, m) since the reset;
   // `exact` false when the count was not whole records (record m may have been there too).
@@ -127,6 +128,8 @@ class FifoClock {
   double Widest(double a, double b) const;
   double Edge(double inside, double outside) const;
   double nominal_, period_;
+  double prior_lo_, prior_hi_;      // the periods a window may take: nominal +-4 %, narrowed by reads before a reset
+  double allowed_lo_, allowed_hi_;  // those the window allows now
   int64_t ref_ns_ = 0;
   double t0_ = 0;
   std::deque<Obs> obs_;

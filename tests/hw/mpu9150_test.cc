@@ -26,9 +26,18 @@ constexpr double kGyroLsb = M_PI / 180 / 65.5;          // rad/s at 500 dps
 constexpr double kAccelLsb = kStandardGravity / 8192;  // m/s^2 at 4 g
 
 // Every look at the clock finds a bus transfer's worth of time gone (20 us at 400 kHz).
+// With `stall_every` > 0, about one look in that many also finds the host stalled for 0.3-1.5 s
+// (descheduled under load): at any point of a transfer, between the FIFO count and its data too.
 struct VirtualClock {
   int64_t t = kT0;
-  int64_t Now() { return t += 20'000; }
+  int stall_every = 0;
+  std::mt19937 rng{11};
+  int64_t Now() {
+    t += 20'000;
+    if (stall_every > 0 && std::uniform_int_distribution<int>(1, stall_every)(rng) == 1)
+      t += std::uniform_int_distribution<int64_t>(300 * kMs, 1500 * kMs)(rng);
+    return t;
+  }
 };
 
 rig::ImuSample Motion(int64_t t_ns) {
@@ -154,34 +163,46 @@ TEST(Mpu9150, NoSamplesWhereTheTruthHasNone) {
   ExpectTruth(after.imu, b.emu.read_times());
 }
 
-// The chip's clock 1.5 % fast, reads 20 +- 9 ms apart with 20 us per bus transfer: the period
-// estimate converges to the true period; every stamp is within a period of the truth (a first
-// read knows its newest record only to a period), within 2.5 % of one after 2 s of reads (100
-// reads) and 1.5 % after 4 s (0.1 ms and 74 us at 203 Hz; stamping the newest record with the
-// read time, as Linux's interrupt-driven formula would here, is up to a whole period late).
+// The chip's clock 1.5 % fast, reads 20 +- 9 ms apart with 20 us per bus transfer, 30 draws of
+// the read times: the period estimate converges to the true period; every stamp is within a
+// period of the truth (a first read knows its newest record only to a period); the worst stamp
+// error after 2 s of reads (100 reads) and after 4 s narrows as reads land near sample edges:
+// over the draws at most 8 % and 5 % of a period, 3.5 % and 2.5 % in the median (at 203 Hz 0.4 ms,
+// 0.25 ms, 0.17 ms, 0.12 ms; stamping the newest record with the read time, as Linux's
+// interrupt-driven formula would here, is up to a whole period late). Measured: 1.4-7.1 % and
+// 0.6-3.7 %, medians 2.5 % and 1.7 %. (One draw alone proves little: before the FIFO's status
+// was read after each burst, the draw this test took gave 1.1 % and 1.1 %; others up to 6.3 % and 3.9 %.)
 TEST(Mpu9150, SampleTimesFollowThePeriodEstimate) {
-  Mpu9150EmulatorOptions e;
-  e.clock_error = 0.015;
-  Bench b(e);
-  const Mpu9150Reading r = b.ReadFor(400, 20, 9, 7);  // 8 s
-  const auto& truth = b.emu.read_times();
-  ASSERT_EQ(r.imu.size(), truth.size());
-  const double p = b.emu.period_ns();
-  EXPECT_NEAR(b.imu.clock().period_ns(), p, 2e-4 * p);
-  double after2 = 0, after4 = 0;
-  for (size_t i = 0; i < truth.size(); ++i) {
-    const double err = std::abs(double(r.imu[i].t_ns - truth[i]));
-    ASSERT_LT(err, p) << i;
-    if (i > 0) {
-      ASSERT_GT(r.imu[i].t_ns, r.imu[i - 1].t_ns);
+  std::vector<double> after2s, after4s;
+  for (uint32_t seed = 1; seed <= 30; ++seed) {
+    Mpu9150EmulatorOptions e;
+    e.clock_error = 0.015;
+    Bench b(e);
+    const Mpu9150Reading r = b.ReadFor(400, 20, 9, seed);  // 8 s
+    const auto& truth = b.emu.read_times();
+    ASSERT_EQ(r.imu.size(), truth.size());
+    const double p = b.emu.period_ns();
+    EXPECT_NEAR(b.imu.clock().period_ns(), p, 2e-4 * p) << "draw " << seed;
+    double after2 = 0, after4 = 0;
+    for (size_t i = 0; i < truth.size(); ++i) {
+      const double err = std::abs(double(r.imu[i].t_ns - truth[i]));
+      ASSERT_LT(err, p) << "draw " << seed << " sample " << i;
+      if (i > 0) {
+        ASSERT_GT(r.imu[i].t_ns, r.imu[i - 1].t_ns);
+      }
+      if (truth[i] - kT0 > 2'000 * kMs) after2 = std::max(after2, err / p);
+      if (truth[i] - kT0 > 4'000 * kMs) after4 = std::max(after4, err / p);
     }
-    if (truth[i] - kT0 > 2'000 * kMs) after2 = std::max(after2, err);
-    if (truth[i] - kT0 > 4'000 * kMs) after4 = std::max(after4, err);
+    after2s.push_back(after2), after4s.push_back(after4);
   }
-  EXPECT_LT(after2, 0.025 * p);
-  EXPECT_LT(after4, 0.015 * p);
-  std::printf("period %.1f ns (true %.1f); worst stamp error after 2 s %.1f us, after 4 s %.1f us\n",
-              b.imu.clock().period_ns(), p, after2 * 1e-3, after4 * 1e-3);
+  const auto median = [](std::vector<double> v) { std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end()); return v[v.size() / 2]; };
+  const double max2 = *std::max_element(after2s.begin(), after2s.end()), max4 = *std::max_element(after4s.begin(), after4s.end());
+  EXPECT_LT(max2, 0.08);
+  EXPECT_LT(max4, 0.05);
+  EXPECT_LT(median(after2s), 0.035);
+  EXPECT_LT(median(after4s), 0.025);
+  std::printf("worst stamp error over 30 draws, in periods: after 2 s median %.2f %% max %.2f %%, after 4 s median %.2f %% max %.2f %%\n",
+              100 * median(after2s), 100 * max2, 100 * median(after4s), 100 * max4);
 }
 
 TEST(Mpu9150, MagnetometerAppliesTheSensitivityAdjustmentExactly) {
@@ -239,6 +260,33 @@ TEST(Mpu9150, AnOverflowIsCountedResetAndNeverBridged) {
     }
   }
   EXPECT_EQ(b.imu.stats().overflows, 1);
+}
+
+// Stalls anywhere (0.3-1.5 s, in about one clock look in 40) overflow the FIFO, mid-burst too:
+// its oldest bytes are overwritten while the driver reads, and the burst then starts inside a
+// record (one record's accelerometer with the next one's gyro). The bursts after a stall are long,
+// up to the FIFO's 85 records in 252-byte messages. No misaligned record may come out, and every
+// stamp stays within a period of its sample's time, right after a reset too (where a count read the
+// host was preempted in is all the clock knows): each sample is the truth at its stamp within a
+// period's motion (|d/dt| of Motion < 2.3 rad/s^2 and 2.3 m/s^3) and one LSB.
+TEST(Mpu9150, StallsAnywhereNeverMisalignOrMisstampARecord) {
+  Bench b;
+  b.clock.stall_every = 40;
+  const Mpu9150Reading r = b.ReadFor(3000, 20, 5);
+  EXPECT_GT(b.imu.stats().overflows, 100);
+  ASSERT_GT(r.imu.size(), 5000u);
+  const double p_s = 1e-9 * b.emu.period_ns();
+  const double gyro_tol = 2.3 * p_s + kGyroLsb, accel_tol = 2.3 * p_s + kAccelLsb;
+  for (size_t i = 0; i < r.imu.size(); ++i) {
+    const rig::ImuSample want = Motion(r.imu[i].t_ns);
+    for (int a = 0; a < 3; ++a) {
+      ASSERT_NEAR(r.imu[i].gyro[a], want.gyro[a], gyro_tol) << "sample " << i << " axis " << a;
+      ASSERT_NEAR(r.imu[i].accel[a], want.accel[a], accel_tol) << "sample " << i << " axis " << a;
+    }
+    if (i > 0) {
+      ASSERT_GT(r.imu[i].t_ns, r.imu[i - 1].t_ns) << i;
+    }
+  }
 }
 
 TEST(Mpu9150, SaturationIsFlagged) {
