@@ -8,6 +8,7 @@
 #include "core/calib/planar_target.h"
 #include "core/common/error.h"
 #include "core/imu/gyro_attitude.h"
+#include "core/imu/record_checks.h"
 #include "core/io/images.h"
 #include "core/io/pcd.h"
 
@@ -309,16 +310,26 @@ class Pipeline {
       const auto samples = d_.Imu(seq, OnlySensor(seq, SensorType::kImu));
       for (const auto& hold : d_.TargetHolds(seq, OnlySensor(seq, SensorType::kTarget))) {
         const CalibrationView* seen = ReferenceViewNear(seq, hold.t0_ns, hold.t1_ns);
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        int n = 0;
+        std::vector<Eigen::Vector3d> still;
         for (const auto& s : samples)
-          if (s.t_ns >= hold.t0_ns && s.t_ns <= hold.t1_ns) mean += s.accel, ++n;
-        if (!seen || n < 10) {
-          r_.warnings.push_back(seq + ": target hold at " + std::to_string(hold.t0_ns) + " ns has " +
-                                (seen ? std::to_string(n) + " IMU samples" : std::string("no board view")) + "; skipped");
+          if (s.t_ns >= hold.t0_ns && s.t_ns <= hold.t1_ns) still.push_back(s.accel);
+        const std::string at = seq + ": target hold at " + std::to_string(hold.t0_ns) + " ns";
+        if (!seen || still.size() < 10) {
+          r_.warnings.push_back(at + " has " + (seen ? std::to_string(still.size()) + " IMU samples" : std::string("no board view")) + "; skipped");
           continue;
         }
-        mean /= double(n);
+        // A bump of the rig or a corrupted IMU record is not the level (eq. 4 wants the rig still):
+        // such samples are left out, and a hold with half of them or more (the median's breakdown
+        // point) is skipped.
+        size_t moved = 0;
+        const Eigen::Vector3d mean = imu::RobustRestMean(still, 5, &moved);
+        if (moved > 0) {
+          const bool skip = 2 * moved >= still.size();
+          r_.warnings.push_back(at + ": " + std::to_string(moved) + " of " + std::to_string(still.size()) +
+                                " IMU samples are more than 5 robust sd from the hold's median (not still, or corrupted): " +
+                                (skip ? "the hold is skipped" : "left out"));
+          if (skip) continue;
+        }
         const geometry::Pose T_cam_target = RefineBoardPose(r_.refinement.intrinsics.at(desc_.reference), *seen).T;
         holds.push_back({mean, Eigen::Quaterniond(T_cam_target.linear()), hold.q_W_target});
       }
@@ -335,6 +346,7 @@ class Pipeline {
       }
       return obs;
     };
+    PANOPTES_INPUT_CHECK(!holds.empty(), d_.dir(), "no camera_imu target hold is usable; the last: " << r_.warnings.back());
     r_.cam_imu = EstimateCamImuRotation(observe(Eigen::VectorXd()));
     // The levelling's common-mode uncertainty, from the accelerometer calibration's covariance.
     if (r_.accel && r_.accel->covariance_ok) AddLevellingUncertainty(&*r_.cam_imu, observe, r_.accel->covariance);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "core/common/error.h"
@@ -54,6 +55,34 @@ RestStatistics StatisticsAtRest(const std::vector<double>& t, const std::vector<
   for (size_t i = 0; i < r.samples; ++i) r.sigma += (v[i] - r.mean).cwiseAbs2();
   r.sigma = (r.sigma / double(r.samples - 1)).cwiseSqrt();
   return r;
+}
+
+Eigen::Vector3d RobustRestMean(const std::vector<Eigen::Vector3d>& v, double k, size_t* left_out) {
+  PANOPTES_INPUT_CHECK(!v.empty(), "recording", "no readings at rest");
+  const auto median = [](std::vector<double> x) {
+    const size_t h = x.size() / 2;
+    std::nth_element(x.begin(), x.begin() + h, x.end());
+    return x[h];
+  };
+  Eigen::Vector3d centre, bound;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> x, dev;
+    for (const auto& r : v) x.push_back(r[a]);
+    centre[a] = median(x);
+    double step = std::numeric_limits<double>::infinity();  // the smallest non-zero deviation
+    for (double xi : x) {
+      dev.push_back(std::abs(xi - centre[a]));
+      if (dev.back() > 0) step = std::min(step, dev.back());
+    }
+    const double sd = 1.4826 * median(dev);
+    bound[a] = k * (sd > 0 ? sd : (std::isfinite(step) ? step : 0.0));
+  }
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  size_t kept = 0;
+  for (const auto& r : v)
+    if (((r - centre).cwiseAbs().array() <= bound.array()).all()) sum += r, ++kept;
+  if (left_out) *left_out = v.size() - kept;
+  return kept ? Eigen::Vector3d(sum / double(kept)) : centre;
 }
 
 }  // namespace panoptes::imu

@@ -93,6 +93,49 @@ TEST(RecordChecks, ClippedRunsAreCountedAndNoiseIsNot) {
   EXPECT_NE(msg.find("axis y"), std::string::npos) << msg;
 }
 
+// A still IMU's accelerometer (noise 0.01 m/s^2, quantised at 4 g's LSB) with 12 % of its records
+// corrupted as a FIFO burst read past its end corrupts them (register-file bytes: zeros, other
+// registers, a rate read as an acceleration): they are left out, every one, and the mean is the
+// truth within 4 standard errors; without them nothing is left out and the mean is the plain one.
+TEST(RecordChecks, RobustRestMeanLeavesOutCorruptedRecords) {
+  const Eigen::Vector3d g(0.3, -0.2, 9.79);
+  const double sigma = 0.01, lsb = 9.80665 / 8192;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0, sigma);
+  std::vector<Eigen::Vector3d> still;
+  for (int i = 0; i < 1000; ++i) {
+    Eigen::Vector3d a = g + Eigen::Vector3d(n(rng), n(rng), n(rng));
+    for (int k = 0; k < 3; ++k) a[k] = lsb * std::round(a[k] / lsb);
+    still.push_back(a);
+  }
+  Eigen::Vector3d plain = Eigen::Vector3d::Zero();
+  for (const auto& a : still) plain += a;
+  plain /= double(still.size());
+  size_t left_out = 99;
+  EXPECT_EQ((RobustRestMean(still, 5, &left_out) - plain).norm(), 0.0);
+  EXPECT_EQ(left_out, 0u);
+
+  std::vector<Eigen::Vector3d> corrupted = still;
+  const Eigen::Vector3d junk[] = {{0, 0, 0}, {20.2, -24.2, 0.91}, {0, 0.0024, 0}, {2.45, 0, 0}, {0.3, 9.79, 0.21}};
+  size_t bad = 0;
+  for (size_t i = 0; i < corrupted.size(); i += 21)
+    for (size_t j = 12; j < 21 && i + j < corrupted.size(); ++j, ++bad) corrupted[i + j] = junk[(i + j) % 5];
+  ASSERT_GT(bad, 100u);
+  Eigen::Vector3d plain_corrupted = Eigen::Vector3d::Zero();
+  for (const auto& a : corrupted) plain_corrupted += a;
+  plain_corrupted /= double(corrupted.size());
+  EXPECT_GT((plain_corrupted - g).norm(), 0.5);  // what the plain mean would give
+  const Eigen::Vector3d robust = RobustRestMean(corrupted, 5, &left_out);
+  EXPECT_EQ(left_out, bad);
+  const double standard_error = sigma / std::sqrt(double(corrupted.size() - bad));
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(robust[k], g[k], 4 * standard_error) << k;
+
+  const std::vector<Eigen::Vector3d> equal(50, g);  // every reading the same quantum
+  EXPECT_LT((RobustRestMean(equal, 5, &left_out) - g).norm(), 1e-12);
+  EXPECT_EQ(left_out, 0u);
+  EXPECT_THROW(RobustRestMean({}, 5, &left_out), InputError);
+}
+
 // Eq. (4) against known attitudes, and the Mahony filter holding a static attitude.
 TEST(Attitude, LevellingAndMahonyRecoverRollAndPitch) {
   for (double roll : {-0.7, -0.1, 0.0, 0.4}) {
