@@ -33,10 +33,13 @@ inline int Blend16(int p00, int p01, int p10, int p11, int fx, int fy) {
 // Columns [k0, n) of one row, one pixel at a time (the reference and the vector loop's tail).
 // Returns false when a seen entry lies outside the frame's interior.
 template <class T, int C>
-bool RowScalar(const cv::Mat& src, const float* mu, const float* mv, int k0, int n, T* out) {
+bool RowScalar(const cv::Mat& src, const float* mu, const float* mv, int k0, int n, bool zero_unseen, T* out) {
   const int last_x = src.cols - 2, last_y = src.rows - 2;
   for (int k = k0; k < n; ++k) {
-    if (!(mu[k] >= 0 && mv[k] >= 0)) continue;
+    if (!(mu[k] >= 0 && mv[k] >= 0)) {
+      if (zero_unseen) std::fill(out + size_t(k) * C, out + size_t(k + 1) * C, T(0));
+      continue;
+    }
     if (!(mu[k] <= float(last_x + 1) && mv[k] <= float(last_y + 1))) return false;
     const int X = int(std::lrint(mu[k] * 32.f)), Y = int(std::lrint(mv[k] * 32.f)), x = X >> 5, y = Y >> 5;
     if (x > last_x || y > last_y) return false;
@@ -140,7 +143,7 @@ __attribute__((target("avx2"))) inline void BgrQuad(const char* base, int step, 
 }
 
 template <class T, int C>
-__attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu, const float* mv, int n, T* out) {
+__attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu, const float* mv, int n, bool zero_unseen, T* out) {
   const char* base = reinterpret_cast<const char*>(src.data);
   const int step = int(src.step[0]);
   const __m256i vstep = _mm256_set1_epi32(step), k31 = _mm256_set1_epi32(31);
@@ -149,7 +152,10 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
   for (; k + 8 <= n; k += 8) {
     const Lanes l = LoadLanes(mu + k, mv + k);
     const int seen = _mm256_movemask_ps(_mm256_castsi256_ps(l.seen));
-    if (seen == 0) continue;
+    if (seen == 0) {
+      if (zero_unseen) std::fill(out + size_t(k) * C, out + size_t(k + 8) * C, T(0));
+      continue;
+    }
     const __m256i x = _mm256_srai_epi32(l.X, 5), y = _mm256_srai_epi32(l.Y, 5), fx = _mm256_and_si256(l.X, k31), fy = _mm256_and_si256(l.Y, k31);
     // Within [0, last] as unsigned (an entry too large to convert gives INT_MIN): checked before
     // anything is read.
@@ -164,7 +170,7 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
       const __m256i top = Load8x32(base, offsets), bottom = Load8x32(base + step, offsets);
       const __m128i v = To16(BlendLanes<16, 0, 16, 0, 16>(top, bottom, fx, fy));
       T* o = out + k;
-      const __m128i keep = _mm_loadu_si128(reinterpret_cast<const __m128i*>(o));
+      const __m128i keep = zero_unseen ? _mm_setzero_si128() : _mm_loadu_si128(reinterpret_cast<const __m128i*>(o));
       _mm_storeu_si128(reinterpret_cast<__m128i*>(o), _mm_blendv_epi8(keep, v, To16(_mm256_srli_epi32(l.seen, 16))));
     } else if constexpr (C == 1) {  // 8-bit grey
       const __m256i at = _mm256_add_epi32(row, x);
@@ -173,12 +179,12 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
       const __m256i top = Load8x32(base, offsets), bottom = Load8x32(base + step - 2, offsets);
       const __m128i v = To8(BlendLanes<8, 0, 8, 16, 24>(top, bottom, fx, fy));
       T* o = out + k;
-      const __m128i keep = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(o));
+      const __m128i keep = zero_unseen ? _mm_setzero_si128() : _mm_loadl_epi64(reinterpret_cast<const __m128i*>(o));
       _mm_storel_epi64(reinterpret_cast<__m128i*>(o), _mm_blendv_epi8(keep, v, To8(_mm256_srli_epi32(l.seen, 24))));
     } else {  // 8-bit BGR, 4 pixels at a time
       T* o = out + size_t(k) * 3;
-      if (seen != 0xff) {  // some pixel keeps its value: one at a time (their entries checked above)
-        const bool inside = RowScalar<T, C>(src, mu + k, mv + k, 0, 8, o);
+      if (seen != 0xff) {  // some pixel sees nothing: one at a time (their entries checked above)
+        const bool inside = RowScalar<T, C>(src, mu + k, mv + k, 0, 8, zero_unseen, o);
         PANOPTES_CHECK(inside);
         continue;
       }
@@ -191,14 +197,14 @@ __attribute__((target("avx2"))) bool RowAvx2(const cv::Mat& src, const float* mu
       BgrQuad(base, step, offsets + 4, _mm256_extracti128_si256(wx, 1), _mm256_extracti128_si256(wy, 1), o + 12);
     }
   }
-  return RowScalar<T, C>(src, mu, mv, k, n, out);
+  return RowScalar<T, C>(src, mu, mv, k, n, zero_unseen, out);
 }
 
 }  // namespace
 
 bool RemapBilinearTakes(int type) { return type == CV_8UC1 || type == CV_8UC3 || type == CV_16UC1; }
 
-void RemapBilinear(const cv::Mat& src, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* dst, bool allow_vector) {
+void RemapBilinear(const cv::Mat& src, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* dst, Unseen unseen, bool allow_vector) {
   PANOPTES_CHECK_MSG(RemapBilinearTakes(src.type()), "RemapBilinear takes 8-bit grey or BGR and 16-bit grey, not " << cv::typeToString(src.type()));
   PANOPTES_CHECK(map_u.type() == CV_32FC1 && map_v.type() == CV_32FC1 && map_u.size() == map_v.size());
   PANOPTES_CHECK(src.cols >= 2 && src.rows >= 2);
@@ -206,14 +212,15 @@ void RemapBilinear(const cv::Mat& src, const cv::Mat& map_u, const cv::Mat& map_
   // The loads' offsets are ints.
   static const bool avx2 = __builtin_cpu_supports("avx2");
   const bool vector = allow_vector && avx2 && double(src.step[0]) * src.rows < double(1 << 30);
+  const bool z = unseen == Unseen::kZero;
   bool inside = true;
   for (int v = 0; v < map_u.rows && inside; ++v) {
     const float *mu = map_u.ptr<float>(v), *mv = map_v.ptr<float>(v);
     const int n = map_u.cols;
     switch (src.type()) {
-      case CV_8UC1: inside = vector ? RowAvx2<uint8_t, 1>(src, mu, mv, n, dst->ptr<uint8_t>(v)) : RowScalar<uint8_t, 1>(src, mu, mv, 0, n, dst->ptr<uint8_t>(v)); break;
-      case CV_8UC3: inside = vector ? RowAvx2<uint8_t, 3>(src, mu, mv, n, dst->ptr<uint8_t>(v)) : RowScalar<uint8_t, 3>(src, mu, mv, 0, n, dst->ptr<uint8_t>(v)); break;
-      default: inside = vector ? RowAvx2<uint16_t, 1>(src, mu, mv, n, dst->ptr<uint16_t>(v)) : RowScalar<uint16_t, 1>(src, mu, mv, 0, n, dst->ptr<uint16_t>(v));
+      case CV_8UC1: inside = vector ? RowAvx2<uint8_t, 1>(src, mu, mv, n, z, dst->ptr<uint8_t>(v)) : RowScalar<uint8_t, 1>(src, mu, mv, 0, n, z, dst->ptr<uint8_t>(v)); break;
+      case CV_8UC3: inside = vector ? RowAvx2<uint8_t, 3>(src, mu, mv, n, z, dst->ptr<uint8_t>(v)) : RowScalar<uint8_t, 3>(src, mu, mv, 0, n, z, dst->ptr<uint8_t>(v)); break;
+      default: inside = vector ? RowAvx2<uint16_t, 1>(src, mu, mv, n, z, dst->ptr<uint16_t>(v)) : RowScalar<uint16_t, 1>(src, mu, mv, 0, n, z, dst->ptr<uint16_t>(v));
     }
   }
   PANOPTES_CHECK_MSG(inside, "RemapBilinear: a map entry lies outside the " << src.cols << "x" << src.rows << " frame's interior");

@@ -12,12 +12,17 @@ namespace panoptes::pano {
 // Whether RemapBilinear takes frames of this type (CV_8UC1, CV_8UC3, CV_16UC1).
 bool RemapBilinearTakes(int type);
 
+// What dst holds where the map sees nothing: its own value (cv::remap's BORDER_TRANSPARENT), or 0
+// (the transparent remap into a zeroed dst, without zeroing it first).
+enum class Unseen { kKeep, kZero };
+
 // dst(v, u) = the bilinear sample of src at (map_u(v, u), map_v(v, u)), rounded as cv::remap's
-// fixed point does; where map_u or map_v is negative or NaN (the map sees nothing) dst keeps its
-// value. Every other map entry must lie within [0, cols - 1 - 1/32] x [0, rows - 1 - 1/32] (both
+// fixed point does; where map_u or map_v is negative or NaN (the map sees nothing) as `unseen`
+// says. Every other map entry must lie within [0, cols - 1 - 1/32] x [0, rows - 1 - 1/32] (both
 // neighbours in the frame), which is checked: an entry beyond aborts (cv::remap would skip it).
 // dst: map-sized, src's type (made so if it is not). `allow_vector` false: the portable loop alone
 // (what a processor without AVX2 runs; for tests).
-void RemapBilinear(const cv::Mat& src, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* dst, bool allow_vector = true);
+void RemapBilinear(const cv::Mat& src, const cv::Mat& map_u, const cv::Mat& map_v, cv::Mat* dst, Unseen unseen = Unseen::kKeep,
+                   bool allow_vector = true);
 
 }  // namespace panoptes::pano

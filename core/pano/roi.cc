@@ -691,17 +691,17 @@ void SampleNative(const RoiSource& s, const cv::Mat& map_u, const cv::Mat& map_v
   PANOPTES_INPUT_CHECK((depth == CV_8U || depth == CV_16U || depth == CV_32F) && (channels == 1 || channels == 3), s.name,
                        "image type " << cv::typeToString(s.image.type()) << " is not 8/16-bit or float with 1 or 3 channels");
   native->create(map_u.size(), s.image.type());
-  native->setTo(cv::Scalar::all(0));
   if (RemapBilinearTakes(s.image.type())) {
     ParallelFor(cv::Range(0, (map_u.rows + kBandRows - 1) / kBandRows), [&](const cv::Range& bands) {
       const cv::Range rows(bands.start * kBandRows, std::min(map_u.rows, bands.end * kBandRows));
       cv::Mat part = native->rowRange(rows);
-      RemapBilinear(s.image, map_u.rowRange(rows), map_v.rowRange(rows), &part);
+      RemapBilinear(s.image, map_u.rowRange(rows), map_v.rowRange(rows), &part, Unseen::kZero);
     });
     return;
   }
-  // (Transparent borders: OpenCV's constant-border path is slow on the many pixels a camera
-  // does not see.)
+  // (Transparent borders into zeros: OpenCV's constant-border path is slow on the many pixels a
+  // camera does not see.)
+  native->setTo(cv::Scalar::all(0));
   cv::remap(s.image, *native, map_u, map_v, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
 }
 

@@ -40,28 +40,34 @@ cv::Mat Frame(int cols, int rows, int type) {
   return f;
 }
 
+// Both paths, both ways of treating what the map does not see: kKeep is cv::remap's transparent
+// border into the destination as it was, kZero the same into a zeroed destination.
 TEST(Bilinear, IsOpenCVsRemapToTheBit) {
   for (int type : {CV_8UC1, CV_8UC3, CV_16UC1})
-    for (const cv::Size size : {cv::Size(640, 512), cv::Size(37, 5), cv::Size(2, 2)}) {
-      const cv::Mat src = Frame(size.width, size.height, type);
-      cv::Mat mu, mv;
-      Maps(size.width, size.height, 205, 61, &mu, &mv);  // rows not a multiple of the 8 lanes
-      cv::Mat expected(mu.size(), type, cv::Scalar::all(77)), got = expected.clone(), portable = expected.clone();
-      cv::remap(src, expected, mu, mv, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
-      RemapBilinear(src, mu, mv, &got);
-      RemapBilinear(src, mu, mv, &portable, false);  // what a processor without AVX2 runs
-      EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0) << cv::typeToString(type) << " " << size;
-      EXPECT_EQ(cv::norm(portable, expected, cv::NORM_INF), 0) << cv::typeToString(type) << " " << size;
-      // Where the map sees nothing the destination keeps its value.
-      size_t kept = 0;
-      for (int v = 0; v < mu.rows; ++v)
-        for (int u = 0; u < mu.cols; ++u)
-          if (mu.at<float>(v, u) < 0) {
-            ASSERT_EQ(got.at<uint8_t>(v, u * int(got.elemSize())), 77);
-            ++kept;
-          }
-      EXPECT_GT(kept, mu.total() / 6);
-    }
+    for (const cv::Size size : {cv::Size(640, 512), cv::Size(37, 5), cv::Size(2, 2)})
+      for (const Unseen unseen : {Unseen::kKeep, Unseen::kZero}) {
+        const cv::Mat src = Frame(size.width, size.height, type);
+        cv::Mat mu, mv;
+        Maps(size.width, size.height, 205, 61, &mu, &mv);  // rows not a multiple of the 8 lanes
+        const int before = 77, after = unseen == Unseen::kKeep ? before : 0;
+        cv::Mat expected(mu.size(), type, cv::Scalar::all(after)), got(mu.size(), type, cv::Scalar::all(before)), portable = got.clone();
+        cv::remap(src, expected, mu, mv, cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+        RemapBilinear(src, mu, mv, &got, unseen);
+        RemapBilinear(src, mu, mv, &portable, unseen, false);  // what a processor without AVX2 runs
+        const std::string what = cv::typeToString(type) + " " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                                 (unseen == Unseen::kKeep ? " keep" : " zero");
+        EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0) << what;
+        EXPECT_EQ(cv::norm(portable, expected, cv::NORM_INF), 0) << what;
+        // Where the map sees nothing the destination keeps its value, or is 0.
+        size_t unseen_entries = 0;
+        for (int v = 0; v < mu.rows; ++v)
+          for (int u = 0; u < mu.cols; ++u)
+            if (mu.at<float>(v, u) < 0) {
+              ASSERT_EQ(got.at<uint8_t>(v, u * int(got.elemSize())), after) << what;
+              ++unseen_entries;
+            }
+        EXPECT_GT(unseen_entries, mu.total() / 6);
+      }
 }
 
 TEST(Bilinear, AFrameWithinALargerImageIsSampledAsItsOwn) {
