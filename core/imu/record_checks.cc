@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/common/error.h"
+#include "core/common/statistics.h"
 
 namespace panoptes::imu {
 
@@ -59,22 +60,17 @@ RestStatistics StatisticsAtRest(const std::vector<double>& t, const std::vector<
 
 Eigen::Vector3d RobustRestMean(const std::vector<Eigen::Vector3d>& v, double k, size_t* left_out) {
   PANOPTES_INPUT_CHECK(!v.empty(), "recording", "no readings at rest");
-  const auto median = [](std::vector<double> x) {
-    const size_t h = x.size() / 2;
-    std::nth_element(x.begin(), x.begin() + h, x.end());
-    return x[h];
-  };
   Eigen::Vector3d centre, bound;
   for (int a = 0; a < 3; ++a) {
     std::vector<double> x, dev;
     for (const auto& r : v) x.push_back(r[a]);
-    centre[a] = median(x);
+    centre[a] = Median(x);
     double step = std::numeric_limits<double>::infinity();  // the smallest non-zero deviation
     for (double xi : x) {
       dev.push_back(std::abs(xi - centre[a]));
       if (dev.back() > 0) step = std::min(step, dev.back());
     }
-    const double sd = 1.4826 * median(dev);
+    const double sd = 1.4826 * Median(dev);
     bound[a] = k * (sd > 0 ? sd : (std::isfinite(step) ? step : 0.0));
   }
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();

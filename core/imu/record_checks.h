@@ -32,7 +32,9 @@ RestStatistics StatisticsAtRest(const std::vector<double>& t_s, const std::vecto
 // standard deviations from the per-axis median on any axis (1.4826 x the median absolute
 // deviation; at least one quantisation step, where most readings are equal) is a bump or a
 // corrupted record, not noise (at k = 5 a Gaussian sample is that far once in ~600 000 per axis).
-// `left_out` gets their count. Throws InputError("recording") for no readings.
+// `left_out` gets their count. Throws InputError("recording") for no readings. (A noiseless
+// record, more than half of it one value, takes its smallest deviation as the quantisation step:
+// were that deviation a bump, it would be kept. Real sensors are not noiseless.)
 Eigen::Vector3d RobustRestMean(const std::vector<Eigen::Vector3d>& readings, double k, size_t* left_out);
 
 }  // namespace panoptes::imu

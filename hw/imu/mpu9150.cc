@@ -115,10 +115,12 @@ void FifoClock::Observe(int64_t m, int64_t before_ns, int64_t after_ns, bool exa
       Width(period_, &t0_);
       return;
     }
-    // The window contradicts itself at every period (the chip's clock drifted, or further than the
-    // reads before a reset allowed): the oldest read goes, and the prior is the part's tolerance.
-    obs_.pop_front();
-    prior_lo_ = nominal_ * (1 - kPeriodBound), prior_hi_ = nominal_ * (1 + kPeriodBound);
+    // The window contradicts itself at every period: the period may have left what the reads
+    // before a reset allowed (the prior widens to the part's tolerance first), or the chip's clock
+    // drifted (the oldest read goes).
+    const double lo = nominal_ * (1 - kPeriodBound), hi = nominal_ * (1 + kPeriodBound);
+    if (prior_lo_ > lo || prior_hi_ < hi) prior_lo_ = lo, prior_hi_ = hi;
+    else obs_.pop_front();
   }
 }
 
@@ -176,6 +178,7 @@ void Mpu9150::InitMagnetometer() {
 
 // USER_CTRL: FIFO_RESET takes effect with FIFO_EN 0, then the FIFO is enabled again.
 void Mpu9150::RestartFifo() {
+  needs_restart_ = true;  // until it is done: a failed transfer here leaves the FIFO disabled or stale
   bus_.WriteByte(o_.address, kUserCtrl, kFifoReset);
   bus_.WriteByte(o_.address, kUserCtrl, kUserFifoEn);
   (void)bus_.ReadByte(o_.address, kIntStatus);  // clears a FIFO_OFLOW_INT from before the reset
@@ -223,6 +226,7 @@ void Mpu9150::ReadFifo(Mpu9150Reading* out) {
     clock_.Observe(records_ + n, before, after, whole);
     if (double(after - before) <= 0.5 * clock_.period_ns() || attempt == 2) break;
   }
+  if (n == 0) return;
   std::vector<uint8_t> buf(size_t(n * record_));
   const int chunk = (255 / record_) * record_;  // some adapters cap a message at 255 bytes
   needs_restart_ = true;  // until every byte counted is read: a failed transfer leaves the FIFO misaligned

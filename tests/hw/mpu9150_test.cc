@@ -27,7 +27,7 @@ constexpr double kAccelLsb = kStandardGravity / 8192;  // m/s^2 at 4 g
 
 // Every look at the clock finds a bus transfer's worth of time gone (20 us at 400 kHz).
 // With `stall_every` > 0, about one look in that many also finds the host stalled for 0.3-1.5 s
-// (descheduled under load): at any point of a transfer, between the FIFO count and its data too.
+// (descheduled under load): between any two bus messages, the FIFO count and its data too.
 struct VirtualClock {
   int64_t t = kT0;
   int stall_every = 0;
@@ -166,8 +166,9 @@ TEST(Mpu9150, NoSamplesWhereTheTruthHasNone) {
 // The chip's clock 1.5 % fast, reads 20 +- 9 ms apart with 20 us per bus transfer, 30 draws of
 // the read times: the period estimate converges to the true period; every stamp is within a
 // period of the truth (a first read knows its newest record only to a period); the worst stamp
-// error after 2 s of reads (100 reads) and after 4 s narrows as reads land near sample edges:
-// over the draws at most 8 % and 5 % of a period, 3.5 % and 2.5 % in the median (at 203 Hz 0.4 ms,
+// error after 2 s of reads (100 reads) and after 4 s narrows as reads land near sample edges
+// (the median over the draws); regression guards: at most 8 % and 5 % of a period, 3.5 % and
+// 2.5 % in the median (at 203 Hz 0.4 ms,
 // 0.25 ms, 0.17 ms, 0.12 ms; stamping the newest record with the read time, as Linux's
 // interrupt-driven formula would here, is up to a whole period late). Measured: 1.4-7.1 % and
 // 0.6-3.7 %, medians 2.5 % and 1.7 %. (One draw alone proves little: before the FIFO's status
@@ -197,6 +198,8 @@ TEST(Mpu9150, SampleTimesFollowThePeriodEstimate) {
   }
   const auto median = [](std::vector<double> v) { std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end()); return v[v.size() / 2]; };
   const double max2 = *std::max_element(after2s.begin(), after2s.end()), max4 = *std::max_element(after4s.begin(), after4s.end());
+  EXPECT_LT(median(after4s), median(after2s));  // the intervals narrow
+  // Regression guards a little above what was measured (no model gives these).
   EXPECT_LT(max2, 0.08);
   EXPECT_LT(max4, 0.05);
   EXPECT_LT(median(after2s), 0.035);
@@ -262,31 +265,65 @@ TEST(Mpu9150, AnOverflowIsCountedResetAndNeverBridged) {
   EXPECT_EQ(b.imu.stats().overflows, 1);
 }
 
-// Stalls anywhere (0.3-1.5 s, in about one clock look in 40) overflow the FIFO, mid-burst too:
-// its oldest bytes are overwritten while the driver reads, and the burst then starts inside a
-// record (one record's accelerometer with the next one's gyro). The bursts after a stall are long,
-// up to the FIFO's 85 records in 252-byte messages. No misaligned record may come out, and every
-// stamp stays within a period of its sample's time, right after a reset too (where a count read the
-// host was preempted in is all the clock knows): each sample is the truth at its stamp within a
-// period's motion (|d/dt| of Motion < 2.3 rad/s^2 and 2.3 m/s^3) and one LSB.
+// Stalls of 0.3-1.5 s (in about one clock look in 40, between any two bus messages) overflow the
+// FIFO, during a burst too: its oldest bytes are overwritten while the driver reads, and the burst
+// then starts inside a record (one record's accelerometer with the next one's gyro). The bursts
+// after a stall are long, up to 82 records in 252-byte messages. With the chip's clock on nominal,
+// 1.5 % fast and 3 % slow: no misaligned record comes out (each sample is, within one LSB, the
+// truth at a time the emulator sampled, in order) and every stamp is within a period of that time,
+// right after a reset too (where a count read the host was preempted in is all the clock knows).
 TEST(Mpu9150, StallsAnywhereNeverMisalignOrMisstampARecord) {
-  Bench b;
-  b.clock.stall_every = 40;
-  const Mpu9150Reading r = b.ReadFor(3000, 20, 5);
-  EXPECT_GT(b.imu.stats().overflows, 100);
-  ASSERT_GT(r.imu.size(), 5000u);
-  const double p_s = 1e-9 * b.emu.period_ns();
-  const double gyro_tol = 2.3 * p_s + kGyroLsb, accel_tol = 2.3 * p_s + kAccelLsb;
-  for (size_t i = 0; i < r.imu.size(); ++i) {
-    const rig::ImuSample want = Motion(r.imu[i].t_ns);
-    for (int a = 0; a < 3; ++a) {
-      ASSERT_NEAR(r.imu[i].gyro[a], want.gyro[a], gyro_tol) << "sample " << i << " axis " << a;
-      ASSERT_NEAR(r.imu[i].accel[a], want.accel[a], accel_tol) << "sample " << i << " axis " << a;
+  for (const double clock_error : {0.0, 0.015, -0.03}) {
+    Mpu9150EmulatorOptions e;
+    e.clock_error = clock_error;
+    Bench b(e);
+    b.clock.stall_every = 40;
+    const Mpu9150Reading r = b.ReadFor(3000, 20, 5);
+    EXPECT_GT(b.imu.stats().overflows, 100);
+    ASSERT_GT(r.imu.size(), 5000u);
+    const auto& sampled = b.emu.read_times();  // every record read whole, delivered or dropped with its burst
+    const double p = b.emu.period_ns();
+    size_t j = 0;
+    double worst = 0;
+    for (size_t i = 0; i < r.imu.size(); ++i) {
+      const auto is = [&](int64_t t) {
+        const rig::ImuSample want = Motion(t);
+        return (r.imu[i].gyro - want.gyro).cwiseAbs().maxCoeff() <= kGyroLsb && (r.imu[i].accel - want.accel).cwiseAbs().maxCoeff() <= kAccelLsb;
+      };
+      while (j < sampled.size() && !is(sampled[j])) ++j;
+      ASSERT_LT(j, sampled.size()) << "clock error " << clock_error << ": sample " << i << " is no record the chip took";
+      worst = std::max(worst, std::abs(double(r.imu[i].t_ns - sampled[j])));
+      ASSERT_LT(std::abs(double(r.imu[i].t_ns - sampled[j])), p) << "clock error " << clock_error << ": sample " << i;
+      if (i > 0) {
+        ASSERT_GT(r.imu[i].t_ns, r.imu[i - 1].t_ns) << i;
+      }
+      ++j;
     }
-    if (i > 0) {
-      ASSERT_GT(r.imu[i].t_ns, r.imu[i - 1].t_ns) << i;
-    }
+    std::printf("clock error %+.3f: %zu samples, %lld overflows, worst stamp error %.2f periods\n", clock_error, r.imu.size(),
+                static_cast<long long>(b.imu.stats().overflows), worst / p);
   }
+}
+
+// The period the reads before a FIFO reset allowed bounds the one after it, until the reads after
+// it contradict that bound: then the part's tolerance bounds it again. Reads every 20 ms of a
+// 200 Hz chip 1 % slow (record k at k * 5.05 ms), bracketed by 40 us: the estimate converges; after a reset it
+// starts from there; a chip that then runs 3 % fast (a new part behind the same bus, say) is
+// followed, not held at the old bound.
+TEST(FifoClock, APeriodBoundAcrossAResetYieldsToReadsThatContradictIt) {
+  FifoClock clock(5e6);
+  auto read = [&clock](double period, int64_t t0, int n_reads) {
+    for (int q = 1; q <= n_reads; ++q) {
+      const int64_t before = t0 + int64_t(q) * 20 * kMs, after = before + 40'000;
+      const int64_t m = int64_t(std::floor(double(before - t0) / period)) + 1;  // records 0..m-1 by `before`
+      clock.Observe(m, before, after, true);
+    }
+  };
+  read(5.05e6, kT0, 200);
+  EXPECT_NEAR(clock.period_ns(), 5.05e6, 1e-3 * 5.05e6);
+  clock.Reset();
+  EXPECT_NEAR(clock.period_ns(), 5.05e6, 2e-3 * 5.05e6);  // not nominal: the bound carried over
+  read(4.85e6, kT0 + 10'000 * kMs, 200);
+  EXPECT_NEAR(clock.period_ns(), 4.85e6, 1e-3 * 4.85e6);
 }
 
 TEST(Mpu9150, SaturationIsFlagged) {
