@@ -10,6 +10,9 @@
 //                   the frame's render time p50 / p95 / max (ms), camera_rate_share (fps over
 //                   the cameras' 30 Hz: >= 1 sustains it), estimates (the registration's,
 //                   made on the worker beside the frames)
+//   BM_RemapFixedMaps  the same-run baseline (validation/bench/remap_baseline.h): one cv::remap
+//                   of a 1024 x 768 8UC3 image with fixed-point maps; the frame's p50 over it is
+//                   roi_bench's ratio on the whole path
 // Not in it: `live`'s overlay, window and video, and the drivers' receive threads (record_bench).
 #include <algorithm>
 #include <chrono>
@@ -19,6 +22,7 @@
 
 #include "core/common/statistics.h"
 #include "core/pano/roi_pipeline.h"
+#include "validation/bench/remap_baseline.h"
 #include "validation/flight_dataset.h"
 #include "validation/rig_dataset.h"
 
@@ -48,6 +52,9 @@ const Flight& TheFlight() {
   }();
   return *flight;
 }
+
+void BM_RemapFixedMaps(benchmark::State& state) { bench::RemapBaseline(state, true); }
+BENCHMARK(BM_RemapFixedMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_LiveFlight(benchmark::State& state) {
   const Flight& flight = TheFlight();

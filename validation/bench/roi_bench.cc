@@ -23,6 +23,7 @@
 #include "core/pano/fusion.h"
 #include "core/pano/roi.h"
 #include "core/common/units.h"
+#include "validation/bench/remap_baseline.h"
 
 namespace {
 
@@ -56,36 +57,11 @@ std::vector<Eigen::Vector3d> Points(int n) {
   return p;
 }
 
-const panoptes::camera::CameraModel& Vis() {
-  static const auto m = panoptes::camera::CameraModel::FromPinhole(1280, 1024, 1400, 1400, 639.5, 511.5, {-0.28, 0.11, 0, 0, -0.02});
-  return m;
-}
+using panoptes::bench::Noise;
+const panoptes::camera::CameraModel& Vis() { return panoptes::bench::VisCamera(); }
 
-cv::Mat Noise(int w, int h, int type) {
-  cv::Mat m(h, w, type);
-  cv::randu(m, 0, type == CV_16U ? 16383 : 255);
-  return m;
-}
-
-// The baseline: one remap of a 1024 x 768 8UC3 image (a VIS camera's undistortion to the ROI).
-void Remap(benchmark::State& state, bool fixed) {
-  const auto roi = Roi();
-  const auto& c = Vis();
-  const cv::Matx33d K(c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1), Kroi(roi.fx(), 0, 511.5, 0, roi.fy(), 383.5, 0, 0, 1);
-  const auto d = c.distortion();
-  cv::Mat mx, my;
-  cv::initUndistortRectifyMap(K, std::vector<double>(d.begin(), d.end()), cv::Matx33d::eye(), Kroi, cv::Size(roi.width, roi.height),
-                              CV_32FC1, mx, my);
-  if (fixed) cv::convertMaps(cv::Mat(mx), cv::Mat(my), mx, my, CV_16SC2);
-  const cv::Mat src = Noise(1280, 1024, CV_8UC3);
-  cv::Mat dst;
-  for (auto _ : state) {
-    cv::remap(src, dst, mx, my, cv::INTER_LINEAR);
-    benchmark::DoNotOptimize(dst.data);
-  }
-}
-void BM_RemapFixedMaps(benchmark::State& state) { Remap(state, true); }
-void BM_RemapFloatMaps(benchmark::State& state) { Remap(state, false); }
+void BM_RemapFixedMaps(benchmark::State& state) { panoptes::bench::RemapBaseline(state, true); }
+void BM_RemapFloatMaps(benchmark::State& state) { panoptes::bench::RemapBaseline(state, false); }
 BENCHMARK(BM_RemapFixedMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RemapFloatMaps)->Unit(benchmark::kMillisecond)->UseRealTime();
 
