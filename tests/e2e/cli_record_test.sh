@@ -25,12 +25,14 @@ sensors:
     T_rig_imu0: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]
     time_offset_ns: 2000000
 YAML
-# 20 s of a slow yaw (0.2 rad/s about z) with gravity on +z, 200 Hz, from t = 1 s.
+# 300 s of a slow yaw (0.2 rad/s about z) with gravity on +z, 200 Hz, from t = 1 s: every
+# recording below falls within it, under a sanitizer too (this script takes 20 s, 36 s with
+# ASan: with 20 s of record the last recording found the chip taking no samples).
 python3 - "$tmp/imu.csv" <<'PY'
 import sys
 with open(sys.argv[1], "w") as f:
     f.write("#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n")
-    for k in range(4000):
+    for k in range(60000):
         f.write("%d,0.01,-0.02,0.2,0.3,-0.1,9.81\n" % (1_000_000_000 + k * 5_000_000))
 PY
 now_ns=$(date +%s%N)

@@ -11,6 +11,8 @@
 
 #include <cstdlib>
 
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "core/common/error.h"
@@ -67,12 +69,14 @@ void ExpectGenerated(const GvFakeCamera& fake, const rig::ImageFrame& f, int typ
 }
 
 // `n` frames, each checked against its generated frame; stamps increasing and near the host clock.
-void ReadAndCheck(const GvFakeCamera& fake, AravisCamera& cam, int type, int n) {
+// `generated`, when given, gets each frame's index among those the fake camera generated.
+void ReadAndCheck(const GvFakeCamera& fake, AravisCamera& cam, int type, int n, std::vector<int64_t>* generated = nullptr) {
   int64_t last_device = -1;
   for (int i = 0; i < n; ++i) {
     const auto f = cam.Next();
     ASSERT_TRUE(f) << i;
     ExpectGenerated(fake, *f, type);
+    if (generated) generated->push_back(fake.FrameIndex(uint64_t(f->meta.frame_counter)));
     EXPECT_GT(f->meta.device_t_ns, last_device);
     last_device = f->meta.device_t_ns;
     EXPECT_LT(std::abs(f->meta.host_t_ns - RealtimeNs()), 1'000'000'000);
@@ -98,9 +102,15 @@ TEST_P(AravisFormats, FramesAreBitIdenticalWithSettingsReadBack) {
   EXPECT_EQ(cam.gain_db(), 3);                // GainRaw (the fake has no Gain in dB): increment 1
   EXPECT_NEAR(cam.frame_rate_hz(), 250, 1e-9);
   cam.Start();
-  ReadAndCheck(fake, cam, type, 150);  // ids 65401.. 65535, 1.. 15
+  std::vector<int64_t> generated;
+  ReadAndCheck(fake, cam, type, 150, &generated);  // ids 65401.. 65535, 1.. 15
   const auto f = cam.Next();
   ASSERT_TRUE(f);
+  generated.push_back(fake.FrameIndex(uint64_t(f->meta.frame_counter)));
+  // The frames the host did not take in time (none on an idle host; some at 250 fps on a loaded
+  // one, a sanitizer's): the generator's count between those delivered.
+  int64_t not_delivered = 0;
+  for (size_t i = 1; i < generated.size(); ++i) not_delivered += generated[i] - generated[i - 1] - 1;
   EXPECT_EQ(f->meta.exposure_us, cam.exposure_us());
   EXPECT_EQ(f->meta.gain_db, 3);
   cam.Stop();
@@ -108,7 +118,7 @@ TEST_P(AravisFormats, FramesAreBitIdenticalWithSettingsReadBack) {
   EXPECT_LT(f->meta.frame_counter, 65401);  // wrapped
   EXPECT_EQ(s.frames, 151);
   EXPECT_EQ(s.Incomplete(), 0);
-  EXPECT_EQ(s.lost, 0);  // across the wrap too
+  EXPECT_EQ(s.lost, not_delivered);  // across the wrap too
   EXPECT_GE(s.stream_completed, 151);
   EXPECT_EQ(s.gv_missing_packets, 0);
   EXPECT_EQ(fake.fill_errors(), 0);
