@@ -20,7 +20,7 @@ constexpr int64_t kGyroStartNs = 30 * kMs;    // gyro start-up before its PLL cl
 constexpr int64_t kAkModeWaitNs = kMs / 10;   // AK8975: 100 us between CNTL mode changes
 constexpr int64_t kAkTimeoutNs = 50 * kMs;    // a single measurement takes at most 9 ms
 constexpr double kPeriodBound = 0.04;         // +-4 %: the chip's clock tolerance
-constexpr double kDriftBound = 1e-3;          // its drift between two FIFO resets (temperature: ~100 ppm)
+constexpr double kDriftBound = 1e-3;          // its drift between two FIFO resets: 10 x a crystal's over temperature (~100 ppm)
 
 int64_t RealtimeNs() {
   timespec ts{};

@@ -31,11 +31,7 @@ using panoptes::pano::DepthMethod;
 using panoptes::pano::RoiSpec;
 using panoptes::kDeg;
 
-RoiSpec Roi() {
-  RoiSpec roi;
-  roi.width = 1024, roi.height = 768, roi.fov_w_deg = 40, roi.fov_h_deg = 30;
-  return roi;
-}
+RoiSpec Roi() { return panoptes::bench::IssueRoi(); }
 
 // Range points of a street scene (H: x right, y down, z forward): the ground 12 m below the
 // eye and building facades at 30-250 m, in directions spread beyond the ROI; sky returns none.
