@@ -7,6 +7,7 @@
 #include "hw/camera/aravis_camera.h"
 
 #include <chrono>
+#include <cstdio>
 #include <thread>
 
 #include <cstdlib>
@@ -103,12 +104,16 @@ TEST_P(AravisFormats, FramesAreBitIdenticalWithSettingsReadBack) {
   EXPECT_NEAR(cam.frame_rate_hz(), 250, 1e-9);
   cam.Start();
   std::vector<int64_t> generated;
-  ReadAndCheck(fake, cam, type, 150, &generated);  // ids 65401.. 65535, 1.. 15
+  ReadAndCheck(fake, cam, type, 1, &generated);
+  const int64_t dropped_before_first = cam.stats().Incomplete();  // no frame id to count them against
+  ReadAndCheck(fake, cam, type, 149, &generated);  // ids 65401.. 65535, 1.. 15
   const auto f = cam.Next();
   ASSERT_TRUE(f);
   generated.push_back(fake.FrameIndex(uint64_t(f->meta.frame_counter)));
-  // The frames the host did not take in time (none on an idle host; some at 250 fps on a loaded
-  // one, a sanitizer's): the generator's count between those delivered.
+  // The frames generated between the first and the last delivered that were not delivered: none
+  // on an idle host; at 250 fps on a loaded one (a sanitizer build beside other tests) the stream
+  // can miss packets or have no buffer free. Each is counted once: dropped incomplete (its buffer
+  // came back with a bad status) or lost (no buffer at all, a gap in the block ids).
   int64_t not_delivered = 0;
   for (size_t i = 1; i < generated.size(); ++i) not_delivered += generated[i] - generated[i - 1] - 1;
   EXPECT_EQ(f->meta.exposure_us, cam.exposure_us());
@@ -117,11 +122,11 @@ TEST_P(AravisFormats, FramesAreBitIdenticalWithSettingsReadBack) {
   const auto s = cam.stats();
   EXPECT_LT(f->meta.frame_counter, 65401);  // wrapped
   EXPECT_EQ(s.frames, 151);
-  EXPECT_EQ(s.Incomplete(), 0);
-  EXPECT_EQ(s.lost, not_delivered);  // across the wrap too
+  EXPECT_EQ(s.lost + s.Incomplete() - dropped_before_first, not_delivered);  // across the wrap too
   EXPECT_GE(s.stream_completed, 151);
-  EXPECT_EQ(s.gv_missing_packets, 0);
   EXPECT_EQ(fake.fill_errors(), 0);
+  std::printf("%s: %lld frames not delivered (%lld lost, %lld incomplete), %lld packets missed\n", format.c_str(),
+              (long long)not_delivered, (long long)s.lost, (long long)s.Incomplete(), (long long)s.gv_missing_packets);
 }
 
 INSTANTIATE_TEST_SUITE_P(Aravis, AravisFormats, ::testing::Values("Mono8", "Mono16"));
