@@ -100,8 +100,14 @@ void DepthPaper(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& points, 
   }
 }
 
+// A line x = x0 + (v - y0) dx_dy along the ROI's rows (a facet's edge).
+struct RowLine {
+  double x0, y0, dx_dy;
+  double At(double v) const { return x0 + (v - y0) * dx_dy; }
+};
+
 // A triangle of the continuous depth (DepthContinuous): its corners in the ROI's image, their
-// distances, whether it spans a depth step, its plane, and each edge's x along the rows.
+// distances, whether it spans a depth step, its plane, and the edges that end its rows.
 struct Facet {
   std::array<cv::Point2d, 3> q;
   std::array<double, 3> dist;
@@ -109,7 +115,11 @@ struct Facet {
   Eigen::Vector3d n;  // the plane n . (X - eye) = c in the ROI frame
   double c;
   int v0, v1;         // the rows it spans
-  std::array<double, 3> dx_dy;  // edge k (corner k to k + 1): x = q[k].x + (v - q[k].y) dx_dy[k]
+  // A row v ends on the edge from the top corner to the bottom one and on `upper` (top to
+  // middle corner) above the middle corner's y_mid, `lower` (middle to bottom) from it on (a
+  // horizontal one stands in for the other: no row lies on its side of y_mid).
+  RowLine full, upper, lower;
+  double y_mid;
 };
 
 // The blocks of pixels a facet's span is filled in (but for the row's last, partial one).
@@ -118,9 +128,10 @@ constexpr int kDepthBlock = 8;
 // One row's span [ul, ur] of a facet into the row (`width` pixels), block by block: no pixel one
 // at a time but in the row's last block. Across a depth step each pixel takes the distance of its
 // nearest corner in the image (the first of equals); otherwise the plane gives it: c |r| / (n . r)
-// along the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1) (a plane seen edge-on gives none,
-// the row keeps its value). Branch-free, over whole blocks (no scalar remainder).
-[[gnu::always_inline]] inline void FillFacetSpan(const Facet& f, int v, int ul, int ur, double fx, double fy, double cx, double cy,
+// along the pixel's ray r = (x, y, 1), x = (u - cx) / fx (`y`: the row's, `r2y` = 1 + y^2; a plane
+// seen edge-on gives none, the row keeps its value). Branch-free, over whole blocks (no scalar
+// remainder).
+[[gnu::always_inline]] inline void FillFacetSpan(const Facet& f, int v, double y, double r2y, int ul, int ur, double cx, double inv_fx,
                                                  int width, double* row) {
   const int first = ul / kDepthBlock * kDepthBlock, end = std::min(width, (ur / kDepthBlock + 1) * kDepthBlock);  // whole blocks
   if (f.step) {
@@ -133,7 +144,7 @@ constexpr int kDepthBlock = 8;
     }
     return;
   }
-  const double y = (v - cy) / fy, nx = f.n.x(), ny = f.n.y() * y + f.n.z(), c = f.c, r2y = 1 + y * y, inv_fx = 1 / fx;
+  const double nx = f.n.x(), ny = f.n.y() * y + f.n.z(), c = f.c;
   for (int u = first; u < end; ++u) {
     const double x = (u - cx) * inv_fx, t = c * std::sqrt(r2y + x * x) / (nx * x + ny);
     row[u] = u >= ul && u <= ur && t > 0 && t < std::numeric_limits<double>::infinity() ? t : row[u];
@@ -148,22 +159,17 @@ __attribute__((target_clones("avx512f", "avx2", "default")))
 void ScanFacets(const std::vector<Facet>& facets, const std::vector<int>& band, int v0, int v1, double fallback, double fx, double fy,
                 double cx, double cy, cv::Mat* depth) {
   const int W = depth->cols;
+  const double inv_fx = 1 / fx;
   for (int v = v0; v <= v1; ++v) {
     double* row = depth->ptr<double>(v);
+    const double y = (v - cy) / fy, r2y = 1 + y * y;
     std::fill(row, row + W, fallback);
     for (int i : band) {
       const Facet& f = facets[size_t(i)];
       if (v < f.v0 || v > f.v1) continue;
-      double xl = 1e300, xr = -1e300;
-      for (int k = 0; k < 3; ++k) {
-        const cv::Point2d &p0 = f.q[size_t(k)], &p1 = f.q[size_t((k + 1) % 3)];
-        if ((v - p0.y) * (v - p1.y) > 0 || p0.y == p1.y) continue;
-        const double x = p0.x + (v - p0.y) * f.dx_dy[size_t(k)];
-        xl = std::min(xl, x), xr = std::max(xr, x);
-      }
-      if (xl > xr) continue;  // the row only grazes a corner within the rows' slack
+      const double xa = f.full.At(v), xb = (v < f.y_mid ? f.upper : f.lower).At(v), xl = std::min(xa, xb), xr = std::max(xa, xb);
       const int ul = std::max(0, int(std::ceil(xl - 1e-9))), ur = std::min(W - 1, int(std::floor(xr + 1e-9)));
-      if (ul <= ur) FillFacetSpan(f, v, ul, ur, fx, fy, cx, cy, W, row);
+      if (ul <= ur) FillFacetSpan(f, v, y, r2y, ul, ur, cx, inv_fx, W, row);
     }
   }
 }
@@ -225,14 +231,20 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
     const Eigen::Vector3d n_H = (pts[id[1]] - pts[id[0]]).cross(pts[id[2]] - pts[id[0]]);
     f.n = R_roi_H * n_H;
     f.c = n_H.dot(pts[id[0]] - roi.eye_H);
-    const double ylo = std::min({f.q[0].y, f.q[1].y, f.q[2].y}), yhi = std::max({f.q[0].y, f.q[1].y, f.q[2].y});
-    f.v0 = std::max(0, int(std::ceil(ylo - 1e-9)));
-    f.v1 = std::min(roi.height - 1, int(std::floor(yhi + 1e-9)));
-    for (int k = 0; k < 3; ++k) {
-      const cv::Point2d &p0 = f.q[size_t(k)], &p1 = f.q[size_t((k + 1) % 3)];
-      f.dx_dy[size_t(k)] = p0.y == p1.y ? 0 : (p1.x - p0.x) / (p1.y - p0.y);
-    }
-    if (f.v0 <= f.v1) facets.push_back(f);
+    std::array<cv::Point2d, 3> by_y = f.q;
+    std::sort(by_y.begin(), by_y.end(), [](const cv::Point2d& a, const cv::Point2d& b) { return a.y < b.y; });
+    const cv::Point2d &top = by_y[0], &mid = by_y[1], &bottom = by_y[2];
+    if (!(top.y < bottom.y)) continue;  // no area (a degenerate triangle of the projection)
+    const auto line = [](const cv::Point2d& a, const cv::Point2d& b) { return RowLine{a.x, a.y, (b.x - a.x) / (b.y - a.y)}; };
+    f.full = line(top, bottom);
+    f.upper = top.y < mid.y ? line(top, mid) : line(mid, bottom);
+    f.lower = mid.y < bottom.y ? line(mid, bottom) : f.upper;
+    f.y_mid = mid.y;
+    f.v0 = std::max(0, int(std::ceil(top.y - 1e-9)));
+    f.v1 = std::min(roi.height - 1, int(std::floor(bottom.y + 1e-9)));
+    const double xlo = std::min({top.x, mid.x, bottom.x}), xhi = std::max({top.x, mid.x, bottom.x});
+    const bool in_columns = std::ceil(xlo - 1e-9) <= roi.width - 1 && std::floor(xhi + 1e-9) >= 0;  // no pixel centre of the ROI otherwise
+    if (f.v0 <= f.v1 && in_columns) facets.push_back(f);
   }
   // Each band of rows' facets.
   const int bands = (roi.height + kBandRows - 1) / kBandRows;
