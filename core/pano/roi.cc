@@ -115,9 +115,9 @@ struct Facet {
   Eigen::Vector3d n;  // the plane n . (X - eye) = c in the ROI frame
   double c;
   int v0, v1;         // the rows it spans
-  // A row v ends on the edge from the top corner to the bottom one and on `upper` (top to
-  // middle corner) above the middle corner's y_mid, `lower` (middle to bottom) from it on (a
-  // horizontal one stands in for the other: no row lies on its side of y_mid).
+  // A row v (top.y <= v <= bottom.y) ends on the edge from the top corner to the bottom one and
+  // on `upper` (top to middle corner) above the middle corner's y_mid, `lower` (middle to bottom)
+  // from it on (for a horizontal one the other stands in: no row lies on its side of y_mid).
   RowLine full, upper, lower;
   double y_mid;
 };
@@ -240,10 +240,12 @@ void DepthContinuous(const RoiSpec& roi, const std::vector<Eigen::Vector3d>& poi
     f.upper = top.y < mid.y ? line(top, mid) : line(mid, bottom);
     f.lower = mid.y < bottom.y ? line(mid, bottom) : f.upper;
     f.y_mid = mid.y;
-    f.v0 = std::max(0, int(std::ceil(top.y - 1e-9)));
-    f.v1 = std::min(roi.height - 1, int(std::floor(bottom.y + 1e-9)));
+    // The rows whose centres it spans (the edges' lines are evaluated between their ends only:
+    // a nearly horizontal one, extended, would run far along the row).
+    f.v0 = std::max(0, int(std::ceil(top.y)));
+    f.v1 = std::min(roi.height - 1, int(std::floor(bottom.y)));
     const double xlo = std::min({top.x, mid.x, bottom.x}), xhi = std::max({top.x, mid.x, bottom.x});
-    const bool in_columns = std::ceil(xlo - 1e-9) <= roi.width - 1 && std::floor(xhi + 1e-9) >= 0;  // no pixel centre of the ROI otherwise
+    const bool in_columns = xlo - 1e-6 <= roi.width - 1 && xhi + 1e-6 >= 0;  // no pixel centre of the ROI otherwise
     if (f.v0 <= f.v1 && in_columns) facets.push_back(f);
   }
   // Each band of rows' facets.

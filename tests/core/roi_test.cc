@@ -129,6 +129,30 @@ TEST(Roi, DepthOnAPlaneIsExact) {
   EXPECT_EQ(RoiDepth(roi, {}, DepthMethod::kPaper).at<double>(10, 10), kNoRangeDepthM);
 }
 
+// A facet whose top edge lies 1e-10 px below a row of pixel centres and is nearly horizontal
+// (as a lidar's ring at zero elevation projects in a level ROI of odd height, up to rounding):
+// that row keeps the fallback. The edge's line, extended by the 1e-10 px to the row, would run
+// 35 px along it.
+TEST(Roi, ARowJustAboveAFacetKeepsTheFallback) {
+  RoiSpec roi;
+  roi.width = 203, roi.height = 101, roi.fov_w_deg = 60, roi.fov_h_deg = 45;  // cy = 50, a row's centre
+  roi.eye_H = Eigen::Vector3d::Zero();                                        // the ROI's frame is H's
+  const std::vector<Eigen::Vector3d> pts = {{-1, 1e-11, 10}, {1, 2e-11, 10}, {0, 3, 10}};  // rows 50 + 1.2e-10 .. 86.6
+  const cv::Mat depth = RoiDepth(roi, pts, DepthMethod::kContinuous);
+  const Eigen::Vector3d n = (pts[1] - pts[0]).cross(pts[2] - pts[0]).normalized();
+  int filled = 0;
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
+      const double D = depth.at<double>(v, u);
+      if (D == kNoRangeDepthM) continue;
+      ASSERT_GE(v, 51) << "pixel " << u << "," << v << " lies above the facet";
+      ++filled;
+      const Eigen::Vector3d d = RoiPixelRay(roi, u, v).normalized();
+      ASSERT_NEAR(D, n.dot(pts[0]) / n.dot(d), 1e-9 * D) << "pixel " << u << "," << v;
+    }
+  EXPECT_GT(filled, 500);  // the triangle's 36 rows, 35 px wide at the top
+}
+
 // A lidar's revolution of the street around the rig (rings every degree from 15 to 5 below the
 // horizon, near enough that no triangle spans a depth step; a point every 0.2 deg of azimuth:
 // 19,800), the triangles at most 3 deg wide: the ROI's part of it gives the plane's exact depth

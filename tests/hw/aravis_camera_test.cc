@@ -123,6 +123,8 @@ TEST_P(AravisFormats, FramesAreBitIdenticalWithSettingsReadBack) {
   EXPECT_LT(f->meta.frame_counter, 65401);  // wrapped
   EXPECT_EQ(s.frames, 151);
   EXPECT_EQ(s.lost + s.Incomplete() - dropped_before_first, not_delivered);  // across the wrap too
+  for (const auto& [status, count] : s.incomplete)  // a stream that fell behind: never a good frame refused
+    EXPECT_TRUE(status == "missing_packets" || status == "timeout") << count << " buffers " << status;
   EXPECT_GE(s.stream_completed, 151);
   EXPECT_EQ(fake.fill_errors(), 0);
   std::printf("%s: %lld frames not delivered (%lld lost, %lld incomplete), %lld packets missed\n", format.c_str(),
