@@ -101,17 +101,11 @@ PY
 check "live's frame is pano's at the same frame (correlation > 0.95 within 1 px)" python3 - "$live_png" "$tmp/pano/roi_$frame.png" "$src/tests/e2e" <<'PY'
 import sys
 sys.path.insert(0, sys.argv[3])
-from images import png
+from images import correlation, png
 a, b = png(sys.argv[1]), png(sys.argv[2])
 h, w, m = len(a), len(a[0]), 6
 def corr(dx, dy):  # live shifted by (dx, dy) against pano, below the overlay's bar and off its horizon line
-    xs, ys = [], []
-    for y in range(20 + m, h - m):
-        if abs(y - (h / 2 - 0.5)) <= 2: continue
-        for x in range(m, w - m, 2): xs.append(a[y + dy][x + dx]); ys.append(b[y][x])
-    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
-    sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys)); sxx = sum((x - mx) ** 2 for x in xs); syy = sum((y - my) ** 2 for y in ys)
-    return (sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else 0), sxx / len(xs)
+    return correlation(a, b, range(20 + m, h - m), range(m, w - m, 2), h / 2 - 0.5, dx, dy)
 r, dx, dy = max((corr(dx, dy)[0], dx, dy) for dx in range(-4, 5) for dy in range(-4, 5))
 r0, var = corr(0, 0)
 print(f"  correlation {r0:.3f} as rendered, {r:.3f} with live shifted by ({dx}, {dy}) px (grey variance {var:.0f})")
@@ -126,7 +120,7 @@ PY
 check "live's window: a frame it showed, the horizon line where the attitude puts it" python3 - "$tmp" frames "$src/tests/e2e" <<'PY'
 import os, sys
 sys.path.insert(0, sys.argv[3])
-from images import png, xwd
+from images import correlation, png, xwd
 tmp, frames = sys.argv[1], sys.argv[2]
 W, H = 320, 240
 # The ROI inside the window (highgui's GTK window: a toolbar above, the image centred): its top
@@ -141,14 +135,8 @@ def runs(row):
             out.append((x, e - x)); x = e
         else: x += 1
     return out
-def corr(a, b):
-    xs, ys = [], []
-    for y in range(26, H - 4):
-        if abs(y - (H / 2 - 0.5)) <= 2: continue
-        for x in range(4, W - 4, 2): xs.append(a[y][x]); ys.append(b[y][x])
-    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
-    sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys)); sxx = sum((x - mx) ** 2 for x in xs); syy = sum((y - my) ** 2 for y in ys)
-    return sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else 0, sxx / len(xs)
+def corr(a, b):  # below the overlay's bar and off its horizon line
+    return correlation(a, b, range(26, H - 4), range(4, W - 4, 2), H / 2 - 0.5)
 # The first screenshot whose window shows an image (a window mapped before highgui paints its
 # first frame is uniform: reported, and the next shot taken).
 found = None

@@ -1,4 +1,5 @@
-"""Images the e2e tests read without third-party modules: OpenCV's PNGs and xwd's screenshots."""
+"""Images the e2e tests read without third-party modules: OpenCV's PNGs and xwd's screenshots, and
+their correlation."""
 import struct
 import zlib
 
@@ -39,3 +40,15 @@ def xwd(path):
         vals = [int.from_bytes(line[i:i + n], "little" if order == 0 else "big") for i in range(0, n * w, n)]
         rows.append([(v >> 16 & 255, v >> 8 & 255, v & 255) for v in vals])
     return rows
+
+
+def correlation(a, b, ys, xs, skip_row, dx=0, dy=0):
+    """The correlation of grey rows a, shifted by (dx, dy), against b over rows ys and columns xs,
+    rows within 2 of skip_row (an overlay's horizon line) left out; and a's variance there."""
+    va, vb = [], []
+    for y in ys:
+        if abs(y - skip_row) <= 2: continue
+        for x in xs: va.append(a[y + dy][x + dx]); vb.append(b[y][x])
+    ma, mb = sum(va) / len(va), sum(vb) / len(vb)
+    sab = sum((p - ma) * (q - mb) for p, q in zip(va, vb)); saa = sum((p - ma) ** 2 for p in va); sbb = sum((q - mb) ** 2 for q in vb)
+    return (sab / (saa * sbb) ** 0.5 if saa > 0 and sbb > 0 else 0), saa / len(va)
