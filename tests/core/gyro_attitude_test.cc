@@ -94,9 +94,10 @@ TEST(RecordChecks, ClippedRunsAreCountedAndNoiseIsNot) {
 }
 
 // A still IMU's accelerometer (noise 0.01 m/s^2, quantised at 4 g's LSB) with 9 of every 21
-// records (42 %) corrupted as a 252-byte FIFO burst read past its 139th byte corrupts them (register-file bytes: zeros, other
-// registers, a rate read as an acceleration): they are left out, every one, and the mean is the
-// truth within 4 standard errors; without them nothing is left out and the mean is the plain one.
+// records (42 %) corrupted as a 252-byte FIFO burst read past its 139th byte corrupts them
+// (register-file bytes: zeros, other registers, a rate read as an acceleration): they are left
+// out, every one, and the mean is the truth within 4 standard errors; without them nothing is
+// left out and the mean is the plain one.
 TEST(RecordChecks, RobustRestMeanLeavesOutCorruptedRecords) {
   const Eigen::Vector3d g(0.3, -0.2, 9.79);
   const double sigma = 0.01, lsb = 9.80665 / 8192;

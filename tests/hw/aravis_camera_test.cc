@@ -8,10 +8,8 @@
 
 #include <chrono>
 #include <cstdio>
-#include <thread>
-
 #include <cstdlib>
-
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
